@@ -1,0 +1,11 @@
+#pragma once
+/// @file auvtrack.hpp
+/// Umbrella header of auvtrack: trajectory tracking for an underactuated planar AUV.
+#include <auvtrack/controller.hpp>
+#include <auvtrack/errors.hpp>
+#include <auvtrack/ode.hpp>
+#include <auvtrack/path.hpp>
+#include <auvtrack/reference.hpp>
+#include <auvtrack/simulator.hpp>
+#include <auvtrack/vehicle.hpp>
+#include <auvtrack/version.hpp>

@@ -1,0 +1,107 @@
+#pragma once
+/// @file controller.hpp
+/// Tracking controllers (paper eq. 28-31; SPEC section 6).
+///
+/// Each controller carries its own vehicle parameters (they build its reference; the plant
+/// may differ) and maps (measured state, reference point) to (F_u, F_r). Both give the
+/// open-loop forces (F_uR, F_rR) at zero error.
+///
+/// InverseDynamicsController ("look-ahead"): exact inverse dynamics of the point
+/// p = (x, y) + L (cos psi, sin psi), L > 0:
+///
+///     p'  = R(psi) (u, v + L r)
+///     p'' = R(psi) (u' - r (v + L r),  v' + L r' + r u)
+///     a   = p_R'' + K_D (p_R' - p') + K_P (p_R - p),   (a1, a2) = R(psi)^T a
+///     u'_cmd = a1 + r (v + L r),   r'_cmd = (a2 - v'_model - r u) / L
+///
+/// with p_R = (x_R, y_R) + L (cos psi_R, sin psi_R) and
+///     p_R'  = (x_R', y_R') + L r_R (-sin psi_R, cos psi_R)
+///     p_R'' = (x_R'', y_R'') + L r_R' (-sin psi_R, cos psi_R) - L r_R^2 (cos psi_R, sin psi_R).
+/// Without mismatch the point error obeys e'' + K_D e' + K_P e = 0.
+///
+/// PaperInverseDynamicsController ("paper-literal"): q = (x, y, psi),
+///     q''_cmd = q_R'' + K_D (q_R' - q') + K_P (q_R - q)   (heading error wrap(psi_R - psi))
+///     nu'_cmd = J(psi)^T (q''_cmd - J'(psi) nu),
+/// keeping the surge and yaw rows (sway is unactuated). Its position error does not converge.
+///
+/// Forces from the commanded accelerations (Vehicle::inverse_dynamics):
+///     F_u = m11 u'_cmd - m22 v r + Xu u + Xuu u|u|
+///     F_r = m33 r'_cmd - (m11 - m22) u v + Nr r + Nrr r|r|
+/// then optionally clipped to |F_u| <= F_u_max, |F_r| <= F_r_max.
+
+#include <auvtrack/reference.hpp>
+#include <auvtrack/vehicle.hpp>
+
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace auvtrack {
+
+/// Optional actuator limits; empty = unlimited; a given limit must be > 0.
+struct ActuatorLimits {
+  std::optional<double> F_u_max;  ///< [N]
+  std::optional<double> F_r_max;  ///< [N m]
+  void validate() const;
+  Forces apply(const Forces& f) const;
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  /// The controller's model (it builds the reference).
+  const VehicleParams& params() const noexcept { return vehicle_.params(); }
+  const ActuatorLimits& limits() const noexcept { return limits_; }
+  /// Forces for the measured state s = (x, y, psi, u, v, r) and the reference point.
+  Forces forces(const State& s, const ReferencePoint& ref) const {
+    return limits_.apply(unlimited_forces(s, ref));
+  }
+  /// The forces before the actuator limits.
+  virtual Forces unlimited_forces(const State& s, const ReferencePoint& ref) const = 0;
+  virtual std::string repr() const = 0;
+
+ protected:
+  Controller(const VehicleParams& params, const ActuatorLimits& limits);
+  Vehicle vehicle_;
+  ActuatorLimits limits_;
+};
+
+using ControllerPtr = std::shared_ptr<const Controller>;
+
+class InverseDynamicsController final : public Controller {
+ public:
+  /// kp [1/s^2], kd [1/s] > 0 per axis (x, y); lookahead L [m] > 0. Requires m11 < m22.
+  InverseDynamicsController(const VehicleParams& params, const Vector2& kp, const Vector2& kd,
+                            double lookahead = 1.0, const ActuatorLimits& limits = {});
+  Forces unlimited_forces(const State& s, const ReferencePoint& ref) const override;
+  std::string repr() const override;
+  const Vector2& kp() const noexcept { return kp_; }
+  const Vector2& kd() const noexcept { return kd_; }
+  double lookahead() const noexcept { return L_; }
+
+ private:
+  Vector2 kp_, kd_;
+  double L_;
+};
+
+class PaperInverseDynamicsController final : public Controller {
+ public:
+  /// kp [1/s^2], kd [1/s] > 0 per axis (x, y, psi). Requires m11 < m22.
+  PaperInverseDynamicsController(const VehicleParams& params, const Vector3& kp,
+                                 const Vector3& kd, const ActuatorLimits& limits = {});
+  Forces unlimited_forces(const State& s, const ReferencePoint& ref) const override;
+  std::string repr() const override;
+  const Vector3& kp() const noexcept { return kp_; }
+  const Vector3& kd() const noexcept { return kd_; }
+
+ private:
+  Vector3 kp_, kd_;
+};
+
+/// Angle wrapped to (-pi, pi].
+double wrap_angle(double a);
+
+/// Tracking errors (paper eq. 25): (x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped.
+State tracking_errors(const State& s, const ReferencePoint& ref);
+
+}  // namespace auvtrack

@@ -1,0 +1,76 @@
+#pragma once
+/// @file ode.hpp
+/// The one wrapper around SUNDIALS CVODE. No other file includes a SUNDIALS header.
+///
+/// RAII over the CVODE memory, context, vector and solvers; Adams (fixed-point
+/// iteration) or BDF (Newton with a dense direct solver, difference-quotient Jacobian).
+/// Output is CVODE's dense interpolant: advance(t) integrates in CV_NORMAL mode past t and
+/// interpolates, so an output grid costs no restarts. Exceptions thrown by the
+/// right-hand side are caught in the C trampoline, reported to CVODE as an unrecoverable
+/// failure and rethrown by advance() once CVODE has returned.
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace auvtrack {
+
+enum class Method { Adams, BDF };
+/// "adams" / "bdf"; throws InvalidArgument("method", ...) otherwise.
+Method parse_method(const std::string& name);
+std::string to_string(Method m);
+
+struct SolverOptions {
+  double rtol = 1e-8;  ///< relative tolerance, > 0
+  double atol = 1e-10; ///< absolute tolerance, > 0
+  Method method = Method::Adams;
+  long max_steps = 100000;  ///< internal steps allowed between two outputs
+  double max_step = 0.0;    ///< largest internal step [s]; 0 = unlimited
+  void validate() const;
+};
+
+/// Counters accumulated over the life of an integrator (across restarts).
+struct SolverStats {
+  long steps = 0;
+  long rhs_evaluations = 0;
+  long error_test_failures = 0;
+  long nonlinear_iterations = 0;
+  long nonlinear_failures = 0;
+  long restarts = 0;
+  double last_step = 0.0;
+  std::map<std::string, double> as_map() const;
+};
+
+class Integrator {
+ public:
+  /// ydot = f(t, y); y and ydot have `size` entries.
+  using Rhs = std::function<void(double t, const double* y, double* ydot)>;
+
+  Integrator(int size, Rhs rhs, const SolverOptions& options);
+  ~Integrator();
+  Integrator(const Integrator&) = delete;
+  Integrator& operator=(const Integrator&) = delete;
+
+  /// (Re)start at (t0, y0). The first call initializes, later calls reinitialize.
+  void reset(double t0, const double* y0);
+  /// Integrate to tout (>= time()) and write y(tout) to yout. With `stop_exactly`, CVODE
+  /// does not step past tout (use where the right-hand side has a kink at tout).
+  void advance(double tout, double* yout, bool stop_exactly = false);
+
+  double time() const noexcept { return t_; }
+  int size() const noexcept { return n_; }
+  const SolverOptions& options() const noexcept { return options_; }
+  SolverStats stats() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int n_;
+  double t_ = 0.0;
+  SolverOptions options_;
+  SolverStats accumulated_;
+};
+
+}  // namespace auvtrack

@@ -1,0 +1,131 @@
+#pragma once
+/// @file reference.hpp
+/// The reference generator (paper eq. 10-21, corrected; SPEC section 4).
+///
+/// The side-slip angle gamma (body x axis to velocity vector) makes the path feasible for
+/// the unactuated sway equation:
+///
+///     u_R = v_P cos(gamma),  v_R = v_P sin(gamma),  psi_R = beta - gamma,
+///     r_R = omega - gamma'
+///     gamma' = [ m11 v_P cos(g) omega + m22 v_P' sin(g) + Yv v_P sin(g)
+///                + Yvv v_P^2 sin(g)|sin(g)| ] / ( (m11 - m22) v_P cos(g) )
+///
+/// Formulation::Sideslip integrates gamma (smooth through curvature sign changes).
+/// Formulation::Paper integrates u_R, as the paper does, with sigma = +1 for omega <= 0,
+/// -1 for omega > 0, s = sqrt(max(v_P^2 - u_R^2, 0)), v_R = sigma s:
+///
+///     u_R' = [ -m22 v_P v_P' - sigma m11 u_R omega s + m11 u_R^2 v_P'/v_P
+///              - Yv s^2 - Yvv s^3 ] / ( (m11 - m22) u_R )
+///
+/// and derives gamma = atan2(v_R, u_R) from it. In both, beta (the path direction) is a
+/// state with beta' = omega, beta(t0) = atan2(y_R', x_R'), so psi_R never wraps.
+/// Derived signals (gamma'' by differentiating the gamma' expression):
+///
+///     u_R' = v_P' cos g - v_P sin g gamma',   v_R' = v_P' sin g + v_P cos g gamma'
+///     r_R' = omega' - gamma''
+///     F_uR = m11 u_R' - m22 v_R r_R + Xu u_R + Xuu u_R|u_R|
+///     F_rR = m33 r_R' - (m11 - m22) u_R v_R + Nr r_R + Nrr r_R|r_R|
+///
+/// The generator requires m11 < m22 (for m11 == m22 the ODE is singular, for m11 > m22
+/// unstable forward in time). It is infeasible when cos(gamma) <= 0 (u_R <= 0) or v_P <= 0.
+
+#include <auvtrack/ode.hpp>
+#include <auvtrack/path.hpp>
+#include <auvtrack/vehicle.hpp>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace auvtrack {
+
+enum class Formulation { Sideslip, Paper };
+
+/// "sideslip" / "paper"; throws InvalidArgument("formulation", ...) otherwise.
+Formulation parse_formulation(const std::string& name);
+std::string to_string(Formulation f);
+
+/// Everything the reference gives at one time. Units SI; angles in rad, continuous.
+struct ReferencePoint {
+  double t = 0;
+  double x = 0, y = 0, x_dot = 0, y_dot = 0, x_ddot = 0, y_ddot = 0;
+  double psi = 0, u = 0, v = 0, r = 0;
+  double u_dot = 0, v_dot = 0, r_dot = 0;
+  double gamma = 0, gamma_dot = 0, beta = 0;
+  double v_P = 0, v_P_dot = 0, omega = 0, omega_dot = 0;
+  double F_u = 0, F_r = 0;
+};
+
+/// State of the reference ODE: (gamma or u_R, beta).
+using ReferenceState = Eigen::Vector2d;
+
+/// How the reference starts: at most one of gamma0 [rad] and u_R0 [m/s]; neither means the
+/// quasi-steady root of gamma' = 0 at t0.
+struct ReferenceStart {
+  std::optional<double> gamma0;
+  std::optional<double> u_R0;
+};
+
+/// The pure reference model: no state, only functions of (t, reference state).
+class ReferenceModel {
+ public:
+  /// Validates params (including m11 < m22).
+  ReferenceModel(const VehicleParams& params, PathPtr path,
+                 Formulation formulation = Formulation::Sideslip);
+
+  const VehicleParams& params() const noexcept { return p_; }
+  const PathPtr& path() const noexcept { return path_; }
+  Formulation formulation() const noexcept { return formulation_; }
+
+  /// Initial reference state at t0 (validates the start; see SPEC section 4).
+  ReferenceState initial_state(double t0, const ReferenceStart& start = {}) const;
+  /// d/dt of the reference state. Throws InfeasibleReference.
+  ReferenceState derivatives(double t, const ReferenceState& z) const;
+  /// All reference signals at (t, z).
+  ReferencePoint evaluate(double t, const ReferenceState& z) const;
+
+  /// Side-slip rate gamma' and its derivative gamma'' for a given gamma (both
+  /// formulations use this). Throws InfeasibleReference when cos(gamma) <= 0.
+  void gamma_rates(double t, double gamma, const PathKinematics& k, double* gamma_dot,
+                   double* gamma_ddot) const;
+  /// Quasi-steady root of gamma' = 0 at t on (-pi/2, pi/2) (safeguarded Newton).
+  double quasi_steady_gamma(double t) const;
+
+ private:
+  double gamma_of(double t, const ReferenceState& z, const PathKinematics& k) const;
+
+  VehicleParams p_;
+  PathPtr path_;
+  Formulation formulation_;
+};
+
+/// A reference generator answering at(t) for any t >= t0 in any order: it owns an
+/// integrator of the reference ODE and restarts it from t0 when asked for an earlier time.
+class ReferenceGenerator {
+ public:
+  ReferenceGenerator(const VehicleParams& params, PathPtr path,
+                     Formulation formulation = Formulation::Sideslip,
+                     const ReferenceStart& start = {}, double t0 = 0.0,
+                     const SolverOptions& options = {});
+  ReferenceGenerator(const ReferenceGenerator&) = delete;
+  ReferenceGenerator& operator=(const ReferenceGenerator&) = delete;
+  ~ReferenceGenerator();
+
+  const ReferenceModel& model() const noexcept { return model_; }
+  double t0() const noexcept { return t0_; }
+  ReferencePoint at(double t);
+  /// Points at t0, t0 + dt, ..., t_end (t_end itself last).
+  std::vector<ReferencePoint> sample(double t_end, double dt);
+
+ private:
+  ReferenceModel model_;
+  double t0_;
+  ReferenceState z0_;
+  std::unique_ptr<Integrator> integrator_;
+};
+
+/// The output grid t0, t0 + dt, ..., t_end (t_end itself the last point); validates.
+std::vector<double> time_grid(double t0, double t_end, double dt);
+
+}  // namespace auvtrack

@@ -1,0 +1,106 @@
+#pragma once
+/// @file vehicle.hpp
+/// The planar 3-DOF underactuated AUV (paper eq. 1-2, corrected; SPEC section 2).
+///
+/// State s = (x, y, psi, u, v, r): inertial position [m], heading [rad] (counter-clockwise
+/// from the x axis), surge and sway velocity [m/s], yaw rate [rad/s]. Inputs: surge force
+/// F_u [N] and yaw torque F_r [N m]; sway is unactuated. Optional body-frame disturbance
+/// (X_ext [N], Y_ext [N], N_ext [N m]).
+///
+///     x'   = u cos(psi) - v sin(psi)
+///     y'   = u sin(psi) + v cos(psi)
+///     psi' = r
+///     m11 u' =  m22 v r - Xu u - Xuu u|u| + F_u + X_ext
+///     m22 v' = -m11 u r - Yv v - Yvv v|v|       + Y_ext
+///     m33 r' = (m11 - m22) u v - Nr r - Nrr r|r| + F_r + N_ext
+///
+/// These equations live here once; the reference generator, the controllers, the
+/// simulator and the FMUs all call them.
+
+#include <Eigen/Core>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace auvtrack {
+
+using Vector2 = Eigen::Vector2d;
+using Vector3 = Eigen::Vector3d;
+/// (x, y, psi, u, v, r)
+using State = Eigen::Matrix<double, 6, 1>;
+
+/// Surge force and yaw torque.
+struct Forces {
+  double F_u = 0.0;  ///< [N]
+  double F_r = 0.0;  ///< [N m]
+};
+
+/// Mass and drag coefficients of the model. Units: m11, m22 [kg]; m33 [kg m^2];
+/// Xu, Yv [kg/s]; Xuu, Yvv [kg/m]; Nr [kg m^2/s]; Nrr [kg m^2].
+struct VehicleParams {
+  double m11 = 215.0;
+  double m22 = 265.0;
+  double m33 = 80.0;
+  double Xu = 70.0;
+  double Xuu = 100.0;
+  double Yv = 100.0;
+  double Yvv = 200.0;
+  double Nr = 50.0;
+  double Nrr = 100.0;
+
+  /// Table 1 of the paper (corrected names and units).
+  static VehicleParams paper();
+  /// m11 = m - X_udot, m22 = m - Y_vdot, m33 = Iz - N_rdot.
+  static VehicleParams from_rigid_body(double m, double Iz, double X_udot, double Y_vdot,
+                                       double N_rdot, double Xu, double Xuu, double Yv,
+                                       double Yvv, double Nr, double Nrr);
+  /// Throws InvalidArgument unless masses are finite and > 0, drags finite and >= 0.
+  void validate() const;
+  /// Additionally requires m11 < m22 (the reference generator and the controllers).
+  void validate_for_reference() const;
+  bool operator==(const VehicleParams& o) const;
+  bool operator!=(const VehicleParams& o) const { return !(*this == o); }
+  std::string repr() const;
+};
+
+/// Sampled open-loop trajectory (Vehicle::simulate).
+struct Trajectory {
+  std::vector<double> t;
+  std::vector<State> states;
+  long steps = 0;
+  long rhs_evaluations = 0;
+};
+
+/// Constant or time-varying body-frame disturbance (X_ext, Y_ext, N_ext).
+using DisturbanceFunction = std::function<Vector3(double t)>;
+
+/// The vehicle: an immutable description of the dynamics.
+class Vehicle {
+ public:
+  explicit Vehicle(const VehicleParams& params);  ///< validates
+  const VehicleParams& params() const noexcept { return p_; }
+
+  /// Body accelerations (u', v', r') at velocities nu = (u, v, r).
+  Vector3 accelerations(const Vector3& nu, const Forces& f,
+                        const Vector3& disturbance = Vector3::Zero()) const;
+  /// Full state derivative ds/dt.
+  State derivatives(const State& s, const Forces& f,
+                    const Vector3& disturbance = Vector3::Zero()) const;
+  /// Sway acceleration v' of the unactuated sway equation (no disturbance).
+  double sway_acceleration(double u, double v, double r) const;
+  /// Inverse dynamics of the actuated rows: the forces that give (u', r') at (u, v, r).
+  Forces inverse_dynamics(double u, double v, double r, double u_dot, double r_dot) const;
+
+  /// Open loop: inputs piecewise linear on the grid `t`, CVODE stopped at the grid
+  /// points (the inputs have kinks there). Returns the state at every grid point.
+  Trajectory simulate(const State& initial_state, const std::vector<double>& t,
+                      const std::vector<double>& F_u, const std::vector<double>& F_r,
+                      const DisturbanceFunction& disturbance = nullptr, double rtol = 1e-8,
+                      double atol = 1e-10) const;
+
+ private:
+  VehicleParams p_;
+};
+
+}  // namespace auvtrack
