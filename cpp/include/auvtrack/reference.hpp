@@ -74,7 +74,7 @@ class ReferenceModel {
   ReferenceModel(const VehicleParams& params, PathPtr path,
                  Formulation formulation = Formulation::Sideslip);
 
-  const VehicleParams& params() const noexcept { return p_; }
+  const VehicleParams& params() const noexcept { return vehicle_.params(); }
   const PathPtr& path() const noexcept { return path_; }
   Formulation formulation() const noexcept { return formulation_; }
 
@@ -82,20 +82,23 @@ class ReferenceModel {
   ReferenceState initial_state(double t0, const ReferenceStart& start = {}) const;
   /// d/dt of the reference state. Throws InfeasibleReference.
   ReferenceState derivatives(double t, const ReferenceState& z) const;
-  /// All reference signals at (t, z).
-  ReferencePoint evaluate(double t, const ReferenceState& z) const;
+  /// All reference signals at (t, z); optionally also d/dt of the reference state.
+  ReferencePoint evaluate(double t, const ReferenceState& z,
+                          ReferenceState* rate = nullptr) const;
 
-  /// Side-slip rate gamma' and its derivative gamma'' for a given gamma (both
-  /// formulations use this). Throws InfeasibleReference when cos(gamma) <= 0.
-  void gamma_rates(double t, double gamma, const PathKinematics& k, double* gamma_dot,
-                   double* gamma_ddot) const;
+  /// Side-slip rate gamma' and (if gamma_ddot is given) its derivative gamma'' for a
+  /// given gamma; both formulations use it. Throws InfeasibleReference when cos(gamma) <= 0.
+  double gamma_rate(double t, double gamma, const PathKinematics& k,
+                    double* gamma_ddot = nullptr) const;
+  /// The paper's u_R' (its printed equation, corrected) for u_R at the path state k.
+  double paper_u_R_rate(double t, double u_R, const PathKinematics& k) const;
   /// Quasi-steady root of gamma' = 0 at t on (-pi/2, pi/2) (safeguarded Newton).
   double quasi_steady_gamma(double t) const;
 
  private:
   double gamma_of(double t, const ReferenceState& z, const PathKinematics& k) const;
 
-  VehicleParams p_;
+  Vehicle vehicle_;
   PathPtr path_;
   Formulation formulation_;
 };

@@ -1,0 +1,153 @@
+#include <auvtrack/controller.hpp>
+#include <auvtrack/errors.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace auvtrack {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+template <int N>
+void require_gains(const char* name, const Eigen::Matrix<double, N, 1>& g) {
+  for (int i = 0; i < N; ++i) {
+    if (!std::isfinite(g[i]) || !(g[i] > 0.0)) {
+      std::ostringstream os;
+      os << "every gain must be finite and > 0 (got " << g[i] << " at index " << i << ")";
+      throw InvalidArgument(name, os.str());
+    }
+  }
+}
+
+template <int N>
+std::string gains(const Eigen::Matrix<double, N, 1>& g) {
+  std::ostringstream os;
+  os.precision(17);
+  os << "(";
+  for (int i = 0; i < N; ++i) os << (i ? ", " : "") << g[i];
+  os << ")";
+  return os.str();
+}
+
+std::string limits_repr(const ActuatorLimits& l) {
+  std::ostringstream os;
+  os.precision(17);
+  os << ", F_u_max=";
+  if (l.F_u_max) os << *l.F_u_max; else os << "None";
+  os << ", F_r_max=";
+  if (l.F_r_max) os << *l.F_r_max; else os << "None";
+  return os.str();
+}
+}  // namespace
+
+double wrap_angle(double a) {
+  double w = std::remainder(a, 2.0 * kPi);  // [-pi, pi]
+  if (w <= -kPi) w += 2.0 * kPi;
+  return w;
+}
+
+State tracking_errors(const State& s, const ReferencePoint& ref) {
+  State e;
+  e << s[0] - ref.x, s[1] - ref.y, wrap_angle(s[2] - ref.psi), s[3] - ref.u, s[4] - ref.v,
+      s[5] - ref.r;
+  return e;
+}
+
+void ActuatorLimits::validate() const {
+  if (F_u_max) detail::require_positive("F_u_max", *F_u_max);
+  if (F_r_max) detail::require_positive("F_r_max", *F_r_max);
+}
+
+Forces ActuatorLimits::apply(const Forces& f) const {
+  Forces out = f;
+  if (F_u_max) out.F_u = std::clamp(f.F_u, -*F_u_max, *F_u_max);
+  if (F_r_max) out.F_r = std::clamp(f.F_r, -*F_r_max, *F_r_max);
+  return out;
+}
+
+Controller::Controller(const VehicleParams& params, const ActuatorLimits& limits)
+    : vehicle_(params), limits_(limits) {
+  params.validate_for_reference();
+  limits.validate();
+}
+
+InverseDynamicsController::InverseDynamicsController(const VehicleParams& params,
+                                                     const Vector2& kp, const Vector2& kd,
+                                                     double lookahead,
+                                                     const ActuatorLimits& limits)
+    : Controller(params, limits), kp_(kp), kd_(kd), L_(lookahead) {
+  require_gains("kp", kp);
+  require_gains("kd", kd);
+  detail::require_positive("lookahead", lookahead);
+}
+
+Forces InverseDynamicsController::unlimited_forces(const State& s,
+                                                   const ReferencePoint& ref) const {
+  const double psi = s[2], u = s[3], v = s[4], r = s[5];
+  const double c = std::cos(psi), sn = std::sin(psi);
+  const double cR = std::cos(ref.psi), sR = std::sin(ref.psi);
+  const double L = L_;
+  // Look-ahead point of the vehicle and its velocity.
+  const Vector2 p(s[0] + L * c, s[1] + L * sn);
+  const double bv = v + L * r;
+  const Vector2 p_dot(u * c - bv * sn, u * sn + bv * c);
+  // The same point on the reference, with two derivatives.
+  const Vector2 pR(ref.x + L * cR, ref.y + L * sR);
+  const Vector2 pR_dot(ref.x_dot - L * ref.r * sR, ref.y_dot + L * ref.r * cR);
+  const Vector2 pR_ddot(ref.x_ddot - L * ref.r_dot * sR - L * ref.r * ref.r * cR,
+                        ref.y_ddot + L * ref.r_dot * cR - L * ref.r * ref.r * sR);
+  const Vector2 a = pR_ddot + kd_.cwiseProduct(pR_dot - p_dot) + kp_.cwiseProduct(pR - p);
+  const double a1 = c * a[0] + sn * a[1];
+  const double a2 = -sn * a[0] + c * a[1];
+  const double u_dot_cmd = a1 + r * bv;
+  const double r_dot_cmd = (a2 - vehicle_.sway_acceleration(u, v, r) - r * u) / L;
+  return vehicle_.inverse_dynamics(u, v, r, u_dot_cmd, r_dot_cmd);
+}
+
+std::string InverseDynamicsController::repr() const {
+  std::ostringstream os;
+  os.precision(17);
+  os << "InverseDynamicsController(" << params().repr() << ", kp=" << gains(kp_)
+     << ", kd=" << gains(kd_) << ", lookahead=" << L_ << limits_repr(limits_) << ")";
+  return os.str();
+}
+
+PaperInverseDynamicsController::PaperInverseDynamicsController(const VehicleParams& params,
+                                                               const Vector3& kp,
+                                                               const Vector3& kd,
+                                                               const ActuatorLimits& limits)
+    : Controller(params, limits), kp_(kp), kd_(kd) {
+  require_gains("kp", kp);
+  require_gains("kd", kd);
+}
+
+Forces PaperInverseDynamicsController::unlimited_forces(const State& s,
+                                                        const ReferencePoint& ref) const {
+  const double psi = s[2], u = s[3], v = s[4], r = s[5];
+  const double c = std::cos(psi), sn = std::sin(psi);
+  // q' = J(psi) nu
+  const Vector3 q_dot(u * c - v * sn, u * sn + v * c, r);
+  const Vector3 e(ref.x - s[0], ref.y - s[1], wrap_angle(ref.psi - psi));
+  const Vector3 qR_dot(ref.x_dot, ref.y_dot, ref.r);
+  const Vector3 qR_ddot(ref.x_ddot, ref.y_ddot, ref.r_dot);
+  const Vector3 q_ddot_cmd = qR_ddot + kd_.cwiseProduct(qR_dot - q_dot) + kp_.cwiseProduct(e);
+  // J'(psi) nu = r (-u sin - v cos, u cos - v sin, 0)
+  const Vector3 Jdot_nu(r * (-u * sn - v * c), r * (u * c - v * sn), 0.0);
+  const Vector3 w = q_ddot_cmd - Jdot_nu;
+  // nu'_cmd = J^T w; keep the surge and yaw rows.
+  const double u_dot_cmd = c * w[0] + sn * w[1];
+  const double r_dot_cmd = w[2];
+  return vehicle_.inverse_dynamics(u, v, r, u_dot_cmd, r_dot_cmd);
+}
+
+std::string PaperInverseDynamicsController::repr() const {
+  std::ostringstream os;
+  os.precision(17);
+  os << "PaperInverseDynamicsController(" << params().repr() << ", kp=" << gains(kp_)
+     << ", kd=" << gains(kd_) << limits_repr(limits_) << ")";
+  return os.str();
+}
+
+}  // namespace auvtrack

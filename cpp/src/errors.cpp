@@ -1,0 +1,58 @@
+#include <auvtrack/errors.hpp>
+
+#include <cmath>
+#include <sstream>
+
+namespace auvtrack {
+
+namespace {
+std::string format_time(double t) {
+  std::ostringstream os;
+  os.precision(10);
+  os << t;
+  return os.str();
+}
+}  // namespace
+
+InvalidArgument::InvalidArgument(std::string parameter, const std::string& constraint)
+    : Error(parameter + ": " + constraint), parameter_(std::move(parameter)) {}
+
+InfeasibleReference::InfeasibleReference(double time, const std::string& reason)
+    : Error("infeasible reference at t = " + format_time(time) + " s: " + reason),
+      time_(time) {}
+
+SolverError::SolverError(int flag, std::string flag_name, double time, const std::string& detail)
+    : Error("CVODE failed with " + flag_name + " (flag " + std::to_string(flag) + ") at t = " +
+            format_time(time) + " s" + (detail.empty() ? std::string() : ": " + detail)),
+      flag_(flag),
+      flag_name_(std::move(flag_name)),
+      time_(time) {}
+
+namespace detail {
+
+void require_finite(const char* name, double value) {
+  if (!std::isfinite(value)) {
+    std::ostringstream os;
+    os << "must be finite (got " << value << ")";
+    throw InvalidArgument(name, os.str());
+  }
+}
+
+void require_positive(const char* name, double value) {
+  if (!std::isfinite(value) || !(value > 0.0)) {
+    std::ostringstream os;
+    os << "must be finite and > 0 (got " << value << ")";
+    throw InvalidArgument(name, os.str());
+  }
+}
+
+void require_non_negative(const char* name, double value) {
+  if (!std::isfinite(value) || !(value >= 0.0)) {
+    std::ostringstream os;
+    os << "must be finite and >= 0 (got " << value << ")";
+    throw InvalidArgument(name, os.str());
+  }
+}
+
+}  // namespace detail
+}  // namespace auvtrack

@@ -1,0 +1,222 @@
+// The single CVODE wrapper. This is the only file of the project that includes SUNDIALS.
+#include <auvtrack/errors.hpp>
+#include <auvtrack/ode.hpp>
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_types.h>
+#include <sundials/sundials_version.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
+
+#include <cmath>
+#include <exception>
+#include <string>
+#include <vector>
+
+#if SUNDIALS_VERSION_MAJOR < 6
+#error "auvtrack needs SUNDIALS 6 or newer"
+#endif
+
+namespace auvtrack {
+
+Method parse_method(const std::string& name) {
+  if (name == "adams") return Method::Adams;
+  if (name == "bdf") return Method::BDF;
+  throw InvalidArgument("method", "must be \"adams\" or \"bdf\" (got \"" + name + "\")");
+}
+
+std::string to_string(Method m) { return m == Method::Adams ? "adams" : "bdf"; }
+
+void SolverOptions::validate() const {
+  detail::require_positive("rtol", rtol);
+  detail::require_positive("atol", atol);
+  if (max_steps <= 0) throw InvalidArgument("max_steps", "must be > 0");
+  detail::require_non_negative("max_step", max_step);
+}
+
+std::map<std::string, double> SolverStats::as_map() const {
+  return {{"steps", double(steps)},
+          {"rhs_evaluations", double(rhs_evaluations)},
+          {"error_test_failures", double(error_test_failures)},
+          {"nonlinear_iterations", double(nonlinear_iterations)},
+          {"nonlinear_failures", double(nonlinear_failures)},
+          {"restarts", double(restarts)},
+          {"last_step", last_step}};
+}
+
+struct Integrator::Impl {
+  Rhs rhs;
+  SUNContext ctx = nullptr;
+  void* mem = nullptr;
+  N_Vector y = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  SUNNonlinearSolver NLS = nullptr;
+  bool initialized = false;
+  std::exception_ptr pending;  // exception thrown by the right-hand side
+  std::string last_message;    // last message of CVODE's error handler
+  std::vector<double> last;    // state at the integrator's current output time
+
+  ~Impl() {
+    if (mem) CVodeFree(&mem);
+    if (NLS) SUNNonlinSolFree(NLS);
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+
+  static int trampoline(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+    auto* self = static_cast<Impl*>(user_data);
+    const double* yp = N_VGetArrayPointer(y);
+    double* dp = N_VGetArrayPointer(ydot);
+    const auto n = N_VGetLength(y);
+    try {
+      self->rhs(double(t), yp, dp);
+    } catch (...) {
+      // Never let a C++ exception cross CVODE's C frames: remember it, fail unrecoverably.
+      self->pending = std::current_exception();
+      return -1;
+    }
+    for (decltype(N_VGetLength(y)) i = 0; i < n; ++i)
+      if (!std::isfinite(dp[i])) return 1;  // recoverable: CVODE retries with a smaller step
+    return 0;
+  }
+
+#if SUNDIALS_VERSION_MAJOR >= 7
+  static void on_error(int, const char* func, const char*, const char* msg, SUNErrCode,
+                       void* data, SUNContext) {
+    auto* self = static_cast<Impl*>(data);
+    self->last_message = std::string(func ? func : "") + ": " + (msg ? msg : "");
+  }
+#else
+  static void on_error(int, const char* module, const char* function, char* msg, void* data) {
+    auto* self = static_cast<Impl*>(data);
+    self->last_message =
+        std::string(module ? module : "") + "::" + (function ? function : "") + ": " +
+        (msg ? msg : "");
+  }
+#endif
+};
+
+namespace {
+void check(int flag, const char* what, double t) {
+  if (flag < 0) {
+    const char* name = CVodeGetReturnFlagName(flag);
+    std::string flag_name = name ? name : "CV_UNKNOWN";
+    throw SolverError(flag, flag_name, t, std::string("in ") + what);
+  }
+}
+}  // namespace
+
+Integrator::Integrator(int size, Rhs rhs, const SolverOptions& options)
+    : impl_(std::make_unique<Impl>()), n_(size), options_(options) {
+  if (size <= 0) throw InvalidArgument("size", "must be > 0");
+  if (!rhs) throw InvalidArgument("rhs", "must be callable");
+  options.validate();
+  impl_->rhs = std::move(rhs);
+#if SUNDIALS_VERSION_MAJOR >= 7
+  if (SUNContext_Create(SUN_COMM_NULL, &impl_->ctx) != 0) throw Error("SUNContext_Create failed");
+  SUNContext_ClearErrHandlers(impl_->ctx);
+  SUNContext_PushErrHandler(impl_->ctx, &Impl::on_error, impl_.get());
+#else
+  if (SUNContext_Create(nullptr, &impl_->ctx) != 0) throw Error("SUNContext_Create failed");
+#endif
+  impl_->y = N_VNew_Serial(size, impl_->ctx);
+  if (!impl_->y) throw Error("N_VNew_Serial failed");
+  N_VConst(0.0, impl_->y);
+  impl_->mem = CVodeCreate(options.method == Method::Adams ? CV_ADAMS : CV_BDF, impl_->ctx);
+  if (!impl_->mem) throw Error("CVodeCreate failed");
+#if SUNDIALS_VERSION_MAJOR < 7
+  CVodeSetErrHandlerFn(impl_->mem, &Impl::on_error, impl_.get());
+#endif
+}
+
+Integrator::~Integrator() = default;
+
+void Integrator::reset(double t0, const double* y0) {
+  detail::require_finite("t0", t0);
+  for (int i = 0; i < n_; ++i)
+    if (!std::isfinite(y0[i])) throw InvalidArgument("initial state", "must be finite");
+  double* yp = N_VGetArrayPointer(impl_->y);
+  for (int i = 0; i < n_; ++i) yp[i] = y0[i];
+  impl_->last.assign(y0, y0 + n_);
+  void* mem = impl_->mem;
+  if (!impl_->initialized) {
+    check(CVodeInit(mem, &Impl::trampoline, t0, impl_->y), "CVodeInit", t0);
+    check(CVodeSStolerances(mem, options_.rtol, options_.atol), "CVodeSStolerances", t0);
+    check(CVodeSetUserData(mem, impl_.get()), "CVodeSetUserData", t0);
+    check(CVodeSetMaxNumSteps(mem, options_.max_steps), "CVodeSetMaxNumSteps", t0);
+    if (options_.max_step > 0)
+      check(CVodeSetMaxStep(mem, options_.max_step), "CVodeSetMaxStep", t0);
+    if (options_.method == Method::Adams) {
+      impl_->NLS = SUNNonlinSol_FixedPoint(impl_->y, 0, impl_->ctx);
+      if (!impl_->NLS) throw Error("SUNNonlinSol_FixedPoint failed");
+      check(CVodeSetNonlinearSolver(mem, impl_->NLS), "CVodeSetNonlinearSolver", t0);
+    } else {
+      impl_->A = SUNDenseMatrix(n_, n_, impl_->ctx);
+      impl_->LS = SUNLinSol_Dense(impl_->y, impl_->A, impl_->ctx);
+      if (!impl_->A || !impl_->LS) throw Error("dense linear solver creation failed");
+      check(CVodeSetLinearSolver(mem, impl_->LS, impl_->A), "CVodeSetLinearSolver", t0);
+    }
+    impl_->initialized = true;
+  } else {
+    accumulated_ = stats();
+    accumulated_.restarts += 1;
+    check(CVodeReInit(mem, t0, impl_->y), "CVodeReInit", t0);
+  }
+  t_ = t0;
+}
+
+void Integrator::advance(double tout, double* yout, bool stop_exactly) {
+  if (!impl_->initialized) throw Error("Integrator::advance called before reset");
+  detail::require_finite("t", tout);
+  if (tout < t_) throw InvalidArgument("t", "must be >= the current time " + std::to_string(t_));
+  if (tout == t_) {  // nothing to integrate: the last output (or y0 after a reset)
+    for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i];
+    return;
+  }
+  if (stop_exactly) check(CVodeSetStopTime(impl_->mem, tout), "CVodeSetStopTime", t_);
+  sunrealtype tret = t_;
+  impl_->pending = nullptr;
+  impl_->last_message.clear();
+  const int flag = CVode(impl_->mem, tout, impl_->y, &tret, CV_NORMAL);
+  if (impl_->pending) {
+    auto e = impl_->pending;
+    impl_->pending = nullptr;
+    std::rethrow_exception(e);
+  }
+  if (flag < 0) {
+    sunrealtype tcur = tret;
+    CVodeGetCurrentTime(impl_->mem, &tcur);
+    const char* name = CVodeGetReturnFlagName(flag);
+    throw SolverError(flag, name ? name : "CV_UNKNOWN", double(tcur), impl_->last_message);
+  }
+  t_ = tout;
+  const double* yp = N_VGetArrayPointer(impl_->y);
+  for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = yp[i];
+}
+
+SolverStats Integrator::stats() const {
+  SolverStats s = accumulated_;
+  if (!impl_->initialized) return s;
+  long v = 0;
+  void* mem = impl_->mem;
+  if (CVodeGetNumSteps(mem, &v) == CV_SUCCESS) s.steps += v;
+  if (CVodeGetNumRhsEvals(mem, &v) == CV_SUCCESS) s.rhs_evaluations += v;
+  if (CVodeGetNumErrTestFails(mem, &v) == CV_SUCCESS) s.error_test_failures += v;
+  if (CVodeGetNumNonlinSolvIters(mem, &v) == CV_SUCCESS) s.nonlinear_iterations += v;
+  if (CVodeGetNumNonlinSolvConvFails(mem, &v) == CV_SUCCESS) s.nonlinear_failures += v;
+  sunrealtype h = 0;
+  if (CVodeGetLastStep(mem, &h) == CV_SUCCESS && h != 0) s.last_step = double(h);
+  if (impl_->LS) {
+    long fe_ls = 0;
+    if (CVodeGetNumLinRhsEvals(mem, &fe_ls) == CV_SUCCESS) s.rhs_evaluations += fe_ls;
+  }
+  return s;
+}
+
+}  // namespace auvtrack

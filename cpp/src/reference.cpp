@@ -1,0 +1,271 @@
+#include <auvtrack/errors.hpp>
+#include <auvtrack/reference.hpp>
+
+#include <cmath>
+#include <sstream>
+
+namespace auvtrack {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+/// sigma of the paper formulation: +1 for omega <= 0 (clockwise, v_R > 0), -1 for omega > 0.
+double sigma_of(double omega) { return omega > 0.0 ? -1.0 : 1.0; }
+
+std::string num(double x) {
+  std::ostringstream os;
+  os.precision(12);
+  os << x;
+  return os.str();
+}
+}  // namespace
+
+Formulation parse_formulation(const std::string& name) {
+  if (name == "sideslip") return Formulation::Sideslip;
+  if (name == "paper") return Formulation::Paper;
+  throw InvalidArgument("formulation", "must be \"sideslip\" or \"paper\" (got \"" + name + "\")");
+}
+
+std::string to_string(Formulation f) { return f == Formulation::Sideslip ? "sideslip" : "paper"; }
+
+std::vector<double> time_grid(double t0, double t_end, double dt) {
+  detail::require_finite("t0", t0);
+  detail::require_finite("t_end", t_end);
+  detail::require_positive("dt", dt);
+  if (!(t_end > t0)) throw InvalidArgument("t_end", "must be > t0 = " + num(t0) + " (got " + num(t_end) + ")");
+  if (dt > t_end - t0)
+    throw InvalidArgument("dt", "must be <= t_end - t0 = " + num(t_end - t0) + " (got " + num(dt) + ")");
+  const double span = t_end - t0;
+  const auto n = static_cast<long>(std::floor(span / dt * (1.0 + 1e-12)));
+  std::vector<double> grid;
+  grid.reserve(static_cast<std::size_t>(n) + 2);
+  for (long i = 0; i <= n; ++i) grid.push_back(t0 + static_cast<double>(i) * dt);
+  // t_end is always the last point: replace a point within rounding of it, else append.
+  if (std::abs(grid.back() - t_end) <= 1e-9 * dt)
+    grid.back() = t_end;
+  else
+    grid.push_back(t_end);
+  return grid;
+}
+
+ReferenceModel::ReferenceModel(const VehicleParams& params, PathPtr path, Formulation formulation)
+    : vehicle_(params), path_(std::move(path)), formulation_(formulation) {
+  params.validate_for_reference();
+  if (!path_) throw InvalidArgument("path", "must not be null");
+}
+
+double ReferenceModel::gamma_rate(double t, double g, const PathKinematics& k,
+                                  double* gamma_ddot) const {
+  const VehicleParams& p = vehicle_.params();
+  const double cg = std::cos(g), sg = std::sin(g);
+  if (!(cg > 0.0))
+    throw InfeasibleReference(t, "u_R = v_P cos(gamma) reached zero (gamma = " + num(g) +
+                                     " rad): the vehicle cannot move forward along the path");
+  const double v = k.v_P, vd = k.v_P_dot, w = k.omega;
+  const double dm = p.m11 - p.m22;
+  const double num_ = p.m11 * v * cg * w + p.m22 * vd * sg + p.Yv * v * sg +
+                      p.Yvv * v * v * sg * std::abs(sg);
+  const double den = dm * v * cg;
+  const double gd = num_ / den;
+  if (gamma_ddot) {
+    const double vdd = k.v_P_ddot, wd = k.omega_dot;
+    const double num_dot = p.m11 * (vd * cg * w - v * sg * gd * w + v * cg * wd) +
+                           p.m22 * (vdd * sg + vd * cg * gd) + p.Yv * (vd * sg + v * cg * gd) +
+                           p.Yvv * (2.0 * v * vd * sg * std::abs(sg) +
+                                    2.0 * v * v * std::abs(sg) * cg * gd);
+    const double den_dot = dm * (vd * cg - v * sg * gd);
+    *gamma_ddot = (num_dot - gd * den_dot) / den;
+  }
+  return gd;
+}
+
+double ReferenceModel::paper_u_R_rate(double t, double u, const PathKinematics& k) const {
+  const VehicleParams& p = vehicle_.params();
+  if (!(u > 0.0))
+    throw InfeasibleReference(t, "u_R reached zero (u_R = " + num(u) +
+                                     " m/s): the vehicle cannot move forward along the path");
+  const double v = k.v_P, vd = k.v_P_dot, w = k.omega;
+  const double sigma = sigma_of(w);
+  const double s = std::sqrt(std::max(v * v - u * u, 0.0));
+  return (-p.m22 * v * vd - sigma * p.m11 * u * w * s + p.m11 * u * u * vd / v - p.Yv * s * s -
+          p.Yvv * s * s * s) /
+         ((p.m11 - p.m22) * u);
+}
+
+double ReferenceModel::gamma_of(double t, const ReferenceState& z, const PathKinematics& k) const {
+  if (formulation_ == Formulation::Sideslip) return z[0];
+  const double u = z[0];
+  if (!(u > 0.0))
+    throw InfeasibleReference(t, "u_R reached zero (u_R = " + num(u) + " m/s)");
+  const double s = std::sqrt(std::max(k.v_P * k.v_P - u * u, 0.0));
+  return std::atan2(sigma_of(k.omega) * s, u);
+}
+
+double ReferenceModel::quasi_steady_gamma(double t) const {
+  const VehicleParams& p = vehicle_.params();
+  const PathKinematics k = PathKinematics::from(path_->evaluate(t), t);
+  const double v = k.v_P, vd = k.v_P_dot, w = k.omega;
+  // f(g) = numerator of gamma'(g); f(+-pi/2) = +-C.
+  auto f = [&](double g) {
+    const double sg = std::sin(g);
+    return p.m11 * v * std::cos(g) * w + (p.m22 * vd + p.Yv * v) * sg + p.Yvv * v * v * sg * std::abs(sg);
+  };
+  auto df = [&](double g) {
+    const double sg = std::sin(g), cg = std::cos(g);
+    return -p.m11 * v * sg * w + (p.m22 * vd + p.Yv * v) * cg + 2.0 * p.Yvv * v * v * std::abs(sg) * cg;
+  };
+  const double C = p.m22 * vd + p.Yv * v + p.Yvv * v * v;
+  if (!(C > 0.0))
+    throw InfeasibleReference(t, "no quasi-steady side-slip angle on (-pi/2, pi/2): the path "
+                                 "decelerates too fast (v_P' = " + num(vd) + " m/s^2)");
+  double lo = -kPi / 2, hi = kPi / 2;  // f(lo) < 0 < f(hi)
+  double g = 0.0;
+  for (int it = 0; it < 200; ++it) {
+    const double fg = f(g);
+    if (fg == 0.0) break;
+    if (fg < 0.0) lo = g; else hi = g;
+    const double d = df(g);
+    double next = (d != 0.0) ? g - fg / d : 0.5 * (lo + hi);
+    if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+    if (std::abs(next - g) <= 1e-16 * (1.0 + std::abs(g)) || hi - lo <= 1e-16) {
+      g = next;
+      break;
+    }
+    g = next;
+  }
+  if (!(std::cos(g) > 0.0))
+    throw InfeasibleReference(t, "the quasi-steady side-slip angle is not in (-pi/2, pi/2)");
+  return g;
+}
+
+ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& start) const {
+  detail::require_finite("t0", t0);
+  if (start.gamma0 && start.u_R0)
+    throw InvalidArgument("gamma0, u_R0", "give at most one of gamma0 and u_R0");
+  const PathDerivatives D = path_->evaluate(t0);
+  const PathKinematics k = PathKinematics::from(D, t0);
+  const double beta0 = std::atan2(D(1, 1), D(0, 1));
+  const double v = k.v_P;
+  if (start.gamma0) {
+    detail::require_finite("gamma0", *start.gamma0);
+    if (!(std::abs(*start.gamma0) < kPi / 2))
+      throw InvalidArgument("gamma0", "must satisfy |gamma0| < pi/2 (u_R > 0), got " + num(*start.gamma0));
+  }
+  if (start.u_R0) {
+    detail::require_finite("u_R0", *start.u_R0);
+    if (!(*start.u_R0 > 0.0 && *start.u_R0 <= v))
+      throw InvalidArgument("u_R0", "must satisfy 0 < u_R0 <= v_P(t0) = " + num(v) + " m/s, got " +
+                                        num(*start.u_R0));
+  }
+  if (formulation_ == Formulation::Sideslip) {
+    double g;
+    if (start.gamma0)
+      g = *start.gamma0;
+    else if (start.u_R0)
+      g = sigma_of(k.omega) * std::acos(*start.u_R0 / v);
+    else
+      g = quasi_steady_gamma(t0);
+    return ReferenceState(g, beta0);
+  }
+  double u;
+  if (start.u_R0)
+    u = *start.u_R0;
+  else if (start.gamma0)
+    u = v * std::cos(*start.gamma0);
+  else
+    u = v * std::cos(quasi_steady_gamma(t0));
+  const double s = std::sqrt(std::max(v * v - u * u, 0.0));
+  if (!(s > 1e-12 * v))
+    throw InvalidArgument("formulation",
+                          "the \"paper\" formulation cannot start with u_R = v_P (s = 0, e.g. "
+                          "omega(t0) = 0): u_R = v_P is a spurious invariant solution of its u_R "
+                          "equation; use formulation=\"sideslip\"");
+  return ReferenceState(u, beta0);
+}
+
+ReferenceState ReferenceModel::derivatives(double t, const ReferenceState& z) const {
+  const PathKinematics k = PathKinematics::from(path_->evaluate(t), t);
+  if (formulation_ == Formulation::Sideslip) return ReferenceState(gamma_rate(t, z[0], k), k.omega);
+  return ReferenceState(paper_u_R_rate(t, z[0], k), k.omega);
+}
+
+ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
+                                        ReferenceState* rate) const {
+  const PathDerivatives D = path_->evaluate(t);
+  const PathKinematics k = PathKinematics::from(D, t);
+  const double g = gamma_of(t, z, k);
+  double gdd = 0.0;
+  const double gd = gamma_rate(t, g, k, &gdd);
+  const double cg = std::cos(g), sg = std::sin(g);
+  ReferencePoint p;
+  p.t = t;
+  p.x = D(0, 0);
+  p.y = D(1, 0);
+  p.x_dot = D(0, 1);
+  p.y_dot = D(1, 1);
+  p.x_ddot = D(0, 2);
+  p.y_ddot = D(1, 2);
+  p.gamma = g;
+  p.gamma_dot = gd;
+  p.beta = z[1];
+  p.psi = z[1] - g;
+  p.v_P = k.v_P;
+  p.v_P_dot = k.v_P_dot;
+  p.omega = k.omega;
+  p.omega_dot = k.omega_dot;
+  if (formulation_ == Formulation::Sideslip) {
+    p.u = k.v_P * cg;
+    p.v = k.v_P * sg;
+  } else {
+    p.u = z[0];
+    p.v = sigma_of(k.omega) * std::sqrt(std::max(k.v_P * k.v_P - z[0] * z[0], 0.0));
+  }
+  p.r = k.omega - gd;
+  p.u_dot = k.v_P_dot * cg - k.v_P * sg * gd;
+  p.v_dot = k.v_P_dot * sg + k.v_P * cg * gd;
+  p.r_dot = k.omega_dot - gdd;
+  const Forces f = vehicle_.inverse_dynamics(p.u, p.v, p.r, p.u_dot, p.r_dot);
+  p.F_u = f.F_u;
+  p.F_r = f.F_r;
+  if (rate) {
+    (*rate)[0] = formulation_ == Formulation::Sideslip ? gd : paper_u_R_rate(t, z[0], k);
+    (*rate)[1] = k.omega;
+  }
+  return p;
+}
+
+ReferenceGenerator::ReferenceGenerator(const VehicleParams& params, PathPtr path,
+                                       Formulation formulation, const ReferenceStart& start,
+                                       double t0, const SolverOptions& options)
+    : model_(params, std::move(path), formulation), t0_(t0) {
+  z0_ = model_.initial_state(t0, start);
+  integrator_ = std::make_unique<Integrator>(
+      2,
+      [this](double t, const double* y, double* ydot) {
+        Eigen::Map<ReferenceState> out(ydot);
+        out = model_.derivatives(t, Eigen::Map<const ReferenceState>(y));
+      },
+      options);
+  integrator_->reset(t0_, z0_.data());
+}
+
+ReferenceGenerator::~ReferenceGenerator() = default;
+
+ReferencePoint ReferenceGenerator::at(double t) {
+  detail::require_finite("t", t);
+  if (t < t0_) throw InvalidArgument("t", "must be >= t0 = " + num(t0_) + " (got " + num(t) + ")");
+  if (t < integrator_->time()) integrator_->reset(t0_, z0_.data());
+  ReferenceState z;
+  integrator_->advance(t, z.data());
+  return model_.evaluate(t, z);
+}
+
+std::vector<ReferencePoint> ReferenceGenerator::sample(double t_end, double dt) {
+  const std::vector<double> grid = time_grid(t0_, t_end, dt);
+  std::vector<ReferencePoint> out;
+  out.reserve(grid.size());
+  for (double t : grid) out.push_back(at(t));
+  return out;
+}
+
+}  // namespace auvtrack
