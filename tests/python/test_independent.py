@@ -1,0 +1,320 @@
+"""auvtrack against an independent numpy/scipy implementation written from SPEC.md.
+
+``benchmarks/numpy_closed_loop.py`` re-implements SPEC sections 2-7 in plain Python
+(scipy ``solve_ivp``), sharing no code with the C++ library. Here it is first checked on
+its own (SPEC section 4's checked values, finite differences), then used as the reference
+for the library's reference generator, controllers and closed loop.
+
+Tolerances. auvtrack integrates with its defaults rtol = 1e-8, atol = 1e-10; the scipy
+side runs at rtol = 1e-11, atol = 1e-13, so its own error (measured: below 3e-10 on the
+paper scenario against DOP853 at rtol 1e-12) is negligible and the difference is
+auvtrack's global error. A local tolerance of 1e-8 gives global errors of a few 1e-8
+times the signal's scale over these horizons (LSODA at rtol 1e-8 is off by 1.7e-8 m on
+the 10 m circle, 5.6e-8 m/s on u). The integrated comparisons therefore allow
+``RTOL_SOLVER * SAFETY * scale`` with SAFETY = 100 (room for a different method, Adams
+vs LSODA, and for error accumulation), scale = the signal's peak magnitude (at least 1 in
+its unit, which covers the atol-dominated small signals). Pure algebra (controller
+forces, reference point at a given reference state) has no solver error: 1e-11 relative.
+"""
+
+from __future__ import annotations
+
+import math
+import pathlib
+import sys
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
+import numpy_closed_loop as ind  # noqa: E402  (the independent implementation)
+
+import auvtrack as at  # noqa: E402
+
+RTOL_SOLVER = 1e-8   # auvtrack's default rtol (SPEC 8, issue 2)
+SAFETY = 100.0
+TIGHT = dict(rtol=1e-11, atol=1e-13)  # the scipy reference
+ALGEBRA_RTOL = 1e-11
+
+VEHICLE = ("x", "y", "psi", "u", "v", "r")
+ERRORS = ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
+FORCES = ("F_u", "F_r")
+REF_FIELDS = tuple(f for f in ind.REFERENCE_FIELDS if f != "t")
+
+
+def integrated_tol(expected: np.ndarray) -> float:
+    return RTOL_SOLVER * SAFETY * max(1.0, float(np.max(np.abs(expected))))
+
+
+def assert_signal(name, actual, expected, tol=None):
+    actual = np.asarray(actual, dtype=float)
+    expected = np.asarray(expected, dtype=float)
+    assert actual.shape == expected.shape, name
+    tol = integrated_tol(expected) if tol is None else tol
+    err = np.abs(actual - expected)
+    k = int(np.argmax(err))
+    assert err[k] <= tol, (f"{name}: max |auvtrack - independent| = {err[k]:.3e} at index "
+                           f"{k} (auvtrack {actual[k]!r}, independent {expected[k]!r}), "
+                           f"allowed {tol:.3e}")
+
+
+def paths():
+    return {
+        "circle": (at.Circle(radius=10.0, rate=0.01), ind.Circle(radius=10.0, rate=0.01)),
+        "figure_eight": (at.FigureEight(amplitude=20.0, rate=0.01), ind.FigureEight()),
+        "figure_eight_phase": (at.FigureEight(amplitude=20.0, rate=0.01, phase=0.3),
+                               ind.FigureEight(phase=0.3)),
+        "circle_ccw": (at.Circle(radius=15.0, rate=-0.02, center=(3.0, -2.0), phase=0.7),
+                       ind.Circle(radius=15.0, rate=-0.02, center=(3.0, -2.0), phase=0.7)),
+    }
+
+
+PARAMS_AT = at.VehicleParams.paper()
+PARAMS_IND = ind.Params.paper()
+
+
+# --------------------------------------------------------------------------------------
+# The independent implementation on its own
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("formulation", ["sideslip", "paper"])
+def test_independent_implementation_reproduces_spec_checked_values(formulation):
+    path = ind.Circle()
+    z0 = ind.initial_reference_state(PARAMS_IND, path, 0.0, formulation)
+    pt = ind.reference_point(0.0, z0, PARAMS_IND, path, formulation)
+    spec = dict(v_P=0.1, omega=-0.01, gamma=0.0214050877335, u=0.0999770919856,
+                v=0.00214034532150, r=-0.01, psi=-0.0214050877335, F_u=8.00361024629,
+                F_r=-0.499300724946)
+    for name, value in spec.items():
+        assert pt[name] == pytest.approx(value, rel=1e-9, abs=0.0), name
+    # the circle's quasi-steady root is a steady state
+    assert abs(pt["gamma_dot"]) < 1e-15
+
+
+def test_independent_reference_derivatives_match_finite_differences():
+    h = 0.01
+    ref = ind.generate_reference(PARAMS_IND, ind.FigureEight(), 400.0, h)
+    pairs = [("x", "x_dot"), ("y", "y_dot"), ("x_dot", "x_ddot"), ("y_dot", "y_ddot"),
+             ("u", "u_dot"), ("v", "v_dot"), ("r", "r_dot"), ("psi", "r"),
+             ("gamma", "gamma_dot"), ("beta", "omega"), ("v_P", "v_P_dot"),
+             ("omega", "omega_dot")]
+    for sig, der in pairs:
+        fd = (ref[sig][2:] - ref[sig][:-2]) / (2 * h)
+        # central difference truncation h^2/6 |f'''| plus solver noise ~ rtol/h
+        tol = 1e-6 * max(np.max(np.abs(ref[der])), 1e-3)
+        assert np.max(np.abs(fd - ref[der][1:-1])) < tol, (sig, der)
+
+
+def test_independent_closed_loop_converges_as_spec_says():
+    res = ind.simulate_paper_scenario(**TIGHT)
+    late = res["t"] >= 100.0
+    for e in ERRORS:
+        assert np.max(np.abs(res[e][late])) < 1e-4, e
+    assert abs(res["F_u"][-1] - res["reference"]["F_u"][-1]) < 1e-4
+    assert abs(res["F_r"][-1] - res["reference"]["F_r"][-1]) < 1e-4
+    # and the paper-literal law does not converge (SPEC 6: 1.46 m at 10 s, 1.67 m at 600 s)
+    lit = ind.simulate_paper_scenario("paper", **TIGHT)
+    pos = np.hypot(lit["x_e"], lit["y_e"])
+    assert pos[100] == pytest.approx(1.46, abs=0.01)
+    assert pos[-1] == pytest.approx(1.67, abs=0.01)
+
+
+# --------------------------------------------------------------------------------------
+# Reference generator
+# --------------------------------------------------------------------------------------
+def _point_dict(pt):
+    return {f: float(getattr(pt, f)) for f in ind.REFERENCE_FIELDS}
+
+
+@pytest.mark.parametrize("formulation", ["sideslip", "paper"])
+@pytest.mark.parametrize("name", ["circle", "figure_eight", "figure_eight_phase", "circle_ccw"])
+def test_reference_sample_matches_independent(name, formulation):
+    if formulation == "paper" and name == "figure_eight":
+        pytest.skip("phase-0 figure-eight starts with omega = 0: paper formulation rejects it")
+    p_at, p_ind = paths()[name]
+    t_end, dt = 700.0, 0.1
+    gen = at.ReferenceGenerator(PARAMS_AT, p_at, formulation=formulation)
+    got = gen.sample(t_end, dt)
+    want = ind.generate_reference(PARAMS_IND, p_ind, t_end, dt, formulation=formulation,
+                                  **TIGHT)
+    np.testing.assert_allclose(np.asarray(got.t), want["t"], rtol=0, atol=1e-12)
+    mask = np.ones(want["t"].shape, bool)
+    if formulation == "paper":
+        # The paper formulation switches sigma where omega changes sign: v_R, psi_R, r_R
+        # jump there (SPEC 4), so which side of a grid-scale event each solver lands on
+        # is not a tolerance question. Compare outside 10 s after each sign change.
+        om = want["omega"]
+        for k in np.nonzero(np.sign(om[1:]) != np.sign(om[:-1]))[0]:
+            tc = want["t"][k]
+            mask &= ~((want["t"] >= tc - 1.0) & (want["t"] <= tc + 10.0))
+    for f in REF_FIELDS:
+        assert_signal(f"{name}/{formulation}/{f}", np.asarray(getattr(got, f))[mask],
+                      want[f][mask])
+
+
+@pytest.mark.parametrize("name", ["circle", "figure_eight", "circle_ccw"])
+def test_reference_at_random_times_in_any_order(name):
+    from scipy.integrate import solve_ivp
+
+    p_at, p_ind = paths()[name]
+    gen = at.ReferenceGenerator(PARAMS_AT, p_at)
+    z0 = ind.initial_reference_state(PARAMS_IND, p_ind, 0.0)
+    sol = solve_ivp(lambda t, z: ind.reference_derivatives(t, z, PARAMS_IND, p_ind),
+                    (0.0, 600.0), z0, method="LSODA", dense_output=True, **TIGHT)
+    scale = ind.generate_reference(PARAMS_IND, p_ind, 600.0, 1.0, **TIGHT)
+    rng = np.random.default_rng(2)
+    for t in rng.uniform(0.0, 600.0, 40):  # random order, forwards and backwards
+        pt = gen.at(float(t))
+        exp = ind.reference_point(float(t), sol.sol(t), PARAMS_IND, p_ind)
+        assert pt.t == pytest.approx(t, abs=1e-12)
+        for f in REF_FIELDS:
+            err = abs(getattr(pt, f) - exp[f])
+            assert err <= integrated_tol(scale[f]), (t, f, err)
+
+
+@pytest.mark.parametrize("name", ["circle", "figure_eight", "figure_eight_phase"])
+def test_reference_point_algebra_at_the_library_state(name):
+    """At auvtrack's own (t, gamma, beta), every derived field (u_R ... F_rR, incl. gamma''
+    through r_R') follows by algebra alone: no solver error, 1e-11 relative."""
+    p_at, p_ind = paths()[name]
+    gen = at.ReferenceGenerator(PARAMS_AT, p_at)
+    for t in np.linspace(0.0, 1200.0, 61):
+        pt = gen.at(float(t))
+        exp = ind.reference_point(float(t), (pt.gamma, pt.beta), PARAMS_IND, p_ind)
+        for f in REF_FIELDS:
+            scale = max(abs(exp[f]), 1e-3 if f not in ("x", "y") else 1.0)
+            assert abs(getattr(pt, f) - exp[f]) <= ALGEBRA_RTOL * scale + 1e-15, (t, f)
+
+
+# --------------------------------------------------------------------------------------
+# Controllers: pure functions of (state, reference point)
+# --------------------------------------------------------------------------------------
+OTHER_AT = dict(m11=200.0, m22=300.0, m33=70.0, Xu=60.0, Xuu=90.0, Yv=110.0, Yvv=180.0,
+                Nr=40.0, Nrr=120.0)
+
+
+def _controllers():
+    """(name, auvtrack controller, independent controller); the controller's own
+    parameters differ from the paper's, the gains differ per axis."""
+    pa = at.VehicleParams(**OTHER_AT)
+    pi = ind.Params(**OTHER_AT)
+    return [
+        ("lookahead", at.InverseDynamicsController(pa, kp=(20.0, 30.0), kd=(4.0, 6.0),
+                                                   lookahead=0.7),
+         ind.InverseDynamicsController(pi, kp=(20.0, 30.0), kd=(4.0, 6.0), lookahead=0.7)),
+        ("lookahead_scalar", at.InverseDynamicsController(pa, kp=25.0, kd=5.0),
+         ind.InverseDynamicsController(pi, kp=25.0, kd=5.0, lookahead=1.0)),
+        ("paper", at.PaperInverseDynamicsController(pa, kp=(25.0, 16.0, 9.0),
+                                                    kd=(5.0, 4.0, 3.0)),
+         ind.PaperInverseDynamicsController(pi, kp=(25.0, 16.0, 9.0), kd=(5.0, 4.0, 3.0))),
+    ]
+
+
+def _check_forces(got, want, what):
+    got = tuple(float(v) for v in got)
+    assert len(got) == 2, what
+    for g, w, n in zip(got, want, FORCES):
+        assert abs(g - w) <= ALGEBRA_RTOL * max(abs(w), 1.0), (what, n, g, w)
+
+
+@pytest.mark.parametrize("which", [0, 1, 2])
+def test_controller_forces_at_random_states(which):
+    name, c_at, c_ind = _controllers()[which]
+    gen = at.ReferenceGenerator(at.VehicleParams(**OTHER_AT), at.FigureEight(phase=0.3))
+    rng = np.random.default_rng(10 + which)
+    for t in np.linspace(0.0, 900.0, 16):
+        pt = gen.at(float(t))
+        ref = _point_dict(pt)
+        for _ in range(12):
+            state = np.array([
+                pt.x + rng.normal(0.0, 2.0), pt.y + rng.normal(0.0, 2.0),
+                # continuous heading far from psi_R: exercises the wrap (paper-literal)
+                pt.psi + rng.uniform(-3.1, 3.1) + 2.0 * math.pi * rng.integers(-2, 3),
+                rng.uniform(-0.5, 1.5), rng.uniform(-0.5, 0.5), rng.uniform(-1.0, 1.0)])
+            _check_forces(c_at.forces(state, pt), c_ind.forces(state.tolist(), ref),
+                          (name, t, state))
+        # zero error: the open-loop forces (SPEC 6)
+        on_ref = np.array([pt.x, pt.y, pt.psi, pt.u, pt.v, pt.r])
+        for f, w in zip(c_at.forces(on_ref, pt), (pt.F_u, pt.F_r)):
+            assert f == pytest.approx(w, rel=1e-9, abs=1e-12), (name, t)
+
+
+def test_controller_actuator_limits_clip_the_independent_forces():
+    pa, pi = at.VehicleParams(**OTHER_AT), ind.Params(**OTHER_AT)
+    lim = dict(F_u_max=40.0, F_r_max=3.0)
+    c_at = at.InverseDynamicsController(pa, kp=25.0, kd=5.0, lookahead=1.0, **lim)
+    c_ind = ind.InverseDynamicsController(pi, kp=25.0, kd=5.0, lookahead=1.0)
+    gen = at.ReferenceGenerator(pa, at.Circle())
+    rng = np.random.default_rng(7)
+    clipped = 0
+    for t in np.linspace(0.0, 300.0, 7):
+        pt = gen.at(float(t))
+        for _ in range(20):
+            state = np.array([pt.x + rng.normal(0, 0.3), pt.y + rng.normal(0, 0.3),
+                              pt.psi + rng.normal(0, 0.3), rng.uniform(0, 0.3),
+                              rng.uniform(-0.05, 0.05), rng.uniform(-0.1, 0.1)])
+            F_u, F_r = c_ind.forces(state.tolist(), _point_dict(pt))
+            want = (min(max(F_u, -40.0), 40.0), min(max(F_r, -3.0), 3.0))
+            clipped += (want[0] != F_u) + (want[1] != F_r)
+            _check_forces(c_at.forces(state, pt), want, (t, state))
+    assert clipped > 20  # the limits were active in many cases, not just in theory
+
+
+# --------------------------------------------------------------------------------------
+# Whole closed-loop trajectories (each side ~0.1-2 s; the whole section a few seconds)
+# --------------------------------------------------------------------------------------
+def _compare_result(res, want, label):
+    np.testing.assert_allclose(np.asarray(res.t), want["t"], rtol=0, atol=1e-12)
+    for n in VEHICLE + ERRORS + FORCES:
+        assert_signal(f"{label}/{n}", getattr(res, n), want[n])
+    for f in REF_FIELDS:
+        assert_signal(f"{label}/reference.{f}", getattr(res.reference, f),
+                      want["reference"][f])
+
+
+@pytest.mark.parametrize("controller", ["lookahead", "paper"])
+def test_paper_scenario_trajectory_matches_independent(controller):
+    if controller == "lookahead":
+        ctrl = at.InverseDynamicsController(PARAMS_AT, kp=25.0, kd=5.0, lookahead=1.0)
+    else:
+        ctrl = at.PaperInverseDynamicsController(PARAMS_AT, kp=25.0, kd=5.0)
+    res = at.simulate(PARAMS_AT, at.Circle(radius=10.0, rate=0.01), ctrl, t_end=600.0,
+                      dt=0.1, initial_error=(0.5, 1.0, 1.0))
+    want = ind.simulate_paper_scenario(controller, **TIGHT)
+    # the paper scenario's documented initial state (SPEC 7)
+    np.testing.assert_allclose([res.x[0], res.y[0], res.psi[0], res.u[0], res.v[0], res.r[0]],
+                               [0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0], atol=1e-12)
+    _compare_result(res, want, controller)
+
+
+@pytest.mark.parametrize("case", ["figure_eight", "paper_formulation", "mismatch_disturbed",
+                                  "callable_disturbance"])
+def test_other_closed_loops_match_independent(case):
+    ctrl_at = at.InverseDynamicsController(PARAMS_AT, kp=25.0, kd=5.0, lookahead=1.0)
+    ctrl_ind = ind.InverseDynamicsController(PARAMS_IND, kp=25.0, kd=5.0, lookahead=1.0)
+    kw_at, kw_ind = {}, {}
+    plant_at, plant_ind = PARAMS_AT, PARAMS_IND
+    path_at, path_ind = at.Circle(), ind.Circle()
+    t_end = 600.0
+    if case == "figure_eight":
+        path_at, path_ind = at.FigureEight(), ind.FigureEight()
+    elif case == "paper_formulation":
+        kw_at = kw_ind = dict(formulation="paper")
+    elif case == "mismatch_disturbed":
+        # the plant differs from the controller's model (m22 + 10 %), constant disturbance
+        # the controller does not know: the plant's parameters drive only the plant
+        d = dict(m11=215.0, m22=291.5, m33=80.0, Xu=70.0, Xuu=100.0, Yv=100.0, Yvv=200.0,
+                 Nr=50.0, Nrr=100.0)
+        plant_at, plant_ind = at.VehicleParams(**d), ind.Params(**d)
+        kw_at = kw_ind = dict(disturbance=(3.0, -2.0, 0.5))
+    elif case == "callable_disturbance":
+        t_end = 200.0
+
+        def dist(t):
+            return (2.0 * math.sin(0.3 * t), 1.5 * math.cos(0.2 * t), 0.2 * math.sin(0.1 * t))
+
+        kw_at = kw_ind = dict(disturbance=dist)
+    res = at.simulate(plant_at, path_at, ctrl_at, t_end=t_end, dt=0.1,
+                      initial_error=(0.5, 1.0, 1.0), **kw_at)
+    want = ind.closed_loop(plant_ind, path_ind, ctrl_ind, t_end, 0.1,
+                           initial_error=(0.5, 1.0, 1.0), **kw_ind, **TIGHT)
+    _compare_result(res, want, case)
