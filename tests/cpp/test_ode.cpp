@@ -1,0 +1,210 @@
+// The CVODE wrapper (ode.hpp): accuracy, dense output without restarts, statistics,
+// failures reported with the flag name and the time, exceptions kept out of CVODE's
+// C frames and rethrown with their original type.
+#include "test_helpers.hpp"
+
+#include <stdexcept>
+
+using namespace auvtrack;
+using namespace auvtrack_test;
+
+namespace {
+
+// y1' = -y1 (decay), (y2, y3)' = (y3, -y2) (harmonic oscillator): exact solution known.
+void linear_rhs(double, const double* y, double* yd) {
+  yd[0] = -y[0];
+  yd[1] = y[2];
+  yd[2] = -y[1];
+}
+
+struct MyRhsError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+}  // namespace
+
+class IntegratorMethods : public ::testing::TestWithParam<Method> {};
+
+namespace {
+struct GridRun {
+  double worst;  // max |y - exact| over the grid
+  SolverStats stats;
+};
+
+GridRun run_on_grid(Method method, double rtol, double atol) {
+  SolverOptions opt;
+  opt.method = method;
+  opt.rtol = rtol;
+  opt.atol = atol;
+  Integrator integ(3, linear_rhs, opt);
+  const double y0[3] = {1.0, 0.0, 1.0};
+  integ.reset(0.0, y0);
+  double y[3];
+  GridRun out{0.0, {}};
+  for (int k = 1; k <= 200; ++k) {
+    const double t = 0.05 * k;
+    integ.advance(t, y);
+    EXPECT_EQ(integ.time(), t);
+    out.worst = std::max({out.worst, std::abs(y[0] - std::exp(-t)),
+                          std::abs(y[1] - std::sin(t)), std::abs(y[2] - std::cos(t))});
+  }
+  out.stats = integ.stats();
+  return out;
+}
+}  // namespace
+
+TEST_P(IntegratorMethods, MatchesExactSolutionOnGridWithoutRestarts) {
+  // CVODE controls the local error (rtol |y| + atol); the global error over 10 s (1.6
+  // periods of the oscillator) is that times a problem-dependent factor, typically
+  // 10-1000. So: at rtol 1e-10 the error must be below 1e-7 (factor 1000), and the
+  // tolerances must actually reach CVODE: tightening them 1e4-fold must shrink the
+  // error at least 100-fold (tolerance proportionality).
+  const GridRun loose = run_on_grid(GetParam(), 1e-6, 1e-8);
+  const GridRun tight = run_on_grid(GetParam(), 1e-10, 1e-12);
+  EXPECT_LT(tight.worst, 1e-7);
+  EXPECT_LT(tight.worst, 1e-2 * loose.worst);
+  EXPECT_GT(tight.stats.steps, loose.stats.steps);
+  const SolverStats& st = tight.stats;
+  EXPECT_EQ(st.restarts, 0);          // 200 outputs, no reinitialization
+  EXPECT_GT(st.steps, 0);
+  EXPECT_LT(st.steps, 200 * 20);      // interpolated output: not a fresh start per point
+  EXPECT_GE(st.rhs_evaluations, st.steps);
+  const auto m = st.as_map();
+  EXPECT_EQ(m.at("steps"), double(st.steps));
+  EXPECT_EQ(m.at("rhs_evaluations"), double(st.rhs_evaluations));
+  EXPECT_EQ(m.at("restarts"), 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(AdamsAndBdf, IntegratorMethods,
+                         ::testing::Values(Method::Adams, Method::BDF));
+
+TEST(Integrator, ResetCountsRestartsAndAccumulatesStatistics) {
+  Integrator integ(3, linear_rhs, SolverOptions{});
+  const double y0[3] = {1.0, 0.0, 1.0};
+  double y[3];
+  integ.reset(0.0, y0);
+  integ.advance(1.0, y);
+  const SolverStats first = integ.stats();
+  integ.reset(1.0, y);  // restart from the same point
+  integ.advance(2.0, y);
+  const SolverStats second = integ.stats();
+  EXPECT_EQ(first.restarts, 0);
+  EXPECT_EQ(second.restarts, 1);
+  EXPECT_GT(second.steps, first.steps);  // accumulated across the restart
+  EXPECT_GT(second.rhs_evaluations, first.rhs_evaluations);
+  EXPECT_NEAR(y[0], std::exp(-2.0), 1e-7);
+}
+
+TEST(Integrator, AdvanceToCurrentTimeReturnsCurrentState) {
+  Integrator integ(3, linear_rhs, SolverOptions{});
+  const double y0[3] = {2.0, 0.5, -1.0};
+  double y[3] = {0, 0, 0};
+  integ.reset(3.0, y0);
+  integ.advance(3.0, y);
+  EXPECT_EQ(y[0], 2.0);
+  EXPECT_EQ(y[1], 0.5);
+  EXPECT_EQ(y[2], -1.0);
+}
+
+TEST(Integrator, StopExactlyGivesSameSolution) {
+  Integrator a(3, linear_rhs, SolverOptions{}), b(3, linear_rhs, SolverOptions{});
+  const double y0[3] = {1.0, 0.0, 1.0};
+  a.reset(0.0, y0);
+  b.reset(0.0, y0);
+  double ya[3], yb[3];
+  for (int k = 1; k <= 10; ++k) {
+    a.advance(0.7 * k, ya);
+    b.advance(0.7 * k, yb, /*stop_exactly=*/true);
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(ya[i], yb[i], 1e-7);
+  EXPECT_NEAR(yb[0], std::exp(-7.0), 1e-8);
+}
+
+TEST(Integrator, BackwardsAndNonFiniteTimesAreRejected) {
+  Integrator integ(3, linear_rhs, SolverOptions{});
+  const double y0[3] = {1.0, 0.0, 1.0};
+  double y[3];
+  EXPECT_THROW(integ.advance(1.0, y), Error);  // before reset
+  integ.reset(0.0, y0);
+  integ.advance(1.0, y);
+  EXPECT_TRUE(throws_invalid([&] { integ.advance(0.5, y); }, "t"));
+  EXPECT_TRUE(throws_invalid([&] { integ.advance(std::nan(""), y); }, "t"));
+  const double bad[3] = {1.0, std::nan(""), 0.0};
+  EXPECT_THROW(integ.reset(1.0, bad), InvalidArgument);
+  EXPECT_TRUE(throws_invalid([&] { integ.reset(std::numeric_limits<double>::infinity(), y0); },
+                             "t0"));
+}
+
+TEST(Integrator, TooMuchWorkIsSolverErrorWithFlagNameAndTime) {
+  SolverOptions opt;
+  opt.max_steps = 1;
+  Integrator integ(3, linear_rhs, opt);
+  const double y0[3] = {1.0, 0.0, 1.0};
+  double y[3];
+  integ.reset(0.0, y0);
+  try {
+    integ.advance(100.0, y);
+    FAIL() << "expected SolverError";
+  } catch (const SolverError& e) {
+    EXPECT_EQ(e.flag_name(), "CV_TOO_MUCH_WORK");
+    EXPECT_LT(e.flag(), 0);
+    EXPECT_GT(e.time(), 0.0);     // one step was taken
+    EXPECT_LT(e.time(), 100.0);
+    EXPECT_TRUE(contains(e.what(), "CV_TOO_MUCH_WORK")) << e.what();
+    EXPECT_TRUE(contains(e.what(), "t = ")) << e.what();
+  }
+}
+
+TEST(Integrator, NonFiniteRightHandSideIsSolverError) {
+  // Finite until t = 1, NaN afterwards: CVODE cannot continue past t = 1.
+  Integrator integ(1, [](double t, const double* y, double* yd) {
+    yd[0] = t < 1.0 ? -y[0] : std::nan("");
+  }, SolverOptions{});
+  const double y0[1] = {1.0};
+  double y[1];
+  integ.reset(0.0, y0);
+  try {
+    integ.advance(5.0, y);
+    FAIL() << "expected SolverError";
+  } catch (const SolverError& e) {
+    EXPECT_FALSE(e.flag_name().empty());
+    EXPECT_TRUE(contains(e.what(), e.flag_name())) << e.what();
+    EXPECT_GE(e.time(), 0.0);
+    EXPECT_LE(e.time(), 5.0);
+  }
+}
+
+TEST(Integrator, ExceptionInRightHandSidePropagatesWithItsType) {
+  Integrator integ(1, [](double t, const double* y, double* yd) {
+    if (t > 2.0) throw MyRhsError("boom at t > 2");
+    yd[0] = -y[0];
+  }, SolverOptions{});
+  const double y0[1] = {1.0};
+  double y[1];
+  integ.reset(0.0, y0);
+  integ.advance(1.0, y);
+  EXPECT_NEAR(y[0], std::exp(-1.0), 1e-7);
+  EXPECT_THROW(integ.advance(10.0, y), MyRhsError);
+  // The integrator stays usable: restart and integrate again.
+  integ.reset(0.0, y0);
+  integ.advance(1.5, y);
+  EXPECT_NEAR(y[0], std::exp(-1.5), 1e-7);
+}
+
+TEST(Integrator, LibraryExceptionInRightHandSideKeepsItsType) {
+  Integrator integ(1, [](double t, const double*, double*) {
+    throw InfeasibleReference(t, "test");
+  }, SolverOptions{});
+  const double y0[1] = {1.0};
+  double y[1];
+  integ.reset(0.0, y0);
+  EXPECT_THROW(integ.advance(1.0, y), InfeasibleReference);
+}
+
+TEST(SolverOptions, ParseMethod) {
+  EXPECT_EQ(parse_method("adams"), Method::Adams);
+  EXPECT_EQ(parse_method("bdf"), Method::BDF);
+  EXPECT_EQ(to_string(Method::Adams), "adams");
+  EXPECT_EQ(to_string(Method::BDF), "bdf");
+  EXPECT_TRUE(throws_invalid([] { parse_method("rk45"); }, "method"));
+}
