@@ -1,0 +1,7 @@
+"""``python -m auvtrack``: the same as the ``auvtrack`` command."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,186 @@
+"""Tabular views of simulation results: column names, units, CSV and pandas.
+
+One naming rule everywhere (``SimulationResult.to_csv``, ``auvtrack simulate --out``,
+``auvtrack reference``, ``auvtrack paper``'s ``paper.csv``):
+
+* vehicle signals keep their Python attribute names: ``t, x, y, psi, u, v, r, F_u, F_r``
+  and the errors ``x_e, y_e, psi_e, u_e, v_e, r_e``;
+* reference signals (``result.reference.<name>`` or a ``ReferenceGenerator`` sample) get
+  an ``_R`` suffix: ``x_R, y_R, psi_R, u_R, v_R, r_R, F_u_R, F_r_R, gamma_R, v_P_R, ...``
+  (the reference time is the same ``t`` and is not repeated);
+* several runs in one table are told apart by a prefix: ``lookahead.x``, ``paper.F_u``.
+
+``psi`` and ``psi_R`` are continuous (never wrapped); ``psi_e`` is wrapped to (-pi, pi].
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+from collections.abc import Mapping
+from typing import Any, Dict, Iterable, Optional, TextIO, Union
+
+import numpy as np
+
+__all__ = [
+    "VEHICLE_SIGNALS",
+    "REFERENCE_SIGNALS",
+    "UNITS",
+    "REFERENCE_SUFFIX",
+    "unit",
+    "result_columns",
+    "reference_columns",
+    "prefixed",
+    "write_csv",
+    "read_csv",
+    "to_dataframe",
+]
+
+#: Vehicle signals of a ``SimulationResult``, in CSV column order.
+VEHICLE_SIGNALS = (
+    "t", "x", "y", "psi", "u", "v", "r", "F_u", "F_r",
+    "x_e", "y_e", "psi_e", "u_e", "v_e", "r_e",
+)
+
+#: Fields of a reference point (``ReferenceGenerator.at``), in CSV column order.
+REFERENCE_SIGNALS = (
+    "x", "y", "x_dot", "y_dot", "x_ddot", "y_ddot",
+    "psi", "u", "v", "r", "u_dot", "v_dot", "r_dot",
+    "gamma", "gamma_dot", "beta", "v_P", "v_P_dot", "omega", "omega_dot",
+    "F_u", "F_r",
+)
+
+#: Suffix marking a reference signal in a table.
+REFERENCE_SUFFIX = "_R"
+
+#: SI unit of every signal name (without prefix or ``_R`` suffix).
+UNITS: Dict[str, str] = {
+    "t": "s",
+    "x": "m", "y": "m", "psi": "rad",
+    "u": "m/s", "v": "m/s", "r": "rad/s",
+    "F_u": "N", "F_r": "N m",
+    "x_e": "m", "y_e": "m", "psi_e": "rad",
+    "u_e": "m/s", "v_e": "m/s", "r_e": "rad/s",
+    "x_dot": "m/s", "y_dot": "m/s", "x_ddot": "m/s^2", "y_ddot": "m/s^2",
+    "u_dot": "m/s^2", "v_dot": "m/s^2", "r_dot": "rad/s^2",
+    "gamma": "rad", "gamma_dot": "rad/s", "beta": "rad",
+    "v_P": "m/s", "v_P_dot": "m/s^2", "omega": "rad/s", "omega_dot": "rad/s^2",
+    "X_ext": "N", "Y_ext": "N", "N_ext": "N m",
+}
+
+
+def unit(column: str) -> str:
+    """SI unit of a column name such as ``"lookahead.F_u_R"`` (``""`` if unknown)."""
+    name = column.rsplit(".", 1)[-1]
+    if name.endswith(REFERENCE_SUFFIX) and name[: -len(REFERENCE_SUFFIX)] in UNITS:
+        name = name[: -len(REFERENCE_SUFFIX)]
+    return UNITS.get(name, "")
+
+
+def _field(obj: Any, name: str) -> Any:
+    if isinstance(obj, Mapping):
+        return obj[name]
+    return getattr(obj, name)
+
+
+def _has_field(obj: Any, name: str) -> bool:
+    if isinstance(obj, Mapping):
+        return name in obj
+    return hasattr(obj, name)
+
+
+def reference_columns(reference: Any, include_time: bool = True) -> Dict[str, np.ndarray]:
+    """Columns of a sampled reference (``ReferenceGenerator.sample`` or
+    ``SimulationResult.reference``): ``t`` (if ``include_time``) and every field with the
+    ``_R`` suffix, as 1-D float arrays."""
+    cols: Dict[str, np.ndarray] = {}
+    if include_time:
+        cols["t"] = np.asarray(_field(reference, "t"), dtype=float)
+    for name in REFERENCE_SIGNALS:
+        cols[name + REFERENCE_SUFFIX] = np.asarray(_field(reference, name), dtype=float)
+    return cols
+
+
+def result_columns(result: Any) -> Dict[str, np.ndarray]:
+    """Every signal of a ``SimulationResult`` as named 1-D arrays (vehicle signals, then the
+    reference with the ``_R`` suffix, then the disturbance ``X_ext, Y_ext, N_ext`` if the
+    result records it)."""
+    cols: Dict[str, np.ndarray] = {
+        name: np.asarray(_field(result, name), dtype=float) for name in VEHICLE_SIGNALS
+    }
+    cols.update(reference_columns(_field(result, "reference"), include_time=False))
+    for name in ("X_ext", "Y_ext", "N_ext"):
+        if _has_field(result, name):
+            cols[name] = np.asarray(_field(result, name), dtype=float)
+    n = cols["t"].shape[0]
+    for name, values in cols.items():
+        if values.shape != (n,):
+            raise ValueError(f"column {name!r} has shape {values.shape}, expected ({n},)")
+    return cols
+
+
+def prefixed(prefix: str, columns: Mapping[str, np.ndarray]) -> Dict[str, np.ndarray]:
+    """The same columns named ``prefix.name``."""
+    return {f"{prefix}.{name}": values for name, values in columns.items()}
+
+
+PathOrFile = Union[str, "os.PathLike[str]", TextIO]
+
+
+def write_csv(target: PathOrFile, columns: Mapping[str, Iterable[float]]) -> None:
+    """Write named columns of equal length as CSV with a header row. Numbers are written
+    with 17 significant digits, so reading them back gives the same doubles."""
+    names = list(columns)
+    if not names:
+        raise ValueError("columns: at least one column is required")
+    data = [np.asarray(columns[n], dtype=float) for n in names]
+    n = data[0].shape[0]
+    for name, values in zip(names, data):
+        if values.ndim != 1 or values.shape[0] != n:
+            raise ValueError(f"column {name!r}: expected {n} values, got shape {values.shape}")
+    table = np.column_stack(data) if n else np.empty((0, len(names)))
+
+    def _write(fh: TextIO) -> None:
+        writer = csv.writer(fh, lineterminator="\n")
+        writer.writerow(names)
+        for row in table:
+            writer.writerow([repr(float(v)) for v in row])
+
+    if hasattr(target, "write"):
+        _write(target)  # type: ignore[arg-type]
+    else:
+        with open(target, "w", newline="", encoding="utf-8") as fh:  # type: ignore[arg-type]
+            _write(fh)
+
+
+def read_csv(source: PathOrFile) -> Dict[str, np.ndarray]:
+    """Read a CSV written by :func:`write_csv` back into named float arrays."""
+    if hasattr(source, "read"):
+        text = source.read()  # type: ignore[union-attr]
+    else:
+        with open(source, encoding="utf-8") as fh:  # type: ignore[arg-type]
+            text = fh.read()
+    rows = list(csv.reader(io.StringIO(text)))
+    if not rows:
+        raise ValueError("CSV is empty: no header row")
+    names = rows[0]
+    values = np.array([[float(v) for v in row] for row in rows[1:]], dtype=float)
+    values = values.reshape(len(rows) - 1, len(names))
+    return {name: values[:, i] for i, name in enumerate(names)}
+
+
+def to_dataframe(columns: Mapping[str, Iterable[float]], index: Optional[str] = None):
+    """A ``pandas.DataFrame`` of the columns (pandas is optional: a clear ImportError if it
+    is not installed)."""
+    try:
+        import pandas as pd
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise ImportError(
+            "to_dataframe() needs pandas, which is not installed; install it with "
+            "'pip install pandas' (or use to_csv() / auvtrack.tables.result_columns())"
+        ) from exc
+    frame = pd.DataFrame({name: np.asarray(v, dtype=float) for name, v in columns.items()})
+    if index is not None:
+        frame = frame.set_index(index)
+    return frame
