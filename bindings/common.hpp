@@ -1,0 +1,142 @@
+#pragma once
+/// @file common.hpp
+/// Private helpers shared by the pybind11 binding files (one binding file per public C++
+/// header: errors.cpp, vehicle.cpp, path.cpp, reference.cpp, controller.cpp, simulator.cpp;
+/// module.cpp assembles the `auvtrack._core` module).
+///
+/// Conventions:
+/// - Arguments that are vectors (center, state, disturbance, ...) are taken as Python
+///   objects and converted here, so a wrong length is a ValueError naming the parameter
+///   (auvtrack::InvalidArgument, translated in errors.cpp), not a pybind11 TypeError.
+/// - Long C++ work runs with the GIL released; Python callables called from C++ re-take
+///   it (PyCallable) and are released with the GIL held.
+/// - Results with many signals are built as instances of the pure-Python classes in
+///   python/auvtrack/result.py (result_class()).
+
+#include <auvtrack/auvtrack.hpp>
+
+#include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace auvtrack::python {
+
+namespace py = pybind11;
+
+void bind_errors(py::module_& m);
+void bind_vehicle(py::module_& m);
+void bind_path(py::module_& m);
+void bind_reference(py::module_& m);
+void bind_controller(py::module_& m);
+void bind_simulator(py::module_& m);
+
+/// A Python callable owned by C++ objects (std::function closures share it through a
+/// shared_ptr). Calls re-take the GIL; the last owner drops the Python reference with
+/// the GIL held, whichever thread it runs on.
+class PyCallable {
+ public:
+  /// Needs the GIL. `what` names the callable in error messages (e.g. "CustomPath fn").
+  PyCallable(py::object fn, std::string what);
+  ~PyCallable();
+  PyCallable(const PyCallable&) = delete;
+  PyCallable& operator=(const PyCallable&) = delete;
+
+  /// Needs the GIL: the wrapped object.
+  const py::object& object() const noexcept { return fn_; }
+  const std::string& what() const noexcept { return what_; }
+  /// repr() of the callable, computed at construction.
+  const std::string& repr() const noexcept { return repr_; }
+
+ private:
+  py::object fn_;
+  std::string what_;
+  std::string repr_;
+};
+using PyCallablePtr = std::shared_ptr<PyCallable>;
+
+/// Shape of an array as "(2, 4)".
+std::string shape_string(const py::array& a);
+
+/// `obj` as a C-contiguous float64 array; InvalidArgument(name, ...) if not numeric.
+py::array_t<double, py::array::c_style | py::array::forcecast> as_float_array(
+    py::handle obj, const std::string& name);
+
+/// A sequence of exactly n numbers (any 1-D array-like); InvalidArgument naming `name`
+/// and the expected meaning of the entries (`entries`, e.g. "(x, y)") otherwise.
+Eigen::VectorXd to_vector(py::handle obj, const std::string& name, Eigen::Index n,
+                          const char* entries);
+
+template <int N>
+Eigen::Matrix<double, N, 1> to_fixed(py::handle obj, const std::string& name,
+                                     const char* entries) {
+  return to_vector(obj, name, N, entries);
+}
+
+/// A 1-D array of doubles (copy) from an Eigen vector or a std::vector.
+py::array_t<double> to_numpy(const double* data, py::ssize_t n);
+template <class V>
+py::array_t<double> to_numpy(const V& v) {
+  return to_numpy(v.data(), static_cast<py::ssize_t>(v.size()));
+}
+
+/// __eq__ (same type and equal state) and __hash__ of an immutable value class, from a
+/// function giving its state as a tuple (the pickle state).
+template <class T, class Class, class StateFn>
+void value_semantics(Class& cls, StateFn state) {
+  cls.def(
+         "__eq__", [state](const T& a, const T& b) { return state(a).equal(state(b)); },
+         py::is_operator())
+      .def("__hash__", [state](const T& a) { return py::hash(state(a)); });
+}
+
+/// The class `name` of the pure-Python module auvtrack.result.
+py::object result_class(const char* name);
+
+/// Validated CVODE options (reference.cpp); method "adams" or "bdf".
+SolverOptions solver_options(double rtol, double atol, const std::string& method);
+
+/// "None" or the value with 17 digits (reprs).
+std::string optional_repr(const std::optional<double>& v);
+
+/// Solver counters as a Python dict (counts as int, last_step [s] as float).
+py::dict stats_dict(const SolverStats& stats);
+
+/// The name, unit and meaning of one ReferencePoint field (reference.cpp owns the table;
+/// ReferencePoint properties, ReferenceGenerator.sample() and simulate() all use it).
+struct ReferenceField {
+  const char* name;
+  double ReferencePoint::*member;
+  const char* unit;
+  const char* doc;
+};
+const std::vector<ReferenceField>& reference_fields();
+/// {field name: array over `points`} for every ReferencePoint field.
+template <class Range, class Get>
+py::dict reference_arrays(const Range& items, Get&& point_of) {
+  py::dict out;
+  const auto n = static_cast<py::ssize_t>(items.size());
+  for (const ReferenceField& f : reference_fields()) {
+    py::array_t<double> a(n);
+    double* p = a.mutable_data();
+    py::ssize_t i = 0;
+    for (const auto& item : items) p[i++] = point_of(item).*(f.member);
+    out[f.name] = std::move(a);
+  }
+  return out;
+}
+
+/// Disturbance arguments (X_ext [N], Y_ext [N], N_ext [N m]): None, three numbers, or a
+/// callable of t returning three numbers. `name` is the parameter name for messages.
+DisturbanceFunction disturbance_function(const py::object& obj, const std::string& name);
+Disturbance to_disturbance(const py::object& obj, const std::string& name);
+
+/// VehicleParams (vehicle.cpp) and path (path.cpp) helpers used by other files.
+PathPtr as_path(const std::shared_ptr<Path>& path, const char* name = "path");
+
+}  // namespace auvtrack::python

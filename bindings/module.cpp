@@ -1,0 +1,108 @@
+/// @file module.cpp
+/// The compiled module `auvtrack._core` (re-exported by python/auvtrack/__init__.py) and
+/// the helpers of common.hpp.
+#include "common.hpp"
+
+#include <cmath>
+#include <sstream>
+
+namespace auvtrack::python {
+
+PyCallable::PyCallable(py::object fn, std::string what)
+    : fn_(std::move(fn)), what_(std::move(what)), repr_(py::repr(fn_).cast<std::string>()) {}
+
+PyCallable::~PyCallable() {
+  // Interpreter already gone (a C++ object outliving Python): leak the reference.
+  if (!Py_IsInitialized()) {
+    fn_.release();
+    return;
+  }
+  py::gil_scoped_acquire gil;
+  fn_ = py::object();
+}
+
+std::string shape_string(const py::array& a) {
+  std::ostringstream s;
+  s << '(';
+  for (py::ssize_t i = 0; i < a.ndim(); ++i) {
+    if (i) s << ", ";
+    s << a.shape(i);
+  }
+  if (a.ndim() == 1) s << ',';
+  s << ')';
+  return s.str();
+}
+
+py::array_t<double, py::array::c_style | py::array::forcecast> as_float_array(
+    py::handle obj, const std::string& name) {
+  using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  if (obj.is_none() || py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
+    throw InvalidArgument(name, "must be numeric, got " + py::repr(obj).cast<std::string>());
+  Array a = Array::ensure(obj);  // clears the Python error on failure
+  if (!a)
+    throw InvalidArgument(name, "must be numeric (convertible to a float array), got " +
+                                    py::repr(obj).cast<std::string>());
+  return a;
+}
+
+Eigen::VectorXd to_vector(py::handle obj, const std::string& name, Eigen::Index n,
+                          const char* entries) {
+  auto a = as_float_array(obj, name);
+  if (a.ndim() != 1 || a.shape(0) != n)
+    throw InvalidArgument(name, "must be a sequence of " + std::to_string(n) + " numbers " +
+                                    entries + ", got shape " + shape_string(a));
+  Eigen::VectorXd v(n);
+  for (Eigen::Index i = 0; i < n; ++i) v[i] = a.at(i);
+  return v;
+}
+
+py::array_t<double> to_numpy(const double* data, py::ssize_t n) {
+  py::array_t<double> a(n);
+  std::copy(data, data + n, a.mutable_data());
+  return a;
+}
+
+py::object result_class(const char* name) {
+  return py::module_::import("auvtrack.result").attr(name);
+}
+
+std::string optional_repr(const std::optional<double>& v) {
+  if (!v) return "None";
+  std::ostringstream os;
+  os.precision(17);
+  os << *v;
+  return os.str();
+}
+
+py::dict stats_dict(const SolverStats& s) {
+  py::dict d;
+  d["steps"] = s.steps;
+  d["rhs_evaluations"] = s.rhs_evaluations;
+  d["error_test_failures"] = s.error_test_failures;
+  d["nonlinear_iterations"] = s.nonlinear_iterations;
+  d["nonlinear_failures"] = s.nonlinear_failures;
+  d["restarts"] = s.restarts;
+  d["last_step"] = s.last_step;
+  return d;
+}
+
+PathPtr as_path(const std::shared_ptr<Path>& path, const char* name) {
+  if (!path) throw InvalidArgument(name, "must be a path (Circle, FigureEight, ...), got None");
+  return path;
+}
+
+}  // namespace auvtrack::python
+
+PYBIND11_MODULE(_core, m) {
+  namespace ap = auvtrack::python;
+  m.doc() =
+      "Compiled core of auvtrack (private: import auvtrack instead). SI units throughout: "
+      "m, s, rad, kg, N, N m.";
+  m.attr("__version__") = auvtrack::version;
+  ap::bind_errors(m);
+  ap::bind_vehicle(m);
+  ap::bind_path(m);
+  ap::bind_reference(m);
+  ap::bind_controller(m);
+  ap::bind_simulator(m);
+}

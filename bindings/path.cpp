@@ -1,0 +1,164 @@
+/// @file path.cpp
+/// Python side of path.hpp: Path, Circle, FigureEight, StraightLine and CustomPath (a
+/// Python callable behind auvtrack::FunctionPath).
+#include "common.hpp"
+
+#include <sstream>
+
+namespace auvtrack::python {
+namespace {
+
+/// A path given by a Python callable fn(t) -> 2x4 array-like. Composition over
+/// FunctionPath (which checks finiteness); keeps the callable for `.fn` and pickling.
+class CustomPath final : public Path {
+ public:
+  explicit CustomPath(py::object fn)
+      : fn_(std::make_shared<PyCallable>(std::move(fn), "CustomPath fn")),
+        inner_(make_function(fn_), "CustomPath(" + fn_->repr() + ")") {}
+
+  PathDerivatives evaluate(double t) const override { return inner_.evaluate(t); }
+  std::string repr() const override { return inner_.repr(); }
+  /// Needs the GIL.
+  py::object fn() const { return fn_->object(); }
+
+ private:
+  static FunctionPath::Function make_function(const PyCallablePtr& fn) {
+    if (!PyCallable_Check(fn->object().ptr()))
+      throw InvalidArgument("CustomPath fn", "must be callable, got " + fn->repr());
+    return [fn](double t) -> PathDerivatives {
+      py::gil_scoped_acquire gil;
+      py::object value = fn->object()(t);
+      auto a = as_float_array(value, "CustomPath fn(t)");
+      if (a.ndim() != 2 || a.shape(0) != 2 || a.shape(1) != 4) {
+        std::ostringstream os;
+        os << "must return a 2x4 array [[x, x', x'', x'''], [y, y', y'', y''']], got shape "
+           << shape_string(a) << " at t = " << t;
+        throw InvalidArgument("CustomPath fn(t)", os.str());
+      }
+      auto r = a.unchecked<2>();
+      PathDerivatives d;
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 4; ++j) d(i, j) = r(i, j);
+      return d;
+    };
+  }
+
+  PyCallablePtr fn_;
+  FunctionPath inner_;
+};
+
+Eigen::Vector2d point_arg(py::handle obj, const char* name) {
+  return to_fixed<2>(obj, name, "(x, y) [m]");
+}
+
+py::tuple point_tuple(const Eigen::Vector2d& p) { return py::make_tuple(p[0], p[1]); }
+
+
+}  // namespace
+
+void bind_path(py::module_& m) {
+  using namespace py::literals;
+  const char* evaluate_doc =
+      "The derivative table at time t [s]: a (2, 4) array [[x, x', x'', x'''], [y, y', y'', "
+      "y''']] in m, m/s, m/s^2, m/s^3.";
+
+  py::class_<Path, std::shared_ptr<Path>>(m, "Path", R"doc(A smooth (C^3) planar reference path (x_R(t), y_R(t)); base class.
+
+Built-in: Circle, FigureEight, StraightLine; user paths: CustomPath(fn).)doc")
+      .def("evaluate", &Path::evaluate, "t"_a, evaluate_doc)
+      .def("__repr__", &Path::repr);
+
+  py::class_<Circle, Path, std::shared_ptr<Circle>> circle(m, "Circle", R"doc(Circle x = cx + R sin(theta), y = cy + R cos(theta), theta = rate t + phase.
+
+Circle(radius=10, rate=0.01, center=(0, 0), phase=0)
+
+radius R [m] > 0; rate [rad/s] != 0 (positive: clockwise, as the paper's eq. 23;
+negative: counter-clockwise); center (cx, cy) [m]; phase [rad]. The path speed is
+v_P = R |rate| and the turn rate omega = -rate.)doc");
+  circle
+      .def(py::init([](double radius, double rate, const py::object& center, double phase) {
+             return std::make_shared<Circle>(radius, rate, point_arg(center, "center"), phase);
+           }),
+           "radius"_a = 10.0, "rate"_a = 0.01, "center"_a = py::make_tuple(0.0, 0.0),
+           "phase"_a = 0.0)
+      .def_property_readonly("radius", &Circle::radius, "radius [m]")
+      .def_property_readonly("rate", &Circle::rate, "rate of theta [rad/s]")
+      .def_property_readonly(
+          "center", [](const Circle& c) { return point_tuple(c.center()); }, "center (x, y) [m]")
+      .def_property_readonly("phase", &Circle::phase, "theta at t = 0 [rad]");
+  auto circle_state = [](const Circle& c) {
+    return py::make_tuple(c.radius(), c.rate(), point_tuple(c.center()), c.phase());
+  };
+  circle.def(py::pickle(circle_state, [](const py::tuple& t) {
+    return std::make_shared<Circle>(t[0].cast<double>(), t[1].cast<double>(),
+                                    point_arg(t[2], "center"), t[3].cast<double>());
+  }));
+  value_semantics<Circle>(circle, circle_state);
+
+  py::class_<FigureEight, Path, std::shared_ptr<FigureEight>> eight(m, "FigureEight", R"doc(Figure eight x = cx + A sin(theta), y = cy + A sin(theta) cos(theta), theta = rate t + phase.
+
+FigureEight(amplitude=20, rate=0.01, center=(0, 0), phase=0)
+
+amplitude A [m] > 0; rate [rad/s] != 0 (negative reverses the direction); center [m];
+phase [rad]. The curvature changes sign (omega = 0 at theta = 0, pi, ...).)doc");
+  eight
+      .def(py::init([](double amplitude, double rate, const py::object& center, double phase) {
+             return std::make_shared<FigureEight>(amplitude, rate, point_arg(center, "center"),
+                                                  phase);
+           }),
+           "amplitude"_a = 20.0, "rate"_a = 0.01, "center"_a = py::make_tuple(0.0, 0.0),
+           "phase"_a = 0.0)
+      .def_property_readonly("amplitude", &FigureEight::amplitude, "amplitude [m]")
+      .def_property_readonly("rate", &FigureEight::rate, "rate of theta [rad/s]")
+      .def_property_readonly(
+          "center", [](const FigureEight& c) { return point_tuple(c.center()); },
+          "center (x, y) [m]")
+      .def_property_readonly("phase", &FigureEight::phase, "theta at t = 0 [rad]");
+  auto eight_state = [](const FigureEight& c) {
+    return py::make_tuple(c.amplitude(), c.rate(), point_tuple(c.center()), c.phase());
+  };
+  eight.def(py::pickle(eight_state, [](const py::tuple& t) {
+    return std::make_shared<FigureEight>(t[0].cast<double>(), t[1].cast<double>(),
+                                         point_arg(t[2], "center"), t[3].cast<double>());
+  }));
+  value_semantics<FigureEight>(eight, eight_state);
+
+  py::class_<StraightLine, Path, std::shared_ptr<StraightLine>> line(m, "StraightLine", R"doc(Straight line (x, y) = start + speed t (cos(heading), sin(heading)).
+
+StraightLine(start=(0, 0), heading=0, speed=0.2)
+
+start [m]; heading [rad] (counter-clockwise from the x axis); speed [m/s] > 0.)doc");
+  line.def(py::init([](const py::object& start, double heading, double speed) {
+             return std::make_shared<StraightLine>(point_arg(start, "start"), heading, speed);
+           }),
+           "start"_a = py::make_tuple(0.0, 0.0), "heading"_a = 0.0, "speed"_a = 0.2)
+      .def_property_readonly(
+          "start", [](const StraightLine& l) { return point_tuple(l.start()); },
+          "position at t = 0 (x, y) [m]")
+      .def_property_readonly("heading", &StraightLine::heading, "direction [rad]")
+      .def_property_readonly("speed", &StraightLine::speed, "speed [m/s]");
+  auto line_state = [](const StraightLine& l) {
+    return py::make_tuple(point_tuple(l.start()), l.heading(), l.speed());
+  };
+  line.def(py::pickle(line_state, [](const py::tuple& t) {
+    return std::make_shared<StraightLine>(point_arg(t[0], "start"), t[1].cast<double>(),
+                                          t[2].cast<double>());
+  }));
+  value_semantics<StraightLine>(line, line_state);
+
+  py::class_<CustomPath, Path, std::shared_ptr<CustomPath>>(m, "CustomPath", R"doc(A path given by a Python callable.
+
+CustomPath(fn)
+
+fn(t) takes the time t [s] and returns a 2x4 array-like
+[[x, x', x'', x'''], [y, y', y'', y''']] (m, m/s, m/s^2, m/s^3); the path must be C^3
+and have non-zero speed. A wrong shape or a non-finite entry raises ValueError naming
+CustomPath; an exception raised by fn propagates unchanged. fn is called with the GIL
+held (simulations release it otherwise). Picklable when fn is (a module-level function).)doc")
+      .def(py::init([](const py::object& fn) { return std::make_shared<CustomPath>(fn); }), "fn"_a)
+      .def_property_readonly("fn", &CustomPath::fn, "The callable fn(t).")
+      .def(py::pickle([](const CustomPath& p) { return py::make_tuple(p.fn()); },
+                      [](const py::tuple& t) { return std::make_shared<CustomPath>(t[0]); }));
+}
+
+}  // namespace auvtrack::python

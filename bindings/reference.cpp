@@ -1,0 +1,274 @@
+/// @file reference.cpp
+/// Python side of reference.hpp: ReferencePoint and ReferenceGenerator.
+#include "common.hpp"
+
+#include <mutex>
+#include <sstream>
+
+namespace auvtrack::python {
+
+const std::vector<ReferenceField>& reference_fields() {
+  using P = ReferencePoint;
+  static const std::vector<ReferenceField> fields = {
+      {"t", &P::t, "s", "time"},
+      {"x", &P::x, "m", "path position x_R"},
+      {"y", &P::y, "m", "path position y_R"},
+      {"x_dot", &P::x_dot, "m/s", "path velocity x_R'"},
+      {"y_dot", &P::y_dot, "m/s", "path velocity y_R'"},
+      {"x_ddot", &P::x_ddot, "m/s^2", "path acceleration x_R''"},
+      {"y_ddot", &P::y_ddot, "m/s^2", "path acceleration y_R''"},
+      {"psi", &P::psi, "rad", "reference heading psi_R = beta - gamma (continuous)"},
+      {"u", &P::u, "m/s", "reference surge velocity u_R"},
+      {"v", &P::v, "m/s", "reference sway velocity v_R"},
+      {"r", &P::r, "rad/s", "reference yaw rate r_R = omega - gamma'"},
+      {"u_dot", &P::u_dot, "m/s^2", "u_R'"},
+      {"v_dot", &P::v_dot, "m/s^2", "v_R'"},
+      {"r_dot", &P::r_dot, "rad/s^2", "r_R'"},
+      {"gamma", &P::gamma, "rad", "side-slip angle gamma (body x axis to velocity)"},
+      {"gamma_dot", &P::gamma_dot, "rad/s", "gamma'"},
+      {"beta", &P::beta, "rad", "path direction beta (continuous)"},
+      {"v_P", &P::v_P, "m/s", "path speed v_P"},
+      {"v_P_dot", &P::v_P_dot, "m/s^2", "v_P'"},
+      {"omega", &P::omega, "rad/s", "path turn rate omega = beta'"},
+      {"omega_dot", &P::omega_dot, "rad/s^2", "omega'"},
+      {"F_u", &P::F_u, "N", "open-loop surge force F_uR"},
+      {"F_r", &P::F_r, "N m", "open-loop yaw torque F_rR"},
+  };
+  return fields;
+}
+
+namespace {
+
+py::tuple point_tuple(const ReferencePoint& p) {
+  const auto& fields = reference_fields();
+  py::tuple t(fields.size());
+  for (std::size_t i = 0; i < fields.size(); ++i) t[i] = p.*(fields[i].member);
+  return t;
+}
+
+ReferencePoint point_from_kwargs(const py::dict& kwargs) {
+  ReferencePoint p;
+  for (auto item : kwargs) {
+    const auto key = item.first.cast<std::string>();
+    bool found = false;
+    for (const ReferenceField& f : reference_fields())
+      if (key == f.name) {
+        p.*(f.member) = item.second.cast<double>();
+        found = true;
+      }
+    if (!found) throw InvalidArgument(key, "is not a ReferencePoint field");
+  }
+  return p;
+}
+
+/// ReferenceGenerator with its construction arguments (for properties, repr and pickle)
+/// and a mutex: methods run with the GIL released, so two Python threads may call them.
+/// The mutex is always taken after the GIL is released (a callback of the thread that
+/// holds it re-takes the GIL).
+class PyReferenceGenerator {
+ public:
+  PyReferenceGenerator(const VehicleParams& params, std::shared_ptr<Path> path,
+                       const std::string& formulation, std::optional<double> gamma0,
+                       std::optional<double> u_R0, double t0, const SolverOptions& options)
+      : path_(std::move(path)),
+        start_{gamma0, u_R0},
+        gen_(params, as_path(path_), parse_formulation(formulation), start_, t0, options),
+        options_(options) {}
+
+  template <class F>
+  auto locked(F&& f) {
+    py::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    return f(gen_);
+  }
+
+  const ReferenceGenerator& generator() const { return gen_; }
+  const std::shared_ptr<Path>& path() const { return path_; }
+  const ReferenceStart& start() const { return start_; }
+  const SolverOptions& options() const { return options_; }
+
+ private:
+  std::shared_ptr<Path> path_;
+  ReferenceStart start_;
+  std::mutex mutex_;
+  ReferenceGenerator gen_;
+  SolverOptions options_;
+};
+
+const char* kGeneratorDoc = R"doc(The reference generator (SPEC section 4): feasible heading, body velocities, accelerations and open-loop forces for a path.
+
+ReferenceGenerator(params, path, formulation="sideslip", gamma0=None, u_R0=None, t0=0.0,
+                   *, rtol=1e-8, atol=1e-10, method="adams")
+
+params: the (controller's) VehicleParams, m11 < m22 required. path: a Path.
+formulation: "sideslip" (integrates the side-slip angle gamma; smooth through curvature
+sign changes) or "paper" (integrates u_R with the paper's sign switch; cannot start where
+omega(t0) = 0). Start: the quasi-steady root of gamma' = 0 at t0 by default, or gamma0
+[rad] (|gamma0| < pi/2), or u_R0 [m/s] (0 < u_R0 <= v_P(t0)); at most one.
+t0 [s]: start time. rtol, atol: CVODE tolerances; method "adams" or "bdf".
+
+at(t) answers for any t >= t0 in any order (an earlier t restarts from t0); sample(t_end,
+dt) on the grid t0, t0 + dt, ..., t_end. Both release the GIL. Raises ValueError for bad
+arguments, auvtrack.InfeasibleReferenceError (with .time) when u_R reaches zero.)doc";
+
+}  // namespace
+
+SolverOptions solver_options(double rtol, double atol, const std::string& method) {
+  SolverOptions o;
+  o.rtol = rtol;
+  o.atol = atol;
+  o.method = parse_method(method);
+  o.validate();
+  return o;
+}
+
+void bind_reference(py::module_& m) {
+  using namespace py::literals;
+
+  py::class_<ReferencePoint> point(m, "ReferencePoint",
+                                   "All reference signals at one time (SI units; angles in "
+                                   "rad, continuous). ReferencePoint(**fields) builds one by "
+                                   "hand (missing fields are 0).");
+  point.def(py::init([](const py::kwargs& kwargs) { return point_from_kwargs(kwargs); }));
+  py::tuple names(reference_fields().size());
+  py::dict units;
+  std::size_t i = 0;
+  for (const ReferenceField& f : reference_fields()) {
+    auto member = f.member;
+    const std::string doc = std::string(f.doc) + " [" + f.unit + "]";
+    point.def_property_readonly(
+        f.name, [member](const ReferencePoint& p) { return p.*member; }, doc.c_str());
+    names[i++] = f.name;
+    units[f.name] = f.unit;
+  }
+  m.attr("REFERENCE_SIGNALS") = names;
+  m.attr("REFERENCE_UNITS") = units;
+  point
+      .def(
+          "to_dict",
+          [](const ReferencePoint& p) {
+            py::dict d;
+            for (const ReferenceField& f : reference_fields()) d[f.name] = p.*(f.member);
+            return d;
+          },
+          "The fields as a dict {name: value}.")
+      .def(
+          "__eq__",
+          [](const ReferencePoint& a, const ReferencePoint& b) {
+            return point_tuple(a).equal(point_tuple(b));
+          },
+          py::is_operator())
+      .def("__repr__",
+           [](const ReferencePoint& p) {
+             std::ostringstream os;
+             os.precision(12);
+             os << "ReferencePoint(";
+             bool first = true;
+             for (const ReferenceField& f : reference_fields()) {
+               os << (first ? "" : ", ") << f.name << "=" << p.*(f.member);
+               first = false;
+             }
+             os << ")";
+             return os.str();
+           })
+      .def(py::pickle([](const ReferencePoint& p) { return point_tuple(p); },
+                      [](const py::tuple& t) {
+                        const auto& fields = reference_fields();
+                        if (t.size() != fields.size())
+                          throw InvalidArgument("ReferencePoint state", "has the wrong size");
+                        ReferencePoint p;
+                        for (std::size_t k = 0; k < fields.size(); ++k)
+                          p.*(fields[k].member) = t[k].cast<double>();
+                        return p;
+                      }));
+
+  py::class_<PyReferenceGenerator>(m, "ReferenceGenerator", kGeneratorDoc)
+      .def(py::init([](const VehicleParams& params, std::shared_ptr<Path> path,
+                       const std::string& formulation, std::optional<double> gamma0,
+                       std::optional<double> u_R0, double t0, double rtol, double atol,
+                       const std::string& method) {
+             return std::make_unique<PyReferenceGenerator>(params, std::move(path), formulation,
+                                                           gamma0, u_R0, t0,
+                                                           solver_options(rtol, atol, method));
+           }),
+           "params"_a, "path"_a, "formulation"_a = "sideslip", "gamma0"_a = py::none(),
+           "u_R0"_a = py::none(), "t0"_a = 0.0, py::kw_only(), "rtol"_a = 1e-8,
+           "atol"_a = 1e-10, "method"_a = "adams")
+      .def(
+          "at",
+          [](PyReferenceGenerator& g, double t) {
+            return g.locked([t](ReferenceGenerator& gen) { return gen.at(t); });
+          },
+          "t"_a, "The ReferencePoint at time t [s] >= t0 (GIL released).")
+      .def(
+          "sample",
+          [](PyReferenceGenerator& g, double t_end, double dt) {
+            const std::vector<ReferencePoint> points =
+                g.locked([&](ReferenceGenerator& gen) { return gen.sample(t_end, dt); });
+            py::dict arrays =
+                reference_arrays(points, [](const ReferencePoint& p) -> const ReferencePoint& {
+                  return p;
+                });
+            return result_class("ReferenceTrajectory")(**arrays);
+          },
+          "t_end"_a, "dt"_a,
+          "The reference on the grid t0, t0 + dt, ..., t_end [s] (t_end itself last) as an "
+          "auvtrack.ReferenceTrajectory: the ReferencePoint fields as numpy arrays. The GIL "
+          "is released while CVODE runs.")
+      .def_property_readonly(
+          "params", [](const PyReferenceGenerator& g) { return g.generator().model().params(); },
+          "The VehicleParams the reference is built from.")
+      .def_property_readonly("path", &PyReferenceGenerator::path, "The Path.")
+      .def_property_readonly(
+          "formulation",
+          [](const PyReferenceGenerator& g) { return to_string(g.generator().model().formulation()); },
+          "\"sideslip\" or \"paper\".")
+      .def_property_readonly(
+          "t0", [](const PyReferenceGenerator& g) { return g.generator().t0(); }, "start time [s]")
+      .def_property_readonly(
+          "gamma0", [](const PyReferenceGenerator& g) { return g.start().gamma0; },
+          "the given initial side-slip angle [rad] or None")
+      .def_property_readonly(
+          "u_R0", [](const PyReferenceGenerator& g) { return g.start().u_R0; },
+          "the given initial surge velocity [m/s] or None")
+      .def_property_readonly(
+          "rtol", [](const PyReferenceGenerator& g) { return g.options().rtol; },
+          "relative tolerance")
+      .def_property_readonly(
+          "atol", [](const PyReferenceGenerator& g) { return g.options().atol; },
+          "absolute tolerance")
+      .def_property_readonly(
+          "method", [](const PyReferenceGenerator& g) { return to_string(g.options().method); },
+          "\"adams\" or \"bdf\"")
+      .def("__repr__",
+           [](const PyReferenceGenerator& g) {
+             const ReferenceGenerator& gen = g.generator();
+             std::ostringstream os;
+             os.precision(17);
+             os << "ReferenceGenerator(" << gen.model().params().repr() << ", "
+                << g.path()->repr() << ", formulation='" << to_string(gen.model().formulation())
+                << "', gamma0=" << optional_repr(g.start().gamma0)
+                << ", u_R0=" << optional_repr(g.start().u_R0) << ", t0=" << gen.t0()
+                << ", rtol=" << g.options().rtol << ", atol=" << g.options().atol
+                << ", method='" << to_string(g.options().method) << "')";
+             return os.str();
+           })
+      .def(py::pickle(
+          [](const PyReferenceGenerator& g) {
+            const ReferenceGenerator& gen = g.generator();
+            return py::make_tuple(gen.model().params(), g.path(),
+                                  to_string(gen.model().formulation()), g.start().gamma0,
+                                  g.start().u_R0, gen.t0(), g.options().rtol, g.options().atol,
+                                  to_string(g.options().method));
+          },
+          [](const py::tuple& t) {
+            return std::make_unique<PyReferenceGenerator>(
+                t[0].cast<VehicleParams>(), t[1].cast<std::shared_ptr<Path>>(),
+                t[2].cast<std::string>(), t[3].cast<std::optional<double>>(),
+                t[4].cast<std::optional<double>>(), t[5].cast<double>(),
+                solver_options(t[6].cast<double>(), t[7].cast<double>(),
+                               t[8].cast<std::string>()));
+          }));
+}
+
+}  // namespace auvtrack::python

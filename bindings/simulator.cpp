@@ -1,0 +1,410 @@
+/// @file simulator.cpp
+/// Python side of simulator.hpp: simulate(), Stepper (ClosedLoopStepper) and its snapshot.
+///
+/// The initial-condition and setup arguments are parsed here once, for both simulate() and
+/// Stepper, so the two cannot disagree.
+#include "common.hpp"
+
+#include <mutex>
+#include <sstream>
+
+namespace auvtrack::python {
+namespace {
+
+// ------------------------------------------------------------------ argument parsing
+
+bool is_rest(const py::object& velocity) {
+  return py::isinstance<py::str>(velocity) && velocity.cast<std::string>() == "rest";
+}
+
+/// SPEC section 7: nothing (on the reference), initial_error of 3 values with
+/// initial_velocity "rest" | "reference" | (u, v, r), initial_error of 6 values, or
+/// initial_state; exactly one form.
+InitialCondition parse_initial_condition(const py::object& initial_error,
+                                         const py::object& initial_velocity,
+                                         const py::object& initial_state) {
+  if (!initial_error.is_none() && !initial_state.is_none())
+    throw InvalidArgument("initial_state",
+                          "cannot be combined with initial_error: give exactly one "
+                          "initial-condition form (initial_error or initial_state)");
+  if (initial_velocity.is_none())
+    throw InvalidArgument("initial_velocity",
+                          "must be \"rest\", \"reference\" or (u, v, r), got None");
+  if (initial_error.is_none()) {
+    if (!is_rest(initial_velocity))
+      throw InvalidArgument("initial_velocity",
+                            "only applies with a 3-value initial_error (x_e, y_e, psi_e)");
+    if (initial_state.is_none()) return InitialCondition::on_reference();
+    return InitialCondition::from_state(
+        to_fixed<6>(initial_state, "initial_state", "(x, y, psi, u, v, r)"));
+  }
+  auto errors = as_float_array(initial_error, "initial_error");
+  if (errors.ndim() != 1 || (errors.shape(0) != 3 && errors.shape(0) != 6))
+    throw InvalidArgument("initial_error",
+                          "must hold 3 values (x_e, y_e, psi_e) or 6 values (x_e, y_e, psi_e, "
+                          "u_e, v_e, r_e), got shape " + shape_string(errors));
+  if (errors.shape(0) == 6) {
+    if (!is_rest(initial_velocity))
+      throw InvalidArgument("initial_velocity",
+                            "cannot be combined with a 6-value initial_error (it already "
+                            "holds the velocity errors)");
+    return InitialCondition::from_errors(to_fixed<6>(errors, "initial_error", ""));
+  }
+  const Vector3 pose = to_fixed<3>(errors, "initial_error", "");
+  if (py::isinstance<py::str>(initial_velocity)) {
+    const auto v = initial_velocity.cast<std::string>();
+    if (v == "rest") return InitialCondition::from_pose_error(pose);
+    if (v == "reference")
+      return InitialCondition::from_pose_error(pose, InitialCondition::Velocity::Reference);
+    throw InvalidArgument("initial_velocity",
+                          "must be \"rest\", \"reference\" or (u, v, r), got \"" + v + "\"");
+  }
+  return InitialCondition::from_pose_error(
+      pose, InitialCondition::Velocity::Given,
+      to_fixed<3>(initial_velocity, "initial_velocity",
+                  "(u, v, r) or \"rest\" / \"reference\""));
+}
+
+SimulationSetup make_setup(double t0, const std::string& formulation,
+                           std::optional<double> gamma0, std::optional<double> u_R0,
+                           double rtol, double atol, const std::string& method) {
+  detail::require_finite("t0", t0);
+  SimulationSetup setup;
+  setup.t0 = t0;
+  setup.formulation = parse_formulation(formulation);
+  setup.reference_start = ReferenceStart{gamma0, u_R0};
+  setup.solver = solver_options(rtol, atol, method);
+  return setup;
+}
+
+ControllerPtr as_controller(const std::shared_ptr<Controller>& c) {
+  if (!c)
+    throw InvalidArgument("controller",
+                          "must be a controller (InverseDynamicsController, ...), got None");
+  return c;
+}
+
+// ------------------------------------------------------------------ output signals
+
+struct SampleField {
+  const char* name;
+  const char* unit;
+  double (*get)(const Sample&);
+};
+
+// The closed-loop signals of a SimulationResult, in order (auvtrack.SIGNALS).
+const SampleField kSampleFields[] = {
+    {"t", "s", [](const Sample& s) { return s.t; }},
+    {"x", "m", [](const Sample& s) { return s.state[0]; }},
+    {"y", "m", [](const Sample& s) { return s.state[1]; }},
+    {"psi", "rad", [](const Sample& s) { return s.state[2]; }},
+    {"u", "m/s", [](const Sample& s) { return s.state[3]; }},
+    {"v", "m/s", [](const Sample& s) { return s.state[4]; }},
+    {"r", "rad/s", [](const Sample& s) { return s.state[5]; }},
+    {"F_u", "N", [](const Sample& s) { return s.forces.F_u; }},
+    {"F_r", "N m", [](const Sample& s) { return s.forces.F_r; }},
+    {"x_e", "m", [](const Sample& s) { return s.errors[0]; }},
+    {"y_e", "m", [](const Sample& s) { return s.errors[1]; }},
+    {"psi_e", "rad", [](const Sample& s) { return s.errors[2]; }},
+    {"u_e", "m/s", [](const Sample& s) { return s.errors[3]; }},
+    {"v_e", "m/s", [](const Sample& s) { return s.errors[4]; }},
+    {"r_e", "rad/s", [](const Sample& s) { return s.errors[5]; }},
+    {"X_ext", "N", [](const Sample& s) { return s.disturbance[0]; }},
+    {"Y_ext", "N", [](const Sample& s) { return s.disturbance[1]; }},
+    {"N_ext", "N m", [](const Sample& s) { return s.disturbance[2]; }},
+};
+
+py::object make_result(const SimulationResult& r) {
+  const auto n = static_cast<py::ssize_t>(r.samples.size());
+  py::dict signals;
+  for (const SampleField& f : kSampleFields) {
+    py::array_t<double> a(n);
+    double* p = a.mutable_data();
+    for (py::ssize_t i = 0; i < n; ++i) p[i] = f.get(r.samples[i]);
+    signals[f.name] = std::move(a);
+  }
+  py::dict reference =
+      reference_arrays(r.samples, [](const Sample& s) -> const ReferencePoint& { return s.reference; });
+  return result_class("SimulationResult")(signals, result_class("ReferenceTrajectory")(**reference),
+                                          stats_dict(r.stats));
+}
+
+// ------------------------------------------------------------------ Stepper
+
+/// ClosedLoopStepper with the objects it was built from and a mutex (its methods release
+/// the GIL, so two Python threads may call them; the mutex is taken after the GIL is
+/// released, because a Python callback of the thread holding it re-takes the GIL).
+class PyStepper {
+ public:
+  PyStepper(const VehicleParams& plant, std::shared_ptr<Path> path,
+            std::shared_ptr<Controller> controller, const InitialCondition& initial,
+            const SimulationSetup& setup, const Disturbance& disturbance)
+      : path_(std::move(path)),
+        controller_(std::move(controller)),
+        setup_(setup),
+        stepper_(plant, as_path(path_), as_controller(controller_), initial, setup, disturbance) {}
+
+  template <class F>
+  auto locked(F&& f) {
+    py::gil_scoped_release release;
+    std::lock_guard<std::mutex> lock(mutex_);
+    return f(stepper_);
+  }
+
+  const std::shared_ptr<Path>& path() const { return path_; }
+  const std::shared_ptr<Controller>& controller() const { return controller_; }
+  const SimulationSetup& setup() const { return setup_; }
+  const VehicleParams& plant_params() const { return stepper_.plant().params(); }
+
+ private:
+  std::shared_ptr<Path> path_;
+  std::shared_ptr<Controller> controller_;
+  SimulationSetup setup_;
+  std::mutex mutex_;
+  ClosedLoopStepper stepper_;
+};
+
+using Snapshot = ClosedLoopStepper::Snapshot;
+
+py::tuple snapshot_state(const Snapshot& s) {
+  return py::make_tuple(s.t, to_numpy(s.y), to_numpy(s.disturbance));
+}
+
+Snapshot make_snapshot(double t, const py::object& y, const py::object& disturbance) {
+  Snapshot s;
+  s.t = t;
+  s.y = to_fixed<ClosedLoopStepper::kSize>(y, "y", "(x, y, psi, u, v, r, z1, beta)");
+  s.disturbance = to_fixed<3>(disturbance, "disturbance", "(X_ext, Y_ext, N_ext)");
+  return s;
+}
+
+const char* kSimulateDoc = R"doc(Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (SPEC section 7).
+
+simulate(plant_params, path, controller, t_end, dt, initial_error=None,
+         initial_velocity="rest", initial_state=None, disturbance=None, rtol=1e-8,
+         atol=1e-10, method="adams", formulation="sideslip", *, t0=0.0, gamma0=None,
+         u_R0=None) -> SimulationResult
+
+plant_params: VehicleParams of the simulated vehicle (may differ from the controller's,
+which build the reference). path: a Path. controller: InverseDynamicsController or
+PaperInverseDynamicsController. t_end [s] > t0 (always the last output point), dt [s]
+in (0, t_end - t0].
+Initial condition, at most one form (none: exactly on the reference):
+  initial_error=(x_e, y_e, psi_e) [m, m, rad] with initial_velocity "rest" (u = v = r =
+  0), "reference" or a given (u, v, r) [m/s, m/s, rad/s];
+  initial_error=(x_e, y_e, psi_e, u_e, v_e, r_e);
+  initial_state=(x, y, psi, u, v, r).
+disturbance: None, (X_ext [N], Y_ext [N], N_ext [N m]) held constant, or a callable of
+t [s] returning those three (called with the GIL held).
+rtol, atol: CVODE tolerances; method "adams" or "bdf"; formulation "sideslip" or
+"paper" (reference generator, see ReferenceGenerator); t0 [s] start time; gamma0 [rad]
+or u_R0 [m/s]: start of the reference (default: quasi-steady).
+The GIL is released while the C++ core runs. Raises ValueError (bad argument),
+auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";
+
+const char* kStepperDoc = R"doc(The closed loop of simulate() advanced piecewise (simulate() is a Stepper advanced over its grid).
+
+Stepper(plant_params, path, controller, initial_error=None, initial_velocity="rest",
+        initial_state=None, disturbance=None, rtol=1e-8, atol=1e-10, method="adams",
+        formulation="sideslip", *, t0=0.0, gamma0=None, u_R0=None)
+
+Arguments as simulate() (without t_end and dt). advance_to(t) integrates to t >= time
+(CVODE's interpolated output, no restart; the GIL is released); state, forces,
+reference, errors and disturbance describe the current time; set_disturbance() changes
+the disturbance from now on; save() / restore() roll back (restore reinitializes the
+solver, so a re-run reproduces the original to the solver tolerance).)doc";
+
+}  // namespace
+
+void bind_simulator(py::module_& m) {
+  using namespace py::literals;
+
+  py::tuple names(std::size(kSampleFields));
+  py::dict units;
+  for (std::size_t i = 0; i < std::size(kSampleFields); ++i) {
+    names[i] = kSampleFields[i].name;
+    units[kSampleFields[i].name] = kSampleFields[i].unit;
+  }
+  m.attr("SIGNALS") = names;
+  m.attr("SIGNAL_UNITS") = units;
+
+  m.def(
+      "simulate",
+      [](const VehicleParams& plant, std::shared_ptr<Path> path,
+         std::shared_ptr<Controller> controller, double t_end, double dt,
+         const py::object& initial_error, const py::object& initial_velocity,
+         const py::object& initial_state, const py::object& disturbance, double rtol,
+         double atol, const std::string& method, const std::string& formulation, double t0,
+         std::optional<double> gamma0, std::optional<double> u_R0) {
+        const InitialCondition ic =
+            parse_initial_condition(initial_error, initial_velocity, initial_state);
+        const SimulationSetup setup = make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method);
+        const Disturbance dist = to_disturbance(disturbance, "disturbance");
+        const PathPtr p = as_path(path);
+        const ControllerPtr c = as_controller(controller);
+        SimulationResult result;
+        {
+          py::gil_scoped_release release;
+          result = simulate(plant, p, c, t_end, dt, ic, setup, dist);
+        }
+        return make_result(result);
+      },
+      "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a,
+      "initial_error"_a = py::none(), "initial_velocity"_a = "rest",
+      "initial_state"_a = py::none(), "disturbance"_a = py::none(), "rtol"_a = 1e-8,
+      "atol"_a = 1e-10, "method"_a = "adams", "formulation"_a = "sideslip", py::kw_only(),
+      "t0"_a = 0.0, "gamma0"_a = py::none(), "u_R0"_a = py::none(), kSimulateDoc);
+
+  py::class_<Snapshot>(m, "StepperSnapshot",
+                       "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
+                       "v, r, z1, beta) (z1 = gamma [rad] or u_R [m/s]) and the held "
+                       "disturbance (X_ext, Y_ext, N_ext). Picklable.")
+      .def(py::init(&make_snapshot), "t"_a, "y"_a, "disturbance"_a)
+      .def_readonly("t", &Snapshot::t, "time [s]")
+      .def_property_readonly(
+          "y", [](const Snapshot& s) { return to_numpy(s.y); },
+          "(x, y, psi, u, v, r, z1, beta), z1 = gamma [rad] or u_R [m/s]")
+      .def_property_readonly(
+          "disturbance", [](const Snapshot& s) { return to_numpy(s.disturbance); },
+          "held disturbance (X_ext [N], Y_ext [N], N_ext [N m])")
+      .def("__repr__",
+           [](const Snapshot& s) {
+             std::ostringstream os;
+             os.precision(17);
+             os << "StepperSnapshot(t=" << s.t << ", y=[";
+             for (int i = 0; i < ClosedLoopStepper::kSize; ++i) os << (i ? ", " : "") << s.y[i];
+             os << "], disturbance=[" << s.disturbance[0] << ", " << s.disturbance[1] << ", "
+                << s.disturbance[2] << "])";
+             return os.str();
+           })
+      .def(
+          "__eq__",
+          [](const Snapshot& a, const Snapshot& b) {
+            return a.t == b.t && a.y == b.y && a.disturbance == b.disturbance;
+          },
+          py::is_operator())
+      .def(py::pickle(&snapshot_state, [](const py::tuple& t) {
+        return make_snapshot(t[0].cast<double>(), t[1], t[2]);
+      }));
+
+  py::class_<PyStepper>(m, "Stepper", kStepperDoc)
+      .def(py::init([](const VehicleParams& plant, std::shared_ptr<Path> path,
+                       std::shared_ptr<Controller> controller, const py::object& initial_error,
+                       const py::object& initial_velocity, const py::object& initial_state,
+                       const py::object& disturbance, double rtol, double atol,
+                       const std::string& method, const std::string& formulation, double t0,
+                       std::optional<double> gamma0, std::optional<double> u_R0) {
+             return std::make_unique<PyStepper>(
+                 plant, std::move(path), std::move(controller),
+                 parse_initial_condition(initial_error, initial_velocity, initial_state),
+                 make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method),
+                 to_disturbance(disturbance, "disturbance"));
+           }),
+           "plant_params"_a, "path"_a, "controller"_a, "initial_error"_a = py::none(),
+           "initial_velocity"_a = "rest", "initial_state"_a = py::none(),
+           "disturbance"_a = py::none(), "rtol"_a = 1e-8, "atol"_a = 1e-10,
+           "method"_a = "adams", "formulation"_a = "sideslip", py::kw_only(), "t0"_a = 0.0,
+           "gamma0"_a = py::none(), "u_R0"_a = py::none())
+      .def(
+          "advance_to",
+          [](PyStepper& s, double t) {
+            s.locked([t](ClosedLoopStepper& st) { st.advance_to(t); });
+          },
+          "t"_a, "Integrate to time t [s] >= time (GIL released).")
+      .def_property_readonly(
+          "time", [](PyStepper& s) { return s.locked([](ClosedLoopStepper& st) { return st.time(); }); },
+          "current time [s]")
+      .def_property_readonly(
+          "state",
+          [](PyStepper& s) {
+            return to_numpy(s.locked([](ClosedLoopStepper& st) { return st.state(); }));
+          },
+          "vehicle state (x, y, psi, u, v, r) [m, m, rad, m/s, m/s, rad/s], shape (6,)")
+      .def_property_readonly(
+          "forces",
+          [](PyStepper& s) {
+            const Forces f = s.locked([](ClosedLoopStepper& st) { return st.forces(); });
+            return py::make_tuple(f.F_u, f.F_r);
+          },
+          "controller output (F_u [N], F_r [N m]) at the current time")
+      .def_property_readonly(
+          "reference",
+          [](PyStepper& s) {
+            return s.locked([](ClosedLoopStepper& st) { return st.sample().reference; });
+          },
+          "the ReferencePoint at the current time")
+      .def_property_readonly(
+          "errors",
+          [](PyStepper& s) {
+            return to_numpy(s.locked([](ClosedLoopStepper& st) { return st.sample().errors; }));
+          },
+          "tracking errors (x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped, shape (6,)")
+      .def_property_readonly(
+          "disturbance",
+          [](PyStepper& s) {
+            return to_numpy(
+                s.locked([](ClosedLoopStepper& st) { return st.sample().disturbance; }));
+          },
+          "disturbance (X_ext [N], Y_ext [N], N_ext [N m]) at the current time, shape (3,)")
+      .def_property_readonly(
+          "stats",
+          [](PyStepper& s) {
+            return stats_dict(s.locked([](ClosedLoopStepper& st) { return st.stats(); }));
+          },
+          "solver counters (steps, rhs_evaluations, ..., restarts) so far")
+      .def(
+          "set_disturbance",
+          [](PyStepper& s, const py::object& X, const py::object& Y, const py::object& N) {
+            if (PyCallable_Check(X.ptr())) {
+              if (!Y.is_none() || !N.is_none())
+                throw InvalidArgument("set_disturbance",
+                                      "takes (X, Y, N) numbers or a single callable of t");
+              DisturbanceFunction fn = disturbance_function(X, "disturbance");
+              s.locked([&fn](ClosedLoopStepper& st) { st.set_disturbance(std::move(fn)); });
+              return;
+            }
+            if (Y.is_none() || N.is_none())
+              throw InvalidArgument("set_disturbance",
+                                    "takes (X, Y, N) numbers or a single callable of t");
+            const Vector3 d = to_fixed<3>(py::make_tuple(X, Y, N), "disturbance",
+                                          "(X [N], Y [N], N [N m])");
+            if (!d.allFinite()) throw InvalidArgument("disturbance", "must be finite");
+            s.locked([&d](ClosedLoopStepper& st) { st.set_disturbance(d); });
+          },
+          "X"_a, "Y"_a = py::none(), "N"_a = py::none(),
+          "Hold the disturbance (X_ext [N], Y_ext [N], N_ext [N m]) from now on (the solver "
+          "is reinitialized only if it changes), or pass one callable of t [s] returning "
+          "those three.")
+      .def(
+          "save", [](PyStepper& s) { return s.locked([](ClosedLoopStepper& st) { return st.save(); }); },
+          "A StepperSnapshot of the current time, state and held disturbance.")
+      .def(
+          "restore",
+          [](PyStepper& s, const Snapshot& snap) {
+            s.locked([&snap](ClosedLoopStepper& st) { st.restore(snap); });
+          },
+          "snapshot"_a,
+          "Continue from a StepperSnapshot (reinitializes the solver; a callable "
+          "disturbance is kept).")
+      .def_property_readonly("plant_params", &PyStepper::plant_params, "the plant's VehicleParams")
+      .def_property_readonly("path", &PyStepper::path, "the Path")
+      .def_property_readonly("controller", &PyStepper::controller, "the controller")
+      .def_property_readonly(
+          "formulation", [](const PyStepper& s) { return to_string(s.setup().formulation); },
+          "\"sideslip\" or \"paper\"")
+      .def("__repr__", [](PyStepper& s) {
+        std::ostringstream os;
+        os.precision(17);
+        const SimulationSetup& setup = s.setup();
+        const double t = s.locked([](ClosedLoopStepper& st) { return st.time(); });
+        os << "Stepper(" << s.plant_params().repr() << ", " << s.path()->repr() << ", "
+           << s.controller()->repr() << ", formulation='" << to_string(setup.formulation)
+           << "', t0=" << setup.t0 << ", gamma0=" << optional_repr(setup.reference_start.gamma0)
+           << ", u_R0=" << optional_repr(setup.reference_start.u_R0)
+           << ", rtol=" << setup.solver.rtol << ", atol=" << setup.solver.atol << ", method='"
+           << to_string(setup.solver.method) << "'; time=" << t << ")";
+        return os.str();
+      });
+}
+
+}  // namespace auvtrack::python

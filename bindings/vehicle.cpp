@@ -1,0 +1,246 @@
+/// @file vehicle.cpp
+/// Python side of vehicle.hpp: VehicleParams, Vehicle, and the disturbance arguments.
+#include "common.hpp"
+
+#include <cmath>
+
+namespace auvtrack::python {
+namespace {
+
+struct ParamField {
+  const char* name;
+  double VehicleParams::*member;
+  const char* doc;
+};
+
+// The nine model coefficients, in constructor and pickle order.
+const ParamField kParamFields[] = {
+    {"m11", &VehicleParams::m11, "surge mass m11 = m - X_udot [kg], > 0"},
+    {"m22", &VehicleParams::m22, "sway mass m22 = m - Y_vdot [kg], > 0"},
+    {"m33", &VehicleParams::m33, "yaw inertia m33 = Iz - N_rdot [kg m^2], > 0"},
+    {"Xu", &VehicleParams::Xu, "linear surge drag Xu [kg/s], >= 0"},
+    {"Xuu", &VehicleParams::Xuu, "quadratic surge drag X_u|u| [kg/m], >= 0"},
+    {"Yv", &VehicleParams::Yv, "linear sway drag Yv [kg/s], >= 0"},
+    {"Yvv", &VehicleParams::Yvv, "quadratic sway drag Y_v|v| [kg/m], >= 0"},
+    {"Nr", &VehicleParams::Nr, "linear yaw drag Nr [kg m^2/s], >= 0"},
+    {"Nrr", &VehicleParams::Nrr, "quadratic yaw drag N_r|r| [kg m^2], >= 0"},
+};
+
+py::tuple params_tuple(const VehicleParams& p) {
+  py::tuple t(std::size(kParamFields));
+  for (std::size_t i = 0; i < std::size(kParamFields); ++i) t[i] = p.*(kParamFields[i].member);
+  return t;
+}
+
+VehicleParams params_from_tuple(const py::tuple& t) {
+  if (t.size() != std::size(kParamFields))
+    throw InvalidArgument("VehicleParams state", "must hold 9 values");
+  VehicleParams p;
+  for (std::size_t i = 0; i < std::size(kParamFields); ++i)
+    p.*(kParamFields[i].member) = t[i].cast<double>();
+  p.validate();
+  return p;
+}
+
+State state_arg(py::handle obj, const char* name) {
+  return to_fixed<6>(obj, name, "(x, y, psi, u, v, r)");
+}
+
+/// Per-grid-point input: a scalar (held) or one value per time point.
+std::vector<double> input_arg(py::handle obj, const char* name, std::size_t n) {
+  auto a = as_float_array(obj, name);
+  if (a.ndim() == 0) return std::vector<double>(n, *a.data());
+  if (a.ndim() != 1 || static_cast<std::size_t>(a.shape(0)) != n)
+    throw InvalidArgument(name, "must be a number or one value per time point (" +
+                                    std::to_string(n) + "), got shape " + shape_string(a));
+  return std::vector<double>(a.data(), a.data() + n);
+}
+
+const char* kParamsDoc = R"doc(Mass and drag coefficients of the 3-DOF model (SPEC section 2).
+
+VehicleParams(*, m11=215, m22=265, m33=80, Xu=70, Xuu=100, Yv=100, Yvv=200, Nr=50, Nrr=100)
+
+All keyword-only; the defaults are the paper's Table 1 (corrected):
+    m11, m22 [kg] and m33 [kg m^2]: masses, finite and > 0;
+    Xu, Yv [kg/s]; Xuu, Yvv [kg/m]; Nr [kg m^2/s]; Nrr [kg m^2]: drags, finite and >= 0.
+Any positive masses make a valid plant (m11 == m22 too); the reference generator and
+the controllers additionally need m11 < m22. Immutable; use replace() for a variant.
+Invalid values raise ValueError naming the parameter.)doc";
+
+}  // namespace
+
+DisturbanceFunction disturbance_function(const py::object& obj, const std::string& name) {
+  if (obj.is_none()) return nullptr;
+  if (PyCallable_Check(obj.ptr())) {
+    auto fn = std::make_shared<PyCallable>(obj, name);
+    return [fn](double t) -> Vector3 {
+      py::gil_scoped_acquire gil;
+      py::object value = fn->object()(t);
+      Vector3 d = to_fixed<3>(value, fn->what() + "(t)", "(X_ext, Y_ext, N_ext)");
+      if (!d.allFinite())
+        throw InvalidArgument(fn->what() + "(t)", "must return finite values, got non-finite at t = " +
+                                                      py::repr(py::float_(t)).cast<std::string>());
+      return d;
+    };
+  }
+  const Vector3 d = to_fixed<3>(obj, name, "(X_ext, Y_ext, N_ext) or a callable of t");
+  if (!d.allFinite()) throw InvalidArgument(name, "must be finite");
+  return [d](double) { return d; };
+}
+
+Disturbance to_disturbance(const py::object& obj, const std::string& name) {
+  if (obj.is_none()) return Disturbance();
+  if (PyCallable_Check(obj.ptr())) return Disturbance(disturbance_function(obj, name));
+  const Vector3 d = to_fixed<3>(obj, name, "(X_ext, Y_ext, N_ext) or a callable of t");
+  if (!d.allFinite()) throw InvalidArgument(name, "must be finite");
+  return Disturbance(d);
+}
+
+void bind_vehicle(py::module_& m) {
+  using namespace py::literals;
+
+  py::class_<VehicleParams> params(m, "VehicleParams", kParamsDoc);
+  params.def(py::init([](double m11, double m22, double m33, double Xu, double Xuu, double Yv,
+                         double Yvv, double Nr, double Nrr) {
+               VehicleParams p;
+               p.m11 = m11, p.m22 = m22, p.m33 = m33, p.Xu = Xu, p.Xuu = Xuu, p.Yv = Yv;
+               p.Yvv = Yvv, p.Nr = Nr, p.Nrr = Nrr;
+               p.validate();
+               return p;
+             }),
+             py::kw_only(), "m11"_a = 215.0, "m22"_a = 265.0, "m33"_a = 80.0, "Xu"_a = 70.0,
+             "Xuu"_a = 100.0, "Yv"_a = 100.0, "Yvv"_a = 200.0, "Nr"_a = 50.0, "Nrr"_a = 100.0);
+  for (const ParamField& f : kParamFields) {
+    auto member = f.member;
+    params.def_property_readonly(
+        f.name, [member](const VehicleParams& p) { return p.*member; }, f.doc);
+  }
+  params
+      .def_static("paper", &VehicleParams::paper,
+                  "The paper's Table 1 (corrected names and units, SPEC section 2): m11 = 215 "
+                  "kg, m22 = 265 kg, m33 = 80 kg m^2, Xu = 70 kg/s, Xuu = 100 kg/m, Yv = 100 "
+                  "kg/s, Yvv = 200 kg/m, Nr = 50 kg m^2/s, Nrr = 100 kg m^2.")
+      .def_static(
+          "from_rigid_body",
+          [](double m_, double Iz, double X_udot, double Y_vdot, double N_rdot, double Xu,
+             double Xuu, double Yv, double Yvv, double Nr, double Nrr) {
+            return VehicleParams::from_rigid_body(m_, Iz, X_udot, Y_vdot, N_rdot, Xu, Xuu, Yv,
+                                                  Yvv, Nr, Nrr);
+          },
+          py::kw_only(), "m"_a = 185.0, "Iz"_a = 50.0, "X_udot"_a = -30.0, "Y_vdot"_a = -80.0,
+          "N_rdot"_a = -30.0, "Xu"_a = 70.0, "Xuu"_a = 100.0, "Yv"_a = 100.0, "Yvv"_a = 200.0,
+          "Nr"_a = 50.0, "Nrr"_a = 100.0,
+          "Parameters from rigid-body mass m [kg], inertia Iz [kg m^2] and added-mass "
+          "derivatives X_udot, Y_vdot [kg], N_rdot [kg m^2] (usually negative): m11 = m - "
+          "X_udot, m22 = m - Y_vdot, m33 = Iz - N_rdot; drags as in VehicleParams. Defaults: "
+          "the paper's Table 1 (m = 185, Iz = 50, X_udot = -30, Y_vdot = -80, N_rdot = -30).")
+      .def(
+          "replace",
+          [](const VehicleParams& p, const py::kwargs& changes) {
+            VehicleParams q = p;
+            for (auto item : changes) {
+              const auto key = item.first.cast<std::string>();
+              bool found = false;
+              for (const ParamField& f : kParamFields)
+                if (key == f.name) {
+                  q.*(f.member) = item.second.cast<double>();
+                  found = true;
+                }
+              if (!found)
+                throw InvalidArgument(key, "is not a VehicleParams field (m11, m22, m33, Xu, "
+                                           "Xuu, Yv, Yvv, Nr, Nrr)");
+            }
+            q.validate();
+            return q;
+          },
+          "A copy with some coefficients changed, e.g. p.replace(m22=1.1 * p.m22).")
+      .def(
+          "to_dict",
+          [](const VehicleParams& p) {
+            py::dict d;
+            for (const ParamField& f : kParamFields) d[f.name] = p.*(f.member);
+            return d;
+          },
+          "The nine coefficients as a dict {name: value}.")
+      .def("__repr__", &VehicleParams::repr)
+      .def(py::pickle([](const VehicleParams& p) { return params_tuple(p); },
+                      [](const py::tuple& t) { return params_from_tuple(t); }));
+  value_semantics<VehicleParams>(params, &params_tuple);
+
+  py::class_<Vehicle>(m, "Vehicle", R"doc(The planar 3-DOF underactuated AUV (SPEC section 2).
+
+Vehicle(params)
+
+State (x, y, psi, u, v, r): inertial position [m], heading [rad] (counter-clockwise from
+the x axis), surge and sway velocity [m/s], yaw rate [rad/s]. Inputs: surge force
+F_u [N], yaw torque F_r [N m]; optional body-frame disturbance (X_ext [N], Y_ext [N],
+N_ext [N m]). Immutable.)doc")
+      .def(py::init<const VehicleParams&>(), "params"_a)
+      .def_property_readonly("params", &Vehicle::params, "The VehicleParams.")
+      .def(
+          "derivatives",
+          [](const Vehicle& v, const py::object& state, double F_u, double F_r,
+             const py::object& disturbance) {
+            const State s = state_arg(state, "state");
+            const Vector3 d = to_fixed<3>(disturbance, "disturbance", "(X_ext, Y_ext, N_ext)");
+            return to_numpy(State(v.derivatives(s, Forces{F_u, F_r}, d)));
+          },
+          "state"_a, "F_u"_a, "F_r"_a, "disturbance"_a = py::make_tuple(0.0, 0.0, 0.0),
+          "ds/dt (shape (6,)) at state (x, y, psi, u, v, r) with surge force F_u [N], yaw "
+          "torque F_r [N m] and disturbance (X_ext [N], Y_ext [N], N_ext [N m]).")
+      .def(
+          "inverse_dynamics",
+          [](const Vehicle& v, double u, double vv, double r, double u_dot, double r_dot) {
+            const Forces f = v.inverse_dynamics(u, vv, r, u_dot, r_dot);
+            return py::make_tuple(f.F_u, f.F_r);
+          },
+          "u"_a, "v"_a, "r"_a, "u_dot"_a, "r_dot"_a,
+          "(F_u [N], F_r [N m]) that give accelerations u_dot [m/s^2], r_dot [rad/s^2] at "
+          "velocities u, v [m/s], r [rad/s] (the actuated rows of the model).")
+      .def(
+          "simulate",
+          [](const Vehicle& v, const py::object& initial_state, const py::object& t,
+             const py::object& F_u, const py::object& F_r, const py::object& disturbance,
+             double rtol, double atol) {
+            const State s0 = state_arg(initial_state, "initial_state");
+            auto ta = as_float_array(t, "t");
+            if (ta.ndim() != 1)
+              throw InvalidArgument("t", "must be a 1-D time grid, got shape " + shape_string(ta));
+            const std::vector<double> grid(ta.data(), ta.data() + ta.shape(0));
+            const auto fu = input_arg(F_u, "F_u", grid.size());
+            const auto fr = input_arg(F_r, "F_r", grid.size());
+            const DisturbanceFunction dist = disturbance_function(disturbance, "disturbance");
+            Trajectory traj;
+            {
+              py::gil_scoped_release release;
+              traj = v.simulate(s0, grid, fu, fr, dist, rtol, atol);
+            }
+            const auto n = static_cast<py::ssize_t>(traj.states.size());
+            py::array_t<double> states({n, py::ssize_t{6}});
+            auto w = states.mutable_unchecked<2>();
+            for (py::ssize_t i = 0; i < n; ++i)
+              for (py::ssize_t j = 0; j < 6; ++j) w(i, j) = traj.states[i][j];
+            py::dict stats;
+            stats["steps"] = traj.steps;
+            stats["rhs_evaluations"] = traj.rhs_evaluations;
+            return result_class("Trajectory")(to_numpy(traj.t), states, stats);
+          },
+          "initial_state"_a, "t"_a, "F_u"_a, "F_r"_a, "disturbance"_a = py::none(),
+          py::kw_only(), "rtol"_a = 1e-8, "atol"_a = 1e-10,
+          R"doc(Open-loop simulation from initial_state (x, y, psi, u, v, r) on the grid t [s].
+
+F_u [N] and F_r [N m] are numbers (held) or one value per grid point (piecewise linear
+in between; CVODE is stopped at every grid point). disturbance: None, (X_ext, Y_ext,
+N_ext) [N, N, N m], or a callable of t returning those three. Returns an
+auvtrack.Trajectory (t, x, y, psi, u, v, r, state of shape (N, 6), stats). The GIL
+is released while CVODE runs.)doc")
+      .def(
+          "__eq__",
+          [](const Vehicle& a, const Vehicle& b) { return a.params() == b.params(); },
+          py::is_operator())
+      .def("__repr__", [](const Vehicle& v) { return "Vehicle(" + v.params().repr() + ")"; })
+      .def(py::pickle([](const Vehicle& v) { return py::make_tuple(v.params()); },
+                      [](const py::tuple& t) { return Vehicle(t[0].cast<VehicleParams>()); }));
+}
+
+}  // namespace auvtrack::python

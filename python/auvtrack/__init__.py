@@ -1,0 +1,102 @@
+"""auvtrack: trajectory tracking for an underactuated planar AUV.
+
+The C++ core (the 3-DOF vehicle model, the reference generator, inverse-dynamics tracking
+controllers and a CVODE closed-loop simulator) with numpy in and out. SI units
+throughout (m, s, rad, kg, N, N m)::
+
+    import auvtrack as at
+    params = at.VehicleParams.paper()                 # Table 1 of the paper
+    path = at.Circle(radius=10.0, rate=0.01)          # the paper's eq. 23
+    ref = at.ReferenceGenerator(params, path)         # formulation="sideslip" or "paper"
+    pt = ref.at(0.0)                                  # pt.u, pt.psi, pt.gamma, pt.F_u, ...
+    ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0, lookahead=1.0)
+    res = at.simulate(params, path, ctrl, t_end=600.0, dt=0.1,
+                      initial_error=(0.5, 1.0, 1.0))  # vehicle at rest by default
+    res.t, res.x, res.F_u, res.x_e, res.reference.u, res.stats
+    at.Scenario.paper().run()                         # the paper's section 6
+
+Model and reference: :class:`VehicleParams`, :class:`Vehicle`, paths (:class:`Circle`,
+:class:`FigureEight`, :class:`StraightLine`, :class:`CustomPath`),
+:class:`ReferenceGenerator` (:class:`ReferencePoint`, :class:`ReferenceTrajectory`).
+Control and simulation: :class:`InverseDynamicsController`,
+:class:`PaperInverseDynamicsController`, :func:`simulate` (:class:`SimulationResult`),
+:class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
+Errors: bad arguments raise ValueError naming the parameter and the constraint;
+:class:`InfeasibleReferenceError` and :class:`SolverError` (RuntimeError subclasses)
+carry the time (``.time``; SolverError also ``.flag``, ``.flag_name``).
+Long C++ work runs with the GIL released.
+"""
+
+from . import _core
+from ._core import (
+    Circle,
+    Controller,
+    CustomPath,
+    FigureEight,
+    InfeasibleReferenceError,
+    InverseDynamicsController,
+    PaperInverseDynamicsController,
+    Path,
+    ReferenceGenerator,
+    ReferencePoint,
+    SolverError,
+    Stepper,
+    StepperSnapshot,
+    StraightLine,
+    Vehicle,
+    VehicleParams,
+    simulate,
+    tracking_errors,
+    wrap_angle,
+)
+from .result import (
+    REFERENCE_SIGNALS,
+    SIGNALS,
+    UNITS,
+    ReferenceTrajectory,
+    SimulationResult,
+    Trajectory,
+)
+from .scenario import Scenario
+
+__version__: str = _core.__version__
+
+__all__ = [
+    "__version__",
+    "VehicleParams",
+    "Vehicle",
+    "Path",
+    "Circle",
+    "FigureEight",
+    "StraightLine",
+    "CustomPath",
+    "ReferencePoint",
+    "ReferenceGenerator",
+    "ReferenceTrajectory",
+    "Controller",
+    "InverseDynamicsController",
+    "PaperInverseDynamicsController",
+    "simulate",
+    "SimulationResult",
+    "Stepper",
+    "StepperSnapshot",
+    "Scenario",
+    "Trajectory",
+    "tracking_errors",
+    "wrap_angle",
+    "InfeasibleReferenceError",
+    "SolverError",
+    "SIGNALS",
+    "REFERENCE_SIGNALS",
+    "UNITS",
+]
+
+# The compiled classes present themselves (repr, help, pickle) as auvtrack.<name>.
+for _obj in (
+    Circle, Controller, CustomPath, FigureEight, InverseDynamicsController,
+    PaperInverseDynamicsController, Path, ReferenceGenerator, ReferencePoint, Stepper,
+    StepperSnapshot, StraightLine, Vehicle, VehicleParams, simulate, tracking_errors,
+    wrap_angle,
+):
+    _obj.__module__ = __name__
+del _obj

@@ -1,0 +1,169 @@
+"""Results of auvtrack simulations: plain objects holding numpy arrays.
+
+* :class:`SimulationResult` -- returned by :func:`auvtrack.simulate` and
+  :meth:`auvtrack.Scenario.run`: one array per closed-loop signal (:data:`SIGNALS`) on the
+  output grid, the reference on the same grid (:attr:`SimulationResult.reference`) and the
+  solver statistics (:attr:`SimulationResult.stats`).
+* :class:`ReferenceTrajectory` -- the reference signals (:data:`REFERENCE_SIGNALS`) as
+  arrays: :meth:`auvtrack.ReferenceGenerator.sample` and ``SimulationResult.reference``.
+* :class:`Trajectory` -- an open-loop run, :meth:`auvtrack.Vehicle.simulate`.
+
+The signal names and their units come from the compiled core (the C++ tables that fill
+the arrays), so they cannot drift from what the simulator produces. Units are SI; angles
+in rad; ``psi`` and the reference ``psi`` are continuous (never wrapped), ``psi_e`` is
+wrapped to (-pi, pi].
+"""
+
+from __future__ import annotations
+
+from typing import Any, Dict, Mapping, Tuple
+
+import numpy as np
+
+from . import _core
+
+__all__ = [
+    "SIGNALS",
+    "REFERENCE_SIGNALS",
+    "STATE_SIGNALS",
+    "ERROR_SIGNALS",
+    "UNITS",
+    "SimulationResult",
+    "ReferenceTrajectory",
+    "Trajectory",
+]
+
+#: Closed-loop signals of a :class:`SimulationResult`, in order:
+#: ``t`` [s]; state ``x, y`` [m], ``psi`` [rad], ``u, v`` [m/s], ``r`` [rad/s];
+#: forces ``F_u`` [N], ``F_r`` [N m]; errors ``x_e, y_e, psi_e, u_e, v_e, r_e`` (paper
+#: eq. 25: state minus reference); disturbance ``X_ext, Y_ext`` [N], ``N_ext`` [N m].
+SIGNALS: Tuple[str, ...] = tuple(_core.SIGNALS)
+
+#: Fields of a reference point / :class:`ReferenceTrajectory`, in order: ``t``; path
+#: ``x, y, x_dot, y_dot, x_ddot, y_ddot``; reference heading and body velocities
+#: ``psi, u, v, r`` and their rates ``u_dot, v_dot, r_dot``; side-slip ``gamma,
+#: gamma_dot``; path direction ``beta``; path speed and turn rate ``v_P, v_P_dot, omega,
+#: omega_dot``; open-loop forces ``F_u`` [N], ``F_r`` [N m] (the paper's F_uR, F_rR).
+REFERENCE_SIGNALS: Tuple[str, ...] = tuple(_core.REFERENCE_SIGNALS)
+
+#: The vehicle state (x, y, psi, u, v, r) and the tracking errors, as named in SIGNALS.
+STATE_SIGNALS: Tuple[str, ...] = ("x", "y", "psi", "u", "v", "r")
+ERROR_SIGNALS: Tuple[str, ...] = ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
+
+#: SI unit of every name in SIGNALS and REFERENCE_SIGNALS (e.g. ``UNITS["F_r"] == "N m"``).
+UNITS: Dict[str, str] = {**dict(_core.REFERENCE_UNITS), **dict(_core.SIGNAL_UNITS)}
+
+
+def _arrays(values: Mapping[str, Any], names: Tuple[str, ...], what: str) -> Dict[str, np.ndarray]:
+    missing = [n for n in names if n not in values]
+    extra = [n for n in values if n not in names]
+    if missing or extra:
+        raise ValueError(f"{what}: missing signals {missing}, unknown signals {extra}")
+    out = {n: np.asarray(values[n], dtype=float) for n in names}
+    n0 = out[names[0]].shape
+    for name, a in out.items():
+        if a.ndim != 1 or a.shape != n0:
+            raise ValueError(f"{what}: signal {name!r} has shape {a.shape}, expected {n0}")
+    return out
+
+
+class ReferenceTrajectory:
+    """The reference signals on a time grid, one numpy array per field of
+    :data:`REFERENCE_SIGNALS` (``t, x, y, x_dot, ..., psi, u, v, r, ..., gamma, ...,
+    F_u, F_r``), as attributes. SI units (see :data:`UNITS`)."""
+
+    def __init__(self, **arrays: Any) -> None:
+        for name, values in _arrays(arrays, REFERENCE_SIGNALS, "ReferenceTrajectory").items():
+            setattr(self, name, values)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def as_dict(self) -> Dict[str, np.ndarray]:
+        """The arrays as ``{name: array}`` in :data:`REFERENCE_SIGNALS` order."""
+        return {name: getattr(self, name) for name in REFERENCE_SIGNALS}
+
+    def __repr__(self) -> str:
+        return _grid_repr("ReferenceTrajectory", self.t)
+
+
+class SimulationResult:
+    """A closed-loop simulation on its output grid.
+
+    Attributes (numpy arrays of equal length, SI units, see :data:`UNITS`):
+
+    * ``t`` [s]; state ``x, y`` [m], ``psi`` [rad, continuous], ``u, v`` [m/s], ``r``
+      [rad/s]; controller output ``F_u`` [N], ``F_r`` [N m];
+    * errors ``x_e, y_e`` [m], ``psi_e`` [rad, wrapped to (-pi, pi]], ``u_e, v_e``
+      [m/s], ``r_e`` [rad/s] (state minus reference, paper eq. 25);
+    * disturbance ``X_ext, Y_ext`` [N], ``N_ext`` [N m] acting on the plant;
+    * ``reference``: a :class:`ReferenceTrajectory` on the same grid (``reference.u`` is
+      u_R, ``reference.F_u`` is F_uR, ...);
+    * ``stats``: solver counters (``steps``, ``rhs_evaluations``, ``error_test_failures``,
+      ``nonlinear_iterations``, ``nonlinear_failures``, ``restarts``, ``last_step`` [s]).
+
+    The names are :data:`SIGNALS`; ``state`` and ``errors`` stack them as (N, 6) arrays.
+    """
+
+    def __init__(self, signals: Mapping[str, Any], reference: Any, stats: Mapping[str, Any]):
+        for name, values in _arrays(signals, SIGNALS, "SimulationResult").items():
+            setattr(self, name, values)
+        if not isinstance(reference, ReferenceTrajectory):
+            reference = ReferenceTrajectory(**reference)
+        if len(reference) != len(self.t):
+            raise ValueError("SimulationResult: the reference is not on the result's grid")
+        self.reference = reference
+        self.stats = dict(stats)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def state(self) -> np.ndarray:
+        """(N, 6) array of (x, y, psi, u, v, r)."""
+        return np.column_stack([getattr(self, n) for n in STATE_SIGNALS])
+
+    @property
+    def errors(self) -> np.ndarray:
+        """(N, 6) array of (x_e, y_e, psi_e, u_e, v_e, r_e)."""
+        return np.column_stack([getattr(self, n) for n in ERROR_SIGNALS])
+
+    def as_dict(self) -> Dict[str, np.ndarray]:
+        """The closed-loop signals as ``{name: array}`` in :data:`SIGNALS` order."""
+        return {name: getattr(self, name) for name in SIGNALS}
+
+    def __repr__(self) -> str:
+        return _grid_repr("SimulationResult", self.t, self.stats)
+
+
+class Trajectory:
+    """An open-loop run (:meth:`auvtrack.Vehicle.simulate`).
+
+    Attributes: ``t`` [s] (N,), ``state`` (N, 6) = (x, y, psi, u, v, r), the columns
+    ``x, y`` [m], ``psi`` [rad], ``u, v`` [m/s], ``r`` [rad/s] as (N,) arrays, and
+    ``stats`` (``steps``, ``rhs_evaluations``).
+    """
+
+    def __init__(self, t: Any, state: Any, stats: Mapping[str, Any]):
+        self.t = np.asarray(t, dtype=float)
+        self.state = np.asarray(state, dtype=float)
+        if self.state.shape != (len(self.t), 6):
+            raise ValueError(f"Trajectory: state has shape {self.state.shape}, "
+                             f"expected ({len(self.t)}, 6)")
+        for i, name in enumerate(STATE_SIGNALS):
+            setattr(self, name, self.state[:, i])
+        self.stats = dict(stats)
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def __repr__(self) -> str:
+        return _grid_repr("Trajectory", self.t, self.stats)
+
+
+def _grid_repr(cls: str, t: np.ndarray, stats: Mapping[str, Any] = None) -> str:
+    span = f"t={t[0]:g}..{t[-1]:g} s" if len(t) else "empty"
+    extra = ""
+    if stats:
+        extra = f", steps={stats.get('steps')}, rhs_evaluations={stats.get('rhs_evaluations')}"
+    return f"<{cls}: {len(t)} points, {span}{extra}>"
