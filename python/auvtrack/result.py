@@ -132,6 +132,39 @@ class SimulationResult:
         """The closed-loop signals as ``{name: array}`` in :data:`SIGNALS` order."""
         return {name: getattr(self, name) for name in SIGNALS}
 
+    def columns(self) -> Dict[str, np.ndarray]:
+        """Every signal as ``{column name: array}``: the closed-loop signals under their
+        attribute names (:data:`SIGNALS`), then the reference fields with the suffix
+        ``_R`` (``x_R, ..., psi_R, u_R, ..., F_u_R, F_r_R``; ``t`` not repeated). The
+        naming of :meth:`to_csv`, :meth:`to_dataframe` and the ``auvtrack`` CLI."""
+        from .tables import result_columns
+
+        return result_columns(self)
+
+    def to_csv(self, path: Any) -> None:
+        """Write :meth:`columns` as CSV (a header row, then one row per output time, 17
+        significant digits: reading back gives the same doubles). ``path``: a file name
+        or an open text file."""
+        from .tables import write_csv
+
+        write_csv(path, self.columns())
+
+    def to_dataframe(self) -> Any:
+        """:meth:`columns` as a ``pandas.DataFrame`` (one column per signal, ``t`` a
+        column). pandas is optional: ImportError with an explanation if it is missing."""
+        from .tables import to_dataframe
+
+        return to_dataframe(self.columns())
+
+    def plot(self, kind: str = "overview", **kwargs: Any) -> Any:
+        """A matplotlib Figure of this run (``auvtrack.plot.plot``): ``kind`` one of
+        ``"overview"`` (default), ``"track"``, ``"errors"``, ``"F_u"``, ``"F_r"``, ``"u"``,
+        ``"v"``, ``"r"``, ``"x_e"``, ``"y_e"``, ``"psi_e"``, ``"u_e"``, ``"v_e"``,
+        ``"r_e"``; keyword arguments go to the figure function (``t_max``, ``title``)."""
+        from . import plot
+
+        return plot.plot(self, kind, **kwargs)
+
     def __repr__(self) -> str:
         return _grid_repr("SimulationResult", self.t, self.stats)
 
