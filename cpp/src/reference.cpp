@@ -207,8 +207,12 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   p.y_ddot = D(1, 2);
   p.gamma = g;
   p.gamma_dot = gd;
-  p.beta = z[1];
-  p.psi = z[1] - g;
+  // The integrated beta only selects the branch (continuous, never wrapped); its value is
+  // the exact path direction, so that psi_R = beta - gamma is consistent with (x_R', y_R')
+  // to rounding (else the controllers see a spurious error of the solver's size in beta
+  // and miss the open-loop forces at zero error by ~1e-6 relative).
+  p.beta = z[1] + std::remainder(std::atan2(D(1, 1), D(0, 1)) - z[1], 2.0 * kPi);
+  p.psi = p.beta - g;
   p.v_P = k.v_P;
   p.v_P_dot = k.v_P_dot;
   p.omega = k.omega;
