@@ -6,8 +6,8 @@ set(AUVTRACK_CPP_TESTS
   test_ode
   test_vehicle
   test_path
-  #test_reference
-  #test_controller
+  test_reference
+  test_controller
   #test_simulator
   #test_steppers
   #test_bad_input
