@@ -67,7 +67,7 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
         if (action.default not in (None, False, argparse.SUPPRESS) and action.option_strings
-                and "%(default)" not in text):
+                and "%(default)" not in text and "(default" not in text):
             text += " (default: %(default)s)"
         return text
 
@@ -222,7 +222,7 @@ def _simulate_kwargs(args: argparse.Namespace, path: Any) -> Dict[str, Any]:
         "rtol": args.rtol,
         "atol": args.atol,
         "method": args.method,
-        "formulation": args.formulation,
+        **_reference_kwargs(args),
     }
     if args.initial_error is not None:
         if len(args.initial_error) not in (3, 6):
@@ -315,12 +315,7 @@ def cmd_reference(args: argparse.Namespace) -> int:
 
     path = build_path(args)
     params, _ = _params_from_args(args)
-    kwargs: Dict[str, Any] = {"formulation": args.formulation}
-    if args.gamma0 is not None:
-        kwargs["gamma0"] = args.gamma0
-    if args.u_R0 is not None:
-        kwargs["u_R0"] = args.u_R0
-    generator = at.ReferenceGenerator(params, path, **kwargs)
+    generator = at.ReferenceGenerator(params, path, **_reference_kwargs(args))
     t_end = _default_t_end(path) if args.t_end is None else args.t_end
     sample = generator.sample(t_end, args.dt)
     _write_csv(args.out or "-", reference_columns(sample))
@@ -564,6 +559,25 @@ def _add_path_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--speed", type=float, metavar="M_S", help="line speed [m/s] (default 0.2)")
 
 
+def _add_reference_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("reference (SPEC section 4)")
+    g.add_argument("--formulation", choices=("sideslip", "paper"), default="sideslip",
+                   help="reference formulation")
+    g.add_argument("--gamma0", type=float, metavar="RAD",
+                   help="initial side-slip angle (default: quasi-steady root)")
+    g.add_argument("--u-R0", dest="u_R0", type=float, metavar="M_S",
+                   help="initial reference surge velocity (e.g. the paper's 1e-3)")
+
+
+def _reference_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
+    kwargs: Dict[str, Any] = {"formulation": args.formulation}
+    if args.gamma0 is not None:
+        kwargs["gamma0"] = args.gamma0
+    if args.u_R0 is not None:
+        kwargs["u_R0"] = args.u_R0
+    return kwargs
+
+
 def _add_vehicle_options(p: argparse.ArgumentParser, plant: bool) -> None:
     g = p.add_argument_group("vehicle (SPEC section 2; default: the paper's Table 1)")
     g.add_argument("--params", metavar="FILE.toml",
@@ -602,9 +616,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "PaperInverseDynamicsController (paper-literal)")
     g.add_argument("--kp", type=float, nargs="+", default=[25.0], metavar="KP",
                    help="K_P [1/s^2]: one value or the diagonal (x y for lookahead, "
-                        "x y psi for paper)")
+                        "x y psi for paper) (default 25)")
     g.add_argument("--kd", type=float, nargs="+", default=[5.0], metavar="KD",
-                   help="K_D [1/s]: one value or the diagonal")
+                   help="K_D [1/s]: one value or the diagonal (default 5)")
     g.add_argument("--lookahead", type=float, metavar="L",
                    help="look-ahead distance L [m] (lookahead controller; default 1)")
     g.add_argument("--F-u-max", dest="F_u_max", type=float, metavar="N",
@@ -626,11 +640,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="absolute initial state instead of --initial-error")
     g.add_argument("--disturbance", type=float, nargs=3, metavar=("X", "Y", "N"),
                    help="constant body-frame disturbance X_ext [N], Y_ext [N], N_ext [N m]")
-    g.add_argument("--formulation", choices=("sideslip", "paper"), default="sideslip",
-                   help="reference formulation (SPEC section 4)")
     g.add_argument("--method", choices=("adams", "bdf"), default="adams", help="CVODE method")
     g.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance")
     g.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance")
+    _add_reference_options(p)
     g = p.add_argument_group("output")
     g.add_argument("--out", metavar="FILE.csv", help="write every signal as CSV ('-': stdout)")
     g.add_argument("--plot", metavar="FILE.png", help="write an overview figure")
@@ -641,13 +654,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description=_REFERENCE_EXAMPLES, formatter_class=_Formatter)
     _add_path_options(p)
     _add_vehicle_options(p, plant=False)
-    g = p.add_argument_group("reference (SPEC section 4)")
-    g.add_argument("--formulation", choices=("sideslip", "paper"), default="sideslip",
-                   help="reference formulation")
-    g.add_argument("--gamma0", type=float, metavar="RAD",
-                   help="initial side-slip angle (default: quasi-steady root)")
-    g.add_argument("--u-R0", dest="u_R0", type=float, metavar="M_S",
-                   help="initial reference surge velocity (e.g. the paper's 1e-3)")
+    _add_reference_options(p)
+    g = p.add_argument_group("sampling")
     g.add_argument("--t-end", type=float, metavar="S",
                    help="end time [s] (default one period of the path; 100 s for a line)")
     g.add_argument("--dt", type=float, default=0.1, metavar="S", help="output interval [s]")

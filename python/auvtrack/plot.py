@@ -112,72 +112,70 @@ def _new_figure(nrows: int = 1, ncols: int = 1, height: float = 4.0, **kw) -> Tu
     return fig, axes
 
 
-def force(results: Any, name: str = "F_u", t_max: Optional[float] = 40.0,
-          title: Optional[str] = None, zoom: Optional[Tuple[float, float]] = None) -> Figure:
-    """Control force ``F_u`` [N] or torque ``F_r`` [N m] against time, with the open-loop
-    reference force. Two panels: the full scale (the kN peaks of the first second) and a
-    zoom on the steady level (``zoom=(lo, hi)``; by default around the open-loop value)."""
-    if name not in ("F_u", "F_r"):
-        raise ValueError(f"name must be 'F_u' or 'F_r' (got {name!r})")
-    runs = _runs(results)
-    fig, (full, detail) = _new_figure(2, 1, height=6.5, sharex=True,
-                                      gridspec_kw=dict(height_ratios=(1, 1)))
+def _default_zoom(ref: np.ndarray) -> Tuple[float, float]:
+    """A y range around a reference signal: its extent plus twice its magnitude, always
+    including zero."""
+    lo, hi = float(np.min(ref)), float(np.max(ref))
+    margin = 2.0 * max(abs(lo), abs(hi), 1e-12)
+    return min(lo - margin, 0.0), max(hi + margin, 0.0)
+
+
+def _signal_with_zoom(runs: Runs, name: str, t_full: Optional[float], t_max: Optional[float],
+                      title: str, zoom: Optional[Tuple[float, float]]) -> Figure:
+    """Two panels: the signal at full scale over [t0, t_full] and a zoom on the reference
+    level over [t0, t_max]; the reference dashed in both."""
+    fig, (full, detail) = _new_figure(2, 1, height=7.0)
     for label, res in runs:
         w = _window(res, t_max)
         t, f = np.asarray(res.t)[w], np.asarray(getattr(res, name))[w]
         k = int(np.argmax(np.abs(f)))
-        for ax in (full, detail):
-            ax.plot(t, f, label=f"{label}: {_SYMBOLS[name]}")
-        full.annotate(f"peak {f[k]:.4g} {UNITS[name]} at t = {t[k]:.1f} s",
-                      xy=(t[k], f[k]), xytext=(0.25, 0.75 if f[k] > 0 else 0.2),
-                      textcoords="axes fraction", fontsize="small",
-                      arrowprops=dict(arrowstyle="->", linewidth=0.8))
-    ref_run = runs[0][1]
-    w = _window(ref_run, t_max)
-    t_ref = np.asarray(ref_run.t)[w]
-    f_ref = np.asarray(getattr(ref_run.reference, name))[w]
+        line, = full.plot(t, f, label=f"{label}: {_SYMBOLS[name]} (peak {f[k]:.4g} "
+                                      f"{UNITS[name]} at t = {t[k]:.2f} s)")
+        detail.plot(t, f, color=line.get_color(), label=f"{label}: {_SYMBOLS[name]}")
+    res = runs[0][1]
+    w = _window(res, t_max)
+    t_ref = np.asarray(res.t)[w]
+    f_ref = np.asarray(getattr(res.reference, name))[w]
     for ax in (full, detail):
         ax.plot(t_ref, f_ref, label=_REF_SYMBOLS[name], **_REFERENCE_STYLE)
-    if zoom is None:
-        lo, hi = float(np.min(f_ref)), float(np.max(f_ref))
-        margin = 2.0 * max(abs(lo), abs(hi), 1e-3)
-        zoom = (min(lo - margin, 0.0) if lo >= 0 else lo - margin,
-                max(hi + margin, 0.0) if hi <= 0 else hi + margin)
-    detail.set_ylim(*zoom)
-    full.set_ylabel(_axis_label(name) + " full scale")
-    detail.set_ylabel(_axis_label(name) + " zoom")
-    steady = float(f_ref[-1])
-    detail.set_title(f"zoom on the steady level: open-loop {name}R = {steady:.4g} {UNITS[name]}",
-                     fontsize="small")
-    full.grid(True, alpha=0.3)
-    full.legend(loc="upper right", fontsize="small")
+    detail.set_ylim(*(zoom or _default_zoom(f_ref)))
+    full.set_ylabel(_axis_label(name))
+    detail.set_ylabel(_axis_label(name))
+    full.set_title("full scale" + (f", first {t_full:g} s" if t_full is not None else ""),
+                   fontsize="medium")
+    ref_sym = _REF_SYMBOLS[name].split(" ")[0]
+    detail.set_title(f"zoom on the reference level ({ref_sym} = {f_ref[-1]:.4g} "
+                     f"{UNITS[name]} at t = {t_ref[-1]:g} s)", fontsize="medium")
+    _finish(full, t_full if t_full is not None else t_max, runs)
     _finish(detail, t_max, runs)
-    fig.suptitle(title or f"{_LABELS[name]}")
+    fig.suptitle(title)
     fig.tight_layout()
     return fig
+
+
+def force(results: Any, name: str = "F_u", t_max: Optional[float] = 40.0,
+          title: Optional[str] = None, zoom: Optional[Tuple[float, float]] = None,
+          t_transient: Optional[float] = 5.0) -> Figure:
+    """Control force ``F_u`` [N] or torque ``F_r`` [N m] against time, with the open-loop
+    reference force ``F_uR`` / ``F_rR``. Two panels, so that both the kN peaks of the first
+    second and the steady level of a few N are readable: the first ``t_transient``
+    seconds at full scale, and the whole window up to ``t_max`` zoomed on the open-loop
+    level (``zoom=(lo, hi)``; by default the open-loop range plus twice its magnitude)."""
+    if name not in ("F_u", "F_r"):
+        raise ValueError(f"name must be 'F_u' or 'F_r' (got {name!r})")
+    return _signal_with_zoom(_runs(results), name, t_transient, t_max,
+                             title or _LABELS[name], zoom)
 
 
 def velocity(results: Any, name: str = "u", t_max: Optional[float] = 40.0,
-             title: Optional[str] = None) -> Figure:
+             title: Optional[str] = None, zoom: Optional[Tuple[float, float]] = None) -> Figure:
     """Body velocity ``u`` or ``v`` [m/s] or yaw rate ``r`` [rad/s] against its reference
-    ``u_R``, ``v_R``, ``r_R``."""
+    ``u_R``, ``v_R``, ``r_R``: full scale (the start from rest) and zoomed on the reference
+    level (``zoom=(lo, hi)``), both up to ``t_max``."""
     if name not in ("u", "v", "r"):
         raise ValueError(f"name must be 'u', 'v' or 'r' (got {name!r})")
-    runs = _runs(results)
-    fig, ax = _new_figure()
-    for label, res in runs:
-        w = _window(res, t_max)
-        ax.plot(np.asarray(res.t)[w], np.asarray(getattr(res, name))[w],
-                label=f"{label}: {_SYMBOLS[name]}")
-    res = runs[0][1]
-    w = _window(res, t_max)
-    ax.plot(np.asarray(res.t)[w], np.asarray(getattr(res.reference, name))[w],
-            label=_REF_SYMBOLS[name], **_REFERENCE_STYLE)
-    ax.set_ylabel(_axis_label(name))
-    ax.set_title(title or f"{_LABELS[name]} and its reference")
-    _finish(ax, t_max, runs)
-    fig.tight_layout()
-    return fig
+    return _signal_with_zoom(_runs(results), name, None, t_max,
+                             title or f"{_LABELS[name]} and its reference", zoom)
 
 
 def error(results: Any, name: str = "x_e", t_max: Optional[float] = 40.0,
@@ -206,64 +204,86 @@ def error(results: Any, name: str = "x_e", t_max: Optional[float] = 40.0,
 
 
 def error_trajectory(results: Any, t_max: Optional[float] = None,
-                     title: Optional[str] = None, threshold: float = 0.01) -> Figure:
-    """Tracking errors over the whole run: the position error magnitude
-    ``sqrt(x_e^2 + y_e^2)`` [m] on a log scale (with the ``threshold`` line, 1 cm), the
-    heading error ``psi_e`` [rad] and the velocity errors ``u_e``, ``v_e`` [m/s]."""
+                     title: Optional[str] = None, threshold: float = 0.01,
+                     floor: float = 1e-12) -> Figure:
+    """Tracking errors over the whole run on log scales: the position error magnitude
+    ``|e_p| = sqrt(x_e^2 + y_e^2)`` [m] (with the ``threshold`` line, 1 cm), ``|psi_e|``
+    [rad] and the velocity errors ``|u_e|``, ``|v_e|`` [m/s]. Values below ``floor`` are
+    drawn at the floor (an error of exactly 0 has no logarithm)."""
     runs = _runs(results)
-    fig, (ax_p, ax_psi, ax_v) = _new_figure(3, 1, height=8.5, sharex=True)
+    fig, (ax_p, ax_psi, ax_v) = _new_figure(3, 1, height=9.0, sharex=True)
     for i, (label, res) in enumerate(runs):
         w = _window(res, t_max)
         t = np.asarray(res.t)[w]
-        e_p = np.hypot(np.asarray(res.x_e), np.asarray(res.y_e))[w]
         color = f"C{i}"
-        ax_p.plot(t, np.maximum(e_p, 1e-16), color=color, label=f"{label}: $|e_p|$")
-        ax_psi.plot(t, np.asarray(res.psi_e)[w], color=color, label=rf"{label}: $\psi_e$")
-        ax_v.plot(t, np.asarray(res.u_e)[w], color=color, label=f"{label}: $u_e$")
-        ax_v.plot(t, np.asarray(res.v_e)[w], color=color, linestyle=":",
-                  label=f"{label}: $v_e$")
+
+        def shown(values):
+            return np.maximum(np.abs(np.asarray(values)[w]), floor)
+
+        ax_p.plot(t, shown(np.hypot(res.x_e, res.y_e)), color=color, label=f"{label}: $|e_p|$")
+        ax_psi.plot(t, shown(res.psi_e), color=color, label=rf"{label}: $|\psi_e|$")
+        ax_v.plot(t, shown(res.u_e), color=color, label=f"{label}: $|u_e|$")
+        ax_v.plot(t, shown(res.v_e), color=color, linestyle=":", label=f"{label}: $|v_e|$")
     ax_p.axhline(threshold, color="gray", linestyle="--", linewidth=1.0,
                  label=f"{threshold * 100:g} cm")
-    ax_p.set_yscale("log")
     ax_p.set_ylabel(r"$|e_p| = \sqrt{x_e^2 + y_e^2}$ [m]")
-    ax_psi.set_ylabel(r"$\psi_e$ [rad]")
-    ax_v.set_ylabel("$u_e$, $v_e$ [m/s]")
+    ax_psi.set_ylabel(r"$|\psi_e|$ [rad]")
+    ax_v.set_ylabel("$|u_e|$, $|v_e|$ [m/s]")
+    for ax in (ax_p, ax_psi, ax_v):
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=floor / 2)
     for ax in (ax_p, ax_psi):
         ax.grid(True, alpha=0.3)
         ax.legend(loc="best", fontsize="small")
     if t_max is None:
         t_max = float(max(np.asarray(res.t)[-1] for _, res in runs))
     _finish(ax_v, t_max, runs)
-    fig.suptitle(title or "Tracking errors over the whole run")
+    fig.suptitle(title or "Tracking errors over the whole run (log scale)")
     fig.tight_layout()
     return fig
 
 
-def track(results: Any, title: Optional[str] = None, t_max: Optional[float] = None) -> Figure:
+def track(results: Any, title: Optional[str] = None, t_max: Optional[float] = None,
+          t_zoom: Optional[float] = 20.0) -> Figure:
     """The x-y track of the vehicle against the reference path (x [m] to the right, y [m]
-    up, equal axes; start points marked, arrows give the direction of travel)."""
+    up, equal axes; start points marked, arrows give the direction of travel). A second
+    panel magnifies the first ``t_zoom`` seconds (``None``: one panel only)."""
     runs = _runs(results)
-    fig, ax = plt.subplots(figsize=(7.0, 7.0))
+    if t_zoom is None:
+        fig, ax = plt.subplots(figsize=(7.5, 7.5))
+        panels = [(ax, t_max)]
+    else:
+        fig, (ax, zoom_ax) = plt.subplots(1, 2, figsize=(13.0, 6.8),
+                                          gridspec_kw=dict(width_ratios=(1.15, 1.0)))
+        panels = [(ax, t_max), (zoom_ax, t_zoom)]
     ref = runs[0][1]
-    w = _window(ref, t_max)
-    xr, yr = np.asarray(ref.reference.x)[w], np.asarray(ref.reference.y)[w]
-    ax.plot(xr, yr, label="reference path $(x_R, y_R)$", **_REFERENCE_STYLE)
-    ax.plot(xr[0], yr[0], "ks", markerfacecolor="none", label="reference at t0")
-    for i, (label, res) in enumerate(runs):
-        w = _window(res, t_max)
-        x, y = np.asarray(res.x)[w], np.asarray(res.y)[w]
-        ax.plot(x, y, color=f"C{i}", label=f"{label}: vehicle $(x, y)$")
-        ax.plot(x[0], y[0], "o", color=f"C{i}", label=f"{label}: start")
-        k = max(1, len(x) // 8)
-        for j in range(k, len(x) - 1, k):
-            ax.annotate("", xy=(x[j + 1], y[j + 1]), xytext=(x[j], y[j]),
-                        arrowprops=dict(arrowstyle="->", color=f"C{i}"))
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.grid(True, alpha=0.3)
+    for target, limit in panels:
+        w = _window(ref, limit)
+        xr, yr = np.asarray(ref.reference.x)[w], np.asarray(ref.reference.y)[w]
+        target.plot(xr, yr, label="reference path $(x_R, y_R)$", **_REFERENCE_STYLE)
+        target.plot(xr[0], yr[0], "ks", markerfacecolor="none", label="reference at t0")
+        for i, (label, res) in enumerate(runs):
+            w = _window(res, limit)
+            x, y = np.asarray(res.x)[w], np.asarray(res.y)[w]
+            target.plot(x, y, color=f"C{i}", label=f"{label}: vehicle $(x, y)$")
+            target.plot(x[0], y[0], "o", color=f"C{i}", label=f"{label}: start")
+            k = max(1, len(x) // 8)
+            for j in range(k, len(x) - 1, k):
+                target.annotate("", xy=(x[j + 1], y[j + 1]), xytext=(x[j], y[j]),
+                                arrowprops=dict(arrowstyle="->", color=f"C{i}"))
+        target.set_aspect("equal", adjustable="datalim")
+        target.set_xlabel("x [m]")
+        target.set_ylabel("y [m]")
+        target.grid(True, alpha=0.3)
+        if target is not ax:
+            target.set_title(f"the first {limit:g} s", fontsize="medium")
     ax.legend(loc="center", fontsize="small")
-    ax.set_title(title or "Track in the x-y plane")
+    if t_zoom is None:
+        ax.set_title(title or "Track in the x-y plane")
+    else:
+        span = "whole run" if t_max is None else f"first {t_max:g} s"
+        ax.set_title(span, fontsize="medium")
+        fig.suptitle(title or "Track in the x-y plane")
     fig.tight_layout()
     return fig
 

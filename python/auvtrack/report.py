@@ -189,15 +189,14 @@ def paper_numbers(params: Any = None, path: Any = None,
             t = np.asarray(res.t)
             if t[-1] < 40.0:
                 continue
-            rows.append(PaperNumber(f"F_u at t = 40 s, {label}", "N",
-                                    "\"zero value after 40 second\"",
-                                    _at_time(t, res.F_u, 40.0),
-                                    "settles at F_uR = 8 N, which looks like zero on the kN "
-                                    "scale of the first second"))
-            rows.append(PaperNumber(f"F_r at t = 40 s, {label}", "N m",
-                                    "\"zero value after 40 second\"",
-                                    _at_time(t, res.F_r, 40.0),
-                                    "settles at F_rR = -0.5 N m (not zero)"))
+            for name, unit_, ref_value in (("F_u", "N", steady.F_u), ("F_r", "N m", steady.F_r)):
+                final = float(np.asarray(getattr(res, name))[-1])
+                rows.append(PaperNumber(
+                    f"{name} at t = 40 s, {label}", unit_, "\"zero value after 40 second\"",
+                    _at_time(t, getattr(res, name), 40.0),
+                    f"not zero: {final:.4g} {unit_} at the end (open loop {name}R = "
+                    f"{ref_value:.4g} {unit_}), which only looks like zero on the kN scale of "
+                    f"the first second"))
     return rows
 
 

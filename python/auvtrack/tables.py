@@ -3,8 +3,9 @@
 One naming rule everywhere (``SimulationResult.to_csv``, ``auvtrack simulate --out``,
 ``auvtrack reference``, ``auvtrack paper``'s ``paper.csv``):
 
-* vehicle signals keep their Python attribute names: ``t, x, y, psi, u, v, r, F_u, F_r``
-  and the errors ``x_e, y_e, psi_e, u_e, v_e, r_e``;
+* closed-loop signals keep their Python attribute names: ``t, x, y, psi, u, v, r, F_u,
+  F_r``, the errors ``x_e, y_e, psi_e, u_e, v_e, r_e`` and the disturbance ``X_ext, Y_ext,
+  N_ext``;
 * reference signals (``result.reference.<name>`` or a ``ReferenceGenerator`` sample) get
   an ``_R`` suffix: ``x_R, y_R, psi_R, u_R, v_R, r_R, F_u_R, F_r_R, gamma_R, v_P_R, ...``
   (the reference time is the same ``t`` and is not repeated);
@@ -19,9 +20,11 @@ import csv
 import io
 import os
 from collections.abc import Mapping
-from typing import Any, Dict, Iterable, Optional, TextIO, Union
+from typing import Any, Dict, Iterable, Optional, TextIO, Tuple, Union
 
 import numpy as np
+
+from . import result as _result
 
 __all__ = [
     "VEHICLE_SIGNALS",
@@ -37,37 +40,19 @@ __all__ = [
     "to_dataframe",
 ]
 
-#: Vehicle signals of a ``SimulationResult``, in CSV column order.
-VEHICLE_SIGNALS = (
-    "t", "x", "y", "psi", "u", "v", "r", "F_u", "F_r",
-    "x_e", "y_e", "psi_e", "u_e", "v_e", "r_e",
-)
+#: Closed-loop signals of a ``SimulationResult`` in CSV column order (``t``, state, forces,
+#: errors, disturbance ``X_ext, Y_ext, N_ext``): ``auvtrack.result.SIGNALS``.
+VEHICLE_SIGNALS: Tuple[str, ...] = tuple(_result.SIGNALS)
 
-#: Fields of a reference point (``ReferenceGenerator.at``), in CSV column order.
-REFERENCE_SIGNALS = (
-    "x", "y", "x_dot", "y_dot", "x_ddot", "y_ddot",
-    "psi", "u", "v", "r", "u_dot", "v_dot", "r_dot",
-    "gamma", "gamma_dot", "beta", "v_P", "v_P_dot", "omega", "omega_dot",
-    "F_u", "F_r",
-)
+#: Fields of a reference point in CSV column order, without ``t`` (the reference shares
+#: the result's time): ``auvtrack.result.REFERENCE_SIGNALS`` minus ``t``.
+REFERENCE_SIGNALS: Tuple[str, ...] = tuple(n for n in _result.REFERENCE_SIGNALS if n != "t")
 
 #: Suffix marking a reference signal in a table.
 REFERENCE_SUFFIX = "_R"
 
-#: SI unit of every signal name (without prefix or ``_R`` suffix).
-UNITS: Dict[str, str] = {
-    "t": "s",
-    "x": "m", "y": "m", "psi": "rad",
-    "u": "m/s", "v": "m/s", "r": "rad/s",
-    "F_u": "N", "F_r": "N m",
-    "x_e": "m", "y_e": "m", "psi_e": "rad",
-    "u_e": "m/s", "v_e": "m/s", "r_e": "rad/s",
-    "x_dot": "m/s", "y_dot": "m/s", "x_ddot": "m/s^2", "y_ddot": "m/s^2",
-    "u_dot": "m/s^2", "v_dot": "m/s^2", "r_dot": "rad/s^2",
-    "gamma": "rad", "gamma_dot": "rad/s", "beta": "rad",
-    "v_P": "m/s", "v_P_dot": "m/s^2", "omega": "rad/s", "omega_dot": "rad/s^2",
-    "X_ext": "N", "Y_ext": "N", "N_ext": "N m",
-}
+#: SI unit of every signal name (without prefix or ``_R`` suffix): ``auvtrack.result.UNITS``.
+UNITS: Dict[str, str] = dict(_result.UNITS)
 
 
 def unit(column: str) -> str:
@@ -84,12 +69,6 @@ def _field(obj: Any, name: str) -> Any:
     return getattr(obj, name)
 
 
-def _has_field(obj: Any, name: str) -> bool:
-    if isinstance(obj, Mapping):
-        return name in obj
-    return hasattr(obj, name)
-
-
 def reference_columns(reference: Any, include_time: bool = True) -> Dict[str, np.ndarray]:
     """Columns of a sampled reference (``ReferenceGenerator.sample`` or
     ``SimulationResult.reference``): ``t`` (if ``include_time``) and every field with the
@@ -103,16 +82,12 @@ def reference_columns(reference: Any, include_time: bool = True) -> Dict[str, np
 
 
 def result_columns(result: Any) -> Dict[str, np.ndarray]:
-    """Every signal of a ``SimulationResult`` as named 1-D arrays (vehicle signals, then the
-    reference with the ``_R`` suffix, then the disturbance ``X_ext, Y_ext, N_ext`` if the
-    result records it)."""
+    """Every signal of a ``SimulationResult`` as named 1-D arrays: the closed-loop signals
+    (:data:`VEHICLE_SIGNALS`), then the reference with the ``_R`` suffix."""
     cols: Dict[str, np.ndarray] = {
         name: np.asarray(_field(result, name), dtype=float) for name in VEHICLE_SIGNALS
     }
     cols.update(reference_columns(_field(result, "reference"), include_time=False))
-    for name in ("X_ext", "Y_ext", "N_ext"):
-        if _has_field(result, name):
-            cols[name] = np.asarray(_field(result, name), dtype=float)
     n = cols["t"].shape[0]
     for name, values in cols.items():
         if values.shape != (n,):
