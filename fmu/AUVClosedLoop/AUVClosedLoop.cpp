@@ -1,0 +1,93 @@
+/// @file AUVClosedLoop.cpp
+/// AUVClosedLoop (co-simulation): reference + controller + vehicle in one FMU, a thin
+/// adapter over auvtrack::ClosedLoopStepper (the stepper simulate() is built on), so with
+/// the same settings it gives the same numbers as auvtrack.simulate / Scenario.run.
+///
+///   parameters  vehicle (Table 1), rtol/atol, path, controller, initial condition
+///               x_e0, y_e0, psi_e0 (pose error) and u0, v0, r0 (absolute velocities)
+///   inputs      X_ext, Y_ext, N_ext  -> ClosedLoopStepper::set_disturbance (held over a
+///               step; the solver restarts only when a value changes)
+///   outputs     x ... r, F_u, F_r, x_R ... r_R, x_e ... r_e <- ClosedLoopStepper::sample()
+///               (functions of the state: no direct feedthrough from the inputs)
+///   FMU state   ClosedLoopStepper::Snapshot (t, 8 states, disturbance)
+#include "../common/signals.hpp"
+
+
+namespace {
+
+using namespace auvtrack;
+using namespace auvtrack::fmu;
+using fmi2::Interface;
+
+ModelInfo table() {
+  ModelInfo m = common_table(
+      "AUVClosedLoop",
+      "Planar underactuated AUV tracking a reference path: reference generator, "
+      "inverse-dynamics controller and vehicle in closed loop");
+  add_path_parameters(m);
+  add_controller_parameters(m);
+  const Vector3 e0 = paper_initial_error();
+  m.add(real_parameter("x_e0", e0[0], "m", "Initial position error x - x_R"));
+  m.add(real_parameter("y_e0", e0[1], "m", "Initial position error y - y_R"));
+  m.add(real_parameter("psi_e0", e0[2], "rad", "Initial heading error psi - psi_R"));
+  m.add(real_parameter("u0", 0.0, "m/s", "Initial surge velocity (0, 0, 0: at rest)"));
+  m.add(real_parameter("v0", 0.0, "m/s", "Initial sway velocity"));
+  m.add(real_parameter("r0", 0.0, "rad/s", "Initial yaw rate"));
+  add_disturbance_inputs(m);
+  const auto words = std::array<const char*, 6>{
+      "Vehicle inertial x position", "Vehicle inertial y position",
+      "Vehicle heading (continuous, not wrapped)", "Vehicle surge velocity",
+      "Vehicle sway velocity", "Vehicle yaw rate"};
+  for (std::size_t i = 0; i < 6; ++i)
+    m.add(real_output(kStateNames[i], kStateUnits[i], words[i], {}));
+  add_force_outputs(m, {});
+  add_reference_outputs(m);
+  add_error_outputs(m, false);
+  return m;
+}
+
+class ClosedLoop final : public fmi2::Model {
+ public:
+  ClosedLoop(const Values& v, const Experiment& ex, Interface)
+      : writer_(v.info(), true, true, true, true),
+        stepper_(vehicle_params(v), make_path(v), make_controller(v, vehicle_params(v)),
+                 InitialCondition::from_pose_error(
+                     Vector3(v.real("x_e0"), v.real("y_e0"), v.real("psi_e0")),
+                     InitialCondition::Velocity::Given,
+                     Vector3(v.real("u0"), v.real("v0"), v.real("r0"))),
+                 simulation_setup(v, ex), Disturbance(read_disturbance(v))) {}
+
+  double time() const override { return stepper_.time(); }
+  void update(Values& v) const override { writer_.write(stepper_.sample(), v); }
+  void do_step(const Values& v, double t) override {
+    stepper_.set_disturbance(read_disturbance(v));  // restarts only on a change
+    stepper_.advance_to(t);
+  }
+  std::vector<double> save() const override {
+    const auto s = stepper_.save();
+    std::vector<double> n{s.t};
+    append(n, s.y);
+    append(n, s.disturbance);
+    return n;
+  }
+  void restore(const std::vector<double>& n) override {
+    require_size(n, 1 + ClosedLoopStepper::kSize + 3, "AUVClosedLoop");
+    ClosedLoopStepper::Snapshot s;
+    std::size_t pos = 0;
+    s.t = n[pos++];
+    take(n, pos, s.y);
+    take(n, pos, s.disturbance);
+    stepper_.restore(s);
+  }
+
+ private:
+  SampleWriter writer_;
+  ClosedLoopStepper stepper_;
+};
+
+}  // namespace
+
+const auvtrack::fmi2::Definition& fmu_definition() {
+  static const auto d = auvtrack::fmu::definition<ClosedLoop>(table());
+  return d;
+}

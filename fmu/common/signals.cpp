@@ -1,0 +1,324 @@
+/// @file signals.cpp
+/// Shared variable blocks of the auvtrack FMUs and their mapping onto the core.
+#include "signals.hpp"
+
+#include <auvtrack/errors.hpp>
+#include <auvtrack/reference.hpp>
+#include <auvtrack/version.hpp>
+
+#include <cmath>
+#include <map>
+#include <memory>
+#include <optional>
+
+namespace auvtrack::fmu {
+
+using fmi2::Causality;
+using fmi2::Initial;
+using fmi2::Type;
+using fmi2::Variability;
+using fmi2::Variable;
+
+const std::array<const char*, 6> kStateNames = {"x", "y", "psi", "u", "v", "r"};
+const std::array<const char*, 6> kStateUnits = {"m", "m", "rad", "m/s", "m/s", "rad/s"};
+
+namespace {
+const std::array<const char*, 6> kStateWords = {
+    "inertial x position", "inertial y position",
+    "heading psi (counter-clockwise from the x axis, continuous, not wrapped)",
+    "surge velocity u", "sway velocity v", "yaw rate r"};
+}  // namespace
+
+std::array<std::string, 6> suffixed(const char* suffix) {
+  std::array<std::string, 6> out;
+  for (std::size_t i = 0; i < 6; ++i) out[i] = std::string(kStateNames[i]) + suffix;
+  return out;
+}
+
+Vector3 paper_initial_error() { return Vector3(0.5, 1.0, 1.0); }
+
+State paper_initial_state() {
+  const ReferenceModel reference(VehicleParams::paper(), std::make_shared<Circle>());
+  const ReferencePoint p = reference.evaluate(0.0, reference.initial_state(0.0));
+  return InitialCondition::from_pose_error(paper_initial_error()).resolve(p);
+}
+
+namespace {
+Variable make(std::string name, Causality causality, Initial initial, std::optional<double> start,
+              std::string unit, std::string description) {
+  Variable v;
+  v.name = std::move(name);
+  v.causality = causality;
+  v.variability =
+      causality == Causality::Parameter ? Variability::Fixed : Variability::Continuous;
+  v.initial = initial;
+  v.start = start;
+  v.unit = std::move(unit);
+  v.description = std::move(description);
+  return v;
+}
+}  // namespace
+
+Variable real_parameter(std::string name, double start, std::string unit,
+                        std::string description) {
+  return make(std::move(name), Causality::Parameter, Initial::Exact, start, std::move(unit),
+              std::move(description));
+}
+
+Variable integer_parameter(std::string name, int start, std::string description) {
+  Variable v = real_parameter(std::move(name), start, "", std::move(description));
+  v.type = Type::Integer;
+  return v;
+}
+
+Variable real_input(std::string name, double start, std::string unit, std::string description) {
+  return make(std::move(name), Causality::Input, Initial::None, start, std::move(unit),
+              std::move(description));
+}
+
+Variable real_output(std::string name, std::string unit, std::string description,
+                     std::vector<std::string> dependencies) {
+  Variable v = make(std::move(name), Causality::Output, Initial::Calculated, std::nullopt,
+                    std::move(unit), std::move(description));
+  v.dependencies = std::move(dependencies);
+  return v;
+}
+
+ModelInfo common_table(std::string name, std::string description, bool model_exchange) {
+  ModelInfo m;
+  m.model_name = std::move(name);
+  m.description = std::move(description);
+  m.version = auvtrack::version;
+  m.co_simulation = true;
+  m.model_exchange = model_exchange;
+  add_vehicle_parameters(m);
+  add_solver_parameters(m);
+  return m;
+}
+
+void add_vehicle_parameters(ModelInfo& info) {
+  const VehicleParams p = VehicleParams::paper();
+  info.add(real_parameter("m11", p.m11, "kg", "Surge mass m - X_udot"));
+  info.add(real_parameter("m22", p.m22, "kg", "Sway mass m - Y_vdot"));
+  info.add(real_parameter("m33", p.m33, "kg.m2", "Yaw inertia Iz - N_rdot"));
+  info.add(real_parameter("Xu", p.Xu, "kg/s", "Linear surge drag X_u"));
+  info.add(real_parameter("Xuu", p.Xuu, "kg/m", "Quadratic surge drag X_u|u|"));
+  info.add(real_parameter("Yv", p.Yv, "kg/s", "Linear sway drag Y_v"));
+  info.add(real_parameter("Yvv", p.Yvv, "kg/m", "Quadratic sway drag Y_v|v|"));
+  info.add(real_parameter("Nr", p.Nr, "kg.m2/s", "Linear yaw drag N_r"));
+  info.add(real_parameter("Nrr", p.Nrr, "kg.m2", "Quadratic yaw drag N_r|r|"));
+}
+
+void add_solver_parameters(ModelInfo& info) {
+  const SolverOptions o;
+  info.add(real_parameter("rtol", o.rtol, "",
+                          "CVODE relative tolerance (used unless fmi2SetupExperiment "
+                          "defines a tolerance)"));
+  info.add(real_parameter("atol", o.atol, "", "CVODE absolute tolerance"));
+}
+
+void add_path_parameters(ModelInfo& info) {
+  const Circle circle;
+  const FigureEight eight;
+  const StraightLine line;
+  info.add(integer_parameter("path_type", 0, "Path: 0 circle, 1 straight line, 2 figure-eight"));
+  info.add(real_parameter("path_radius", circle.radius(), "m", "Circle radius"));
+  info.add(real_parameter("path_rate", circle.rate(), "rad/s",
+                          "Circle / figure-eight rate, theta = rate t + phase (negative "
+                          "reverses the direction; 0 is invalid)"));
+  info.add(real_parameter("path_amplitude", eight.amplitude(), "m", "Figure-eight amplitude"));
+  info.add(real_parameter("path_phase", circle.phase(), "rad", "Circle / figure-eight phase"));
+  info.add(real_parameter("path_speed", line.speed(), "m/s", "Straight-line speed"));
+  info.add(real_parameter("path_heading", line.heading(), "rad", "Straight-line heading"));
+  info.add(real_parameter("path_x0", circle.center().x(), "m",
+                          "Centre (circle, figure-eight) or start (line), x"));
+  info.add(real_parameter("path_y0", circle.center().y(), "m",
+                          "Centre (circle, figure-eight) or start (line), y"));
+}
+
+void add_controller_parameters(ModelInfo& info) {
+  info.add(integer_parameter("controller", 0,
+                             "Controller: 0 look-ahead inverse dynamics, 1 paper-literal"));
+  info.add(real_parameter("kp", 25.0, "1/s2", "Proportional gain K_P (every axis)"));
+  info.add(real_parameter("kd", 5.0, "1/s", "Derivative gain K_D (every axis)"));
+  info.add(real_parameter("lookahead", 1.0, "m",
+                          "Look-ahead distance L (controller 0 only)"));
+  info.add(real_parameter("F_u_max", 0.0, "N", "Surge force limit |F_u| (0 = unlimited)"));
+  info.add(real_parameter("F_r_max", 0.0, "N.m", "Yaw torque limit |F_r| (0 = unlimited)"));
+}
+
+void add_disturbance_inputs(ModelInfo& info) {
+  info.add(real_input("X_ext", 0.0, "N", "Body-frame disturbance force, surge"));
+  info.add(real_input("Y_ext", 0.0, "N", "Body-frame disturbance force, sway"));
+  info.add(real_input("N_ext", 0.0, "N.m", "Body-frame disturbance torque, yaw"));
+}
+
+void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependencies) {
+  info.add(real_output("F_u", "N", "Surge force commanded by the controller", dependencies));
+  info.add(real_output("F_r", "N.m", "Yaw torque commanded by the controller", dependencies));
+}
+
+void add_reference_outputs(ModelInfo& info) {
+  const auto names = suffixed("_R");
+  for (std::size_t i = 0; i < 6; ++i)
+    info.add(real_output(names[i], kStateUnits[i], std::string("Reference ") + kStateWords[i],
+                         {}));
+}
+
+void add_error_outputs(ModelInfo& info, bool errors_depend_on_state) {
+  const auto names = suffixed("_e");
+  for (std::size_t i = 0; i < 6; ++i) {
+    std::string d = std::string("Tracking error ") + kStateNames[i] + " - " + kStateNames[i] +
+                    "_R" + (i == 2 ? " wrapped to (-pi, pi]" : "");
+    info.add(real_output(names[i], kStateUnits[i], d,
+                         errors_depend_on_state ? std::vector<std::string>{kStateNames[i]}
+                                                : std::vector<std::string>{}));
+  }
+}
+
+// ---------------------------------------------------------------- values -> core
+
+namespace {
+
+/// Rename a core parameter name in an InvalidArgument to the FMU variable name.
+[[noreturn]] void rethrow_renamed(const Values& v, const InvalidArgument& e,
+                                  const std::map<std::string, std::string>& names) {
+  const std::string core = e.parameter();
+  std::string fmu = core;
+  if (const auto it = names.find(core); it != names.end()) fmu = it->second;
+  if (fmu == core || v.info().has(core)) throw e;
+  const std::string what = e.what();
+  const std::string prefix = core + ": ";
+  throw InvalidArgument(fmu, what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+}
+
+}  // namespace
+
+VehicleParams vehicle_params(const Values& v) {
+  VehicleParams p;
+  p.m11 = v.real("m11");
+  p.m22 = v.real("m22");
+  p.m33 = v.real("m33");
+  p.Xu = v.real("Xu");
+  p.Xuu = v.real("Xuu");
+  p.Yv = v.real("Yv");
+  p.Yvv = v.real("Yvv");
+  p.Nr = v.real("Nr");
+  p.Nrr = v.real("Nrr");
+  p.validate();
+  return p;
+}
+
+SolverOptions solver_options(const Values& v, const Experiment& ex) {
+  SolverOptions o;
+  o.rtol = ex.tolerance_defined ? ex.tolerance : v.real("rtol");
+  o.atol = v.real("atol");
+  if (!ex.tolerance_defined) detail::require_positive("rtol", o.rtol);
+  detail::require_positive("atol", o.atol);
+  o.validate();
+  return o;
+}
+
+SimulationSetup simulation_setup(const Values& v, const Experiment& ex) {
+  SimulationSetup s;
+  s.t0 = ex.start_time;
+  s.solver = solver_options(v, ex);
+  return s;
+}
+
+PathPtr make_path(const Values& v) {
+  const Eigen::Vector2d origin(v.real("path_x0"), v.real("path_y0"));
+  const std::map<std::string, std::string> names = {
+      {"radius", "path_radius"},       {"rate", "path_rate"},
+      {"amplitude", "path_amplitude"}, {"phase", "path_phase"},
+      {"speed", "path_speed"},         {"heading", "path_heading"},
+      {"center", "path_x0, path_y0"},  {"start", "path_x0, path_y0"}};
+  const int type = v.integer("path_type");
+  try {
+    switch (type) {
+      case 0:
+        return std::make_shared<Circle>(v.real("path_radius"), v.real("path_rate"), origin,
+                                        v.real("path_phase"));
+      case 1:
+        return std::make_shared<StraightLine>(origin, v.real("path_heading"),
+                                              v.real("path_speed"));
+      case 2:
+        return std::make_shared<FigureEight>(v.real("path_amplitude"), v.real("path_rate"),
+                                             origin, v.real("path_phase"));
+      default:
+        throw InvalidArgument("path_type", "must be 0 (circle), 1 (straight line) or 2 "
+                                           "(figure-eight), got " + std::to_string(type));
+    }
+  } catch (const InvalidArgument& e) {
+    rethrow_renamed(v, e, names);
+  }
+}
+
+ControllerPtr make_controller(const Values& v, const VehicleParams& params) {
+  ActuatorLimits limits;  // 0 = unlimited; anything else is checked by the core
+  if (const double f = v.real("F_u_max"); f != 0.0) limits.F_u_max = f;
+  if (const double f = v.real("F_r_max"); f != 0.0) limits.F_r_max = f;
+  const double kp = v.real("kp"), kd = v.real("kd");
+  const int type = v.integer("controller");
+  switch (type) {
+    case 0:
+      return std::make_shared<InverseDynamicsController>(
+          params, Vector2::Constant(kp), Vector2::Constant(kd), v.real("lookahead"), limits);
+    case 1:
+      return std::make_shared<PaperInverseDynamicsController>(params, Vector3::Constant(kp),
+                                                              Vector3::Constant(kd), limits);
+    default:
+      throw InvalidArgument("controller", "must be 0 (look-ahead inverse dynamics) or 1 "
+                                          "(paper-literal), got " + std::to_string(type));
+  }
+}
+
+State read_state(const Values& v, const std::string& suffix) {
+  State s;
+  for (int i = 0; i < 6; ++i) {
+    const std::string name = kStateNames[static_cast<std::size_t>(i)] + suffix;
+    s[i] = v.real(name);
+    detail::require_finite(name.c_str(), s[i]);
+  }
+  return s;
+}
+
+Vector3 read_disturbance(const Values& v) {
+  return Vector3(v.real("X_ext"), v.real("Y_ext"), v.real("N_ext"));
+}
+
+SampleWriter::SampleWriter(const ModelInfo& info, bool state, bool forces, bool reference,
+                           bool errors) {
+  auto lookup = [&](const auto& names) {
+    std::vector<unsigned> out;
+    for (const auto& n : names) out.push_back(info.vr(n));
+    return out;
+  };
+  if (state) state_ = lookup(kStateNames);
+  if (forces) forces_ = lookup(std::array<const char*, 2>{"F_u", "F_r"});
+  if (reference) reference_ = lookup(suffixed("_R"));
+  if (errors) errors_ = lookup(suffixed("_e"));
+}
+
+void SampleWriter::write(const Sample& s, Values& v) const {
+  for (std::size_t i = 0; i < state_.size(); ++i) v[state_[i]] = s.state[static_cast<int>(i)];
+  if (!forces_.empty()) {
+    v[forces_[0]] = s.forces.F_u;
+    v[forces_[1]] = s.forces.F_r;
+  }
+  if (!reference_.empty()) {
+    const ReferencePoint& r = s.reference;
+    const double ref[6] = {r.x, r.y, r.psi, r.u, r.v, r.r};
+    for (std::size_t i = 0; i < 6; ++i) v[reference_[i]] = ref[i];
+  }
+  for (std::size_t i = 0; i < errors_.size(); ++i) v[errors_[i]] = s.errors[static_cast<int>(i)];
+}
+
+void require_size(const std::vector<double>& numbers, std::size_t n, const char* model) {
+  if (numbers.size() != n)
+    throw InvalidArgument("FMUstate", std::string("an ") + model + " state has " +
+                                          std::to_string(n) + " numbers, got " +
+                                          std::to_string(numbers.size()));
+}
+
+}  // namespace auvtrack::fmu

@@ -1,0 +1,109 @@
+#pragma once
+/// @file signals.hpp
+/// The variable blocks the three auvtrack FMUs share (SPEC section 8, issue 3), each
+/// defined once: table rows (names, defaults, units, descriptions) and how their values
+/// become core objects (VehicleParams, Path, Controller, SolverOptions) or are filled from
+/// a core Sample. Defaults come from the core where it has them (VehicleParams::paper(),
+/// the Circle/FigureEight/StraightLine default arguments).
+
+#include "../fmi2/model.hpp"
+
+#include <auvtrack/controller.hpp>
+#include <auvtrack/path.hpp>
+#include <auvtrack/simulator.hpp>
+#include <auvtrack/vehicle.hpp>
+
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace auvtrack::fmu {
+
+using fmi2::Experiment;
+using fmi2::ModelInfo;
+using fmi2::Values;
+
+/// The six state signals in order: x, y, psi, u, v, r (and their units).
+extern const std::array<const char*, 6> kStateNames;
+extern const std::array<const char*, 6> kStateUnits;
+/// "x_R" ... "r_R" and "x_e" ... "r_e".
+std::array<std::string, 6> suffixed(const char* suffix);
+
+/// The paper scenario's initial error (x_e, y_e, psi_e) = (0.5 m, 1 m, 1 rad), vehicle at rest.
+Vector3 paper_initial_error();
+/// Its absolute initial state on the default circle: (0.5, 11, 0.9785949122665, 0, 0, 0).
+State paper_initial_state();
+
+/// A table with the head every auvtrack FMU shares: name, description, version,
+/// co-simulation (plus model exchange if asked), the vehicle and the solver parameters.
+ModelInfo common_table(std::string name, std::string description, bool model_exchange = false);
+
+/// The Definition of an FMU whose Model class is built as M(values, experiment, kind).
+template <class M>
+fmi2::Definition definition(ModelInfo info) {
+  return {std::move(info),
+          [](const Values& v, const Experiment& ex, fmi2::Interface kind) {
+            return std::unique_ptr<fmi2::Model>(std::make_unique<M>(v, ex, kind));
+          }};
+}
+
+// ---- table rows
+fmi2::Variable real_parameter(std::string name, double start, std::string unit,
+                              std::string description);
+fmi2::Variable integer_parameter(std::string name, int start, std::string description);
+fmi2::Variable real_input(std::string name, double start, std::string unit,
+                          std::string description);
+fmi2::Variable real_output(std::string name, std::string unit, std::string description,
+                           std::vector<std::string> dependencies);
+
+/// m11, m22, m33, Xu, Xuu, Yv, Yvv, Nr, Nrr (Table 1) and rtol, atol.
+void add_vehicle_parameters(ModelInfo& info);
+void add_solver_parameters(ModelInfo& info);
+/// path_type, path_radius, path_rate, path_amplitude, path_phase, path_speed, path_heading,
+/// path_x0, path_y0.
+void add_path_parameters(ModelInfo& info);
+/// controller, kp, kd, lookahead, F_u_max, F_r_max.
+void add_controller_parameters(ModelInfo& info);
+/// X_ext, Y_ext, N_ext (body-frame disturbance inputs, default 0).
+void add_disturbance_inputs(ModelInfo& info);
+/// Outputs F_u, F_r; x_R ... r_R; x_e ... r_e. `dependencies` lists the direct
+/// dependencies of F_u, F_r; the errors x_e ... r_e depend on x ... r when
+/// `errors_depend_on_state`.
+void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);
+void add_reference_outputs(ModelInfo& info);
+void add_error_outputs(ModelInfo& info, bool errors_depend_on_state);
+
+// ---- values -> core objects (throw InvalidArgument naming the FMU parameter)
+VehicleParams vehicle_params(const Values& v);
+SolverOptions solver_options(const Values& v, const Experiment& ex);
+SimulationSetup simulation_setup(const Values& v, const Experiment& ex);
+PathPtr make_path(const Values& v);
+ControllerPtr make_controller(const Values& v, const VehicleParams& params);
+/// The six values named x, y, psi, u, v, r (+ suffix, e.g. "0" for x0 ... r0).
+State read_state(const Values& v, const std::string& suffix = "");
+Vector3 read_disturbance(const Values& v);
+
+/// Writes the parts of a core Sample that a table declares as outputs.
+class SampleWriter {
+ public:
+  SampleWriter(const ModelInfo& info, bool state, bool forces, bool reference, bool errors);
+  void write(const Sample& s, Values& v) const;
+
+ private:
+  std::vector<unsigned> state_, forces_, reference_, errors_;
+};
+
+/// Flatten / unflatten fixed-size Eigen vectors into FMU-state numbers.
+template <class Vec>
+void append(std::vector<double>& out, const Vec& v) {
+  for (int i = 0; i < v.size(); ++i) out.push_back(v[i]);
+}
+template <class Vec>
+void take(const std::vector<double>& in, std::size_t& pos, Vec& v) {
+  for (int i = 0; i < v.size(); ++i) v[i] = in.at(pos++);
+}
+/// Throws CallError-like std::invalid_argument unless `n` numbers were given.
+void require_size(const std::vector<double>& numbers, std::size_t n, const char* model);
+
+}  // namespace auvtrack::fmu

@@ -1,0 +1,562 @@
+/// @file instance.cpp
+/// The FMI 2.0 instance: state machine transitions, values, logging, FMU states.
+#include "instance.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+namespace auvtrack::fmi2 {
+
+const char* mode_name(unsigned mode) {
+  switch (mode) {
+    case kInstantiated: return "Instantiated";
+    case kInitializationMode: return "InitializationMode";
+    case kEventMode: return "EventMode";
+    case kContinuousTimeMode: return "ContinuousTimeMode";
+    case kStepComplete: return "StepComplete";
+    case kStepFailed: return "StepFailed";
+    case kStepCanceled: return "StepCanceled";
+    case kTerminated: return "Terminated";
+    case kError: return "Error";
+    case kFatal: return "Fatal";
+  }
+  return "?";
+}
+
+namespace {
+
+std::string number(double x) { return format_real(x); }
+
+bool is_calculated(const Variable& v) {
+  return v.causality == Causality::Output || v.causality == Causality::Local;
+}
+
+/// The serialized form: magic, the model GUID (fixed width), count, doubles.
+constexpr char kSerialMagic[8] = {'A', 'U', 'V', 'F', 'M', 'U', '2', '\0'};
+constexpr std::size_t kGuidBytes = 40;
+constexpr double kFormatVersion = 1.0;
+
+}  // namespace
+
+Instance::Instance(const Definition& definition, Interface kind, std::string name,
+                   const fmi2CallbackFunctions* callbacks, bool logging_on)
+    : def_(definition), kind_(kind), name_(std::move(name)), guid_(definition.info.guid()),
+      values_(definition.info) {
+  if (callbacks) callbacks_ = *callbacks;
+  if (logging_on)
+    for (const auto& c : ModelInfo::log_categories())
+      if (c.debug) enabled_.insert(c.name);
+}
+
+Instance::~Instance() { magic_ = 0; }
+
+Instance* Instance::from(fmi2Component c) {
+  auto* i = static_cast<Instance*>(c);
+  return (i && i->magic_ == kMagic) ? i : nullptr;
+}
+
+void Instance::log(fmi2Status status, const char* category, const std::string& message) {
+  if (status > worst_) worst_ = status;
+  if (status == fmi2OK && !enabled(category)) return;
+  if (!callbacks_.logger) return;
+  // The logger is printf-like: escape '%' so the text is printed as is.
+  std::string text;
+  text.reserve(message.size());
+  for (char ch : message) {
+    text += ch;
+    if (ch == '%') text += '%';
+  }
+  callbacks_.logger(callbacks_.componentEnvironment, name_.c_str(), status, category,
+                    text.c_str());
+}
+
+void Instance::require(Interface kind, const char* function) const {
+  if (kind != kind_)
+    throw CallError(std::string(function) + " is a " +
+                    (kind == Interface::CoSimulation ? "co-simulation" : "model exchange") +
+                    " function; this instance was instantiated for " +
+                    (kind_ == Interface::CoSimulation ? "co-simulation" : "model exchange"));
+}
+
+const Variable& Instance::variable(fmi2ValueReference vr, Type type,
+                                   const char* function) const {
+  if (vr >= info().size())
+    throw CallError(std::string(function) + ": unknown value reference " + std::to_string(vr));
+  const Variable& v = info().at(vr);
+  if (v.type != type)
+    throw CallError(std::string(function) + ": value reference " + std::to_string(vr) + " (" +
+                    v.name + ") is a " + to_string(v.type) + " variable");
+  return v;
+}
+
+std::unique_ptr<Model> Instance::create_model() {
+  auto model = def_.create(values_, experiment_, kind_);
+  debug("logSolver", [&] {
+    std::ostringstream o;
+    o << "model built at t = " << number(model->time()) << " (tolerance "
+      << (experiment_.tolerance_defined ? "from fmi2SetupExperiment "
+                                        : "from the rtol parameter ")
+      << number(experiment_.tolerance_defined ? experiment_.tolerance
+                                              : (info().has("rtol") ? values_.real("rtol") : 0))
+      << ")";
+    return o.str();
+  });
+  return model;
+}
+
+Model& Instance::model_for_read() {
+  if (mode_ == kInitializationMode && (!model_ || parameters_changed_)) {
+    model_ = create_model();  // provisional: initial unknowns in initialization mode
+    parameters_changed_ = false;
+    outputs_stale_ = true;
+  }
+  if (!model_)
+    throw CallError("the model is not initialized (fmi2ExitInitializationMode did not succeed)");
+  return *model_;
+}
+
+void Instance::refresh_outputs() {
+  Model& m = model_for_read();
+  if (outputs_stale_) {
+    m.update(values_);
+    outputs_stale_ = false;
+  }
+}
+
+// ---------------------------------------------------------------- common functions
+
+fmi2Status Instance::set_debug_logging(bool on, std::size_t n, const fmi2String categories[]) {
+  std::vector<std::string> selected;
+  if (n == 0) {
+    for (const auto& c : ModelInfo::log_categories())
+      if (c.debug) selected.push_back(c.name);
+  } else {
+    if (!categories) throw CallError("fmi2SetDebugLogging: categories is NULL");
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::string name = categories[i] ? categories[i] : "";
+      const auto& all = ModelInfo::log_categories();
+      const auto it = std::find_if(all.begin(), all.end(),
+                                   [&](const LogCategory& c) { return c.name == name; });
+      if (it == all.end()) {
+        log(fmi2Warning, "logStatusWarning",
+            "fmi2SetDebugLogging: unknown log category \"" + name + "\" ignored");
+      } else if (it->debug) {
+        selected.push_back(name);
+      }
+    }
+  }
+  for (const auto& s : selected) {
+    if (on) {
+      enabled_.insert(s);
+    } else {
+      enabled_.erase(s);
+    }
+  }
+  return fmi2OK;
+}
+
+fmi2Status Instance::setup_experiment(bool tolerance_defined, double tolerance,
+                                      double start_time, bool stop_time_defined,
+                                      double stop_time) {
+  if (tolerance_defined && !(std::isfinite(tolerance) && tolerance > 0))
+    throw CallError("fmi2SetupExperiment: tolerance must be finite and > 0 (got " +
+                    number(tolerance) + ")");
+  if (!std::isfinite(start_time))
+    throw CallError("fmi2SetupExperiment: startTime must be finite");
+  if (stop_time_defined && !(std::isfinite(stop_time) && stop_time >= start_time))
+    throw CallError("fmi2SetupExperiment: stopTime must be finite and >= startTime (got " +
+                    number(stop_time) + ")");
+  experiment_ = {start_time, tolerance_defined, tolerance, stop_time_defined, stop_time};
+  parameters_changed_ = true;
+  return fmi2OK;
+}
+
+fmi2Status Instance::enter_initialization_mode() {
+  mode_ = kInitializationMode;
+  return fmi2OK;
+}
+
+fmi2Status Instance::exit_initialization_mode() {
+  // Parameters are validated here, by building the model (the core throws
+  // auvtrack::InvalidArgument naming the parameter and the constraint).
+  model_.reset();
+  model_ = create_model();
+  parameters_changed_ = false;
+  outputs_stale_ = true;
+  mode_ = kind_ == Interface::CoSimulation ? kStepComplete : kEventMode;
+  return fmi2OK;
+}
+
+fmi2Status Instance::terminate() {
+  mode_ = kTerminated;
+  return fmi2OK;
+}
+
+fmi2Status Instance::reset() {
+  model_.reset();
+  values_ = Values(info());
+  experiment_ = {};
+  parameters_changed_ = true;
+  outputs_stale_ = true;
+  mode_ = kInstantiated;
+  return fmi2OK;
+}
+
+template <class T>
+fmi2Status Instance::get_values(Type type, const char* function, const fmi2ValueReference vr[],
+                                std::size_t n, T value[]) {
+  if (n == 0) return fmi2OK;
+  if (!vr || !value) throw CallError(std::string(function) + ": NULL argument");
+  bool calculated = false;
+  for (std::size_t i = 0; i < n; ++i) calculated |= is_calculated(variable(vr[i], type, function));
+  if (calculated) refresh_outputs();
+  for (std::size_t i = 0; i < n; ++i) value[i] = static_cast<T>(values_[vr[i]]);
+  return fmi2OK;
+}
+
+fmi2Status Instance::get_real(const fmi2ValueReference vr[], std::size_t n, fmi2Real value[]) {
+  return get_values(Type::Real, "fmi2GetReal", vr, n, value);
+}
+
+fmi2Status Instance::get_integer(const fmi2ValueReference vr[], std::size_t n,
+                                 fmi2Integer value[]) {
+  return get_values(Type::Integer, "fmi2GetInteger", vr, n, value);
+}
+
+namespace {
+/// Checks that `v` may be set in `mode`; throws CallError otherwise.
+void check_settable(const Variable& v, unsigned mode, double value, const char* function) {
+  const std::string where = std::string(function) + ": " + v.name;
+  switch (v.causality) {
+    case Causality::Parameter:
+      if (v.variability == Variability::Fixed && mode != kInstantiated &&
+          mode != kInitializationMode)
+        throw CallError(where + " is a fixed parameter: set it before fmi2ExitInitializationMode"
+                                " (or call fmi2Reset)");
+      break;
+    case Causality::Input:
+      if (!std::isfinite(value))
+        throw CallError(where + " must be finite (got " + number(value) + ")");
+      break;
+    case Causality::Output:
+    case Causality::Local:
+      throw CallError(where + " is an " + to_string(v.causality) + " (calculated), not settable");
+  }
+}
+}  // namespace
+
+template <class T>
+fmi2Status Instance::set_values(Type type, const char* function, const fmi2ValueReference vr[],
+                                std::size_t n, const T value[]) {
+  if (n == 0) return fmi2OK;
+  if (!vr || !value) throw CallError(std::string(function) + ": NULL argument");
+  for (std::size_t i = 0; i < n; ++i)  // all or nothing
+    check_settable(variable(vr[i], type, function), mode_, static_cast<double>(value[i]),
+                   function);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (info().at(vr[i]).causality == Causality::Parameter) parameters_changed_ = true;
+    values_[vr[i]] = static_cast<double>(value[i]);
+  }
+  outputs_stale_ = true;
+  return fmi2OK;
+}
+
+fmi2Status Instance::set_real(const fmi2ValueReference vr[], std::size_t n,
+                              const fmi2Real value[]) {
+  return set_values(Type::Real, "fmi2SetReal", vr, n, value);
+}
+
+fmi2Status Instance::set_integer(const fmi2ValueReference vr[], std::size_t n,
+                                 const fmi2Integer value[]) {
+  return set_values(Type::Integer, "fmi2SetInteger", vr, n, value);
+}
+
+// ---------------------------------------------------------------- FMU state
+
+std::vector<double> Instance::save_numbers() const {
+  std::vector<double> n = {kFormatVersion,
+                           static_cast<double>(mode_),
+                           experiment_.start_time,
+                           experiment_.tolerance_defined ? 1.0 : 0.0,
+                           experiment_.tolerance,
+                           experiment_.stop_time_defined ? 1.0 : 0.0,
+                           experiment_.stop_time,
+                           static_cast<double>(values_.size())};
+  n.insert(n.end(), values_.data().begin(), values_.data().end());
+  // In initialization mode the model is provisional: it is rebuilt from the values.
+  const bool with_model = model_ && mode_ != kInitializationMode;
+  n.push_back(with_model ? 1.0 : 0.0);
+  if (with_model) {
+    const auto m = model_->save();
+    n.push_back(static_cast<double>(m.size()));
+    n.insert(n.end(), m.begin(), m.end());
+  }
+  return n;
+}
+
+void Instance::restore_numbers(const std::vector<double>& n) {
+  const std::size_t head = 8;
+  const auto bad = [] { return CallError("fmi2SetFMUstate: the FMU state is malformed"); };
+  if (n.size() < head + 1 || n[0] != kFormatVersion) throw bad();
+  const auto count = static_cast<std::size_t>(n[7]);
+  if (count != values_.size() || n.size() < head + count + 1) throw bad();
+  const unsigned mode = static_cast<unsigned>(n[1]);
+  if (std::string(mode_name(mode)) == "?" || mode == kFatal) throw bad();
+  const bool with_model = n[head + count] != 0.0;
+  std::vector<double> model_numbers;
+  if (with_model) {
+    if (n.size() < head + count + 2) throw bad();
+    const auto m = static_cast<std::size_t>(n[head + count + 1]);
+    if (n.size() != head + count + 2 + m) throw bad();
+    model_numbers.assign(n.begin() + static_cast<long>(head + count + 2), n.end());
+  } else if (n.size() != head + count + 1) {
+    throw bad();
+  }
+  Values values(info());
+  std::copy(n.begin() + head, n.begin() + static_cast<long>(head + count), values.data().begin());
+  Experiment experiment{n[2], n[3] != 0.0, n[4], n[5] != 0.0, n[6]};
+
+  // Build first, then commit (a failure leaves the instance as it was, in state Error).
+  std::unique_ptr<Model> model;
+  if (with_model) {
+    model = def_.create(values, experiment, kind_);
+    model->restore(model_numbers);  // reinitializes the solver
+  }
+  values_ = std::move(values);
+  experiment_ = experiment;
+  model_ = std::move(model);
+  parameters_changed_ = true;
+  outputs_stale_ = true;
+  mode_ = mode;
+}
+
+fmi2Status Instance::get_state(fmi2FMUstate* state) {
+  if (!state) throw CallError("fmi2GetFMUstate: FMUstate is NULL");
+  auto* s = static_cast<SavedState*>(*state);
+  if (s && s->magic != SavedState::kMagic)
+    throw CallError("fmi2GetFMUstate: *FMUstate is not an FMU state of this FMU");
+  auto numbers = save_numbers();
+  if (s) {
+    s->numbers = std::move(numbers);  // reuse the caller's state object
+  } else {
+    auto fresh = std::make_unique<SavedState>();
+    fresh->numbers = std::move(numbers);
+    *state = fresh.release();
+  }
+  return fmi2OK;
+}
+
+namespace {
+const SavedState& saved(fmi2FMUstate state, const char* function) {
+  const auto* s = static_cast<const SavedState*>(state);
+  if (!s || s->magic != SavedState::kMagic)
+    throw CallError(std::string(function) + ": not an FMU state of this FMU");
+  return *s;
+}
+}  // namespace
+
+fmi2Status Instance::set_state(fmi2FMUstate state) {
+  restore_numbers(saved(state, "fmi2SetFMUstate").numbers);
+  debug("logSolver", [&] { return "FMU state restored at t = " +
+                                  (model_ ? number(model_->time()) : std::string("-")); });
+  return fmi2OK;
+}
+
+fmi2Status Instance::free_state(fmi2FMUstate* state) {
+  if (!state || !*state) return fmi2OK;
+  auto* s = const_cast<SavedState*>(&saved(*state, "fmi2FreeFMUstate"));
+  s->magic = 0;
+  delete s;
+  *state = nullptr;
+  return fmi2OK;
+}
+
+fmi2Status Instance::serialized_size(fmi2FMUstate state, std::size_t* size) {
+  if (!size) throw CallError("fmi2SerializedFMUstateSize: size is NULL");
+  const auto& s = saved(state, "fmi2SerializedFMUstateSize");
+  *size = sizeof kSerialMagic + kGuidBytes + sizeof(std::uint64_t) +
+          s.numbers.size() * sizeof(double);
+  return fmi2OK;
+}
+
+fmi2Status Instance::serialize(fmi2FMUstate state, fmi2Byte bytes[], std::size_t size) {
+  std::size_t need = 0;
+  serialized_size(state, &need);
+  if (!bytes || size < need)
+    throw CallError("fmi2SerializeFMUstate: buffer of " + std::to_string(size) +
+                    " bytes, need " + std::to_string(need));
+  const auto& s = saved(state, "fmi2SerializeFMUstate");
+  char* p = bytes;
+  std::memcpy(p, kSerialMagic, sizeof kSerialMagic);
+  p += sizeof kSerialMagic;
+  char guid[kGuidBytes] = {};
+  std::memcpy(guid, guid_.data(), std::min(guid_.size(), kGuidBytes - 1));
+  std::memcpy(p, guid, kGuidBytes);
+  p += kGuidBytes;
+  const std::uint64_t count = s.numbers.size();
+  std::memcpy(p, &count, sizeof count);
+  p += sizeof count;
+  std::memcpy(p, s.numbers.data(), s.numbers.size() * sizeof(double));
+  return fmi2OK;
+}
+
+fmi2Status Instance::deserialize(const fmi2Byte bytes[], std::size_t size,
+                                 fmi2FMUstate* state) {
+  if (!bytes || !state) throw CallError("fmi2DeSerializeFMUstate: NULL argument");
+  const std::size_t head = sizeof kSerialMagic + kGuidBytes + sizeof(std::uint64_t);
+  if (size < head || std::memcmp(bytes, kSerialMagic, sizeof kSerialMagic) != 0)
+    throw CallError("fmi2DeSerializeFMUstate: not a serialized auvtrack FMU state");
+  char guid[kGuidBytes] = {};
+  std::memcpy(guid, guid_.data(), std::min(guid_.size(), kGuidBytes - 1));
+  if (std::memcmp(bytes + sizeof kSerialMagic, guid, kGuidBytes) != 0)
+    throw CallError("fmi2DeSerializeFMUstate: the state belongs to another FMU (GUID differs)");
+  std::uint64_t count = 0;
+  std::memcpy(&count, bytes + sizeof kSerialMagic + kGuidBytes, sizeof count);
+  if (size != head + count * sizeof(double))
+    throw CallError("fmi2DeSerializeFMUstate: size " + std::to_string(size) +
+                    " does not match the serialized state");
+  auto s = std::make_unique<SavedState>();
+  s->numbers.resize(count);
+  std::memcpy(s->numbers.data(), bytes + head, count * sizeof(double));
+  if (*state) free_state(state);
+  *state = s.release();
+  return fmi2OK;
+}
+
+// ---------------------------------------------------------------- model exchange
+
+fmi2Status Instance::enter_event_mode() {
+  mode_ = kEventMode;
+  return fmi2OK;
+}
+
+fmi2Status Instance::new_discrete_states(fmi2EventInfo* info) {
+  if (!info) throw CallError("fmi2NewDiscreteStates: eventInfo is NULL");
+  // No discrete states, no time or state events.
+  info->newDiscreteStatesNeeded = fmi2False;
+  info->terminateSimulation = fmi2False;
+  info->nominalsOfContinuousStatesChanged = fmi2False;
+  info->valuesOfContinuousStatesChanged = fmi2False;
+  info->nextEventTimeDefined = fmi2False;
+  info->nextEventTime = 0.0;
+  return fmi2OK;
+}
+
+fmi2Status Instance::enter_continuous_time_mode() {
+  mode_ = kContinuousTimeMode;
+  return fmi2OK;
+}
+
+fmi2Status Instance::completed_integrator_step(fmi2Boolean* enter_event_mode,
+                                               fmi2Boolean* terminate) {
+  if (!enter_event_mode || !terminate)
+    throw CallError("fmi2CompletedIntegratorStep: NULL argument");
+  *enter_event_mode = fmi2False;
+  *terminate = fmi2False;
+  return fmi2OK;
+}
+
+fmi2Status Instance::set_time(double t) {
+  if (!std::isfinite(t)) throw CallError("fmi2SetTime: time must be finite");
+  model_for_read().set_time(t);
+  outputs_stale_ = true;
+  return fmi2OK;
+}
+
+namespace {
+void check_count(std::size_t n, std::size_t expected, const char* function, const char* what) {
+  if (n != expected)
+    throw CallError(std::string(function) + ": " + what + " " + std::to_string(n) +
+                    ", the FMU has " + std::to_string(expected));
+}
+}  // namespace
+
+fmi2Status Instance::set_continuous_states(const fmi2Real x[], std::size_t n) {
+  check_count(n, info().number_of_continuous_states(), "fmi2SetContinuousStates", "nx =");
+  if (n && !x) throw CallError("fmi2SetContinuousStates: x is NULL");
+  const auto states = info().states();
+  for (std::size_t i = 0; i < n; ++i)
+    if (!std::isfinite(x[i]))
+      throw CallError("fmi2SetContinuousStates: state " + info().at(states[i]).name +
+                      " must be finite (got " + number(x[i]) + ")");
+  model_for_read().set_continuous_states(x, n);
+  outputs_stale_ = true;
+  return fmi2OK;
+}
+
+fmi2Status Instance::get_derivatives(fmi2Real dx[], std::size_t n) {
+  check_count(n, info().number_of_continuous_states(), "fmi2GetDerivatives", "nx =");
+  if (n && !dx) throw CallError("fmi2GetDerivatives: derivatives is NULL");
+  model_for_read().get_derivatives(values_, dx, n);
+  return fmi2OK;
+}
+
+fmi2Status Instance::get_event_indicators(fmi2Real z[], std::size_t n) {
+  (void)z;
+  check_count(n, 0, "fmi2GetEventIndicators", "ni =");
+  return fmi2OK;
+}
+
+fmi2Status Instance::get_continuous_states(fmi2Real x[], std::size_t n) {
+  check_count(n, info().number_of_continuous_states(), "fmi2GetContinuousStates", "nx =");
+  if (n && !x) throw CallError("fmi2GetContinuousStates: x is NULL");
+  model_for_read().get_continuous_states(x, n);
+  return fmi2OK;
+}
+
+fmi2Status Instance::get_nominals(fmi2Real x[], std::size_t n) {
+  check_count(n, info().number_of_continuous_states(), "fmi2GetNominalsOfContinuousStates",
+              "nx =");
+  if (n && !x) throw CallError("fmi2GetNominalsOfContinuousStates: x_nominal is NULL");
+  const auto states = info().states();
+  for (std::size_t i = 0; i < n; ++i) x[i] = info().at(states[i]).nominal.value_or(1.0);
+  return fmi2OK;
+}
+
+// ---------------------------------------------------------------- co-simulation
+
+fmi2Status Instance::do_step(double current, double h) {
+  if (!std::isfinite(current) || !std::isfinite(h) || !(h > 0))
+    throw CallError("fmi2DoStep: currentCommunicationPoint must be finite and "
+                    "communicationStepSize finite and > 0 (got " + number(current) + ", " +
+                    number(h) + ")");
+  Model& m = model_for_read();
+  const double t = m.time();
+  if (std::abs(current - t) > 1e-9 * std::max(1.0, std::abs(t)))
+    throw CallError("fmi2DoStep: currentCommunicationPoint " + number(current) +
+                    " differs from the FMU time " + number(t));
+  const double target = current + h;  // the master's grid, no accumulated drift
+  if (experiment_.stop_time_defined &&
+      target > experiment_.stop_time + 1e-9 * std::max(1.0, std::abs(experiment_.stop_time)))
+    throw CallError("fmi2DoStep: t + h = " + number(target) + " is beyond stopTime " +
+                    number(experiment_.stop_time));
+  debug("logCalls", [&] { return "fmi2DoStep: " + number(current) + " -> " + number(target); });
+  outputs_stale_ = true;
+  m.do_step(values_, target);
+  return fmi2OK;
+}
+
+fmi2Status Instance::get_real_status(fmi2StatusKind kind, fmi2Real* value) {
+  if (!value) throw CallError("fmi2GetRealStatus: value is NULL");
+  if (kind != fmi2LastSuccessfulTime) {
+    log(fmi2Warning, "logStatusWarning",
+        "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available");
+    return fmi2Discard;
+  }
+  *value = model_for_read().time();
+  return fmi2OK;
+}
+
+fmi2Status Instance::get_boolean_status(fmi2StatusKind kind, fmi2Boolean* value) {
+  if (!value) throw CallError("fmi2GetBooleanStatus: value is NULL");
+  if (kind != fmi2Terminated) {
+    log(fmi2Warning, "logStatusWarning", "fmi2GetBooleanStatus: only fmi2Terminated is available");
+    return fmi2Discard;
+  }
+  *value = fmi2False;  // the FMU never requests termination
+  return fmi2OK;
+}
+
+}  // namespace auvtrack::fmi2

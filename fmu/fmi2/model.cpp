@@ -1,0 +1,236 @@
+/// @file model.cpp
+/// The variable table: lookup, consistency checks, the deterministic GUID, units.
+#include "model.hpp"
+
+#include <cstdint>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace auvtrack::fmi2 {
+
+const char* to_string(Type t) { return t == Type::Real ? "Real" : "Integer"; }
+
+const char* to_string(Causality c) {
+  switch (c) {
+    case Causality::Parameter: return "parameter";
+    case Causality::Input: return "input";
+    case Causality::Output: return "output";
+    case Causality::Local: return "local";
+  }
+  return "?";
+}
+
+const char* to_string(Variability v) {
+  switch (v) {
+    case Variability::Fixed: return "fixed";
+    case Variability::Tunable: return "tunable";
+    case Variability::Discrete: return "discrete";
+    case Variability::Continuous: return "continuous";
+  }
+  return "?";
+}
+
+const char* to_string(Initial i) {
+  switch (i) {
+    case Initial::None: return "";
+    case Initial::Exact: return "exact";
+    case Initial::Approx: return "approx";
+    case Initial::Calculated: return "calculated";
+  }
+  return "?";
+}
+
+std::string format_real(double x) {
+  char buf[40];
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof buf, "%.*g", precision, x);
+    if (std::strtod(buf, nullptr) == x) break;
+  }
+  return buf;
+}
+
+unsigned ModelInfo::add(Variable v) {
+  if (index_.count(v.name)) throw std::logic_error("duplicate FMU variable " + v.name);
+  const auto vr = static_cast<unsigned>(variables_.size());
+  index_[v.name] = vr;
+  variables_.push_back(std::move(v));
+  return vr;
+}
+
+const Variable& ModelInfo::at(unsigned vr) const {
+  if (vr >= variables_.size()) throw std::logic_error("value reference out of range");
+  return variables_[vr];
+}
+
+unsigned ModelInfo::vr(const std::string& name) const {
+  const auto it = index_.find(name);
+  if (it == index_.end()) throw std::logic_error("no FMU variable named " + name);
+  return it->second;
+}
+
+std::vector<unsigned> ModelInfo::derivatives() const {
+  std::vector<unsigned> out;
+  for (unsigned i = 0; i < variables_.size(); ++i)
+    if (!variables_[i].derivative_of.empty()) out.push_back(i);
+  return out;
+}
+
+std::vector<unsigned> ModelInfo::states() const {
+  std::vector<unsigned> out;
+  for (unsigned d : derivatives()) out.push_back(vr(variables_[d].derivative_of));
+  return out;
+}
+
+void ModelInfo::check() const {
+  auto fail = [](const Variable& v, const std::string& why) {
+    throw std::logic_error("FMU variable " + v.name + ": " + why);
+  };
+  for (const auto& v : variables_) {
+    if (v.type == Type::Integer && v.variability == Variability::Continuous)
+      fail(v, "an Integer cannot be continuous");
+    if (v.type == Type::Integer && !v.unit.empty()) fail(v, "an Integer has no unit");
+    switch (v.causality) {
+      case Causality::Parameter:
+        if (v.variability != Variability::Fixed && v.variability != Variability::Tunable)
+          fail(v, "a parameter is fixed or tunable");
+        if (v.initial != Initial::Exact) fail(v, "a parameter has initial=exact");
+        break;
+      case Causality::Input:
+        if (v.variability != Variability::Continuous && v.variability != Variability::Discrete)
+          fail(v, "an input is continuous or discrete");
+        if (v.initial != Initial::None) fail(v, "an input has no initial attribute");
+        if (!v.start) fail(v, "an input needs a start value");
+        break;
+      case Causality::Output:
+      case Causality::Local:
+        if (v.initial == Initial::None) fail(v, "outputs and locals state their initial");
+        if (v.causality == Causality::Output && v.variability != Variability::Continuous &&
+            v.variability != Variability::Discrete)
+          fail(v, "an output is continuous or discrete");
+        break;
+    }
+    if ((v.initial == Initial::Exact || v.initial == Initial::Approx) && !v.start)
+      fail(v, "initial exact/approx needs a start value");
+    if (v.initial == Initial::Calculated && v.start) fail(v, "calculated has no start value");
+    if (!v.unit.empty() && !find_unit(v.unit)) fail(v, "unknown unit " + v.unit);
+    for (const auto& d : v.dependencies)
+      if (!has(d)) fail(v, "unknown dependency " + d);
+    if (!v.derivative_of.empty()) {
+      if (!has(v.derivative_of)) fail(v, "derivative of unknown " + v.derivative_of);
+      const auto& s = variables_[vr(v.derivative_of)];
+      if (s.type != Type::Real || s.variability != Variability::Continuous)
+        fail(v, "the state must be a continuous Real");
+    }
+  }
+}
+
+std::string ModelInfo::canonical_text() const {
+  std::ostringstream o;
+  o << "fmi2|" << model_name << '|' << version << '|' << co_simulation << model_exchange << '|'
+    << format_real(default_experiment.start_time) << '|'
+    << format_real(default_experiment.stop_time) << '|'
+    << format_real(default_experiment.step_size) << '|'
+    << format_real(default_experiment.tolerance) << '\n';
+  for (unsigned i = 0; i < variables_.size(); ++i) {
+    const auto& v = variables_[i];
+    o << i << '|' << v.name << '|' << to_string(v.type) << '|' << to_string(v.causality) << '|'
+      << to_string(v.variability) << '|' << to_string(v.initial) << '|'
+      << (v.start ? format_real(*v.start) : std::string("-")) << '|' << v.unit << '|'
+      << v.description << '|' << v.dependencies_known << '|';
+    for (const auto& d : v.dependencies) o << d << ',';
+    o << '|' << v.derivative_of << '|' << (v.nominal ? format_real(*v.nominal) : "-") << '\n';
+  }
+  return o.str();
+}
+
+namespace {
+std::uint64_t fnv1a(const std::string& text, std::uint64_t basis) {
+  std::uint64_t h = basis;
+  for (unsigned char c : text) {
+    h ^= c;
+    h *= 0x100000001b3ULL;
+  }
+  return h;
+}
+}  // namespace
+
+std::string ModelInfo::guid() const {
+  const std::string text = canonical_text();
+  const std::uint64_t a = fnv1a(text, 0xcbf29ce484222325ULL);
+  const std::uint64_t b = fnv1a(text + "#auvtrack", 0x84222325cbf29ce4ULL);
+  char buf[48];
+  using ull = unsigned long long;
+  std::snprintf(buf, sizeof buf, "{%08llx-%04llx-%04llx-%04llx-%012llx}", ull(a >> 32),
+                ull((a >> 16) & 0xffff), ull(a & 0xffff), ull(b >> 48),
+                ull(b & 0xffffffffffffULL));
+  return buf;
+}
+
+const std::vector<Unit>& ModelInfo::units() {
+  static const std::vector<Unit> table = {
+      {"s", 0, 0, 1, 0, "second"},
+      {"m", 0, 1, 0, 0, "metre"},
+      {"rad", 0, 0, 0, 1, "radian"},
+      {"m/s", 0, 1, -1, 0, "metre per second"},
+      {"rad/s", 0, 0, -1, 1, "radian per second"},
+      {"m/s2", 0, 1, -2, 0, "metre per second squared"},
+      {"rad/s2", 0, 0, -2, 1, "radian per second squared"},
+      {"1/s", 0, 0, -1, 0, "per second (derivative gain)"},
+      {"1/s2", 0, 0, -2, 0, "per second squared (proportional gain)"},
+      {"kg", 1, 0, 0, 0, "kilogram"},
+      {"kg.m2", 1, 2, 0, 0, "kilogram square metre (inertia; quadratic yaw drag)"},
+      {"kg/s", 1, 0, -1, 0, "kilogram per second (linear drag)"},
+      {"kg/m", 1, -1, 0, 0, "kilogram per metre (quadratic drag)"},
+      {"kg.m2/s", 1, 2, -1, 0, "kilogram square metre per second (linear yaw drag)"},
+      {"N", 1, 1, -2, 0, "newton"},
+      {"N.m", 1, 2, -2, 0, "newton metre"},
+  };
+  return table;
+}
+
+const Unit* ModelInfo::find_unit(const std::string& name) {
+  for (const auto& u : units())
+    if (u.name == name) return &u;
+  return nullptr;
+}
+
+const std::vector<LogCategory>& ModelInfo::log_categories() {
+  static const std::vector<LogCategory> table = {
+      {"logStatusWarning", "Warnings (always logged)", false},
+      {"logStatusError", "Errors: bad parameters, illegal calls, solver failures (always logged)",
+       false},
+      {"logStatusFatal", "Fatal errors: out of memory, internal errors (always logged)", false},
+      {"logCalls", "Every fmi2 function call with its arguments (debug)", true},
+      {"logSolver", "Model construction, solver restarts and statistics (debug)", true},
+  };
+  return table;
+}
+
+Values::Values(const ModelInfo& info) : info_(&info), v_(info.size(), 0.0) {
+  for (unsigned i = 0; i < info.size(); ++i)
+    if (info.at(i).start) v_[i] = *info.at(i).start;
+}
+
+int Values::integer(const std::string& name) const {
+  return static_cast<int>(v_[info_->vr(name)]);
+}
+
+namespace {
+[[noreturn]] void unsupported(const char* what) {
+  throw std::logic_error(std::string(what) + " is not provided by this model");
+}
+}  // namespace
+
+void Model::do_step(const Values&, double) { unsupported("co-simulation"); }
+void Model::set_time(double) { unsupported("model exchange"); }
+void Model::set_continuous_states(const double*, std::size_t) { unsupported("model exchange"); }
+void Model::get_continuous_states(double*, std::size_t) const { unsupported("model exchange"); }
+void Model::get_derivatives(const Values&, double*, std::size_t) const {
+  unsupported("model exchange");
+}
+
+}  // namespace auvtrack::fmi2
