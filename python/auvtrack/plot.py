@@ -11,6 +11,7 @@ on servers and in CI; ``save(fig, path)`` writes a PNG and closes the figure.
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from collections.abc import Mapping
@@ -313,14 +314,17 @@ def overview(results: Any, title: Optional[str] = None) -> Figure:
     ax_v.plot(ref.t, ref.reference.v, color="black", linewidth=0.8)
     ax_v.plot(ref.t, ref.reference.r, color="black", linewidth=0.8)
     f_ref = np.abs(np.concatenate([np.asarray(ref.reference.F_u), np.asarray(ref.reference.F_r)]))
-    linthresh = max(float(np.max(f_ref)) * 2.0, 1e-3)
+    linthresh = 10.0 ** math.ceil(math.log10(max(float(np.max(f_ref)) * 2.0, 1e-3)))
     ax_f.set_yscale("symlog", linthresh=linthresh)
     ax_xy.set_aspect("equal", adjustable="datalim")
     ax_xy.set_xlabel("x [m]")
     ax_xy.set_ylabel("y [m]")
     ax_xy.set_title("track")
+    ax_e.set_ylabel(r"$x_e$, $y_e$ [m]; $\psi_e$ [rad]")
+    ax_f.set_ylabel("$F_u$ [N]; $F_r$ [N m]")
+    ax_v.set_ylabel("$u$, $v$ [m/s]; $r$ [rad/s]")
     ax_e.set_title("tracking errors")
-    ax_f.set_title(f"forces (symmetric log, linear below {linthresh:.3g})")
+    ax_f.set_title(f"forces (symmetric log scale, linear within ±{linthresh:g})")
     ax_v.set_title("body velocities and reference")
     for ax in (ax_e, ax_f, ax_v):
         ax.set_xlabel("time t [s]")

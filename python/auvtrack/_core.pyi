@@ -1,0 +1,485 @@
+"""Type stubs of the compiled module ``auvtrack._core`` (bindings/*.cpp).
+
+Mirrors the pybind11 definitions: names, parameters, defaults and keyword-only markers
+are checked against the compiled module by tests/python/test_docs_stubs.py. SI units:
+m, s, rad, kg, N, N m. Import from ``auvtrack``, not from ``auvtrack._core``.
+"""
+
+from typing import Any, Callable, ClassVar, Dict, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from .result import ReferenceTrajectory, SimulationResult, Trajectory
+
+__version__: str
+
+#: Closed-loop signal names of a SimulationResult, in order.
+SIGNALS: Tuple[str, ...]
+#: Unit of every name in SIGNALS.
+SIGNAL_UNITS: Dict[str, str]
+#: Field names of a ReferencePoint / ReferenceTrajectory, in order.
+REFERENCE_SIGNALS: Tuple[str, ...]
+#: Unit of every name in REFERENCE_SIGNALS.
+REFERENCE_UNITS: Dict[str, str]
+
+_Vector = Union[Sequence[float], npt.NDArray[np.float64]]
+_Gains = Union[float, Sequence[float], npt.NDArray[np.float64]]
+_Disturbance = Union[None, _Vector, Callable[[float], _Vector]]
+_Array = npt.NDArray[np.float64]
+
+# ----------------------------------------------------------------- errors (errors.cpp)
+
+class InfeasibleReferenceError(RuntimeError):
+    """The reference cannot be continued (u_R reaches 0, v_P <= 0) or the paper
+    formulation cannot start."""
+
+    #: time [s] at which it happened
+    time: Optional[float]
+
+class SolverError(RuntimeError):
+    """CVODE failed."""
+
+    #: time [s] of the failure
+    time: Optional[float]
+    #: CVODE return flag
+    flag: Optional[int]
+    #: its name, e.g. "CV_TOO_MUCH_WORK"
+    flag_name: Optional[str]
+
+# ----------------------------------------------------------------- vehicle (vehicle.cpp)
+
+class VehicleParams:
+    """Mass and drag coefficients of the 3-DOF model. Defaults: the paper's Table 1."""
+
+    def __init__(
+        self,
+        *,
+        m11: float = 215.0,
+        m22: float = 265.0,
+        m33: float = 80.0,
+        Xu: float = 70.0,
+        Xuu: float = 100.0,
+        Yv: float = 100.0,
+        Yvv: float = 200.0,
+        Nr: float = 50.0,
+        Nrr: float = 100.0,
+    ) -> None: ...
+    @staticmethod
+    def paper() -> VehicleParams: ...
+    @staticmethod
+    def from_rigid_body(
+        *,
+        m: float = 185.0,
+        Iz: float = 50.0,
+        X_udot: float = -30.0,
+        Y_vdot: float = -80.0,
+        N_rdot: float = -30.0,
+        Xu: float = 70.0,
+        Xuu: float = 100.0,
+        Yv: float = 100.0,
+        Yvv: float = 200.0,
+        Nr: float = 50.0,
+        Nrr: float = 100.0,
+    ) -> VehicleParams: ...
+    def replace(self, **kwargs: float) -> VehicleParams: ...
+    def to_dict(self) -> Dict[str, float]: ...
+    @property
+    def m11(self) -> float:
+        """surge mass m11 = m - X_udot [kg]"""
+    @property
+    def m22(self) -> float:
+        """sway mass m22 = m - Y_vdot [kg]"""
+    @property
+    def m33(self) -> float:
+        """yaw inertia m33 = Iz - N_rdot [kg m^2]"""
+    @property
+    def Xu(self) -> float:
+        """linear surge drag [kg/s]"""
+    @property
+    def Xuu(self) -> float:
+        """quadratic surge drag [kg/m]"""
+    @property
+    def Yv(self) -> float:
+        """linear sway drag [kg/s]"""
+    @property
+    def Yvv(self) -> float:
+        """quadratic sway drag [kg/m]"""
+    @property
+    def Nr(self) -> float:
+        """linear yaw drag [kg m^2/s]"""
+    @property
+    def Nrr(self) -> float:
+        """quadratic yaw drag [kg m^2]"""
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class Vehicle:
+    """The planar 3-DOF underactuated AUV (immutable)."""
+
+    def __init__(self, params: VehicleParams) -> None: ...
+    @property
+    def params(self) -> VehicleParams: ...
+    def derivatives(
+        self,
+        state: _Vector,
+        F_u: float,
+        F_r: float,
+        disturbance: _Vector = (0.0, 0.0, 0.0),
+    ) -> _Array:
+        """ds/dt (6,) at state (x, y, psi, u, v, r) with inputs F_u [N], F_r [N m]."""
+    def inverse_dynamics(
+        self, u: float, v: float, r: float, u_dot: float, r_dot: float
+    ) -> Tuple[float, float]:
+        """(F_u [N], F_r [N m]) giving (u', r') at (u, v, r)."""
+    def simulate(
+        self,
+        initial_state: _Vector,
+        t: _Vector,
+        F_u: Union[float, _Vector],
+        F_r: Union[float, _Vector],
+        disturbance: _Disturbance = None,
+        *,
+        rtol: float = 1e-08,
+        atol: float = 1e-10,
+    ) -> Trajectory:
+        """Open loop on the grid t; inputs piecewise linear on it."""
+    def __eq__(self, other: object) -> bool: ...
+
+# ----------------------------------------------------------------- paths (path.cpp)
+
+class Path:
+    """A smooth planar path (x_R(t), y_R(t))."""
+
+    def evaluate(self, t: float) -> _Array:
+        """The 2x4 table [[x, x', x'', x'''], [y, y', y'', y''']] at t [s]."""
+
+class Circle(Path):
+    """x = cx + R sin(rate t + phase), y = cy + R cos(rate t + phase); clockwise for rate > 0."""
+
+    def __init__(
+        self,
+        radius: float = 10.0,
+        rate: float = 0.01,
+        center: _Vector = (0.0, 0.0),
+        phase: float = 0.0,
+    ) -> None: ...
+    @property
+    def radius(self) -> float: ...
+    @property
+    def rate(self) -> float: ...
+    @property
+    def center(self) -> Tuple[float, float]: ...
+    @property
+    def phase(self) -> float: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class FigureEight(Path):
+    """x = cx + A sin(theta), y = cy + A sin(theta) cos(theta), theta = rate t + phase."""
+
+    def __init__(
+        self,
+        amplitude: float = 20.0,
+        rate: float = 0.01,
+        center: _Vector = (0.0, 0.0),
+        phase: float = 0.0,
+    ) -> None: ...
+    @property
+    def amplitude(self) -> float: ...
+    @property
+    def rate(self) -> float: ...
+    @property
+    def center(self) -> Tuple[float, float]: ...
+    @property
+    def phase(self) -> float: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class StraightLine(Path):
+    """(x, y) = start + speed t (cos heading, sin heading)."""
+
+    def __init__(
+        self, start: _Vector = (0.0, 0.0), heading: float = 0.0, speed: float = 0.2
+    ) -> None: ...
+    @property
+    def start(self) -> Tuple[float, float]: ...
+    @property
+    def heading(self) -> float: ...
+    @property
+    def speed(self) -> float: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class CustomPath(Path):
+    """A path given by fn(t) -> 2x4 array [[x, x', x'', x'''], [y, y', y'', y''']]."""
+
+    def __init__(self, fn: Callable[[float], Any]) -> None: ...
+    @property
+    def fn(self) -> Callable[[float], Any]: ...
+
+# ----------------------------------------------------------------- reference (reference.cpp)
+
+class ReferencePoint:
+    """All reference signals at one time (SI units; angles continuous)."""
+
+    def __init__(self, **kwargs: float) -> None: ...
+    def to_dict(self) -> Dict[str, float]: ...
+    @property
+    def t(self) -> float:
+        """time [s]"""
+    @property
+    def x(self) -> float:
+        """path position x_R [m]"""
+    @property
+    def y(self) -> float:
+        """path position y_R [m]"""
+    @property
+    def x_dot(self) -> float:
+        """x_R' [m/s]"""
+    @property
+    def y_dot(self) -> float:
+        """y_R' [m/s]"""
+    @property
+    def x_ddot(self) -> float:
+        """x_R'' [m/s^2]"""
+    @property
+    def y_ddot(self) -> float:
+        """y_R'' [m/s^2]"""
+    @property
+    def psi(self) -> float:
+        """reference heading psi_R = beta - gamma [rad]"""
+    @property
+    def u(self) -> float:
+        """u_R [m/s]"""
+    @property
+    def v(self) -> float:
+        """v_R [m/s]"""
+    @property
+    def r(self) -> float:
+        """r_R [rad/s]"""
+    @property
+    def u_dot(self) -> float:
+        """u_R' [m/s^2]"""
+    @property
+    def v_dot(self) -> float:
+        """v_R' [m/s^2]"""
+    @property
+    def r_dot(self) -> float:
+        """r_R' [rad/s^2]"""
+    @property
+    def gamma(self) -> float:
+        """side-slip angle [rad]"""
+    @property
+    def gamma_dot(self) -> float:
+        """gamma' [rad/s]"""
+    @property
+    def beta(self) -> float:
+        """path direction [rad]"""
+    @property
+    def v_P(self) -> float:
+        """path speed [m/s]"""
+    @property
+    def v_P_dot(self) -> float:
+        """v_P' [m/s^2]"""
+    @property
+    def omega(self) -> float:
+        """path turn rate [rad/s]"""
+    @property
+    def omega_dot(self) -> float:
+        """omega' [rad/s^2]"""
+    @property
+    def F_u(self) -> float:
+        """open-loop surge force F_uR [N]"""
+    @property
+    def F_r(self) -> float:
+        """open-loop yaw torque F_rR [N m]"""
+    def __eq__(self, other: object) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+class ReferenceGenerator:
+    """Feasible heading, body velocities, accelerations and open-loop forces for a path."""
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        path: Path,
+        formulation: str = "sideslip",
+        gamma0: Optional[float] = None,
+        u_R0: Optional[float] = None,
+        t0: float = 0.0,
+        *,
+        rtol: float = 1e-08,
+        atol: float = 1e-10,
+        method: str = "adams",
+    ) -> None: ...
+    def at(self, t: float) -> ReferencePoint: ...
+    def sample(self, t_end: float, dt: float) -> ReferenceTrajectory: ...
+    @property
+    def params(self) -> VehicleParams: ...
+    @property
+    def path(self) -> Path: ...
+    @property
+    def formulation(self) -> str: ...
+    @property
+    def t0(self) -> float: ...
+    @property
+    def gamma0(self) -> Optional[float]: ...
+    @property
+    def u_R0(self) -> Optional[float]: ...
+    @property
+    def rtol(self) -> float: ...
+    @property
+    def atol(self) -> float: ...
+    @property
+    def method(self) -> str: ...
+
+# ----------------------------------------------------------------- controllers (controller.cpp)
+
+class Controller:
+    """Base of the tracking controllers: (state, ReferencePoint) -> (F_u [N], F_r [N m])."""
+
+    def forces(self, state: _Vector, ref_point: ReferencePoint) -> Tuple[float, float]: ...
+    def unlimited_forces(
+        self, state: _Vector, ref_point: ReferencePoint
+    ) -> Tuple[float, float]: ...
+    @property
+    def params(self) -> VehicleParams: ...
+    @property
+    def F_u_max(self) -> Optional[float]: ...
+    @property
+    def F_r_max(self) -> Optional[float]: ...
+
+class InverseDynamicsController(Controller):
+    """Exact inverse dynamics of the look-ahead point (the default controller)."""
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        kp: _Gains,
+        kd: _Gains,
+        lookahead: float = 1.0,
+        F_u_max: Optional[float] = None,
+        F_r_max: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def kp(self) -> Tuple[float, float]: ...
+    @property
+    def kd(self) -> Tuple[float, float]: ...
+    @property
+    def lookahead(self) -> float: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class PaperInverseDynamicsController(Controller):
+    """The paper's 3-DOF inverse-dynamics law as printed (sway row dropped)."""
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        kp: _Gains,
+        kd: _Gains,
+        F_u_max: Optional[float] = None,
+        F_r_max: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def kp(self) -> Tuple[float, float, float]: ...
+    @property
+    def kd(self) -> Tuple[float, float, float]: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+def wrap_angle(angle: float) -> float:
+    """The angle [rad] wrapped to (-pi, pi]."""
+
+def tracking_errors(state: _Vector, ref_point: ReferencePoint) -> _Array:
+    """(x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped; shape (6,)."""
+
+# ----------------------------------------------------------------- simulation (simulator.cpp)
+
+def simulate(
+    plant_params: VehicleParams,
+    path: Path,
+    controller: Controller,
+    t_end: float,
+    dt: float,
+    initial_error: Optional[_Vector] = None,
+    initial_velocity: Union[str, _Vector] = "rest",
+    initial_state: Optional[_Vector] = None,
+    disturbance: _Disturbance = None,
+    rtol: float = 1e-08,
+    atol: float = 1e-10,
+    method: str = "adams",
+    formulation: str = "sideslip",
+    *,
+    t0: float = 0.0,
+    gamma0: Optional[float] = None,
+    u_R0: Optional[float] = None,
+) -> SimulationResult:
+    """Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (GIL released)."""
+
+class StepperSnapshot:
+    """A saved Stepper state (picklable)."""
+
+    def __init__(self, t: float, y: _Vector, disturbance: _Vector) -> None: ...
+    @property
+    def t(self) -> float: ...
+    @property
+    def y(self) -> _Array: ...
+    @property
+    def disturbance(self) -> _Array: ...
+    def __eq__(self, other: object) -> bool: ...
+    __hash__: ClassVar[None]  # type: ignore[assignment]
+
+class Stepper:
+    """The closed loop of simulate() advanced piecewise."""
+
+    def __init__(
+        self,
+        plant_params: VehicleParams,
+        path: Path,
+        controller: Controller,
+        initial_error: Optional[_Vector] = None,
+        initial_velocity: Union[str, _Vector] = "rest",
+        initial_state: Optional[_Vector] = None,
+        disturbance: _Disturbance = None,
+        rtol: float = 1e-08,
+        atol: float = 1e-10,
+        method: str = "adams",
+        formulation: str = "sideslip",
+        *,
+        t0: float = 0.0,
+        gamma0: Optional[float] = None,
+        u_R0: Optional[float] = None,
+    ) -> None: ...
+    def advance_to(self, t: float) -> None: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def state(self) -> _Array: ...
+    @property
+    def forces(self) -> Tuple[float, float]: ...
+    @property
+    def reference(self) -> ReferencePoint: ...
+    @property
+    def errors(self) -> _Array: ...
+    @property
+    def disturbance(self) -> _Array: ...
+    @property
+    def stats(self) -> Dict[str, Union[int, float]]: ...
+    def set_disturbance(
+        self,
+        X: Union[float, Callable[[float], _Vector]],
+        Y: Optional[float] = None,
+        N: Optional[float] = None,
+    ) -> None: ...
+    def save(self) -> StepperSnapshot: ...
+    def restore(self, snapshot: StepperSnapshot) -> None: ...
+    @property
+    def plant_params(self) -> VehicleParams: ...
+    @property
+    def path(self) -> Path: ...
+    @property
+    def controller(self) -> Controller: ...
+    @property
+    def formulation(self) -> str: ...
