@@ -8,7 +8,7 @@ set(AUVTRACK_CPP_TESTS
   test_path
   test_reference
   test_controller
-  #test_simulator
+  test_simulator
   #test_steppers
   #test_bad_input
 )
