@@ -389,28 +389,20 @@ def _fmu_module():
     return fmu
 
 
-def _fmu_names(fmu: Any) -> List[str]:
-    return list(fmu.names())
-
-
 def cmd_fmu_list(args: argparse.Namespace) -> int:
     fmu = _fmu_module()
-    for name in _fmu_names(fmu):
+    for name in fmu.NAMES:
         try:
             location = os.fspath(fmu.path(name))
-        except (OSError, LookupError, ValueError) as exc:
-            location = f"(not available: {exc})"
+        except OSError as exc:
+            location = f"(not installed: {exc})"
         print(f"{name:16s} {location}")
     return 0
 
 
 def cmd_fmu_export(args: argparse.Namespace) -> int:
     fmu = _fmu_module()
-    names = _fmu_names(fmu)
-    if args.name not in names:
-        raise UsageError(f"unknown FMU {args.name!r} (available: {', '.join(names)})")
     try:
-        os.makedirs(args.output, exist_ok=True)
         written = fmu.export(args.name, args.output)
     except OSError as exc:
         raise CommandError(f"cannot export {args.name} to {args.output}: "
@@ -419,9 +411,11 @@ def cmd_fmu_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def check_fmu(filename: str, stop_time: float = 10.0) -> List[Tuple[str, bool, str]]:
-    """Checks of one FMU file: fmpy validation, then a short co-simulation (or model
-    exchange for a model-exchange-only FMU) with finite outputs. Returns
+def check_fmu(filename: str, stop_time: float = 10.0,
+              start_values: Optional[Dict[str, float]] = None) -> List[Tuple[str, bool, str]]:
+    """Checks of one FMU file: fmpy validation, then a short simulation through every
+    interface it declares (co-simulation, model exchange) from ``start_values`` (variable
+    name -> value), with finite outputs up to ``stop_time`` [s]. Returns
     ``(check, passed, detail)`` per check."""
     import numpy as np
 
@@ -441,26 +435,37 @@ def check_fmu(filename: str, stop_time: float = 10.0) -> List[Tuple[str, bool, s
     if problems:
         return checks
     md = fmpy.read_model_description(filename)
-    fmi_type = "CoSimulation" if md.coSimulation is not None else "ModelExchange"
+    interfaces = [kind for kind, present in (("CoSimulation", md.coSimulation),
+                                             ("ModelExchange", md.modelExchange)) if present]
     step = 0.1
     if md.defaultExperiment is not None and md.defaultExperiment.stepSize:
         step = float(md.defaultExperiment.stepSize)
-    try:
-        result = fmpy.simulate_fmu(filename, fmi_type=fmi_type, start_time=0.0,
-                                   stop_time=stop_time, output_interval=step)
-    except Exception as exc:  # the FMU reported an error or crashed the importer
-        checks.append(("simulate", False, f"{fmi_type} 0 .. {stop_time:g} s failed: {exc}"))
-        return checks
-    names = [n for n in result.dtype.names if n != "time"]
-    values = np.array([result[n] for n in names], dtype=float) if names else np.zeros((0,))
-    t_last = float(result["time"][-1]) if len(result) else float("nan")
-    finite = bool(np.all(np.isfinite(values)))
-    reached = abs(t_last - stop_time) <= 1e-9 * max(1.0, stop_time)
-    ok = finite and reached and len(result) > 1
-    detail = (f"{fmi_type} 0 .. {t_last:g} s, {len(result)} output rows, {len(names)} outputs"
-              f"{'' if finite else ', NON-FINITE outputs'}"
-              f"{'' if reached else f', stopped before {stop_time:g} s'}")
-    checks.append(("simulate", ok, detail))
+    for fmi_type in interfaces:
+        name = f"simulate {fmi_type}"
+        messages: List[str] = []
+
+        def logger(env: Any, instance: Any, status: int, category: Any, message: Any) -> None:
+            text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
+            if status >= 1:  # warning, discard, error, fatal: shown with the result
+                messages.append(text)
+
+        try:
+            result = fmpy.simulate_fmu(filename, fmi_type=fmi_type, start_time=0.0,
+                                       stop_time=stop_time, output_interval=step,
+                                       start_values=dict(start_values or {}), logger=logger)
+        except Exception as exc:  # the FMU reported an error or crashed the importer
+            log = f" (FMU log: {'; '.join(messages)})" if messages else ""
+            checks.append((name, False, f"0 .. {stop_time:g} s failed: {exc}{log}"))
+            continue
+        outputs = [n for n in result.dtype.names if n != "time"]
+        values = np.array([result[n] for n in outputs], dtype=float)
+        t_last = float(result["time"][-1]) if len(result) else float("nan")
+        finite = bool(np.all(np.isfinite(values)))
+        reached = abs(t_last - stop_time) <= 1e-9 * max(1.0, stop_time)
+        detail = (f"0 .. {t_last:g} s, {len(result)} output rows, {len(outputs)} outputs"
+                  f"{', all finite' if finite else ', NON-FINITE outputs'}"
+                  f"{'' if reached else f', stopped before {stop_time:g} s'}")
+        checks.append((name, finite and reached and len(result) > 1, detail))
     return checks
 
 
@@ -468,11 +473,23 @@ def cmd_fmu_check(args: argparse.Namespace) -> int:
     filename = args.file
     if not os.path.isfile(filename):
         fmu = _fmu_module()
-        if filename in _fmu_names(fmu):
+        if filename not in fmu.NAMES:
+            raise UsageError(f"no such FMU file: {args.file} (nor the name of a shipped FMU: "
+                             f"{', '.join(fmu.NAMES)})")
+        try:
             filename = os.fspath(fmu.path(filename))
-        else:
-            raise UsageError(f"no such FMU file: {args.file}")
-    checks = check_fmu(filename, stop_time=args.stop_time)
+        except OSError as exc:
+            raise CommandError(str(exc)) from None
+    start_values: Dict[str, float] = {}
+    for item in args.set or ():
+        name, sep, text = item.partition("=")
+        try:
+            if not sep or not name.strip():
+                raise ValueError
+            start_values[name.strip()] = float(text)
+        except ValueError:
+            raise UsageError(f"--set expects NAME=NUMBER (got {item!r})") from None
+    checks = check_fmu(filename, stop_time=args.stop_time, start_values=start_values)
     for name, passed, detail in checks:
         print(f"{'PASS' if passed else 'FAIL'} {name}: {detail}")
     ok = all(passed for _, passed, _ in checks)
@@ -679,11 +696,15 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Prints one PASS/FAIL line per check; exit status 1 if "
                                     "any check fails.\n\nexamples:\n"
                                     "  auvtrack fmu check fmus/AUVClosedLoop.fmu\n"
-                                    "  auvtrack fmu check AUVTracker   (a shipped FMU by name)",
+                                    "  auvtrack fmu check AUVTracker   (a shipped FMU by name)\n"
+                                    "  auvtrack fmu check AUVClosedLoop --set m22=290 --stop-time 60",
                         formatter_class=_Formatter)
     q.add_argument("file", metavar="FILE", help=".fmu file, or the name of a shipped FMU")
     q.add_argument("--stop-time", type=float, default=10.0, metavar="S",
-                   help="length of the test co-simulation [s]")
+                   help="length of the test simulation [s]")
+    q.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="start value of an FMU variable for the test simulation, e.g. "
+                        "m22=290 (repeatable)")
     q.set_defaults(func=cmd_fmu_check)
     p.set_defaults(func=lambda args: _missing(p, "ACTION (list, export or check)"))
     parser.set_defaults(func=lambda args: _missing(parser, "COMMAND"))
@@ -702,7 +723,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, usage errors
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
-    prog = PROG + (f" {args.command}" if getattr(args, "command", None) else "")
+    prog = " ".join([PROG] + [c for c in (getattr(args, "command", None),
+                                          getattr(args, "fmu_command", None)) if c])
     try:
         return int(args.func(args) or 0)
     except CommandError as exc:
