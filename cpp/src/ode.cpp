@@ -56,6 +56,7 @@ struct Integrator::Impl {
   SUNLinearSolver LS = nullptr;
   SUNNonlinearSolver NLS = nullptr;
   bool initialized = false;
+  bool tstop_set = false;      // a stop time is active in CVODE
   std::exception_ptr pending;  // exception thrown by the right-hand side
   std::string last_message;    // last message of CVODE's error handler
   std::vector<double> last;    // state at the integrator's current output time
@@ -179,7 +180,17 @@ void Integrator::advance(double tout, double* yout, bool stop_exactly) {
     for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i];
     return;
   }
-  if (stop_exactly) check(CVodeSetStopTime(impl_->mem, tout), "CVodeSetStopTime", t_);
+  if (stop_exactly) {
+    check(CVodeSetStopTime(impl_->mem, tout), "CVodeSetStopTime", t_);
+    impl_->tstop_set = true;
+  } else if (impl_->tstop_set) {
+    // A stop time stays active after CVODE returns at it (SUNDIALS 6.4) and across
+    // CVodeReInit; later calls without stop_exactly must not be held to it (CV_ILL_INPUT,
+    // "tstop is behind current t"). 6.4 has no CVodeClearStopTime; an infinite stop time
+    // never binds, in every version.
+    check(CVodeSetStopTime(impl_->mem, INFINITY), "CVodeSetStopTime", t_);
+    impl_->tstop_set = false;
+  }
   sunrealtype tret = t_;
   impl_->pending = nullptr;
   impl_->last_message.clear();
