@@ -9,7 +9,7 @@ set(AUVTRACK_CPP_TESTS
   test_reference
   test_controller
   test_simulator
-  #test_steppers
+  test_steppers
   #test_bad_input
 )
 

@@ -120,6 +120,28 @@ TEST(Integrator, StopExactlyGivesSameSolution) {
   EXPECT_NEAR(yb[0], std::exp(-7.0), 1e-8);
 }
 
+TEST(Integrator, StopExactlyThenFreeAdvanceAndRestart) {
+  // A stop time must not outlive the call that asked for it: advancing freely after a
+  // stop_exactly call, or after a reset, integrates on (SUNDIALS 6.4 keeps the stop time
+  // set after returning at it).
+  Integrator integ(3, linear_rhs, SolverOptions{});
+  const double y0[3] = {1.0, 0.0, 1.0};
+  double y[3];
+  integ.reset(0.0, y0);
+  integ.advance(1.0, y, /*stop_exactly=*/true);
+  integ.advance(2.0, y);
+  EXPECT_NEAR(y[0], std::exp(-2.0), 1e-7);
+  integ.advance(3.0, y, true);
+  integ.reset(3.0, y);
+  integ.advance(4.0, y);
+  EXPECT_NEAR(y[0], std::exp(-4.0), 1e-7);
+  integ.reset(0.0, y0);  // back to an earlier time, after a stop at 3
+  integ.advance(3.5, y, true);
+  integ.reset(0.5, y0);
+  integ.advance(1.5, y);
+  EXPECT_NEAR(y[0], std::exp(-1.0), 1e-7);
+}
+
 TEST(Integrator, BackwardsAndNonFiniteTimesAreRejected) {
   Integrator integ(3, linear_rhs, SolverOptions{});
   const double y0[3] = {1.0, 0.0, 1.0};

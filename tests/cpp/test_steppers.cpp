@@ -1,0 +1,288 @@
+// The steppers (simulator.hpp) that simulate() and the FMUs are built on: the same calls
+// give the same numbers, snapshots re-run to the solver tolerance, restarts only when a
+// value changes; the plant and tracker halves on their own and co-simulated.
+#include "test_helpers.hpp"
+
+using namespace auvtrack;
+using namespace auvtrack_test;
+
+namespace {
+
+const VehicleParams kPaper = VehicleParams::paper();
+
+std::shared_ptr<const InverseDynamicsController> look_ahead() {
+  return std::make_shared<InverseDynamicsController>(kPaper, Vector2(25, 25), Vector2(5, 5),
+                                                     1.0);
+}
+InitialCondition paper_start() {
+  return InitialCondition::from_pose_error(Vector3(0.5, 1.0, 1.0));
+}
+
+void expect_same_sample(const Sample& a, const Sample& b) {
+  EXPECT_EQ(a.t, b.t);
+  EXPECT_EQ(a.state, b.state) << "t = " << a.t;
+  EXPECT_EQ(a.errors, b.errors) << "t = " << a.t;
+  EXPECT_EQ(a.forces.F_u, b.forces.F_u) << "t = " << a.t;
+  EXPECT_EQ(a.forces.F_r, b.forces.F_r) << "t = " << a.t;
+  EXPECT_EQ(a.reference.psi, b.reference.psi) << "t = " << a.t;
+  EXPECT_EQ(a.reference.F_u, b.reference.F_u) << "t = " << a.t;
+}
+
+/// Tolerance for two runs of the same problem that differ by a solver restart: each has a
+/// global error of at most ~100 local tolerances (rtol |y| + atol), |y| <= 12 (positions
+/// on the 10 m circle), rtol 1e-8, atol 1e-10.
+constexpr double kRerunTol = 100 * (1e-8 * 12 + 1e-10);
+
+}  // namespace
+
+TEST(ClosedLoopStepper, AdvancingOverTheGridIsSimulate) {
+  const double t_end = 60.05, dt = 0.1;  // t_end not a multiple of dt: last point t_end
+  const SimulationResult r = simulate(kPaper, circle(), look_ahead(), t_end, dt, paper_start());
+  ClosedLoopStepper st(kPaper, circle(), look_ahead(), paper_start());
+  const std::vector<double> grid = time_grid(0.0, t_end, dt);
+  ASSERT_EQ(grid.size(), r.samples.size());
+  for (std::size_t i = 0; i < grid.size(); ++i) {
+    st.advance_to(grid[i]);
+    EXPECT_EQ(st.time(), grid[i]);
+    expect_same_sample(st.sample(), r.samples[i]);
+    EXPECT_EQ(st.state(), r.samples[i].state);
+  }
+  EXPECT_EQ(st.stats().steps, r.stats.steps);
+  EXPECT_EQ(st.stats().rhs_evaluations, r.stats.rhs_evaluations);
+  EXPECT_EQ(st.stats().restarts, 0);
+  EXPECT_EQ(st.forces().F_u, r.samples.back().forces.F_u);
+  // A coarser output grid does not change the solution beyond the solver tolerance
+  // (interpolated output: the step sequence is nearly independent of the grid).
+  ClosedLoopStepper coarse(kPaper, circle(), look_ahead(), paper_start());
+  coarse.advance_to(t_end);
+  EXPECT_LT((coarse.state() - r.samples.back().state).cwiseAbs().maxCoeff(), kRerunTol);
+}
+
+TEST(ClosedLoopStepper, SaveRestoreRerunsToSolverTolerance) {
+  ClosedLoopStepper st(kPaper, figure_eight(0.3), look_ahead(), paper_start());
+  st.advance_to(20.0);
+  const ClosedLoopStepper::Snapshot snap = st.save();
+  EXPECT_EQ(snap.t, 20.0);
+  EXPECT_EQ(snap.y.head<6>(), st.state());
+  EXPECT_EQ(snap.y.tail<2>(), st.reference_state());
+  std::vector<Sample> first;
+  for (double t = 21.0; t <= 60.0; t += 1.0) {
+    st.advance_to(t);
+    first.push_back(st.sample());
+  }
+  const long restarts = st.stats().restarts;
+  st.restore(snap);
+  EXPECT_EQ(st.time(), 20.0);
+  EXPECT_EQ(st.state(), snap.y.head<6>());
+  EXPECT_EQ(st.stats().restarts, restarts + 1);  // restore reinitializes the solver
+  std::size_t k = 0;
+  double worst = 0;
+  for (double t = 21.0; t <= 60.0; t += 1.0, ++k) {
+    st.advance_to(t);
+    const Sample s = st.sample();
+    worst = std::max(worst, (s.state - first[k].state).cwiseAbs().maxCoeff());
+    EXPECT_LT((s.state - first[k].state).cwiseAbs().maxCoeff(), kRerunTol) << "t = " << t;
+    EXPECT_NEAR(s.forces.F_u, first[k].forces.F_u, 1e-6 * (1 + std::abs(s.forces.F_u)));
+  }
+  // It is a re-run, not a copy: the restart changes the step sequence slightly.
+  EXPECT_GT(worst, 0.0);
+  // Restoring into a different stepper of the same set-up, then the same calls: identical
+  // (CVODE's first step after a (re)start depends on the first output time, so the calls
+  // must be the same).
+  ClosedLoopStepper other(kPaper, figure_eight(0.3), look_ahead(), paper_start());
+  other.restore(snap);
+  for (double t = 21.0; t <= 60.0; t += 1.0) other.advance_to(t);
+  EXPECT_EQ(other.state(), st.state());
+}
+
+TEST(ClosedLoopStepper, SetDisturbanceRestartsOnlyOnAChange) {
+  ClosedLoopStepper st(kPaper, circle(), look_ahead(), paper_start());
+  st.advance_to(10.0);
+  const long r0 = st.stats().restarts;
+  // (Vector3::Zero() itself is an Eigen expression: ambiguous between the overloads)
+  st.set_disturbance(Vector3(0.0, 0.0, 0.0));  // the current value: no restart
+  EXPECT_EQ(st.stats().restarts, r0);
+  st.advance_to(20.0);
+  st.set_disturbance(Vector3(10.0, 0.0, 0.0));  // a new value: restart
+  EXPECT_EQ(st.stats().restarts, r0 + 1);
+  EXPECT_EQ(st.sample().disturbance, Vector3(10.0, 0.0, 0.0));
+  st.set_disturbance(Vector3(10.0, 0.0, 0.0));  // same again: no restart
+  EXPECT_EQ(st.stats().restarts, r0 + 1);
+  st.advance_to(30.0);
+  // The disturbance acts: compare with an undisturbed twin.
+  ClosedLoopStepper twin(kPaper, circle(), look_ahead(), paper_start());
+  twin.advance_to(10.0);
+  twin.advance_to(30.0);
+  EXPECT_GT((st.state() - twin.state()).head<2>().norm(), 1e-4);
+  // A function disturbance always reinitializes.
+  st.set_disturbance(DisturbanceFunction([](double) { return Vector3(1.0, 0.0, 0.0); }));
+  EXPECT_EQ(st.stats().restarts, r0 + 2);
+  st.advance_to(31.0);
+  EXPECT_EQ(st.sample().disturbance, Vector3(1.0, 0.0, 0.0));
+}
+
+TEST(ClosedLoopStepper, DisturbanceSetThroughTheStepperEqualsOneGivenUpFront) {
+  // Given from t0 in the constructor or set at t0 before the first step: the same problem.
+  const Vector3 d(10.0, 5.0, 2.0);
+  ClosedLoopStepper a(kPaper, circle(), look_ahead(), paper_start(), SimulationSetup{},
+                      Disturbance(d));
+  ClosedLoopStepper b(kPaper, circle(), look_ahead(), paper_start());
+  b.set_disturbance(d);
+  a.advance_to(50.0);
+  b.advance_to(50.0);
+  EXPECT_EQ(a.state(), b.state());
+}
+
+TEST(ClosedLoopStepper, SnapshotRestoresTheHeldDisturbance) {
+  ClosedLoopStepper st(kPaper, circle(), look_ahead(), paper_start());
+  st.advance_to(5.0);
+  const auto snap = st.save();  // disturbance zero
+  st.set_disturbance(Vector3(20.0, 0.0, 0.0));
+  st.advance_to(10.0);
+  const State disturbed = st.state();
+  st.restore(snap);
+  EXPECT_EQ(st.sample().disturbance, Vector3::Zero());
+  st.advance_to(10.0);
+  ClosedLoopStepper clean(kPaper, circle(), look_ahead(), paper_start());
+  clean.advance_to(10.0);
+  EXPECT_LT((st.state() - clean.state()).cwiseAbs().maxCoeff(), kRerunTol);
+  EXPECT_GT((st.state() - disturbed).head<2>().norm(), 1e-4);
+}
+
+TEST(ClosedLoopStepper, AdvancingBackwardsIsAnError) {
+  ClosedLoopStepper st(kPaper, circle(), look_ahead());
+  st.advance_to(5.0);
+  EXPECT_TRUE(throws_invalid([&] { st.advance_to(4.0); }, "t"));
+  st.advance_to(5.0);  // same time: fine
+  EXPECT_EQ(st.time(), 5.0);
+}
+
+TEST(PlantStepper, HeldOpenLoopForcesKeepTheVehicleOnTheReference) {
+  // On the circle the open-loop forces are constant; from a state on the reference the
+  // plant alone follows it. Open loop the position is neutrally stable (errors are not
+  // damped), so the solver's error accumulates: rtol 1e-10 keeps it ~1e-8 m over 100 s;
+  // bound 1e-6 m, against a 1 N force error giving ~1 m.
+  SolverOptions opt;
+  opt.rtol = 1e-10;
+  opt.atol = 1e-12;
+  ReferenceGenerator gen(kPaper, circle(), Formulation::Sideslip, {}, 0.0, opt);
+  const ReferencePoint r0 = gen.at(0.0);
+  PlantStepper plant(kPaper, on_reference(r0), 0.0, opt);
+  plant.set_inputs(Forces{r0.F_u, r0.F_r});
+  for (double t = 10.0; t <= 100.0; t += 10.0) {
+    plant.advance_to(t);
+    EXPECT_EQ(plant.time(), t);
+    const ReferencePoint rt = gen.at(t);
+    const State e = tracking_errors(plant.state(), rt);
+    EXPECT_LT(std::hypot(e[0], e[1]), 1e-6) << t;
+    EXPECT_LT(std::abs(e[2]), 1e-7) << t;
+    EXPECT_LT(e.tail<3>().cwiseAbs().maxCoeff(), 1e-9) << t;
+  }
+  // The same with F_u 1 N too large drifts visibly (the test can fail).
+  PlantStepper off(kPaper, on_reference(r0), 0.0, opt);
+  off.set_inputs(Forces{r0.F_u + 1.0, r0.F_r});
+  off.advance_to(100.0);
+  const State e = tracking_errors(off.state(), gen.at(100.0));
+  EXPECT_GT(std::hypot(e[0], e[1]), 0.1);
+}
+
+TEST(PlantStepper, DerivativesInputsRestartsAndSnapshots) {
+  const State s0 = state(1.0, 2.0, 0.3, 0.5, -0.1, 0.05);
+  PlantStepper p(kPaper, s0, 5.0);
+  EXPECT_EQ(p.time(), 5.0);
+  EXPECT_EQ(p.state(), s0);
+  const Forces f{40.0, -3.0};
+  const Vector3 d(1.0, 2.0, -0.5);
+  p.set_inputs(f, d);
+  EXPECT_EQ(p.derivatives(), Vehicle(kPaper).derivatives(s0, f, d));
+  p.advance_to(6.0);
+  const long r1 = p.stats().restarts;
+  p.set_inputs(f, d);  // unchanged: no restart
+  p.advance_to(7.0);
+  EXPECT_EQ(p.stats().restarts, r1);
+  const PlantStepper::Snapshot snap = p.save();
+  EXPECT_EQ(snap.t, 7.0);
+  EXPECT_EQ(snap.forces.F_u, 40.0);
+  EXPECT_EQ(snap.disturbance, d);
+  p.set_inputs(Forces{0.0, 0.0}, d);  // changed: restart at the next advance
+  p.advance_to(8.0);
+  EXPECT_EQ(p.stats().restarts, r1 + 1);
+  const State unforced = p.state();
+  p.restore(snap);
+  EXPECT_EQ(p.time(), 7.0);
+  p.advance_to(8.0);
+  EXPECT_GT((p.state() - unforced).cwiseAbs().maxCoeff(), 1e-3);  // the inputs came back
+  // Held inputs equal Vehicle::simulate with constant inputs, to the solver tolerance.
+  PlantStepper q(kPaper, s0, 0.0);
+  q.set_inputs(f, d);
+  const std::vector<double> t = {0.0, 1.0, 2.0, 3.0};
+  const Trajectory tr =
+      Vehicle(kPaper).simulate(s0, t, std::vector<double>(4, f.F_u),
+                               std::vector<double>(4, f.F_r), [d](double) { return d; });
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    q.advance_to(t[i], /*stop_exactly=*/true);
+    EXPECT_LT((q.state() - tr.states[i]).cwiseAbs().maxCoeff(), 1e-6) << t[i];
+  }
+  // set_state replaces the state at the current time.
+  q.set_state(s0);
+  EXPECT_EQ(q.state(), s0);
+  EXPECT_EQ(q.time(), 3.0);
+  q.advance_to(4.0);
+  EXPECT_LT((q.state() - tr.states[1]).cwiseAbs().maxCoeff(), 1e-6);  // autonomous: shift
+}
+
+TEST(TrackerStepper, RespondsWithOpenLoopForcesAtZeroError) {
+  TrackerStepper tr(figure_eight(0.3), look_ahead());
+  ReferenceGenerator gen(kPaper, figure_eight(0.3));
+  for (double t : {0.0, 10.0, 50.5, 200.0}) {
+    tr.advance_to(t);
+    gen.at(t);
+    const ReferencePoint ref = tr.reference();
+    // Same ODE, same options, same sequence of output times: the same numbers.
+    const ReferencePoint g = gen.at(t);
+    EXPECT_EQ(ref.psi, g.psi) << t;
+    EXPECT_EQ(ref.F_u, g.F_u) << t;
+    const Sample s = tr.respond(on_reference(ref));
+    EXPECT_EQ(s.t, t);
+    EXPECT_TRUE(near_rel(s.forces.F_u, ref.F_u, 1e-9)) << t;
+    EXPECT_TRUE(near_rel(s.forces.F_r, ref.F_r, 1e-9)) << t;
+    EXPECT_EQ(s.errors, State::Zero());
+    // Away from the reference it is the controller's output for that state.
+    const State m = on_reference(ref) + state(0.2, -0.1, 0.05, 0.0, 0.01, 0.0);
+    const Sample sm = tr.respond(m);
+    const Forces f = look_ahead()->forces(m, ref);
+    EXPECT_EQ(sm.forces.F_u, f.F_u);
+    EXPECT_EQ(sm.forces.F_r, f.F_r);
+    EXPECT_NEAR(sm.errors[0], 0.2, 1e-12);
+  }
+  const TrackerStepper::Snapshot snap = tr.save();
+  tr.advance_to(300.0);
+  const double psi300 = tr.reference().psi;
+  tr.restore(snap);
+  EXPECT_EQ(tr.time(), 200.0);
+  tr.advance_to(300.0);
+  EXPECT_NEAR(tr.reference().psi, psi300, kRerunTol);
+}
+
+TEST(TrackerStepper, CoSimulatedWithThePlantConverges) {
+  // AUVPlant + AUVTracker as an importer would couple them: forces held over each
+  // communication step of 0.01 s. The zero-order hold is a small perturbation of the
+  // continuous loop (K_D dt = 0.05), so the loop still converges to the reference: the
+  // held forces are then constant (circle) and the steady error vanishes.
+  TrackerStepper tr(circle(), look_ahead());
+  const ReferencePoint r0 = tr.reference();
+  PlantStepper plant(kPaper, paper_start().resolve(r0), 0.0);
+  const double h = 0.01;
+  for (int k = 0; k < 15000; ++k) {
+    const Sample out = tr.respond(plant.state());
+    plant.set_inputs(out.forces);
+    const double t = (k + 1) * h;
+    plant.advance_to(t);
+    tr.advance_to(t);
+  }
+  const Sample end = tr.respond(plant.state());
+  EXPECT_NEAR(end.t, 150.0, 1e-9);
+  EXPECT_LT(position_error(end), 1e-4);
+  EXPECT_LT(std::abs(end.errors[2]), 1e-4);
+  EXPECT_NEAR(end.forces.F_u, end.reference.F_u, 1e-3);
+}
