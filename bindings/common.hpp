@@ -67,8 +67,8 @@ std::string shape_string(const py::array& a);
 py::array_t<double, py::array::c_style | py::array::forcecast> as_float_array(
     py::handle obj, const std::string& name);
 
-/// A sequence of exactly n numbers (any 1-D array-like); InvalidArgument naming `name`
-/// and the expected meaning of the entries (`entries`, e.g. "(x, y)") otherwise.
+/// A sequence of exactly n finite numbers (any 1-D array-like); InvalidArgument naming
+/// `name` and the expected meaning of the entries (`entries`, e.g. "(x, y)") otherwise.
 Eigen::VectorXd to_vector(py::handle obj, const std::string& name, Eigen::Index n,
                           const char* entries);
 

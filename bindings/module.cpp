@@ -53,6 +53,10 @@ Eigen::VectorXd to_vector(py::handle obj, const std::string& name, Eigen::Index 
                                     entries + ", got shape " + shape_string(a));
   Eigen::VectorXd v(n);
   for (Eigen::Index i = 0; i < n; ++i) v[i] = a.at(i);
+  if (!v.allFinite())
+    throw InvalidArgument(name, "must be finite, got " + py::repr(py::cast(std::vector<double>(
+                                                               v.data(), v.data() + n)))
+                                                         .cast<std::string>());
   return v;
 }
 

@@ -368,7 +368,6 @@ void bind_simulator(py::module_& m) {
                                     "takes (X, Y, N) numbers or a single callable of t");
             const Vector3 d = to_fixed<3>(py::make_tuple(X, Y, N), "disturbance",
                                           "(X [N], Y [N], N [N m])");
-            if (!d.allFinite()) throw InvalidArgument("disturbance", "must be finite");
             s.locked([&d](ClosedLoopStepper& st) { st.set_disturbance(d); });
           },
           "X"_a, "Y"_a = py::none(), "N"_a = py::none(),

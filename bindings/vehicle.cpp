@@ -76,24 +76,19 @@ DisturbanceFunction disturbance_function(const py::object& obj, const std::strin
     return [fn](double t) -> Vector3 {
       py::gil_scoped_acquire gil;
       py::object value = fn->object()(t);
-      Vector3 d = to_fixed<3>(value, fn->what() + "(t)", "(X_ext, Y_ext, N_ext)");
-      if (!d.allFinite())
-        throw InvalidArgument(fn->what() + "(t)", "must return finite values, got non-finite at t = " +
-                                                      py::repr(py::float_(t)).cast<std::string>());
-      return d;
+      const std::string what =
+          fn->what() + "(t) at t = " + py::repr(py::float_(t)).cast<std::string>();
+      return to_fixed<3>(value, what, "(X_ext, Y_ext, N_ext)");
     };
   }
   const Vector3 d = to_fixed<3>(obj, name, "(X_ext, Y_ext, N_ext) or a callable of t");
-  if (!d.allFinite()) throw InvalidArgument(name, "must be finite");
   return [d](double) { return d; };
 }
 
 Disturbance to_disturbance(const py::object& obj, const std::string& name) {
   if (obj.is_none()) return Disturbance();
   if (PyCallable_Check(obj.ptr())) return Disturbance(disturbance_function(obj, name));
-  const Vector3 d = to_fixed<3>(obj, name, "(X_ext, Y_ext, N_ext) or a callable of t");
-  if (!d.allFinite()) throw InvalidArgument(name, "must be finite");
-  return Disturbance(d);
+  return Disturbance(to_fixed<3>(obj, name, "(X_ext, Y_ext, N_ext) or a callable of t"));
 }
 
 void bind_vehicle(py::module_& m) {
