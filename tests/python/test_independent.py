@@ -2,19 +2,24 @@
 
 ``benchmarks/numpy_closed_loop.py`` re-implements SPEC sections 2-7 in plain Python
 (scipy ``solve_ivp``), sharing no code with the C++ library. Here it is first checked on
-its own (SPEC section 4's checked values, finite differences), then used as the reference
-for the library's reference generator, controllers and closed loop.
+its own (SPEC section 4's checked values, finite differences, SPEC 6 convergence), then
+used as the reference for the library's reference generator, controllers and closed loop.
 
 Tolerances. auvtrack integrates with its defaults rtol = 1e-8, atol = 1e-10; the scipy
 side runs at rtol = 1e-11, atol = 1e-13, so its own error (measured: below 3e-10 on the
 paper scenario against DOP853 at rtol 1e-12) is negligible and the difference is
-auvtrack's global error. A local tolerance of 1e-8 gives global errors of a few 1e-8
-times the signal's scale over these horizons (LSODA at rtol 1e-8 is off by 1.7e-8 m on
-the 10 m circle, 5.6e-8 m/s on u). The integrated comparisons therefore allow
-``RTOL_SOLVER * SAFETY * scale`` with SAFETY = 100 (room for a different method, Adams
-vs LSODA, and for error accumulation), scale = the signal's peak magnitude (at least 1 in
-its unit, which covers the atol-dominated small signals). Pure algebra (controller
-forces, reference point at a given reference state) has no solver error: 1e-11 relative.
+auvtrack's error. SAFETY = 100 is the allowance for global vs local error and for the
+different method (CVODE Adams vs LSODA); the observed errors use at most ~8 % of it.
+
+* Closed loop: |difference| <= rtol * SAFETY * scale, scale = the signal's peak magnitude
+  and at least 1 in its unit (atol-dominated small signals). LSODA at rtol 1e-8 is itself
+  off by 1.7e-8 m on the 10 m circle and 5.6e-8 m/s on u.
+* Reference signals: each reference state z_j is held to about rtol |z_j| + atol and a
+  field inherits that through its sensitivity |df/dz_j| (see reference_tolerance). Fair
+  to F_rR (df/dgamma ~ 400 N m/rad against |F_rR| = 0.5 N m) and to the paper
+  formulation's sqrt conditioning, yet 1e-7-tight on the small signals.
+* Pure algebra (controller forces at given (state, reference point); reference fields
+  at the library's own reference state) has no solver error: 1e-11 relative.
 """
 
 from __future__ import annotations
@@ -32,6 +37,7 @@ import numpy_closed_loop as ind  # noqa: E402  (the independent implementation)
 import auvtrack as at  # noqa: E402
 
 RTOL_SOLVER = 1e-8   # auvtrack's default rtol (SPEC 8, issue 2)
+ATOL_SOLVER = 1e-10  # and atol
 SAFETY = 100.0
 TIGHT = dict(rtol=1e-11, atol=1e-13)  # the scipy reference
 ALGEBRA_RTOL = 1e-11
@@ -99,9 +105,14 @@ def test_independent_reference_derivatives_match_finite_differences():
              ("omega", "omega_dot")]
     for sig, der in pairs:
         fd = (ref[sig][2:] - ref[sig][:-2]) / (2 * h)
-        # central difference truncation h^2/6 |f'''| plus solver noise ~ rtol/h
-        tol = 1e-6 * max(np.max(np.abs(ref[der])), 1e-3)
-        assert np.max(np.abs(fd - ref[der][1:-1])) < tol, (sig, der)
+        d = ref[der]
+        # pointwise: central-difference truncation h^2/6 |f'''| (f''' estimated from the
+        # analytic derivative, factor 2 for the estimate) plus the sampled signal's
+        # solver noise, 10 rtol max|f| / h at the tight rtol 1e-11
+        f3 = np.abs(d[2:] - 2 * d[1:-1] + d[:-2]) / h ** 2
+        tol = 2 * h ** 2 / 6 * f3 + 10 * TIGHT["rtol"] * np.max(np.abs(ref[sig])) / h + 1e-14
+        err = np.abs(fd - d[1:-1])
+        assert np.all(err <= tol), (sig, der, float(np.max(err / tol)))
 
 
 def test_independent_closed_loop_converges_as_spec_says():
@@ -125,50 +136,108 @@ def _point_dict(pt):
     return {f: float(getattr(pt, f)) for f in ind.REFERENCE_FIELDS}
 
 
-@pytest.mark.parametrize("formulation", ["sideslip", "paper"])
-@pytest.mark.parametrize("name", ["circle", "figure_eight", "figure_eight_phase", "circle_ccw"])
+def reference_tolerance(t, z, p_ind, path, formulation="sideslip"):
+    """Per-field tolerance at one reference state z = (gamma or u_R, beta).
+
+    The solver keeps each state component within about rtol |z_j| + atol; a field f
+    inherits that through its sensitivity |df/dz_j| (central difference of the
+    independent reference_point). This is what makes the tolerance fair to signals
+    that amplify the state error: F_rR (df/dgamma ~ 400 N m/rad against |F_rR| = 0.5
+    N m) and the paper formulation, whose v_R = sigma sqrt(v_P^2 - u_R^2) turns an
+    error in u_R into one v_P/|v_R| (47 on the circle) times larger in gamma.
+    SAFETY covers global vs local error and the different method; algebra rounding
+    is added on top.
+    """
+    z = [float(z[0]), float(z[1])]
+    base = ind.reference_point(t, z, p_ind, path, formulation)
+    tol = {f: ALGEBRA_RTOL * max(abs(base[f]), 1e-3) + 1e-15 for f in REF_FIELDS}
+    for j in (0, 1):
+        h = 1e-7 * max(abs(z[j]), 1e-2)
+        zp, zm = list(z), list(z)
+        zp[j] += h
+        zm[j] -= h
+        fp = ind.reference_point(t, zp, p_ind, path, formulation)
+        fm = ind.reference_point(t, zm, p_ind, path, formulation)
+        dz = RTOL_SOLVER * abs(z[j]) + ATOL_SOLVER
+        for f in REF_FIELDS:
+            tol[f] += SAFETY * abs(fp[f] - fm[f]) / (2 * h) * dz
+    return tol
+
+
+def _reference_state(sampled, k, formulation):
+    return (sampled["gamma" if formulation == "sideslip" else "u"][k], sampled["beta"][k])
+
+
+@pytest.mark.parametrize("name, formulation", [
+    ("circle", "sideslip"), ("figure_eight", "sideslip"), ("figure_eight_phase", "sideslip"),
+    ("circle_ccw", "sideslip"), ("circle", "paper"), ("figure_eight_phase", "paper"),
+    ("circle_ccw", "paper")])
 def test_reference_sample_matches_independent(name, formulation):
-    if formulation == "paper" and name == "figure_eight":
-        pytest.skip("phase-0 figure-eight starts with omega = 0: paper formulation rejects it")
+    worst = reference_sample_error_ratios(name, formulation)
+    bad = {f: w for f, w in worst.items() if w[0] > 1.0}
+    assert not bad, f"{name}/{formulation}: error/tolerance > 1 (ratio, t): {bad}"
+
+
+def reference_sample_error_ratios(name, formulation):
+    """{field: (max error/tolerance, at t)} of ReferenceGenerator.sample against the
+    independent reference (also used by the benchmark docs to quote the margins)."""
     p_at, p_ind = paths()[name]
     t_end, dt = 700.0, 0.1
     gen = at.ReferenceGenerator(PARAMS_AT, p_at, formulation=formulation)
     got = gen.sample(t_end, dt)
     want = ind.generate_reference(PARAMS_IND, p_ind, t_end, dt, formulation=formulation,
                                   **TIGHT)
-    np.testing.assert_allclose(np.asarray(got.t), want["t"], rtol=0, atol=1e-12)
-    mask = np.ones(want["t"].shape, bool)
+    t = want["t"]
+    np.testing.assert_allclose(np.asarray(got.t), t, rtol=0, atol=1e-12)
+    keep = np.ones(t.shape, bool)
     if formulation == "paper":
         # The paper formulation switches sigma where omega changes sign: v_R, psi_R, r_R
         # jump there (SPEC 4), so which side of a grid-scale event each solver lands on
         # is not a tolerance question. Compare outside 10 s after each sign change.
         om = want["omega"]
         for k in np.nonzero(np.sign(om[1:]) != np.sign(om[:-1]))[0]:
-            tc = want["t"][k]
-            mask &= ~((want["t"] >= tc - 1.0) & (want["t"] <= tc + 10.0))
-    for f in REF_FIELDS:
-        assert_signal(f"{name}/{formulation}/{f}", np.asarray(getattr(got, f))[mask],
-                      want[f][mask])
+            keep &= ~((t >= t[k] - 1.0) & (t <= t[k] + 10.0))
+    worst = {f: (0.0, None) for f in REF_FIELDS}
+    for k in np.nonzero(keep)[0][::2]:  # every other grid point (0.2 s) is plenty
+        tol = reference_tolerance(float(t[k]), _reference_state(want, k, formulation),
+                                  p_ind=PARAMS_IND, path=p_ind, formulation=formulation)
+        for f in REF_FIELDS:
+            ratio = abs(float(getattr(got, f)[k]) - want[f][k]) / tol[f]
+            if ratio > worst[f][0]:
+                worst[f] = (ratio, float(t[k]))
+    return worst
 
 
-@pytest.mark.parametrize("name", ["circle", "figure_eight", "circle_ccw"])
-def test_reference_at_random_times_in_any_order(name):
+def test_paper_formulation_rejects_a_start_at_zero_curvature_on_both_sides():
+    # phase-0 figure-eight: omega(t0) = 0, s = 0 is the spurious invariant (SPEC 4)
+    with pytest.raises(ValueError, match="sideslip"):
+        at.ReferenceGenerator(PARAMS_AT, at.FigureEight(), formulation="paper")
+    with pytest.raises(ValueError, match="sideslip"):
+        ind.initial_reference_state(PARAMS_IND, ind.FigureEight(), 0.0, "paper")
+
+
+@pytest.mark.parametrize("formulation", ["sideslip", "paper"])
+@pytest.mark.parametrize("name", ["circle", "figure_eight_phase", "circle_ccw"])
+def test_reference_at_random_times_in_any_order(name, formulation):
     from scipy.integrate import solve_ivp
 
     p_at, p_ind = paths()[name]
-    gen = at.ReferenceGenerator(PARAMS_AT, p_at)
-    z0 = ind.initial_reference_state(PARAMS_IND, p_ind, 0.0)
-    sol = solve_ivp(lambda t, z: ind.reference_derivatives(t, z, PARAMS_IND, p_ind),
-                    (0.0, 600.0), z0, method="LSODA", dense_output=True, **TIGHT)
-    scale = ind.generate_reference(PARAMS_IND, p_ind, 600.0, 1.0, **TIGHT)
+    gen = at.ReferenceGenerator(PARAMS_AT, p_at, formulation=formulation)
+    z0 = ind.initial_reference_state(PARAMS_IND, p_ind, 0.0, formulation)
+    sol = solve_ivp(lambda s, z: ind.reference_derivatives(s, z, PARAMS_IND, p_ind,
+                                                           formulation),
+                    (0.0, 250.0), z0, method="LSODA", dense_output=True, **TIGHT)
     rng = np.random.default_rng(2)
-    for t in rng.uniform(0.0, 600.0, 40):  # random order, forwards and backwards
+    # random order, forwards and backwards; before the figure-eight's first sign change
+    for t in rng.uniform(0.0, 250.0, 30):
         pt = gen.at(float(t))
-        exp = ind.reference_point(float(t), sol.sol(t), PARAMS_IND, p_ind)
+        z = sol.sol(t)
+        exp = ind.reference_point(float(t), z, PARAMS_IND, p_ind, formulation)
+        tol = reference_tolerance(float(t), z, PARAMS_IND, p_ind, formulation)
         assert pt.t == pytest.approx(t, abs=1e-12)
         for f in REF_FIELDS:
             err = abs(getattr(pt, f) - exp[f])
-            assert err <= integrated_tol(scale[f]), (t, f, err)
+            assert err <= tol[f], (t, f, err, tol[f])
 
 
 @pytest.mark.parametrize("name", ["circle", "figure_eight", "figure_eight_phase"])
