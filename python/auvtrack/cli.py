@@ -184,8 +184,14 @@ def _params_from_args(args: argparse.Namespace) -> Tuple[Any, Any]:
     vehicle.update(_parse_assignments(getattr(args, "param", None), "--param"))
     plant.update(_parse_assignments(getattr(args, "plant_param", None), "--plant-param"))
     params = vehicle_params(vehicle)
-    plant_params = vehicle_params({**vehicle, **plant}) if plant else params
-    return params, plant_params
+    if not plant:
+        return params, params
+    if any(k in RIGID_BODY_NAMES for k in plant):
+        return params, vehicle_params({**vehicle, **plant})
+    # m11-form changes apply to the resolved vehicle (whatever form it was given in)
+    values = {name: getattr(params, name) for name in PARAM_NAMES}
+    values.update(plant)
+    return params, vehicle_params(values)
 
 
 def _gain(values: Sequence[float]) -> Any:

@@ -255,6 +255,19 @@ def _case_given_velocity_rigid_body(tmp):
     return args, res
 
 
+def _case_rigid_body_toml_with_plant_override(tmp):
+    (tmp / "rigid.toml").write_text("[vehicle]\nm = 200.0\nIz = 55.0\nXuu = 110.0\n\n"
+                                    "[plant]\nm22 = 308.0\n")
+    args = ["--params", "rigid.toml", "--param", "Nr=60", "--initial-error", "0.5", "1", "1",
+            "--t-end", "30"]
+    params = at.VehicleParams.from_rigid_body(m=200.0, Iz=55.0, Xuu=110.0, Nr=60.0)
+    assert (params.m11, params.m22, params.m33) == (230.0, 280.0, 85.0)
+    plant = params.replace(m22=308.0)
+    res = at.simulate(plant, at.Circle(), at.InverseDynamicsController(params, kp=25.0, kd=5.0),
+                      t_end=30.0, dt=0.1, initial_error=(0.5, 1.0, 1.0))
+    return args, res
+
+
 def _case_defaults(tmp):
     # no options but the rate: one period of the path, dt 0.1, the paper's vehicle and
     # gains, on the reference
@@ -272,6 +285,7 @@ CASES = {
     "circle-paper-formulation": _case_circle_paper_formulation,
     "six-initial-errors-gamma0": _case_six_errors,
     "given-velocity-rigid-body": _case_given_velocity_rigid_body,
+    "rigid-body-toml-plant-override": _case_rigid_body_toml_with_plant_override,
     "defaults": _case_defaults,
 }
 
