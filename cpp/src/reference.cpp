@@ -18,6 +18,18 @@ std::string num(double x) {
   os << x;
   return os.str();
 }
+
+/// The path direction atan2(y', x') unwrapped onto the integrated beta (which only selects
+/// the branch). A direction more than pi/2 away from beta means the path reversed: its
+/// speed v_P passed through zero since the last evaluation (v_P = |(x', y')| never shows
+/// the zero itself unless it is hit exactly).
+double path_direction(const PathDerivatives& D, double beta, double t) {
+  const double d = std::remainder(std::atan2(D(1, 1), D(0, 1)) - beta, 2.0 * kPi);
+  if (!(std::abs(d) < 0.5 * kPi))
+    throw InfeasibleReference(t, "the path reverses its direction: its speed v_P reached zero "
+                                 "at or before this time");
+  return beta + d;
+}
 }  // namespace
 
 Formulation parse_formulation(const std::string& name) {
@@ -184,7 +196,9 @@ ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& st
 }
 
 ReferenceState ReferenceModel::derivatives(double t, const ReferenceState& z) const {
-  const PathKinematics k = PathKinematics::from(path_->evaluate(t), t);
+  const PathDerivatives D = path_->evaluate(t);
+  const PathKinematics k = PathKinematics::from(D, t);
+  path_direction(D, z[1], t);  // throws if the path reversed
   if (formulation_ == Formulation::Sideslip) return ReferenceState(gamma_rate(t, z[0], k), k.omega);
   return ReferenceState(paper_u_R_rate(t, z[0], k), k.omega);
 }
@@ -211,7 +225,7 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   // the exact path direction, so that psi_R = beta - gamma is consistent with (x_R', y_R')
   // to rounding (else the controllers see a spurious error of the solver's size in beta
   // and miss the open-loop forces at zero error by ~1e-6 relative).
-  p.beta = z[1] + std::remainder(std::atan2(D(1, 1), D(0, 1)) - z[1], 2.0 * kPi);
+  p.beta = path_direction(D, z[1], t);
   p.psi = p.beta - g;
   p.v_P = k.v_P;
   p.v_P_dot = k.v_P_dot;
