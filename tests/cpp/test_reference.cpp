@@ -333,14 +333,16 @@ TEST(Reference, PaperFormulationSpuriousBranchIsInvariant) {
   const ReferenceModel model(kPaper, figure_eight(0.0), Formulation::Paper);
   int checked = 0;
   for (double t : {10.0, 40.0, 77.0, 123.0, 200.0, 250.0}) {
-    const PathKinematics k = PathKinematics::from(model.path()->evaluate(t), t);
+    const PathDerivatives D = model.path()->evaluate(t);
+    const PathKinematics k = PathKinematics::from(D, t);
     ASSERT_GT(std::abs(k.v_P_dot), 1e-5) << t;
-    const ReferenceState dz = model.derivatives(t, ReferenceState(k.v_P, 0.7));
+    const double beta = std::atan2(D(1, 1), D(0, 1));
+    const ReferenceState dz = model.derivatives(t, ReferenceState(k.v_P, beta));
     EXPECT_TRUE(near_rel(dz[0], k.v_P_dot, 1e-12)) << t;
     EXPECT_TRUE(near_rel(dz[1], k.omega, 1e-15)) << t;
     EXPECT_TRUE(near_rel(model.paper_u_R_rate(t, k.v_P, k), k.v_P_dot, 1e-12)) << t;
     // on the branch v_R = 0 and gamma = 0 whatever the curvature: a wrong reference
-    const ReferencePoint p = model.evaluate(t, ReferenceState(k.v_P, 0.7));
+    const ReferencePoint p = model.evaluate(t, ReferenceState(k.v_P, beta));
     EXPECT_EQ(p.v, 0.0);
     EXPECT_EQ(p.gamma, 0.0);
     ++checked;

@@ -277,9 +277,9 @@ TEST(ClosedLoop, ConstantDisturbanceGivesTheAnalyticSteadyOffset) {
     EXPECT_GT(eta[1], 0.0);
   }
   // Without the disturbance there is no offset: the offset is the disturbance's.
-  const Sample& clean = sample_at(simulate(kPaper, circle(), look_ahead(), 600.0, 1.0,
-                                           paper_start()), 600.0);
-  EXPECT_LT(point_error(clean, 1.0).norm(), 1e-6);
+  const SimulationResult clean =
+      simulate(kPaper, circle(), look_ahead(), 600.0, 1.0, paper_start());
+  EXPECT_LT(point_error(sample_at(clean, 600.0), 1.0).norm(), 1e-6);
 }
 
 TEST(ClosedLoop, FunctionDisturbanceEqualsConstant) {
