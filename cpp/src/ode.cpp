@@ -57,6 +57,7 @@ struct Integrator::Impl {
   SUNNonlinearSolver NLS = nullptr;
   bool initialized = false;
   bool tstop_set = false;      // a stop time is active in CVODE
+  bool failed = false;         // the last advance failed: CVODE's state is past t_
   std::exception_ptr pending;  // exception thrown by the right-hand side
   std::string last_message;    // last message of CVODE's error handler
   std::vector<double> last;    // state at the integrator's current output time
@@ -145,6 +146,7 @@ void Integrator::reset(double t0, const double* y0) {
   double* yp = N_VGetArrayPointer(impl_->y);
   for (int i = 0; i < n_; ++i) yp[i] = y0[i];
   impl_->last.assign(y0, y0 + n_);
+  impl_->failed = false;
   void* mem = impl_->mem;
   if (!impl_->initialized) {
     check(CVodeInit(mem, &Impl::trampoline, t0, impl_->y), "CVodeInit", t0);
@@ -180,6 +182,12 @@ void Integrator::advance(double tout, double* yout, bool stop_exactly) {
     for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i];
     return;
   }
+  if (impl_->failed) {
+    // After a failure CVODE's internal time may lie beyond t_ (an exception thrown from the
+    // right-hand side mid-step): continue from the last good output instead.
+    const std::vector<double> y_last = impl_->last;
+    reset(t_, y_last.data());
+  }
   if (stop_exactly) {
     check(CVodeSetStopTime(impl_->mem, tout), "CVodeSetStopTime", t_);
     impl_->tstop_set = true;
@@ -198,9 +206,11 @@ void Integrator::advance(double tout, double* yout, bool stop_exactly) {
   if (impl_->pending) {
     auto e = impl_->pending;
     impl_->pending = nullptr;
+    impl_->failed = true;
     std::rethrow_exception(e);
   }
   if (flag < 0) {
+    impl_->failed = true;
     sunrealtype tcur = tret;
     CVodeGetCurrentTime(impl_->mem, &tcur);
     const char* name = CVodeGetReturnFlagName(flag);
