@@ -10,7 +10,7 @@ set(AUVTRACK_CPP_TESTS
   test_controller
   test_simulator
   test_steppers
-  #test_bad_input
+  test_bad_input
 )
 
 foreach(name IN LISTS AUVTRACK_CPP_TESTS)

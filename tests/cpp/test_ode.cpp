@@ -207,10 +207,29 @@ TEST(Integrator, ExceptionInRightHandSidePropagatesWithItsType) {
   integ.advance(1.0, y);
   EXPECT_NEAR(y[0], std::exp(-1.0), 1e-7);
   EXPECT_THROW(integ.advance(10.0, y), MyRhsError);
-  // The integrator stays usable: restart and integrate again.
+  EXPECT_EQ(integ.time(), 1.0);  // the last good output
+  // It continues from there (CVODE itself had stepped past 2 s before the throw).
+  integ.advance(1.5, y);
+  EXPECT_NEAR(y[0], std::exp(-1.5), 1e-7);
+  EXPECT_EQ(integ.stats().restarts, 1);
+  // And it can be restarted explicitly.
   integ.reset(0.0, y0);
   integ.advance(1.5, y);
   EXPECT_NEAR(y[0], std::exp(-1.5), 1e-7);
+}
+
+TEST(Integrator, ContinuesFromTheLastOutputAfterASolverError) {
+  SolverOptions opt;
+  opt.max_steps = 50;
+  Integrator integ(3, linear_rhs, opt);
+  const double y0[3] = {1.0, 0.0, 1.0};
+  double y[3];
+  integ.reset(0.0, y0);
+  integ.advance(0.5, y);
+  EXPECT_THROW(integ.advance(1e4, y), SolverError);  // too much work
+  EXPECT_EQ(integ.time(), 0.5);
+  integ.advance(1.0, y);  // CVODE's internal time is far beyond 1 s by now
+  EXPECT_NEAR(y[0], std::exp(-1.0), 1e-7);
 }
 
 TEST(Integrator, LibraryExceptionInRightHandSideKeepsItsType) {
