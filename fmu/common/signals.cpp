@@ -255,9 +255,15 @@ PathPtr make_path(const Values& v) {
 }
 
 ControllerPtr make_controller(const Values& v, const VehicleParams& params) {
-  ActuatorLimits limits;  // 0 = unlimited; anything else is checked by the core
-  if (const double f = v.real("F_u_max"); f != 0.0) limits.F_u_max = f;
-  if (const double f = v.real("F_r_max"); f != 0.0) limits.F_r_max = f;
+  ActuatorLimits limits;  // 0 = unlimited
+  for (const char* name : {"F_u_max", "F_r_max"}) {
+    const double f = v.real(name);
+    if (f == 0.0) continue;
+    if (!(std::isfinite(f) && f > 0.0))
+      throw InvalidArgument(name, "must be > 0, or 0 for unlimited (got " +
+                                      fmi2::format_real(f) + ")");
+    (name[2] == 'u' ? limits.F_u_max : limits.F_r_max) = f;
+  }
   const double kp = v.real("kp"), kd = v.real("kd");
   const int type = v.integer("controller");
   switch (type) {

@@ -3,6 +3,7 @@
 #include "model.hpp"
 
 #include <cstdint>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -45,12 +46,9 @@ const char* to_string(Initial i) {
 }
 
 std::string format_real(double x) {
-  char buf[40];
-  for (int precision = 1; precision <= 17; ++precision) {
-    std::snprintf(buf, sizeof buf, "%.*g", precision, x);
-    if (std::strtod(buf, nullptr) == x) break;
-  }
-  return buf;
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);  // shortest round trip
+  return std::string(buf, r.ptr);
 }
 
 unsigned ModelInfo::add(Variable v) {

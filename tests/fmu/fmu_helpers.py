@@ -1,0 +1,155 @@
+"""Helpers of the FMU tests: an FMU instance addressed by names that records its log,
+and comparisons against the Python API."""
+
+from __future__ import annotations
+
+from ctypes import POINTER, c_double
+from typing import Dict, List, Mapping, Optional, Sequence, Tuple
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
+                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
+                       fmi2CallbackLoggerTYPE)
+from fmpy.fmi1 import calloc, free
+
+import auvtrack as at
+
+#: The solver tolerance the tests compare against (rtol 1e-8 gives agreement far below).
+REL = 1e-6
+
+
+class LogRecorder:
+    """fmi2CallbackFunctions whose logger appends (status, category, message) to .messages."""
+
+    def __init__(self) -> None:
+        self.messages: List[Tuple[int, str, str]] = []
+
+        def log(env, instance, status, category, message):
+            self.messages.append((status, (category or b"").decode(), (message or b"").decode()))
+
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(log)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:  # fmpy's native proxy formats printf-style messages as a C importer would
+            from ctypes import byref
+            from fmpy.logging import addLoggerProxy
+            addLoggerProxy(byref(self.callbacks))
+        except Exception:
+            pass
+
+    def text(self) -> str:
+        return "\n".join(m for _, _, m in self.messages)
+
+    def log_function(self):
+        """A logger for fmpy.simulate_fmu(logger=...)."""
+        def log(env, instance, status, category, message):
+            self.messages.append((status, (category or b"").decode(), (message or b"").decode()))
+        return log
+
+
+class Instance:
+    """One FMU instance (co-simulation or model exchange), variables by name."""
+
+    def __init__(self, filename: str, kind: str = "CoSimulation", name: str = "instance",
+                 logging_on: bool = False) -> None:
+        self.md = read_model_description(filename)
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        self.log = LogRecorder()
+        self._dir = extract(filename)
+        cls, iface = (FMU2Slave, self.md.coSimulation) if kind == "CoSimulation" else (
+            FMU2Model, self.md.modelExchange)
+        self.fmu = cls(guid=self.md.guid, unzipDirectory=self._dir,
+                       modelIdentifier=iface.modelIdentifier, instanceName=name)
+        self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging_on)
+
+    def vr(self, names: Sequence[str]) -> List[int]:
+        return [self.vars[n].valueReference for n in names]
+
+    def initialize(self, start_values: Optional[Mapping[str, float]] = None,
+                   start_time: float = 0.0, tolerance: Optional[float] = None,
+                   stop_time: Optional[float] = None) -> "Instance":
+        self.fmu.setupExperiment(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
+        self.fmu.enterInitializationMode()
+        self.set(**(start_values or {}))
+        self.fmu.exitInitializationMode()
+        return self
+
+    def set(self, **values: float) -> None:
+        for name, value in values.items():
+            v = self.vars[name]
+            if v.type == "Integer":
+                self.fmu.setInteger([v.valueReference], [int(value)])
+            else:
+                self.fmu.setReal([v.valueReference], [float(value)])
+
+    def get(self, names: Sequence[str]) -> np.ndarray:
+        return np.array(self.fmu.getReal(self.vr(names)))
+
+    def run(self, t0: float, t1: float, h: float, names: Sequence[str]) -> np.ndarray:
+        """Step from t0 to t1 (a multiple of h later); rows of `names` at t0, t0 + h, ..."""
+        n = int(round((t1 - t0) / h))
+        rows = [self.get(names)]
+        for k in range(n):
+            t = t0 + k * h
+            self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=t0 + (k + 1) * h - t)
+            rows.append(self.get(names))
+        return np.array(rows)
+
+    # model exchange: fmpy takes ctypes pointers
+    def _vector(self, function, n: int = 6) -> np.ndarray:
+        x = np.zeros(n)
+        function(x.ctypes.data_as(POINTER(c_double)), n)
+        return x
+
+    def states(self) -> np.ndarray:
+        return self._vector(self.fmu.getContinuousStates)
+
+    def derivatives(self) -> np.ndarray:
+        return self._vector(self.fmu.getDerivatives)
+
+    def nominals(self) -> np.ndarray:
+        return self._vector(self.fmu.getNominalsOfContinuousStates)
+
+    def set_states(self, x: Sequence[float]) -> None:
+        x = np.ascontiguousarray(x, dtype=float)
+        self.fmu.setContinuousStates(x.ctypes.data_as(POINTER(c_double)), len(x))
+
+    def free(self) -> None:
+        self.fmu.freeInstance()
+
+
+def outputs(filename: str) -> List[str]:
+    return [v.name for v in read_model_description(filename).modelVariables
+            if v.causality == "output"]
+
+
+def python_signal(res, name: str) -> np.ndarray:
+    """A SimulationResult column named as the FMU outputs are (x_R -> reference.x)."""
+    if name.endswith("_R"):
+        return np.asarray(getattr(res.reference, name[:-2]))
+    return np.asarray(getattr(res, name))
+
+
+def worst_relative(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| / max(1, |b|)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape, (a.shape, b.shape)
+    return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
+
+
+def compare_closed_loop(fmu_result, res, names: Sequence[str], rel: float = REL) -> Dict[str, float]:
+    """Every output, every sample, within rel * max(1, |value|); returns the worst per name."""
+    np.testing.assert_allclose(fmu_result["time"], res.t, rtol=0, atol=1e-9)
+    worst = {n: worst_relative(fmu_result[n], python_signal(res, n)) for n in names}
+    bad = {n: w for n, w in worst.items() if not w <= rel}
+    assert not bad, f"outputs differing by more than {rel} * max(1, |value|): {bad}"
+    return worst
+
+
+def paper_controller(params=None, **kw):
+    params = params or at.VehicleParams.paper()
+    return at.InverseDynamicsController(params, kp=kw.get("kp", 25.0), kd=kw.get("kd", 5.0),
+                                        lookahead=kw.get("lookahead", 1.0),
+                                        F_u_max=kw.get("F_u_max"), F_r_max=kw.get("F_r_max"))

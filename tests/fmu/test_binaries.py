@@ -1,0 +1,93 @@
+"""The FMU binaries are self-contained: readelf shows no NEEDED library beyond glibc's
+(libc, libm and the loader libraries glibc splits out) except exactly those configure
+reported (runtime-dependencies.txt: an MPI-enabled SUNDIALS, Debian 13), libstdc++ and
+libgcc are linked statically, and only the FMI 2.0 functions are exported."""
+
+from __future__ import annotations
+
+import pathlib
+import re
+import shutil
+import subprocess
+import zipfile
+
+import pytest
+import fmpy
+
+# glibc itself: libc, libm and the libraries it splits out (loader, dl, pthread, rt).
+GLIBC = re.compile(r"^(libc\.so\.6|libm\.so\.6|ld-linux[-\w.]*\.so\.\d+|libdl\.so\.2|"
+                   r"libpthread\.so\.0|librt\.so\.1)$")
+
+
+def tool(name):
+    path = shutil.which(name)
+    if path is None:
+        pytest.fail(f"{name} (binutils) is needed for the binary checks")
+    return path
+
+
+@pytest.fixture(scope="module")
+def binaries(fmus, tmp_path_factory):
+    out = {}
+    d = tmp_path_factory.mktemp("so")
+    for name, fmu in fmus.items():
+        with zipfile.ZipFile(fmu) as z:
+            target = d / f"{name}.so"
+            target.write_bytes(z.read(f"binaries/linux64/{name}.so"))
+        out[name] = target
+    return out
+
+
+def reported_dependencies(fmu_folder: pathlib.Path):
+    f = fmu_folder / "runtime-dependencies.txt"
+    assert f.is_file(), f"{f} (written by configure) is missing"
+    return {line.strip() for line in f.read_text().splitlines() if line.strip()}
+
+
+def fmi2_function_names():
+    header = pathlib.Path(fmpy.__file__).parent / "c-code" / "fmi2Functions.h"
+    return set(re.findall(r"#define (fmi2\w+)\s+fmi2FullName\(", header.read_text()))
+
+
+def test_needed_libraries_are_glibc_plus_exactly_the_reported_ones(binaries, fmu_folder):
+    reported = reported_dependencies(fmu_folder)
+    for name, so in binaries.items():
+        out = subprocess.run([tool("readelf"), "-d", str(so)], capture_output=True, text=True,
+                             check=True).stdout
+        needed = set(re.findall(r"\(NEEDED\)\s+Shared library: \[([^]]+)\]", out))
+        assert needed, out
+        extra = {n for n in needed if not GLIBC.match(n)}
+        assert extra == reported, (name, sorted(needed), sorted(reported))
+        assert not any(n.startswith(("libstdc++", "libgcc_s", "libsundials")) for n in needed)
+
+
+def test_no_libstdcxx_or_libgcc_symbol_versions(binaries):
+    for name, so in binaries.items():
+        out = subprocess.run([tool("readelf"), "-V", "-W", str(so)], capture_output=True,
+                             text=True, check=True).stdout
+        for tag in ("GLIBCXX_", "CXXABI_", "GCC_"):
+            assert tag not in out, (name, tag)
+
+
+def reported_extra_allowed(symbols):
+    """Symbols of a reported runtime dependency (MPI) are the only non-glibc ones allowed."""
+    return all(u.startswith(("MPI_", "ompi_", "PMPI_")) for u in symbols)
+
+
+def test_only_the_fmi2_functions_are_exported(binaries, fmu_folder):
+    mpi = bool(reported_dependencies(fmu_folder))
+    expected = fmi2_function_names()
+    assert len(expected) == 44  # 25 common + 10 model exchange + 9 co-simulation
+    for name, so in binaries.items():
+        out = subprocess.run([tool("nm"), "-D", "--defined-only", str(so)], capture_output=True,
+                             text=True, check=True).stdout
+        exported = {line.split()[-1] for line in out.splitlines() if line.strip()}
+        assert exported == expected, (name, sorted(exported ^ expected))
+        # every strong undefined symbol is resolved by glibc (versioned GLIBC_*); weak
+        # ones (transactional-memory and profiling hooks) may stay unresolved
+        out = subprocess.run([tool("nm"), "-D", "--undefined-only", str(so)],
+                             capture_output=True, text=True, check=True).stdout
+        strong = [l.split()[-1] for l in out.splitlines() if l.split()[:1] == ["U"]]
+        assert strong
+        not_glibc = [u for u in strong if "@GLIBC_" not in u]
+        assert not_glibc == [] or (mpi and reported_extra_allowed(not_glibc)), (name, not_glibc)

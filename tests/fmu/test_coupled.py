@@ -1,0 +1,101 @@
+"""AUVTracker.fmu: direct feedthrough, and AUVPlant + AUVTracker coupled by the example
+master (examples/fmu/cosim_plant_tracker.py) converging to AUVClosedLoop as h -> 0."""
+
+from __future__ import annotations
+
+import importlib.util
+import pathlib
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+
+import auvtrack as at
+from fmu_helpers import Instance, paper_controller, worst_relative
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+STATE = ("x", "y", "psi", "u", "v", "r")
+REF = ("x_R", "y_R", "psi_R", "u_R", "v_R", "r_R")
+ERR = ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
+
+
+def load_example():
+    spec = importlib.util.spec_from_file_location(
+        "cosim_plant_tracker", ROOT / "examples" / "fmu" / "cosim_plant_tracker.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_tracker_outputs_answer_the_new_inputs_at_the_current_time(fmus):
+    params = at.VehicleParams.paper()
+    ctrl = paper_controller()
+    gen = at.ReferenceGenerator(params, at.Circle())
+    tr = Instance(fmus["AUVTracker"]).initialize()
+    rng = np.random.default_rng(3)
+    t = 0.0
+    for step in range(4):
+        ref = gen.at(t)
+        np.testing.assert_allclose(tr.get(REF), [ref.x, ref.y, ref.psi, ref.u, ref.v, ref.r],
+                                   rtol=1e-9, atol=1e-12)
+        for _ in range(3):  # several measured states at the same time, no step between
+            s = np.array([ref.x, ref.y, ref.psi, ref.u, ref.v, ref.r]) + rng.normal(size=6) * 0.3
+            tr.set(**dict(zip(STATE, s)))
+            np.testing.assert_allclose(tr.get(("F_u", "F_r")), ctrl.forces(s, ref),
+                                       rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(tr.get(ERR), at.tracking_errors(s, ref),
+                                       rtol=1e-9, atol=1e-12)
+        tr.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=2.5)
+        t += 2.5
+    tr.free()
+
+
+def test_tracker_on_the_reference_outputs_the_open_loop_forces(fmus):
+    gen = at.ReferenceGenerator(at.VehicleParams.paper(), at.FigureEight(phase=0.3))
+    tr = Instance(fmus["AUVTracker"]).initialize(dict(path_type=2, path_phase=0.3))
+    for k, t in enumerate(np.arange(0.0, 60.0, 0.5)):
+        if k:
+            tr.fmu.doStep(currentCommunicationPoint=t - 0.5, communicationStepSize=0.5)
+        ref = gen.at(t)
+        tr.set(**dict(zip(STATE, (ref.x, ref.y, ref.psi, ref.u, ref.v, ref.r))))
+        np.testing.assert_allclose(tr.get(("F_u", "F_r")), (ref.F_u, ref.F_r), rtol=1e-6,
+                                   atol=1e-6)
+    tr.free()
+
+
+def test_model_structure_declares_the_feedthrough(fmus):
+    md = read_model_description(fmus["AUVTracker"])
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    assert inputs == set(STATE)
+    deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs}
+    assert deps["F_u"] == deps["F_r"] == set(STATE)
+    assert all(deps[n] == set() for n in REF)
+    assert all(deps[e] == {s} for e, s in zip(ERR, STATE))
+    # AUVClosedLoop: no output depends directly on the disturbance inputs.
+    md = read_model_description(fmus["AUVClosedLoop"])
+    assert all(u.dependencies == [] for u in md.outputs)
+    # AUVPlant: the outputs are the states (no feedthrough from F_u, F_r).
+    md = read_model_description(fmus["AUVPlant"])
+    assert all([d.name for d in u.dependencies] == [u.variable.name] for u in md.outputs)
+
+
+def test_coupled_plant_tracker_converges_to_closed_loop(fmus, record_property):
+    example = load_example()
+    mono = simulate_fmu(fmus["AUVClosedLoop"], output_interval=0.04, stop_time=600.0)
+    table = []
+    for h in (0.04, 0.02, 0.01):
+        res = example.cosimulate(fmus["AUVPlant"], fmus["AUVTracker"], h, 600.0)
+        every = int(round(0.04 / h))
+        np.testing.assert_allclose(res["time"][::every], mono["time"], atol=1e-9)
+        diff = np.hypot(res["x"][::every] - mono["x"], res["y"][::every] - mono["y"])
+        table.append((h, diff.max(), mono["time"][diff.argmax()]))
+    print("\n   h [s]   max |position - AUVClosedLoop| [m]   at t [s]")
+    for h, d, t in table:
+        print(f"   {h:5.2f}   {d:.4e}                          {t:.2f}")
+    record_property("convergence", table)
+    for (h1, d1, _), (h2, d2, _) in zip(table, table[1:]):
+        assert d1 / d2 >= 1.8, f"halving h from {h1} to {h2} reduced the difference only {d1 / d2:.2f}x"
+    assert table[-1][1] < 5e-2
+    assert all(t < 10.0 for _, _, t in table)  # the peak sits in the first seconds (kN forces)
+    # The coupled loop converges itself (the hold error does not accumulate).
+    assert np.hypot(res["x_e"][-1], res["y_e"][-1]) < 1e-4

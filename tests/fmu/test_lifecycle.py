@@ -1,0 +1,249 @@
+"""FMI life cycle of the three FMUs: several instances, fmi2Reset, FMU state get/set and
+serialization, bad parameters (fmi2Error at fmi2ExitInitializationMode with a logged
+message, the process survives), illegal call sequences and unsupported functions."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+
+import auvtrack as at
+from fmu_helpers import Instance, LogRecorder, outputs, python_signal, worst_relative
+
+FMI2_ERROR = 3
+
+
+def test_two_instances_in_one_process_are_independent(fmus):
+    names = outputs(fmus["AUVClosedLoop"])
+    a = Instance(fmus["AUVClosedLoop"], name="a").initialize()
+    b = Instance(fmus["AUVClosedLoop"], name="b").initialize(dict(path_type=2, controller=1))
+    rows_a, rows_b = [a.get(names)], [b.get(names)]
+    for k in range(200):  # interleaved steps
+        a.fmu.doStep(currentCommunicationPoint=k * 0.5, communicationStepSize=0.5)
+        b.fmu.doStep(currentCommunicationPoint=k * 0.5, communicationStepSize=0.5)
+        rows_a.append(a.get(names))
+        rows_b.append(b.get(names))
+    a.free()
+    b.free()
+    params = at.VehicleParams.paper()
+    ref_a = at.Scenario.paper().run(t_end=100.0, dt=0.5)
+    ref_b = at.simulate(params, at.FigureEight(),
+                        at.PaperInverseDynamicsController(params, kp=25.0, kd=5.0),
+                        t_end=100.0, dt=0.5, initial_error=(0.5, 1.0, 1.0))
+    for rows, ref in ((rows_a, ref_a), (rows_b, ref_b)):
+        rows = np.array(rows)
+        for j, n in enumerate(names):
+            assert worst_relative(rows[:, j], python_signal(ref, n)) <= 1e-6, n
+    # a plant and a tracker instance alive at the same time as well
+    p = Instance(fmus["AUVPlant"]).initialize()
+    t = Instance(fmus["AUVTracker"]).initialize()
+    p.free()
+    t.free()
+
+
+@pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
+def test_reset_and_rerun_is_identical(fmus, name):
+    names = outputs(fmus[name])
+    inst = Instance(fmus[name])
+    start = dict(F_u=30.0, F_r=-1.0) if name == "AUVPlant" else {}
+    first = inst.initialize(start).run(0.0, 50.0, 0.1, names)
+    inst.fmu.terminate()
+    inst.fmu.reset()
+    second = inst.initialize(start).run(0.0, 50.0, 0.1, names)
+    np.testing.assert_array_equal(first, second)
+    # reset also restores the start values of parameters set before
+    inst.fmu.reset()
+    third = inst.initialize().run(0.0, 1.0, 0.1, names)
+    if name == "AUVPlant":
+        assert not np.array_equal(third[-1], first[10])  # other forces held
+    inst.free()
+
+
+def _state_cycle(inst, names, kind, serialize):
+    """Run to 10 s, save, run to 20 s, restore, run to 20 s again."""
+    h = 0.1
+    inst.run(0.0, 10.0, h, names)
+    at10 = inst.get(names)
+    state = inst.fmu.getFMUstate()
+    first = inst.run(10.0, 20.0, h, names)
+    if serialize:
+        data = inst.fmu.serializeFMUstate(state)
+        inst.fmu.freeFMUstate(state)
+        assert isinstance(data, bytes) and len(data) > 100
+        state = inst.fmu.deSerializeFMUstate(data)
+    inst.fmu.setFMUstate(state)
+    np.testing.assert_array_equal(inst.get(names), at10)
+    second = inst.run(10.0, 20.0, h, names)
+    inst.fmu.freeFMUstate(state)
+    return first, second
+
+
+@pytest.mark.parametrize("serialize", [False, True], ids=["state", "serialized"])
+@pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
+def test_get_state_run_set_state_rerun(fmus, name, serialize):
+    names = outputs(fmus[name])
+    inst = Instance(fmus[name]).initialize(dict(F_u=30.0, F_r=-1.0) if name == "AUVPlant" else {})
+    first, second = _state_cycle(inst, names, "CoSimulation", serialize)
+    inst.free()
+    # equal to the solver tolerance (the restore reinitializes CVODE)
+    assert worst_relative(second, first) <= 1e-6
+    assert not np.array_equal(first[0], first[-1])
+
+
+def test_state_restores_parameters_and_inputs_into_another_instance(fmus):
+    names = outputs(fmus["AUVClosedLoop"])
+    a = Instance(fmus["AUVClosedLoop"], name="a").initialize(dict(path_type=2, X_ext=3.0))
+    a.run(0.0, 10.0, 0.5, names)
+    data = a.fmu.serializeFMUstate(a.fmu.getFMUstate())
+    expected = a.run(10.0, 30.0, 0.5, names)
+    b = Instance(fmus["AUVClosedLoop"], name="b").initialize()  # defaults: circle, no X_ext
+    b.fmu.setFMUstate(b.fmu.deSerializeFMUstate(data))
+    got = b.run(10.0, 30.0, 0.5, names)
+    assert worst_relative(got, expected) <= 1e-6
+    # a state of another FMU is refused
+    p = Instance(fmus["AUVPlant"]).initialize()
+    with pytest.raises(FMICallException):
+        p.fmu.deSerializeFMUstate(data)
+    assert "another FMU" in p.log.text()
+    for i in (a, b, p):
+        i.free()
+
+
+def test_model_exchange_state(fmus):
+    me = Instance(fmus["AUVPlant"], "ModelExchange").initialize()
+    me.fmu.newDiscreteStates()
+    me.fmu.enterContinuousTimeMode()
+    me.fmu.setTime(3.0)
+    me.set_states([1, 2, 3, 4, 5, 6])
+    me.set(F_u=7.0)
+    state = me.fmu.getFMUstate()
+    me.fmu.setTime(4.0)
+    me.set_states([0] * 6)
+    me.set(F_u=0.0)
+    me.fmu.setFMUstate(me.fmu.deSerializeFMUstate(me.fmu.serializeFMUstate(state)))
+    np.testing.assert_array_equal(me.states(), [1, 2, 3, 4, 5, 6])
+    assert me.get(["F_u"])[0] == 7.0
+    np.testing.assert_allclose(
+        me.derivatives(), at.Vehicle(at.VehicleParams.paper()).derivatives([1, 2, 3, 4, 5, 6], 7.0, 0.0),
+        rtol=1e-14)
+    me.free()
+
+
+BAD = [
+    ("AUVClosedLoop", dict(m22=215.0), ["m11", "m22"]),
+    ("AUVTracker", dict(m22=215.0), ["m11", "m22"]),
+    ("AUVClosedLoop", dict(m33=-80.0), ["m33"]),
+    ("AUVTracker", dict(m11=-1.0), ["m11"]),
+    ("AUVPlant", dict(m22=-265.0), ["m22"]),
+    ("AUVClosedLoop", dict(path_rate=0.0), ["path_rate"]),
+    ("AUVTracker", dict(path_type=2, path_rate=0.0), ["path_rate"]),
+    ("AUVClosedLoop", dict(path_type=7), ["path_type", "7"]),
+    ("AUVTracker", dict(path_type=7), ["path_type"]),
+    ("AUVClosedLoop", dict(controller=2), ["controller"]),
+    ("AUVClosedLoop", dict(F_u_max=-5.0), ["F_u_max"]),
+    ("AUVClosedLoop", dict(path_radius=float("nan")), ["path_radius"]),
+    ("AUVPlant", dict(Xu=-1.0), ["Xu"]),
+    ("AUVPlant", dict(atol=0.0), ["atol"]),
+]
+
+
+@pytest.mark.parametrize("name,start_values,words", BAD,
+                         ids=[f"{n}-{'-'.join(sv)}" for n, sv, _ in BAD])
+def test_bad_parameters_fail_at_exit_initialization_mode(fmus, name, start_values, words):
+    log = LogRecorder()
+    with pytest.raises(FMICallException) as e:
+        simulate_fmu(fmus[name], output_interval=0.1, stop_time=1.0, start_values=start_values,
+                     logger=log.log_function())
+    assert e.value.status == FMI2_ERROR
+    assert "fmi2ExitInitializationMode" in str(e.value)
+    errors = [m for s, c, m in log.messages if s == FMI2_ERROR]
+    assert len(errors) == 1 and errors[0].startswith("fmi2ExitInitializationMode: "), log.messages
+    for w in words:
+        assert w in errors[0], errors[0]
+    # the process survives and a good run works
+    f = simulate_fmu(fmus[name], output_interval=0.5, stop_time=1.0)
+    assert len(f) == 3
+
+
+def test_error_state_reset_and_fixed_parameters(fmus):
+    inst = Instance(fmus["AUVClosedLoop"])
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    inst.set(m22=200.0)  # accepted while being set; checked when initialization ends
+    with pytest.raises(FMICallException):
+        inst.fmu.exitInitializationMode()
+    assert "m11" in inst.log.text()
+    with pytest.raises(FMICallException):  # state Error: no stepping
+        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
+    assert "not allowed in state Error" in inst.log.text()
+    inst.fmu.reset()  # back to Instantiated with the start values
+    inst.initialize()
+    assert inst.get(["m22"])[0] == 265.0
+    with pytest.raises(FMICallException):  # a fixed parameter after initialization
+        inst.set(m22=300.0)
+    assert "fixed parameter" in inst.log.text()
+    inst.free()
+
+
+def test_illegal_calls_and_unsupported_functions_are_errors_with_a_reason(fmus):
+    inst = Instance(fmus["AUVClosedLoop"])
+    with pytest.raises(FMICallException):  # before initialization
+        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
+    assert "fmi2DoStep is not allowed in state Instantiated" in inst.log.text()
+    inst.fmu.reset()
+    inst.initialize()
+    for call, reason in [
+        (lambda: inst.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.1),
+         "differs from the FMU time"),
+        (lambda: inst.set(x=1.0), "not settable"),
+        (lambda: inst.set(X_ext=float("nan")), "must be finite"),
+        (lambda: inst.fmu.getReal([9999]), "unknown value reference"),
+        (lambda: inst.fmu.getInteger([0]), "is a Real variable"),
+        (lambda: inst.fmu.getBoolean([0]), "no Boolean variables"),
+        (lambda: inst.fmu.getDirectionalDerivative([0], [1], [1.0]), "not supported"),
+        (lambda: inst.fmu.getRealOutputDerivatives([0], [1]), "not supported"),
+        (lambda: inst.fmu.cancelStep(), "not supported"),
+    ]:
+        inst.fmu.reset()
+        inst.initialize()
+        with pytest.raises(FMICallException) as e:
+            call()
+        assert e.value.status == FMI2_ERROR
+        assert reason in inst.log.messages[-1][2], (reason, inst.log.messages[-1])
+    inst.free()
+
+
+def test_instantiate_checks_guid_and_interface(fmus):
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Model, FMU2Slave
+    md = read_model_description(fmus["AUVClosedLoop"])
+    d = extract(fmus["AUVClosedLoop"])
+    log = LogRecorder()
+    wrong = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=d,
+                      modelIdentifier="AUVClosedLoop", instanceName="x")
+    with pytest.raises(Exception):
+        wrong.instantiate(callbacks=log.callbacks)
+    assert "does not match this FMU's GUID" in log.text()
+    me = FMU2Model(guid=md.guid, unzipDirectory=d, modelIdentifier="AUVClosedLoop",
+                   instanceName="y")
+    with pytest.raises(Exception):
+        me.instantiate(callbacks=log.callbacks)
+    assert "does not provide model exchange" in log.text()
+
+
+def test_debug_logging_categories(fmus):
+    md = read_model_description(fmus["AUVPlant"])
+    assert {c.name for c in md.logCategories} >= {"logCalls", "logSolver", "logStatusError"}
+    inst = Instance(fmus["AUVPlant"])
+    inst.fmu.setDebugLogging(True, ["logCalls"])
+    inst.initialize().run(0.0, 0.2, 0.1, ["x"])
+    calls = [m for s, c, m in inst.log.messages if c == "logCalls"]
+    assert any(m.startswith("fmi2DoStep") for m in calls)
+    assert not [m for s, c, m in inst.log.messages if c == "logSolver"]
+    inst.fmu.setDebugLogging(False, [])
+    n = len(inst.log.messages)
+    inst.run(0.2, 0.4, 0.1, ["x"])
+    assert len(inst.log.messages) == n
+    inst.free()

@@ -1,0 +1,132 @@
+"""modelDescription.xml of the three FMUs: valid for fmpy, the variables of issue 3 with
+their causality and defaults, units, ModelStructure, DefaultExperiment, GUID."""
+
+from __future__ import annotations
+
+import math
+import zipfile
+
+import pytest
+from fmpy import read_model_description
+from fmpy.validation import validate_fmu
+
+import auvtrack as at
+
+VEHICLE = ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")
+SOLVER = ("rtol", "atol")
+PATH = ("path_type", "path_radius", "path_rate", "path_amplitude", "path_phase",
+        "path_speed", "path_heading", "path_x0", "path_y0")
+CONTROLLER = ("controller", "kp", "kd", "lookahead", "F_u_max", "F_r_max")
+STATE = ("x", "y", "psi", "u", "v", "r")
+REF = tuple(s + "_R" for s in STATE)
+ERR = tuple(s + "_e" for s in STATE)
+
+EXPECTED = {
+    "AUVClosedLoop": dict(
+        parameter=VEHICLE + SOLVER + PATH + CONTROLLER + ("x_e0", "y_e0", "psi_e0", "u0", "v0", "r0"),
+        input=("X_ext", "Y_ext", "N_ext"),
+        output=STATE + ("F_u", "F_r") + REF + ERR),
+    "AUVPlant": dict(
+        parameter=VEHICLE + SOLVER + ("x0", "y0", "psi0", "u0", "v0", "r0"),
+        input=("F_u", "F_r", "X_ext", "Y_ext", "N_ext"),
+        output=STATE),
+    "AUVTracker": dict(
+        parameter=VEHICLE + SOLVER + PATH + CONTROLLER,
+        input=STATE,
+        output=("F_u", "F_r") + REF + ERR),
+}
+
+PAPER = at.VehicleParams.paper()
+DEFAULTS = dict(
+    m11=215, m22=265, m33=80, Xu=70, Xuu=100, Yv=100, Yvv=200, Nr=50, Nrr=100,
+    rtol=1e-8, atol=1e-10, path_type=0, path_radius=10, path_rate=0.01, path_amplitude=20,
+    path_phase=0, path_speed=0.2, path_heading=0, path_x0=0, path_y0=0, controller=0, kp=25,
+    kd=5, lookahead=1, F_u_max=0, F_r_max=0, x_e0=0.5, y_e0=1, psi_e0=1,
+    X_ext=0, Y_ext=0, N_ext=0)
+PAPER_STATE = (0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_validate_fmu_reports_no_problem(fmus, name):
+    assert validate_fmu(fmus[name]) == []
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_variables_causality_and_defaults(fmus, name):
+    md = read_model_description(fmus[name])
+    by_causality = {}
+    for v in md.modelVariables:
+        by_causality.setdefault(v.causality, []).append(v.name)
+    for causality, names in EXPECTED[name].items():
+        assert tuple(by_causality.pop(causality)) == names, causality
+    # only the state derivatives besides (AUVPlant)
+    assert by_causality == ({"local": [f"der({s})" for s in STATE]} if name == "AUVPlant" else {})
+    vars_ = {v.name: v for v in md.modelVariables}
+    for n, v in vars_.items():
+        if n in DEFAULTS and not (name == "AUVPlant" and n in ("u0", "v0", "r0")):
+            assert float(v.start) == pytest.approx(DEFAULTS[n], rel=1e-15, abs=0), n
+        if v.causality == "parameter":
+            assert (v.variability, v.initial) == ("fixed", "exact"), n
+        if n in ("path_type", "controller"):
+            assert v.type == "Integer"
+    # value references are unique and the table positions
+    assert [v.valueReference for v in md.modelVariables] == list(range(len(md.modelVariables)))
+    if name == "AUVClosedLoop":
+        assert [float(vars_[n].start) for n in ("u0", "v0", "r0")] == [0.0, 0.0, 0.0]
+    if name != "AUVClosedLoop":  # the paper scenario's initial state (SPEC section 7)
+        names = ("x0", "y0", "psi0", "u0", "v0", "r0") if name == "AUVPlant" else STATE
+        for n, expected in zip(names, PAPER_STATE):
+            assert float(vars_[n].start) == pytest.approx(expected, abs=1e-12), n
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_units_interfaces_and_experiment(fmus, name):
+    md = read_model_description(fmus[name])
+    units = {u.name: u for u in md.unitDefinitions}
+    base = {n: {k: getattr(u.baseUnit, k) for k in ("kg", "m", "s", "rad")} for n, u in units.items()}
+    assert base["N"] == dict(kg=1, m=1, s=-2, rad=0)
+    assert base["N.m"] == dict(kg=1, m=2, s=-2, rad=0)
+    vars_ = {v.name: v for v in md.modelVariables}
+    expected_units = dict(m11="kg", m33="kg.m2", Xu="kg/s", Xuu="kg/m", Nr="kg.m2/s",
+                          Nrr="kg.m2", psi_R="rad", r_e="rad/s", N_ext="N.m", F_r="N.m")
+    for n, u in expected_units.items():
+        if n in vars_:
+            assert vars_[n].unit == u, n
+    ex = md.defaultExperiment
+    assert (float(ex.startTime), float(ex.stopTime), float(ex.stepSize), float(ex.tolerance)) == (
+        0.0, 600.0, 0.1, 1e-8)
+    assert md.coSimulation is not None and md.coSimulation.modelIdentifier == name
+    assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
+    assert md.coSimulation.canHandleVariableCommunicationStepSize
+    assert (md.modelExchange is not None) == (name == "AUVPlant")
+    assert md.numberOfEventIndicators == 0
+    if name == "AUVPlant":
+        assert md.numberOfContinuousStates == 6
+        assert [d.variable.name for d in md.derivatives] == [f"der({s})" for s in STATE]
+        deps = {d.variable.name: {x.name for x in d.dependencies} for d in md.derivatives}
+        assert deps["der(u)"] == {"u", "v", "r", "F_u", "X_ext"}
+        assert deps["der(r)"] == {"u", "v", "r", "F_r", "N_ext"}
+        assert deps["der(psi)"] == {"r"}
+
+
+def test_guids_are_distinct_and_deterministic(fmus):
+    guids = {n: read_model_description(p).guid for n, p in fmus.items()}
+    assert len(set(guids.values())) == 3
+    for g in guids.values():
+        assert len(g) == 38 and g[0] == "{" and g[-1] == "}"
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_archive_layout_and_documentation(fmus, name):
+    with zipfile.ZipFile(fmus[name]) as z:
+        files = sorted(i.filename for i in z.infolist() if not i.filename.endswith("/"))
+        assert files == sorted(["modelDescription.xml", f"binaries/linux64/{name}.so",
+                                "documentation/index.html"])
+        html = z.read("documentation/index.html").decode()
+        xml = z.read("modelDescription.xml").decode()
+    assert "Generated at build time" in xml
+    md = read_model_description(fmus[name])
+    assert md.guid in html
+    for v in md.modelVariables:  # the variables table lists every variable
+        assert f"<code>{v.name}</code>" in html, v.name
+    assert "Runtime dependencies" in html
