@@ -12,6 +12,7 @@
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <exception>
 #include <string>
 #include <vector>
@@ -105,12 +106,17 @@ struct Integrator::Impl {
 };
 
 namespace {
+/// CVODE's name of a return flag. CVodeGetReturnFlagName returns a malloc'ed string that
+/// the caller owns.
+std::string flag_name_of(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string out = name ? name : "CV_UNKNOWN";
+  std::free(name);
+  return out;
+}
+
 void check(int flag, const char* what, double t) {
-  if (flag < 0) {
-    const char* name = CVodeGetReturnFlagName(flag);
-    std::string flag_name = name ? name : "CV_UNKNOWN";
-    throw SolverError(flag, flag_name, t, std::string("in ") + what);
-  }
+  if (flag < 0) throw SolverError(flag, flag_name_of(flag), t, std::string("in ") + what);
 }
 }  // namespace
 
@@ -213,8 +219,7 @@ void Integrator::advance(double tout, double* yout, bool stop_exactly) {
     impl_->failed = true;
     sunrealtype tcur = tret;
     CVodeGetCurrentTime(impl_->mem, &tcur);
-    const char* name = CVodeGetReturnFlagName(flag);
-    throw SolverError(flag, name ? name : "CV_UNKNOWN", double(tcur), impl_->last_message);
+    throw SolverError(flag, flag_name_of(flag), double(tcur), impl_->last_message);
   }
   t_ = tout;
   const double* yp = N_VGetArrayPointer(impl_->y);
