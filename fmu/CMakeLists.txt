@@ -1,8 +1,11 @@
 # FMI 2.0 FMUs: AUVClosedLoop, AUVPlant, AUVTracker (SPEC section 8, issue 3).
 #
 # Output: <build>/fmus/<Name>.fmu (modelDescription.xml, binaries/<platform>/<Name>.so,
-# documentation/index.html) and <build>/fmus/runtime-dependencies.txt (the shared
-# libraries beyond libc/libm the binaries need; empty unless SUNDIALS is MPI-enabled).
+# documentation/index.html), <build>/fmus/<Name>_ref.csv (the DefaultExperiment run with
+# the default values, every 1 s, computed by the description program through the same
+# Model adapter: a reference for importers' cross-checks) and
+# <build>/fmus/runtime-dependencies.txt (the shared libraries beyond libc/libm the
+# binaries need; empty unless SUNDIALS is MPI-enabled).
 #
 # The FMI headers come from the installed fmpy package (fmpy/c-code), located with the
 # Python interpreter; without fmpy the FMU targets are skipped and the rest builds.
@@ -55,7 +58,11 @@ file(MAKE_DIRECTORY "${AUVTRACK_FMU_DIR}")
 # documentation, docs/fmu.md and the dependency test all use this list.
 set(AUVTRACK_FMU_RUNTIME_DEPENDENCIES "")
 if(AUVTRACK_SUNDIALS_MPI)
-  find_program(AUVTRACK_READELF NAMES readelf "${CMAKE_READELF}")
+  if(CMAKE_READELF)
+    set(AUVTRACK_READELF "${CMAKE_READELF}")
+  else()
+    find_program(AUVTRACK_READELF NAMES readelf)
+  endif()
   foreach(_lib IN LISTS MPI_C_LIBRARIES)
     get_filename_component(_name "${_lib}" NAME)
     if(_name MATCHES "^lib(c|m|dl|pthread|rt)\\.")
@@ -83,9 +90,9 @@ string(REPLACE ";" "\n" _deps_text "${AUVTRACK_FMU_RUNTIME_DEPENDENCIES}")
 if(_deps_text)
   string(APPEND _deps_text "\n")
 endif()
-file(WRITE "${AUVTRACK_FMU_DIR}/runtime-dependencies.txt.tmp" "${_deps_text}")
-file(COPY_FILE "${AUVTRACK_FMU_DIR}/runtime-dependencies.txt.tmp"
-     "${AUVTRACK_FMU_DIR}/runtime-dependencies.txt" ONLY_IF_DIFFERENT)
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/runtime-dependencies.txt.in" "${_deps_text}")
+configure_file("${CMAKE_CURRENT_BINARY_DIR}/runtime-dependencies.txt.in"
+               "${AUVTRACK_FMU_DIR}/runtime-dependencies.txt" COPYONLY)  # rewritten on change
 set(_describe_deps "")
 foreach(_d IN LISTS AUVTRACK_FMU_RUNTIME_DEPENDENCIES)
   list(APPEND _describe_deps --runtime-dependency "${_d}")
@@ -145,9 +152,11 @@ function(auvtrack_add_fmu name)
   set(fmu "${AUVTRACK_FMU_DIR}/${name}.fmu")
   add_custom_command(
     OUTPUT "${fmu}" "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md"
+           "${AUVTRACK_FMU_DIR}/${name}_ref.csv"
     COMMAND "${CMAKE_COMMAND}" -E make_directory "${stage}/binaries/${AUVTRACK_FMU_PLATFORM}"
     COMMAND $<TARGET_FILE:${name}_describe> "${stage}" --description "${src}/description.html"
-            --markdown "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md" ${_describe_deps}
+            --markdown "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md"
+            --reference "${AUVTRACK_FMU_DIR}/${name}_ref.csv" ${_describe_deps}
     COMMAND "${CMAKE_COMMAND}" -E copy $<TARGET_FILE:${name}>
             "${stage}/binaries/${AUVTRACK_FMU_PLATFORM}/${name}.so"
     COMMAND "${CMAKE_COMMAND}" -E rm -f "${fmu}"
@@ -160,7 +169,7 @@ function(auvtrack_add_fmu name)
     COMMENT "Packaging ${name}.fmu"
     VERBATIM)
   add_custom_target(${name}_fmu ALL DEPENDS "${fmu}")
-  set(_fmu_files ${_fmu_files} "${fmu}" PARENT_SCOPE)
+  set(_fmu_files ${_fmu_files} "${fmu}" "${AUVTRACK_FMU_DIR}/${name}_ref.csv" PARENT_SCOPE)
 endfunction()
 
 auvtrack_add_fmu(AUVClosedLoop)

@@ -4,16 +4,20 @@
 ///   <dir>/modelDescription.xml        FMI 2.0 model description
 ///   <dir>/documentation/index.html    what the FMU is (the model folder's description.html)
 ///                                     and its variables table
-/// and, with --markdown FILE, the variables table as Markdown (spliced into docs/fmu.md).
+/// with --markdown FILE, the variables table as Markdown (spliced into docs/fmu.md), and
+/// with --reference FILE, a reference result: the DefaultExperiment with the default
+/// values, run through the FMU's Model (co-simulation, inputs at their start values),
+/// outputs every 10 steps (1 s), CSV with a "time" column, as importers cross-check.
 ///
 /// Usage: describe OUTDIR --description description.html [--markdown FILE]
-///                        [--runtime-dependency LIB]...
+///                        [--reference FILE] [--runtime-dependency LIB]...
 /// The GUID is the table's hash (ModelInfo::guid), the same function the binary uses in
 /// fmi2Instantiate, so the XML and the binary cannot disagree.
 #include "model.hpp"
 
 #include <auvtrack/version.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -282,17 +286,48 @@ std::string documentation(const ModelInfo& info, const std::string& description,
   return o.str();
 }
 
+/// The default experiment through the Model adapter (the binary runs the same code).
+std::string reference_csv(const Definition& def) {
+  const ModelInfo& info = def.info;
+  const auto& ex = info.default_experiment;
+  Values values(info);
+  Experiment experiment;
+  experiment.start_time = ex.start_time;
+  experiment.tolerance_defined = true;  // as a master passing the DefaultExperiment's
+  experiment.tolerance = ex.tolerance;
+  auto model = def.create(values, experiment, Interface::CoSimulation);
+  std::vector<unsigned> outs;
+  for (unsigned vr = 0; vr < info.size(); ++vr)
+    if (info.at(vr).causality == Causality::Output) outs.push_back(vr);
+  std::ostringstream o;
+  o << "\"time\"";
+  for (unsigned vr : outs) o << ",\"" << info.at(vr).name << "\"";
+  o << "\n";
+  const double interval = 10 * ex.step_size;
+  const auto n = static_cast<long>(std::llround((ex.stop_time - ex.start_time) / interval));
+  for (long k = 0; k <= n; ++k) {
+    const double t = ex.start_time + static_cast<double>(k) * interval;
+    if (k > 0) model->do_step(values, t);
+    model->update(values);
+    o << format_real(t);
+    for (unsigned vr : outs) o << ',' << format_real(values[vr]);
+    o << "\n";
+  }
+  return o.str();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   try {
     if (argc < 2) {
       std::cerr << "usage: " << argv[0]
-                << " OUTDIR --description FILE [--markdown FILE] [--runtime-dependency LIB]...\n";
+                << " OUTDIR --description FILE [--markdown FILE] [--reference FILE]"
+                   " [--runtime-dependency LIB]...\n";
       return 2;
     }
     const fs::path out = argv[1];
-    fs::path description_file, markdown;
+    fs::path description_file, markdown, reference;
     std::vector<std::string> runtime_dependencies;
     for (int i = 2; i < argc; ++i) {
       const std::string a = argv[i];
@@ -301,6 +336,8 @@ int main(int argc, char** argv) {
         description_file = argv[++i];
       } else if (a == "--markdown") {
         markdown = argv[++i];
+      } else if (a == "--reference") {
+        reference = argv[++i];
       } else if (a == "--runtime-dependency") {
         const std::string d = argv[++i];
         if (!d.empty()) runtime_dependencies.push_back(d);
@@ -315,6 +352,7 @@ int main(int argc, char** argv) {
     write_file(out / "documentation" / "index.html",
                documentation(info, read_file(description_file), runtime_dependencies));
     if (!markdown.empty()) write_file(markdown, variables_markdown(info));
+    if (!reference.empty()) write_file(reference, reference_csv(fmu_definition()));
     return 0;
   } catch (const std::exception& e) {
     std::cerr << argv[0] << ": " << e.what() << "\n";

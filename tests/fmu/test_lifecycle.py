@@ -247,3 +247,40 @@ def test_debug_logging_categories(fmus):
     inst.run(0.2, 0.4, 0.1, ["x"])
     assert len(inst.log.messages) == n
     inst.free()
+
+
+def test_outputs_in_initialization_mode_follow_the_parameters(fmus):
+    inst = Instance(fmus["AUVClosedLoop"])
+    inst.fmu.setupExperiment(startTime=0.0)
+    inst.fmu.enterInitializationMode()
+    np.testing.assert_allclose(inst.get(["x", "y", "x_e", "y_e"]), [0.5, 11.0, 0.5, 1.0],
+                               atol=1e-12)
+    inst.set(x_e0=-2.0, path_radius=20.0)  # the initial unknowns follow
+    np.testing.assert_allclose(inst.get(["x", "y", "x_e", "y_R"]), [-2.0, 21.0, -2.0, 20.0],
+                               atol=1e-12)
+    inst.fmu.exitInitializationMode()
+    np.testing.assert_allclose(inst.get(["x", "y"]), [-2.0, 21.0], atol=1e-12)
+    inst.free()
+
+
+def test_do_step_beyond_the_stop_time_is_an_error(fmus):
+    inst = Instance(fmus["AUVTracker"]).initialize(stop_time=1.0)
+    inst.run(0.0, 1.0, 0.5, ["F_u"])
+    with pytest.raises(FMICallException):
+        inst.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.5)
+    assert "beyond stopTime" in inst.log.text()
+    inst.free()
+
+
+@pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
+def test_reference_result_of_the_build(fmus, fmu_folder, name):
+    # <Name>_ref.csv: the DefaultExperiment computed at build time by the description
+    # program through the same Model adapter, without the FMI layer; the FMU through
+    # fmpy must give the same numbers (the FMI layer only passes values on).
+    csv = fmu_folder / f"{name}_ref.csv"
+    assert csv.is_file(), f"{csv} is missing"
+    ref = np.genfromtxt(csv, delimiter=",", names=True)
+    f = simulate_fmu(fmus[name], output_interval=1.0)
+    assert len(ref) == len(f) == 601
+    for n in ref.dtype.names:
+        assert worst_relative(f[n], ref[n]) <= 1e-12, n
