@@ -92,46 +92,60 @@ def bench_closed_loop(args):
     ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0, lookahead=1.0)
     tol = dict(rtol=args.rtol, atol=args.atol)
 
-    def run_at():
-        return at.simulate(params, path, ctrl, t_end=args.t_end, dt=args.dt,
-                           initial_error=ind.PAPER_INITIAL_ERROR, method=args.method,
-                           **tol)
+    def run_at(method):
+        return lambda: at.simulate(params, path, ctrl, t_end=args.t_end, dt=args.dt,
+                                   initial_error=ind.PAPER_INITIAL_ERROR, method=method,
+                                   **tol)
 
-    def run_scipy_solve():
-        return ind.simulate_paper_scenario(t_end=args.t_end, dt=args.dt, with_outputs=False,
-                                           **tol)
+    def run_scipy(style, outputs):
+        return lambda: ind.simulate_paper_scenario(t_end=args.t_end, dt=args.dt,
+                                                   with_outputs=outputs, rhs_style=style,
+                                                   **tol)
 
-    def run_scipy_full():
-        return ind.simulate_paper_scenario(t_end=args.t_end, dt=args.dt, **tol)
-
-    t_at, res = timeit(run_at, args.repeat)
-    t_solve, _ = timeit(run_scipy_solve, max(1, args.repeat_scipy))
-    t_full, sp = timeit(run_scipy_full, max(1, args.repeat_scipy))
+    t_at, res = timeit(run_at(args.method), args.repeat)
+    other = "bdf" if args.method == "adams" else "adams"
+    t_at2, res2 = timeit(run_at(other), args.repeat)
+    t_solve, _ = timeit(run_scipy("math", False), max(1, args.repeat_scipy))
+    t_full, sp = timeit(run_scipy("math", True), max(1, args.repeat_scipy))
+    out = {}
+    if not args.no_numpy_style:
+        t_np, sp_np = timeit(run_scipy("numpy", False), max(1, args.repeat_numpy))
+        out.update(scipy_numpy_style_s=t_np, scipy_numpy_style_nfev=int(sp_np["nfev"]),
+                   ratio_numpy_style_best=t_np["best"] / t_at["best"],
+                   max_diff_numpy_style_vs_math={
+                       n: float(np.max(np.abs(sp_np[n] - sp[n]))) for n in VEHICLE})
     tight = ind.simulate_paper_scenario(t_end=args.t_end, dt=args.dt, rtol=1e-11, atol=1e-13)
 
     get_at = lambda r, n: getattr(r, n)  # noqa: E731
     get_sp = lambda r, n: r[n]  # noqa: E731
-    stats = dict(res.stats)
-    return {
+    stats, stats2 = dict(res.stats), dict(res2.stats)
+    out.update({
         "scenario": (f"paper circle, look-ahead kp=25 kd=5 L=1, t_end={args.t_end}, "
                      f"dt={args.dt}, rtol={args.rtol}, atol={args.atol}, "
                      f"auvtrack method={args.method}, scipy LSODA"),
         "auvtrack_s": t_at,
+        f"auvtrack_{other}_s": t_at2,
         "scipy_solve_s": t_solve,
         "scipy_full_s": t_full,
         "ratio_best": t_solve["best"] / t_at["best"],
         "ratio_median": t_solve["median"] / t_at["median"],
         "ratio_full_best": t_full["best"] / t_at["best"],
+        f"ratio_{other}_best": t_solve["best"] / t_at2["best"],
         "auvtrack_stats": stats,
+        f"auvtrack_{other}_stats": stats2,
         "auvtrack_rhs": stats.get("rhs_evaluations"),
         "scipy_nfev": int(sp["nfev"]),
         "scipy_njev": int(sp["njev"]),
-        "auvtrack_us_per_rhs": 1e6 * t_at["best"] / max(1, stats.get("rhs_evaluations", 1)),
+        "auvtrack_us_per_step": 1e6 * t_at["best"] / max(1, stats.get("steps", 1)),
         "scipy_us_per_rhs": 1e6 * t_solve["best"] / max(1, sp["nfev"]),
         "max_diff_auvtrack_vs_scipy": max_diffs(res, sp, COMPARED, get_at, get_sp),
         "max_diff_auvtrack_vs_tight": max_diffs(res, tight, COMPARED, get_at, get_sp),
+        f"max_diff_auvtrack_{other}_vs_tight": max_diffs(res2, tight, COMPARED, get_at,
+                                                         get_sp),
         "max_diff_scipy_vs_tight": max_diffs(sp, tight, COMPARED, get_sp, get_sp),
-    }
+        "other_method": other,
+    })
+    return out
 
 
 def bench_reference(args):
@@ -173,6 +187,10 @@ def main(argv=None):
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--atol", type=float, default=1e-10)
     ap.add_argument("--method", default="adams", help="auvtrack method: adams or bdf")
+    ap.add_argument("--repeat-numpy", type=int, default=3,
+                    help="timed runs of the numpy-style scipy baseline")
+    ap.add_argument("--no-numpy-style", action="store_true",
+                    help="skip the numpy-array-style baseline (about 1 s per run)")
     ap.add_argument("--no-reference", action="store_true",
                     help="skip the reference-generator benchmark")
     ap.add_argument("--json", metavar="PATH", help="also write all figures as JSON")
@@ -185,22 +203,37 @@ def main(argv=None):
 
     cl = bench_closed_loop(args)
     report["closed_loop"] = cl
+    o = cl["other_method"]
     print(f"\nclosed loop: {cl['scenario']}")
-    print(f"  auvtrack.simulate        {fmt_t(cl['auvtrack_s'])}")
-    print(f"  scipy solve_ivp (solve)  {fmt_t(cl['scipy_solve_s'])}")
-    print(f"  scipy (solve + outputs)  {fmt_t(cl['scipy_full_s'])}")
-    print(f"  ratio scipy/auvtrack: best {cl['ratio_best']:.1f}x, median "
-          f"{cl['ratio_median']:.1f}x (with outputs: {cl['ratio_full_best']:.1f}x)")
-    print(f"  RHS evaluations: auvtrack {cl['auvtrack_rhs']} "
-          f"({cl['auvtrack_us_per_rhs']:.2f} us each incl. overhead), scipy "
-          f"{cl['scipy_nfev']} ({cl['scipy_us_per_rhs']:.2f} us each), scipy njev "
-          f"{cl['scipy_njev']}")
-    print(f"  auvtrack stats: {cl['auvtrack_stats']}")
-    print("  max |difference|      auvtrack-scipy   auvtrack-tight   scipy-tight")
+    print(f"  auvtrack.simulate ({args.method:5s})      {fmt_t(cl['auvtrack_s'])}")
+    print(f"  auvtrack.simulate ({o:5s})      {fmt_t(cl[f'auvtrack_{o}_s'])}")
+    print(f"  scipy LSODA, math RHS (solve)  {fmt_t(cl['scipy_solve_s'])}")
+    print(f"  scipy LSODA, math RHS (+outp.) {fmt_t(cl['scipy_full_s'])}")
+    if "scipy_numpy_style_s" in cl:
+        print(f"  scipy LSODA, numpy-style RHS   {fmt_t(cl['scipy_numpy_style_s'])}  "
+              f"(nfev {cl['scipy_numpy_style_nfev']})")
+    print(f"  ratio scipy(math, solve)/auvtrack({args.method}): best {cl['ratio_best']:.1f}x, "
+          f"median {cl['ratio_median']:.1f}x; with outputs {cl['ratio_full_best']:.1f}x; "
+          f"against auvtrack({o}) {cl[f'ratio_{o}_best']:.1f}x")
+    if "scipy_numpy_style_s" in cl:
+        print(f"  ratio scipy(numpy-style)/auvtrack({args.method}): "
+              f"{cl['ratio_numpy_style_best']:.1f}x")
+    s1, s2 = cl["auvtrack_stats"], cl[f"auvtrack_{o}_stats"]
+    print(f"  RHS evaluations: auvtrack({args.method}) {s1.get('rhs_evaluations')} in "
+          f"{s1.get('steps')} steps ({cl['auvtrack_us_per_step']:.2f} us/step), "
+          f"auvtrack({o}) {s2.get('rhs_evaluations')} in {s2.get('steps')} steps; scipy "
+          f"nfev {cl['scipy_nfev']} (incl. finite-difference Jacobians, njev "
+          f"{cl['scipy_njev']}; {cl['scipy_us_per_rhs']:.2f} us per evaluation)")
+    print(f"  auvtrack({args.method}) stats: {s1}")
+    print(f"  auvtrack({o}) stats: {s2}")
+    print(f"  max |difference|  auvtrack-scipy  auvtrack-tight  auvtrack({o})-tight  "
+          f"scipy-tight")
     for n in COMPARED:
-        print(f"    {n:6s}            {cl['max_diff_auvtrack_vs_scipy'][n]:12.3e}   "
-              f"{cl['max_diff_auvtrack_vs_tight'][n]:12.3e}   "
-              f"{cl['max_diff_scipy_vs_tight'][n]:12.3e}")
+        print(f"    {n:6s}         {cl['max_diff_auvtrack_vs_scipy'][n]:10.2e}      "
+              f"{cl['max_diff_auvtrack_vs_tight'][n]:10.2e}      "
+              f"{cl[f'max_diff_auvtrack_{o}_vs_tight'][n]:10.2e}         "
+              f"{cl['max_diff_scipy_vs_tight'][n]:10.2e}")
+    print("  (tight = scipy LSODA at rtol 1e-11, atol 1e-13)")
 
     if not args.no_reference:
         rb = bench_reference(args)

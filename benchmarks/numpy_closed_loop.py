@@ -46,7 +46,7 @@ __all__ = [
     "vehicle_derivatives", "gamma_rates", "quasi_steady_gamma", "initial_reference_state",
     "reference_point", "reference_derivatives", "generate_reference", "wrap_angle",
     "InverseDynamicsController", "PaperInverseDynamicsController", "time_grid",
-    "initial_vehicle_state", "make_closed_loop_rhs", "closed_loop",
+    "initial_vehicle_state", "make_closed_loop_rhs", "make_closed_loop_rhs_numpy", "closed_loop",
     "simulate_paper_scenario", "InfeasibleReference", "REFERENCE_FIELDS",
     "PAPER_INITIAL_ERROR",
 ]
@@ -520,25 +520,115 @@ def make_closed_loop_rhs(plant: Params, path, controller, formulation="sideslip"
     return rhs
 
 
+def make_closed_loop_rhs_numpy(plant: Params, path, controller) -> Callable:
+    """The same closed loop written in numpy-array style (second benchmark baseline).
+
+    Sideslip formulation, look-ahead controller (:class:`InverseDynamicsController`),
+    no disturbance. Vectors and rotation matrices are numpy arrays and the elementary
+    functions numpy ufuncs, the way the equations are usually transcribed with numpy; it
+    is a separate coding of SPEC 2-6 (a cross-check of the ``math`` version) and several
+    times slower per call, because numpy's per-call overhead dominates on 2-vectors.
+    """
+    if not isinstance(controller, InverseDynamicsController):
+        raise TypeError("numpy-style RHS implements the look-ahead controller only")
+    cp, pp = controller.params, plant
+    if not isinstance(path, (Circle, FigureEight)):
+        raise TypeError("numpy-style RHS implements Circle and FigureEight")
+    kp, kd, L = np.array(controller.kp), np.array(controller.kd), controller.L
+    M_p = np.array([pp.m11, pp.m22, pp.m33])
+    e1 = np.array([1.0, 0.0])
+
+    def path_table(t):
+        a = path.rate
+        th = a * t + path.phase
+        pw = a ** np.arange(4)                     # 1, a, a^2, a^3
+        if isinstance(path, Circle):
+            R = path.radius
+            xs = R * pw * np.sin(th + np.arange(4) * np.pi / 2)   # d^k/dt^k R sin(th)
+            ys = R * pw * np.cos(th + np.arange(4) * np.pi / 2)
+        else:
+            A = path.amplitude
+            xs = A * pw * np.sin(th + np.arange(4) * np.pi / 2)
+            ys = 0.5 * A * (2 * a) ** np.arange(4) * np.sin(2 * th + np.arange(4) * np.pi / 2)
+        tab = np.vstack([xs, ys])
+        tab[:, 0] += np.asarray(path.center)
+        return tab                                  # rows x, y; columns 0..3rd derivative
+
+    def rot(a):
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[c, -s], [s, c]])
+
+    def rhs(t, X):
+        pos, psi, nu, g, beta = X[:2], X[2], X[3:6], X[6], X[7]
+        tab = path_table(t)
+        d1, d2, d3 = tab[:, 1], tab[:, 2], tab[:, 3]
+        vP = np.linalg.norm(d1)
+        vP1 = d1 @ d2 / vP
+        vP2 = (d2 @ d2 + d1 @ d3 - vP1 ** 2) / vP
+        J = np.array([[0.0, 1.0], [-1.0, 0.0]])    # a x b = a @ J @ b in the plane
+        om = d1 @ J @ d2 / vP ** 2
+        om1 = (d1 @ J @ d3 - 2 * om * vP * vP1) / vP ** 2
+        # side-slip rate and its time derivative (quotient rule on N / D)
+        sg, cg = np.sin(g), np.cos(g)
+        N = cp.m11 * vP * cg * om + cp.m22 * vP1 * sg + cp.Yv * vP * sg + cp.Yvv * vP ** 2 * sg * np.abs(sg)
+        D = (cp.m11 - cp.m22) * vP * cg
+        gd = N / D
+        Nd = (cp.m11 * (vP1 * cg * om - vP * sg * gd * om + vP * cg * om1)
+              + cp.m22 * (vP2 * sg + vP1 * cg * gd) + cp.Yv * (vP1 * sg + vP * cg * gd)
+              + cp.Yvv * (2 * vP * vP1 * sg * np.abs(sg) + 2 * vP ** 2 * np.abs(sg) * cg * gd))
+        Dd = (cp.m11 - cp.m22) * (vP1 * cg - vP * sg * gd)
+        gdd = (Nd * D - N * Dd) / D ** 2
+        psiR, rR, rR1 = beta - g, om - gd, om1 - gdd
+        # look-ahead point inverse dynamics
+        R, RR = rot(psi), rot(psiR)
+        u, v, r = nu
+        w = np.array([u, v + L * r])
+        p, pd = pos + L * R @ e1, R @ w
+        pR = tab[:, 0] + L * RR @ e1
+        pRd = d1 + L * rR * RR @ np.array([0.0, 1.0])
+        pRdd = d2 + L * RR @ np.array([-rR ** 2, rR1])
+        a1, a2 = R.T @ (pRdd + kd * (pRd - pd) + kp * (pR - p))
+        vdot_model = (-cp.m11 * u * r - cp.Yv * v - cp.Yvv * v * np.abs(v)) / cp.m22
+        acc_cmd = np.array([a1 + r * w[1], (a2 - vdot_model - r * u) / L])
+        drag = np.array([cp.Xu * u + cp.Xuu * u * np.abs(u), cp.Nr * r + cp.Nrr * r * np.abs(r)])
+        cor = np.array([-cp.m22 * v * r, -(cp.m11 - cp.m22) * u * v])
+        F = np.array([cp.m11, cp.m33]) * acc_cmd + cor + drag
+        # plant
+        tau = np.array([pp.m22 * v * r - pp.Xu * u - pp.Xuu * u * np.abs(u) + F[0],
+                        -pp.m11 * u * r - pp.Yv * v - pp.Yvv * v * np.abs(v),
+                        (pp.m11 - pp.m22) * u * v - pp.Nr * r - pp.Nrr * r * np.abs(r) + F[1]])
+        return np.concatenate([R @ nu[:2], [r], tau / M_p, [gd, om]])
+
+    return rhs
+
+
 def closed_loop(plant: Params, path, controller, t_end: float, dt: float,
                 initial_error=None, initial_velocity="rest", initial_state=None,
                 disturbance=None, rtol=1e-8, atol=1e-10, method="LSODA",
                 formulation="sideslip", gamma0=None, u_R0=None, t0=0.0,
-                with_outputs=True) -> Dict[str, object]:
+                with_outputs=True, rhs_style="math") -> Dict[str, object]:
     """Simulate the closed loop on the output grid with ``scipy.integrate.solve_ivp``.
 
     Returns a dict: ``t, x, y, psi, u, v, r`` (arrays), ``F_u, F_r`` and the errors
     ``x_e ... r_e`` (psi_e wrapped) recomputed on the grid, ``reference`` (dict of arrays,
     :data:`REFERENCE_FIELDS`), ``z`` (the reference state rows), ``nfev``, ``njev``,
     ``nlu``, ``sol`` (the ``OdeResult``). With ``with_outputs=False`` only the states and
-    counters are filled (the benchmark's timed part).
+    counters are filled (the benchmark's timed part). ``rhs_style="numpy"`` integrates
+    :func:`make_closed_loop_rhs_numpy` instead (sideslip, look-ahead, no disturbance).
     """
     cp = controller.params
     grid = time_grid(t0, t_end, dt)
     z0 = initial_reference_state(cp, path, t0, formulation, gamma0, u_R0)
     ref0 = reference_point(t0, z0, cp, path, formulation)
     X0 = list(initial_vehicle_state(ref0, initial_error, initial_velocity, initial_state)) + list(z0)
-    rhs = make_closed_loop_rhs(plant, path, controller, formulation, disturbance)
+    if rhs_style == "numpy":
+        if formulation != "sideslip" or disturbance is not None:
+            raise ValueError("rhs_style='numpy' supports the sideslip formulation, no disturbance")
+        rhs = make_closed_loop_rhs_numpy(plant, path, controller)
+    elif rhs_style == "math":
+        rhs = make_closed_loop_rhs(plant, path, controller, formulation, disturbance)
+    else:
+        raise ValueError(f"rhs_style {rhs_style!r}")
     sol = solve_ivp(rhs, (t0, grid[-1]), X0, method=method, t_eval=grid, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"solve_ivp failed: {sol.message}")
@@ -568,7 +658,8 @@ def closed_loop(plant: Params, path, controller, t_end: float, dt: float,
 def simulate_paper_scenario(controller: str = "lookahead", t_end: float = 600.0,
                             dt: float = 0.1, rtol: float = 1e-8, atol: float = 1e-10,
                             method: str = "LSODA", formulation: str = "sideslip",
-                            path=None, with_outputs: bool = True) -> Dict[str, object]:
+                            path=None, with_outputs: bool = True,
+                            rhs_style: str = "math") -> Dict[str, object]:
     """The paper's section 6 scenario (SPEC 7): circle R = 10, rate 0.01, paper vehicle,
     K_P = 25, K_D = 5, L = 1 m, at rest with errors (0.5 m, 1 m, 1 rad).
 
@@ -584,7 +675,8 @@ def simulate_paper_scenario(controller: str = "lookahead", t_end: float = 600.0,
         raise ValueError(f"controller {controller!r}")
     return closed_loop(p, path if path is not None else Circle(), ctrl, t_end, dt,
                        initial_error=PAPER_INITIAL_ERROR, rtol=rtol, atol=atol,
-                       method=method, formulation=formulation, with_outputs=with_outputs)
+                       method=method, formulation=formulation, with_outputs=with_outputs,
+                       rhs_style=rhs_style)
 
 
 # ---------------------------------------------------------------------------------------

@@ -122,6 +122,14 @@ def test_independent_closed_loop_converges_as_spec_says():
         assert np.max(np.abs(res[e][late])) < 1e-4, e
     assert abs(res["F_u"][-1] - res["reference"]["F_u"][-1]) < 1e-4
     assert abs(res["F_r"][-1] - res["reference"]["F_r"][-1]) < 1e-4
+    # a second, numpy-array coding of the same loop (the benchmark's other baseline)
+    # gives the same trajectory: both tight, so 1e-6 in every unit is generous
+    for path in (ind.Circle(), ind.FigureEight()):
+        a = ind.simulate_paper_scenario(path=path, t_end=40.0, with_outputs=False, **TIGHT)
+        b = ind.simulate_paper_scenario(path=path, t_end=40.0, with_outputs=False,
+                                        rhs_style="numpy", **TIGHT)
+        for n in VEHICLE:
+            np.testing.assert_allclose(b[n], a[n], rtol=0, atol=1e-6, err_msg=n)
     # and the paper-literal law does not converge (SPEC 6: 1.46 m at 10 s, 1.67 m at 600 s)
     lit = ind.simulate_paper_scenario("paper", **TIGHT)
     pos = np.hypot(lit["x_e"], lit["y_e"])
