@@ -224,3 +224,16 @@ def test_summary_table_on_stdout(paper_dir, api_runs):
     assert values == pytest.approx(want, rel=5e-5)
     line = next(l for l in stdout.splitlines() if l.startswith("time to |e_p| < 1 cm"))
     assert line.split()[-1] == "never"
+
+
+def test_docs_figures_are_the_commands_figures():
+    """docs/paper.md shows the figures `auvtrack paper --out ...` writes (regenerate them
+    with the command and copy the PNGs to docs/figures/ when the plots change)."""
+    docs = Path(__file__).resolve().parents[2] / "docs"
+    committed = sorted(p.name for p in (docs / "figures").glob("*.png"))
+    assert committed == sorted(FIGURES)
+    text = (docs / "paper.md").read_text()
+    for name in FIGURES:
+        assert f"(figures/{name})" in text, name
+        width, height = _png_size(docs / "figures" / name)
+        assert 700 <= width <= 3000 and 450 <= height <= 3000
