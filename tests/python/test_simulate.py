@@ -1,0 +1,366 @@
+"""simulate() and SimulationResult (SPEC section 7): structure, initial conditions, the
+paper scenario with both controllers, model mismatch, disturbances, bad input.
+
+Tolerances follow from the solver settings rtol = 1e-8, atol = 1e-10 (defaults) unless a
+test says otherwise.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import auvtrack as at
+from helpers import PAPER_T_END, at_time, look_ahead_point_error_body, position_error
+
+
+# ----------------------------------------------------------------- result structure
+
+
+def test_result_structure(paper_result):
+    r = paper_result
+    assert isinstance(r, at.SimulationResult)
+    n = len(r)
+    assert n == 6285 and r.t[0] == 0.0 and r.t[-1] == PAPER_T_END  # t_end itself last
+    for name in at.SIGNALS:
+        a = getattr(r, name)
+        assert isinstance(a, np.ndarray) and a.shape == (n,) and a.dtype == np.float64, name
+    assert isinstance(r.reference, at.ReferenceTrajectory)
+    np.testing.assert_array_equal(r.reference.t, r.t)
+    for name in at.REFERENCE_SIGNALS:
+        assert getattr(r.reference, name).shape == (n,), name
+    assert r.state.shape == (n, 6) and r.errors.shape == (n, 6)
+    np.testing.assert_array_equal(r.state[:, 2], r.psi)
+    assert tuple(r.as_dict()) == at.SIGNALS
+    assert set(r.stats) >= {"steps", "rhs_evaluations", "error_test_failures", "restarts"}
+    assert isinstance(r.stats["steps"], int) and r.stats["restarts"] == 0
+    assert "SimulationResult" in repr(r) and "6285 points" in repr(r)
+
+
+def test_result_identities(paper_result, lookahead):
+    """Errors are state minus reference (psi_e wrapped, psi continuous); the forces are the
+    controller's output at each sample; no disturbance was applied."""
+    r, ref = paper_result, paper_result.reference
+    np.testing.assert_allclose(r.x_e, r.x - ref.x, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(r.v_e, r.v - ref.v, rtol=0, atol=1e-15)
+    wrapped = np.angle(np.exp(1j * (r.psi - ref.psi)))
+    np.testing.assert_allclose(r.psi_e, wrapped, rtol=0, atol=1e-12)
+    # continuous: no 2 pi jumps (the fastest turn, in the first second, is 0.35 rad / dt)
+    assert np.max(np.abs(np.diff(r.psi))) < 1.0 and np.max(np.abs(np.diff(ref.psi))) < 0.1
+    assert ref.psi[-1] == pytest.approx(-2 * math.pi - CHECKED_GAMMA, rel=1e-6)  # not wrapped
+    for i in (0, 10, 1000, len(r) - 1):
+        pt = at.ReferencePoint(**{name: getattr(ref, name)[i] for name in at.REFERENCE_SIGNALS})
+        assert lookahead.forces(r.state[i], pt) == pytest.approx((r.F_u[i], r.F_r[i]),
+                                                                 rel=1e-12, abs=1e-12)
+    assert not np.any(r.X_ext) and not np.any(r.Y_ext) and not np.any(r.N_ext)
+
+
+CHECKED_GAMMA = 0.0214050877335
+
+
+def test_grid_with_t_end_not_a_multiple_of_dt(params, circle, lookahead):
+    r = at.simulate(params, circle, lookahead, 1.05, 0.1)
+    assert len(r) == 12 and r.t[-1] == 1.05
+    np.testing.assert_allclose(r.t[:11], np.arange(11) * 0.1, rtol=0, atol=1e-15)
+
+
+def test_t0(params, circle, lookahead):
+    r = at.simulate(params, circle, lookahead, 110.0, 0.5, t0=100.0, initial_error=(0.1, 0, 0))
+    assert r.t[0] == 100.0 and r.t[-1] == 110.0
+    assert r.reference.x[0] == pytest.approx(10 * math.sin(1.0))
+    assert r.x_e[0] == pytest.approx(0.1)
+
+
+# ----------------------------------------------------------------- initial conditions
+
+
+def test_no_initial_condition_starts_on_the_reference(params, circle, lookahead):
+    r = at.simulate(params, circle, lookahead, 1.0, 0.5)
+    np.testing.assert_array_equal(r.errors[0], np.zeros(6))
+
+
+def test_pose_error_at_rest_is_the_spec_state(params, circle, lookahead):
+    """SPEC section 7: at rest with x_e = 0.5, y_e = 1, psi_e = 1 is the state
+    (0.5, 11, 0.9785949122665, 0, 0, 0); the velocity errors are minus the reference's."""
+    r = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=(0.5, 1.0, 1.0))
+    np.testing.assert_allclose(r.state[0], [0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0],
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(r.errors[0, 3:], [-0.0999770919856, -0.00214034532150, 0.01],
+                               rtol=1e-9)
+
+
+def test_pose_error_with_reference_or_given_velocity(params, circle, lookahead):
+    ref = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=(0.5, 1.0, 1.0),
+                      initial_velocity="reference")
+    np.testing.assert_allclose(ref.errors[0], [0.5, 1.0, 1.0, 0.0, 0.0, 0.0], atol=1e-12)
+    given = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=(0.5, 1.0, 1.0),
+                        initial_velocity=(0.2, -0.01, 0.03))
+    np.testing.assert_allclose(given.state[0, 3:], [0.2, -0.01, 0.03], rtol=0, atol=0)
+
+
+def test_six_errors_and_absolute_state(params, circle, lookahead):
+    e = [0.5, 1.0, 1.0, 0.01, 0.002, -0.003]
+    r = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=e)
+    np.testing.assert_allclose(r.errors[0], e, rtol=1e-12, atol=1e-15)
+    s = [0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0]
+    a = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_state=s)
+    np.testing.assert_array_equal(a.state[0], s)
+    b = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=(0.5, 1.0, 1.0))
+    np.testing.assert_allclose(a.state, b.state, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(initial_error=(0.5, 1.0, 1.0), initial_state=[0.0] * 6), "initial_state"),
+        (dict(initial_velocity="reference"), "initial_velocity"),
+        (dict(initial_velocity=(0.1, 0.0, 0.0)), "initial_velocity"),
+        (dict(initial_state=[0.0] * 6, initial_velocity="reference"), "initial_velocity"),
+        (dict(initial_error=[0.0] * 6, initial_velocity="reference"), "initial_velocity"),
+        (dict(initial_error=(0.5, 1.0, 1.0), initial_velocity="moving"), "initial_velocity"),
+        (dict(initial_error=(0.5, 1.0, 1.0), initial_velocity=(0.1, 0.0)), "initial_velocity"),
+        (dict(initial_error=(0.5, 1.0, 1.0), initial_velocity=None), "initial_velocity"),
+        (dict(initial_error=(0.5, 1.0)), "initial_error"),
+        (dict(initial_error=[0.0] * 4), "initial_error"),
+        (dict(initial_error=[[0.5, 1.0, 1.0]]), "initial_error"),
+        (dict(initial_error=(0.5, math.nan, 1.0)), "initial_error"),
+        (dict(initial_state=[0.0] * 5), "initial_state"),
+        (dict(initial_state=[0.0, 0.0, math.inf, 0.0, 0.0, 0.0]), "initial_state"),
+    ],
+)
+def test_bad_initial_condition(params, circle, lookahead, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        at.simulate(params, circle, lookahead, 10.0, 0.1, **kwargs)
+
+
+# ----------------------------------------------------------------- bad arguments
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        (dict(t_end=0.0), "t_end"), (dict(t_end=-1.0), "t_end"), (dict(t_end=math.nan), "t_end"),
+        (dict(t_end=math.inf), "t_end"),
+        (dict(dt=0.0), "dt"), (dict(dt=-0.1), "dt"), (dict(dt=math.nan), "dt"),
+        (dict(dt=20.0), "dt"),  # dt > t_end
+        (dict(rtol=0.0), "rtol"), (dict(rtol=math.nan), "rtol"), (dict(atol=-1e-10), "atol"),
+        (dict(method="euler"), "method"), (dict(formulation="exact"), "formulation"),
+        (dict(gamma0=0.02, u_R0=0.09), "gamma0"), (dict(u_R0=0.5), "u_R0"),
+        (dict(t0=math.nan), "t0"),
+        (dict(disturbance=(1.0, 2.0)), "disturbance"),
+        (dict(disturbance=(1.0, math.nan, 0.0)), "disturbance"),
+        (dict(disturbance="wind"), "disturbance"),
+        (dict(path=None), "path"), (dict(controller=None), "controller"),
+    ],
+)
+def test_bad_simulate_arguments(params, circle, lookahead, kwargs, name):
+    args = dict(plant_params=params, path=circle, controller=lookahead, t_end=10.0, dt=0.1)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        at.simulate(**args)
+
+
+def test_paper_formulation_refused_at_a_curvature_zero(params, lookahead):
+    with pytest.raises(ValueError, match="sideslip"):
+        at.simulate(params, at.FigureEight(), lookahead, 10.0, 0.1, formulation="paper")
+
+
+def test_disturbance_callable_bad_result(params, circle, lookahead):
+    with pytest.raises(ValueError, match=r"disturbance.*3 numbers.*\(2,\)"):
+        at.simulate(params, circle, lookahead, 10.0, 0.1, disturbance=lambda t: (1.0, 2.0))
+    with pytest.raises(ValueError, match=r"disturbance.*t = 3.*finite"):
+        at.simulate(params, circle, lookahead, 10.0, 0.1,
+                    disturbance=lambda t: (0.0, 0.0, math.nan if t > 3.0 else 0.0))
+
+
+def test_equal_masses_are_a_valid_plant(params, circle, lookahead):
+    plant = params.replace(m11=265.0)
+    r = at.simulate(plant, circle, lookahead, 50.0, 0.1, initial_error=(0.5, 1.0, 1.0))
+    assert np.all(np.isfinite(r.x)) and position_error(r)[-1] < 0.1
+
+
+def stopping(t):
+    """A straight path that slows down, stops at t = 0.2 / 0.013 = 15.38 s and reverses."""
+    return [[0.2 * t - 0.0065 * t * t, 0.2 - 0.013 * t, -0.013, 0.0], [0.0, 0.0, 0.0, 0.0]]
+
+
+def test_infeasible_reference_in_simulate(params, lookahead):
+    """v_P reaching zero inside the horizon: InfeasibleReferenceError at (or just after:
+    the reversal is seen at the next evaluation) the stop, naming the time."""
+    with pytest.raises(at.InfeasibleReferenceError, match=r"t = 15\.\d+ s.*v_P") as info:
+        at.simulate(params, at.CustomPath(stopping), lookahead, 30.0, 0.1)
+    assert 0.2 / 0.013 <= info.value.time < 16.5
+
+
+def test_infeasible_reference_at_the_start(params, lookahead):
+    """No quasi-steady side-slip angle at t0 (the path decelerates faster than the sway
+    drag allows): the error names t = 0."""
+    def decelerating(t):
+        e = math.exp(-2.0 * t)
+        return [[(1 - e) / 2, e, -2 * e, 4 * e], [0.0, 0.0, 0.0, 0.0]]
+
+    with pytest.raises(at.InfeasibleReferenceError, match=r"t = 0 s") as info:
+        at.simulate(params, at.CustomPath(decelerating), lookahead, 20.0, 0.1)
+    assert info.value.time == 0.0
+
+
+def test_solver_error_names_the_flag_and_time(params, circle, lookahead):
+    with pytest.raises(at.SolverError, match=r"CV_TOO_MUCH_ACC.*t = 0") as info:
+        at.simulate(params, circle, lookahead, 10.0, 0.1, rtol=1e-30, atol=1e-30)
+    assert info.value.flag_name == "CV_TOO_MUCH_ACC" and info.value.flag < 0
+    assert info.value.time == 0.0
+    with pytest.raises(at.SolverError, match="CV_TOO_MUCH_WORK") as info:
+        at.simulate(params, circle, lookahead, 10.0, 0.1, disturbance=(1e300, 0.0, 0.0))
+    assert info.value.flag_name == "CV_TOO_MUCH_WORK" and 0.0 <= info.value.time < 10.0
+
+
+# ----------------------------------------------------------------- on the reference
+
+
+@pytest.mark.parametrize("kind, bound", [("lookahead", 1e-6), ("paper", 1e-5)])
+def test_starting_on_the_reference_stays_on_it(params, circle, lookahead, paper_controller,
+                                               kind, bound):
+    """Issue 2: position error below 1e-6 m (look-ahead) and 1e-5 m (paper-literal, which
+    has no position restoring force) over 600 s; the forces stay the open-loop ones up to
+    the gains times that error (25 1/s^2 * 215 kg * 1e-8 m ~ 5e-5 N, 1e-5 relative)."""
+    ctrl = lookahead if kind == "lookahead" else paper_controller
+    r = at.simulate(params, circle, ctrl, 600.0, 0.1)
+    assert np.max(position_error(r)) < bound
+    np.testing.assert_allclose(r.F_u, r.reference.F_u, rtol=1e-4)
+    np.testing.assert_allclose(r.F_r, r.reference.F_r, rtol=1e-3)
+
+
+# ----------------------------------------------------------------- the paper scenario
+
+
+def test_paper_scenario_converges(paper_result):
+    """SPEC section 7 / issue 2: every error below 1e-4 by t = 100 s; the forces settle at
+    F_uR, F_rR (within 1e-4 at t = 600 s)."""
+    r = paper_result
+    late = r.t >= 100.0
+    for name in ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e"):
+        assert np.max(np.abs(getattr(r, name)[late])) < 1e-4, name
+    i = at_time(r, 600.0)
+    assert r.t[i] == pytest.approx(600.0)
+    assert abs(r.F_u[i] - r.reference.F_u[i]) < 1e-4
+    assert abs(r.F_r[i] - r.reference.F_r[i]) < 1e-4
+    assert r.reference.F_u[i] == pytest.approx(8.00361024629, rel=1e-8)
+
+
+def test_paper_scenario_transient(paper_result):
+    """The first second holds force peaks of about 8.4 kN and 2.0 kN m (SPEC section 7);
+    the initial errors are those of a vehicle at rest."""
+    r = paper_result
+    first = r.t <= 1.0
+    assert np.max(np.abs(r.F_u[first])) == pytest.approx(8.4e3, rel=0.01)
+    assert np.max(np.abs(r.F_r[first])) == pytest.approx(2.0e3, rel=0.01)
+    np.testing.assert_allclose(r.errors[0], [0.5, 1.0, 1.0, -0.0999770919856,
+                                             -0.00214034532150, 0.01], rtol=1e-9)
+
+
+def test_figure_eight_converges(paper_scenario):
+    r = paper_scenario.replace(path=at.FigureEight()).run()
+    late = r.t >= 100.0
+    for name in ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e"):
+        assert np.max(np.abs(getattr(r, name)[late])) < 1e-4, name
+    i = at_time(r, 600.0)
+    assert abs(r.F_u[i] - r.reference.F_u[i]) < 1e-4
+    assert abs(r.F_r[i] - r.reference.F_r[i]) < 1e-4
+
+
+def test_paper_literal_controller_does_not_converge(paper_literal_result):
+    """SPEC section 6: the law as printed leaves a position error of 1.46 m at 10 s that
+    grows slowly to 1.67 m at 600 s, while psi_e goes to 0 (no restoring force across the
+    path: sway is unactuated). Tolerance: the SPEC's 3 digits (+-0.005 m); the solver
+    error is 1e-7 m."""
+    r = paper_literal_result
+    e = position_error(r)
+    assert e[at_time(r, 10.0)] == pytest.approx(1.46, abs=0.005)
+    assert e[at_time(r, 600.0)] == pytest.approx(1.67, abs=0.005)
+    after = r.t >= 100.0
+    assert np.all(np.diff(e[after]) > 0)  # slowly growing
+    assert e[-1] < 1.7
+    assert np.max(np.abs(r.psi_e[after])) < 1e-6
+    # the error rotates with the path: it is no constant offset in x or y
+    assert np.ptp(r.x_e[after]) > 2.0 and np.ptp(r.y_e[after]) > 2.0
+
+
+# ----------------------------------------------------------------- robustness studies
+
+
+def _steady_offset(delta_body, omega, kp=25.0, kd=5.0):
+    """Steady look-ahead point error b (body frame) for a constant body-frame acceleration
+    error delta, with the frame rotating at omega: e = R(psi) b,
+    e'' + kd e' + kp e = R(psi) delta  =>  ((kp - omega^2) I + kd omega J) b = delta."""
+    J = np.array([[0.0, -1.0], [1.0, 0.0]])
+    return np.linalg.solve((kp - omega ** 2) * np.eye(2) + kd * omega * J, delta_body)
+
+
+def test_constant_disturbance_gives_the_predicted_offset(paper_scenario, params, paper_result):
+    """With body-frame (X, Y, N) the look-ahead point obeys e'' + kd e' + kp e =
+    R(psi) (X/m11, Y/m22 + L N/m33) exactly; on the circle the steady error in the body
+    frame solves the rotating-frame equation of _steady_offset. Tolerance: the undisturbed
+    run's residual point error at t >= 500 s is 2e-9 m (solver), 1e-6 of the 2.5e-3 m
+    offset; 1e-4 relative still tells the rotation term (2e-3 relative) apart."""
+    X, Y, N = 10.0, 5.0, 2.0
+    r = paper_scenario.replace(disturbance=(X, Y, N)).run()
+    np.testing.assert_array_equal(r.Y_ext, np.full(len(r), Y))
+    late = r.t >= 500.0
+    b = look_ahead_point_error_body(r, 1.0)[late]
+    expected = _steady_offset(np.array([X / params.m11, Y / params.m22 + N / params.m33]),
+                              omega=-0.01)
+    np.testing.assert_allclose(b, np.broadcast_to(expected, b.shape), rtol=1e-4)
+    assert np.max(np.abs(look_ahead_point_error_body(paper_result, 1.0)[late])) < 1e-8
+    # the same disturbance as a callable gives the same run
+    c = paper_scenario.replace(disturbance=lambda t: (X, Y, N)).run(t_end=100.0)
+    d = paper_scenario.replace(disturbance=(X, Y, N)).run(t_end=100.0)
+    for name in at.SIGNALS:
+        np.testing.assert_allclose(getattr(c, name), getattr(d, name), rtol=1e-12, atol=1e-12)
+
+
+def test_model_mismatch_stays_bounded_and_is_reported(paper_scenario, params, paper_result):
+    """Plant m22 + 10 %: the controller's inverse dynamics are off by (m22p - m22) v r in
+    surge and (m22 - m22p) u v in yaw (the sway balance, hence v, is m22-free in steady
+    state), a steady acceleration error delta = ((m22p - m22) v_R r_R / m11,
+    L (m22 - m22p) u_R v_R / m33) that leaves a steady offset (2.8e-6 m) where the nominal
+    run converges to 1e-9 m. The transient differs visibly, the loop stays bounded.
+    Tolerance: 1e-3 relative + 1e-8 m (the nominal residual, 2e-9 m, times 5)."""
+    plant = params.replace(m22=1.1 * params.m22)
+    r = paper_scenario.replace(plant_params=plant).run()
+    e, e0 = position_error(r), position_error(paper_result)
+    assert np.all(np.isfinite(e)) and np.max(e) <= e[0] + 1e-12  # bounded by the start
+    assert np.max(np.abs(e - e0)[r.t <= 40.0]) > 1e-2  # the mismatch shows in the transient
+    late = r.t >= 500.0
+    ref = r.reference
+    u, v, w = ref.u[-1], ref.v[-1], ref.r[-1]
+    delta = np.array([(plant.m22 - params.m22) * v * w / params.m11,
+                      (params.m22 - plant.m22) * u * v / params.m33])
+    expected = _steady_offset(delta, omega=w)
+    b = look_ahead_point_error_body(r, 1.0)[late]
+    np.testing.assert_allclose(b, np.broadcast_to(expected, b.shape), rtol=1e-3, atol=1e-8)
+    assert np.min(np.hypot(r.x_e, r.y_e)[late]) > 1e-6  # reported, not hidden
+
+
+# ----------------------------------------------------------------- solver settings
+
+
+def test_bdf_agrees_with_adams(paper_scenario, paper_result):
+    """Two methods at the same tolerance: global errors of a few rtol * scale each;
+    allow 1e-6 * max(1, scale) (the transient forces are 8 kN)."""
+    r = paper_scenario.replace(method="bdf").run(t_end=100.0)
+    n = len(r)
+    for name in at.SIGNALS:
+        a, b = getattr(r, name), getattr(paper_result, name)[:n]
+        scale = max(1.0, float(np.max(np.abs(b))))
+        assert np.max(np.abs(a - b)) < 1e-6 * scale, name
+
+
+def test_formulations_agree_in_closed_loop_on_the_circle(paper_scenario, paper_result):
+    """The closed loop with the paper formulation of the reference (circle: no curvature
+    sign change) matches the sideslip one to solver tolerance (their gamma differ by
+    |du_R| / v_R, ~1e-8 rad, which moves the reference heading by as much)."""
+    r = paper_scenario.replace(formulation="paper").run()
+    for name in ("x", "y", "psi", "u", "v", "r", "x_e", "y_e", "psi_e"):
+        a, b = getattr(r, name), getattr(paper_result, name)
+        scale = max(1.0, float(np.max(np.abs(b))))
+        assert np.max(np.abs(a - b)) < 1e-6 * scale, name
