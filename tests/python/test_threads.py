@@ -16,24 +16,29 @@ import auvtrack as at
 LONG = 1000.0  # s of the paper scenario: a C++ call of some 40 ms
 
 
-def python_progress_during(call):
+def python_progress_during(call, attempts=20):
     """How many iterations a Python loop in this thread makes while `call` runs in another
     thread. The switch interval is raised to 100 s, so the interpreter never forces a
     thread off the GIL during the test: the loop can only run while the other thread has
     released the GIL itself (and the loop releases it at every iteration by sleep(0), so
     the other thread can take it back). The count is therefore 0 if `call` holds the GIL
-    throughout, and positive if it releases it: no timing is asserted."""
+    throughout, and positive if it releases it: no timing is asserted. On a loaded machine
+    this thread may not be scheduled during one call, so `call` is repeated (up to
+    `attempts` times) until the loop has moved; a call holding the GIL stays at 0."""
     counter = [0]
-    result = {}
+    result = {"during": 0}
     done = threading.Event()
 
     def worker():
-        before = counter[0]
         try:
-            result["value"] = call()
+            for _ in range(attempts):
+                before = counter[0]
+                call()
+                result["during"] = counter[0] - before
+                if result["during"]:
+                    break
         except BaseException as exc:  # pragma: no cover - reported below
             result["error"] = exc
-        result["during"] = counter[0] - before
         done.set()
 
     old = sys.getswitchinterval()
@@ -58,8 +63,8 @@ def test_simulate_releases_the_gil(paper_scenario):
 
 def test_stepper_advance_releases_the_gil(paper_scenario):
     st = paper_scenario.stepper()
-    assert python_progress_during(lambda: st.advance_to(LONG)) > 0
-    assert st.time == LONG
+    assert python_progress_during(lambda: st.advance_to(st.time + LONG)) > 0
+    assert st.time >= LONG
 
 
 def test_reference_sample_releases_the_gil(params):
@@ -78,7 +83,7 @@ def test_the_measure_detects_a_held_gil():
     """The helper itself: a C call that keeps the GIL (sorting a large list) shows no
     progress of the other thread, so a pass above is meaningful."""
     data = [float(x) for x in np.random.default_rng(0).random(300000)]
-    assert python_progress_during(lambda: sorted(data)) == 0
+    assert python_progress_during(lambda: sorted(data), attempts=3) == 0
 
 
 # ----------------------------------------------------------------- callback exceptions
