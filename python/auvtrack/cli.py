@@ -352,12 +352,12 @@ def cmd_paper(args: argparse.Namespace) -> int:
     from .report import paper_numbers, summary_table, write_report
     from .tables import prefixed, result_columns
 
-    scenario, runs = paper_runs()
     out = args.out
     try:
         os.makedirs(out, exist_ok=True)
     except OSError as exc:
         raise CommandError(f"cannot create {out}: {exc.strerror or exc}") from None
+    scenario, runs = paper_runs()
     labelled = {PAPER_LABELS[k]: v for k, v in runs.items()}
     try:
         figures = plot.paper_figures(labelled, out)

@@ -164,6 +164,8 @@ def test_unwritable_output_exits_1(tmp_path):
     blocker.write_text("")
     proc = run("simulate", "--t-end", "1", "--out", blocker / "sub" / "x.csv")
     assert_user_error(proc, 1, "cannot write")
+    proc = run("paper", "--out", blocker / "sub")
+    assert_user_error(proc, 1, "cannot create")
 
 
 # ------------------------------------------------------------------ simulate round trips
