@@ -178,7 +178,7 @@ auvtrack_add_fmu(AUVTracker)
 
 # ---------------------------------------------------------------- docs/fmu.md tables
 # `cmake --build <build> --target auvtrack_fmu_docs` splices the generated variable
-# tables into docs/fmu.md (tests/fmu/test_docs.py checks they match the FMUs).
+# tables into docs/fmu.md (tests/fmu/test_fmu_docs.py checks they match the FMUs).
 add_custom_target(auvtrack_fmu_docs
   COMMAND "${CMAKE_COMMAND}" -DDOC=${PROJECT_SOURCE_DIR}/docs/fmu.md
           -DTABLES=${AUVTRACK_FMU_DIR}/doc -P "${CMAKE_CURRENT_SOURCE_DIR}/splice_docs.cmake"
