@@ -12,6 +12,12 @@
 # modelDescription.xml and documentation/index.html are written at build time by a
 # small host program linked with the same variable table as the binary.
 
+if(AUVTRACK_SANITIZE)
+  # Sanitized binaries need the sanitizer runtimes: the FMUs would not be self-contained.
+  message(STATUS "auvtrack: FMUs skipped in the sanitizer build (AUVTRACK_SANITIZE=ON)")
+  return()
+endif()
+
 # ---------------------------------------------------------------- FMI headers from fmpy
 if(NOT Python3_EXECUTABLE)
   find_package(Python3 COMPONENTS Interpreter QUIET)
