@@ -140,12 +140,22 @@ TEST_F(PaperScenario, LookAheadInitialForcePeaks) {
 TEST_F(PaperScenario, PaperLiteralPositionErrorDoesNotConverge) {
   // SPEC section 6: |(x_e, y_e)| = 1.46 m at 10 s and 1.67 m at 600 s, slowly growing,
   // psi_e -> 0. Printed to three digits: +-0.005 m is the rounding interval. (Measured:
-  // 1.46306 m and 1.67057 m.) The heading and yaw rate converge, the surge does not: the
-  // law has no restoring force on the position error along the path normal once the
-  // heading row has been satisfied, and the vehicle drifts outwards on a slightly smaller
-  // speed (u_e ~ -0.0167 m/s at 600 s).
+  // 1.46306 m and 1.67057 m.) What happens: heading and yaw rate lock onto the reference
+  // within seconds, and with psi_e = r_e = 0 the sway row (dropped, unactuated) leaves the
+  // cross-track error without a restoring force: the vehicle circles inside the reference
+  // circle, radius 8.54 m at 10 s shrinking to 8.33 m at 600 s, at the surge speed that
+  // radius needs (u = |r| x radius, u_e = -0.0167 m/s at 600 s). The error is almost all
+  // radial (along-track part ~0.03 m).
   EXPECT_NEAR(position_error(sample_at(*pl_, 10.0)), 1.46, 0.005);
   EXPECT_NEAR(position_error(sample_at(*pl_, 600.0)), 1.67, 0.005);
+  for (double t : {10.0, 300.0, 600.0}) {
+    const Sample& s = sample_at(*pl_, t);
+    const double radius = s.state.head<2>().norm();
+    EXPECT_LT(radius, 10.0) << t;
+    // radial deficit = position error, up to the along-track part (0.03^2 / 3.3 ~ 3e-4 m)
+    EXPECT_NEAR(10.0 - radius, position_error(s), 2e-3) << t;
+    EXPECT_NEAR(s.state[3], std::abs(s.state[5]) * radius, 1e-3 * s.state[3]) << t;
+  }
   // Slowly growing: monotone from 50 s on, by ~0.03 m per 100 s.
   double last = 0;
   for (double t = 50; t <= 600; t += 50) {
