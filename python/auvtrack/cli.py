@@ -333,18 +333,24 @@ def cmd_reference(args: argparse.Namespace) -> int:
 PAPER_LABELS = {"lookahead": "look-ahead", "paper": "paper-literal"}
 
 
-def paper_runs() -> Tuple[Any, Dict[str, Any]]:
+#: Output step of the runs the figures are drawn from [s]: the paper scenario's
+#: dt = 0.1 s shows the first second's force transient as a few straight segments.
+FIGURE_DT = 0.01
+
+
+def paper_runs(dt: Optional[float] = None) -> Tuple[Any, Dict[str, Any]]:
     """(scenario, {"lookahead": result, "paper": result}): the paper scenario (SPEC
     section 7) with the look-ahead controller (``Scenario.paper()``) and with the
-    paper-literal controller (same plant, path, gains, initial condition and horizon)."""
+    paper-literal controller (same plant, path, gains, initial condition and horizon),
+    output every ``dt`` seconds (default: the scenario's 0.1 s)."""
     import auvtrack as at
 
     scenario = at.Scenario.paper()
-    lookahead = scenario.run()
     params = scenario.controller.params
     paper_controller = at.PaperInverseDynamicsController(params, kp=25.0, kd=5.0)
-    paper = scenario.with_controller(paper_controller).run()
-    return scenario, {"lookahead": lookahead, "paper": paper}
+    runs = {"lookahead": scenario.run(dt=dt),
+            "paper": scenario.with_controller(paper_controller).run(dt=dt)}
+    return scenario, runs
 
 
 def cmd_paper(args: argparse.Namespace) -> int:
@@ -359,8 +365,11 @@ def cmd_paper(args: argparse.Namespace) -> int:
         raise CommandError(f"cannot create {out}: {exc.strerror or exc}") from None
     scenario, runs = paper_runs()
     labelled = {PAPER_LABELS[k]: v for k, v in runs.items()}
+    # The figures: the same runs sampled every FIGURE_DT (CVODE's dense output of the same
+    # solution, to the solver tolerance), so the transients are drawn smoothly.
+    _, fine = paper_runs(dt=FIGURE_DT)
     try:
-        figures = plot.paper_figures(labelled, out)
+        figures = plot.paper_figures({PAPER_LABELS[k]: v for k, v in fine.items()}, out)
         columns: Dict[str, Any] = {}
         for key, result in runs.items():
             columns.update(prefixed(key, result_columns(result)))
@@ -370,7 +379,8 @@ def cmd_paper(args: argparse.Namespace) -> int:
             f"Paper circle (eq. 23: radius 10 m, rate 0.01 rad/s, clockwise), Table 1 vehicle, "
             f"K_P = 25, K_D = 5; the vehicle starts at rest with x_e = 0.5 m, y_e = 1 m, "
             f"psi_e = 1 rad; t = {t[0]:g} .. {t[-1]:.4f} s (one full circle), "
-            f"dt = {t[1] - t[0]:g} s.\n\n"
+            f"dt = {t[1] - t[0]:g} s (the figures are drawn from the same runs output every "
+            f"{FIGURE_DT:g} s).\n\n"
             f"Runs: **look-ahead** = `InverseDynamicsController` (L = 1 m, the library "
             f"default, `Scenario.paper()`; CSV prefix `lookahead.`) and **paper-literal** = "
             f"`PaperInverseDynamicsController`, the law of eq. 28 as printed (CSV prefix "
@@ -511,6 +521,10 @@ examples:
   auvtrack simulate --path figure-eight --initial-error 0.5 1 1 --out run.csv --plot run.png
   auvtrack reference --path circle --radius 20 --t-end 60 --dt 1 --out ref.csv
   auvtrack fmu list
+
+exit status: 0 success; 2 usage error or a value the library rejects (ValueError);
+1 runtime failure (InfeasibleReferenceError, SolverError, failed FMU check, unwritable
+file). Errors are one line on stderr. Guide: docs/cli.md.
 """
 
 _PAPER_EXAMPLES = """\
