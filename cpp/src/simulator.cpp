@@ -148,8 +148,43 @@ Sample ClosedLoopStepper::sample_at(double t, const Vector& y) const {
 
 Sample ClosedLoopStepper::sample() const { return sample_at(t_, y_); }
 
+namespace {
+/// Integrates the reference alone from (t0, z0) to t1; throws InfeasibleReference if it
+/// becomes infeasible on the way (any other failure of this check is ignored).
+void throw_if_reference_infeasible(const ReferenceModel& ref, double t0,
+                                   const ReferenceState& z0, double t1,
+                                   const SolverOptions& options) {
+  if (!(t1 > t0)) return;
+  Integrator integ(
+      2,
+      [&ref](double t, const double* y, double* ydot) {
+        Eigen::Map<ReferenceState> out(ydot);
+        out = ref.derivatives(t, Eigen::Map<const ReferenceState>(y));
+      },
+      options);
+  integ.reset(t0, z0.data());
+  ReferenceState z;
+  try {
+    integ.advance(t1, z.data());
+  } catch (const SolverError&) {
+    return;
+  }
+  ref.evaluate(t1, z);
+}
+}  // namespace
+
 void ClosedLoopStepper::advance_to(double t) {
-  integrator_->advance(t, y_.data());
+  try {
+    integrator_->advance(t, y_.data());
+  } catch (const SolverError& e) {
+    // Approaching an infeasible reference (u_R -> 0: r_R, r_R' and the forces grow without
+    // bound) the closed loop can stall before its reference state reaches the infeasible
+    // set. If the reference alone becomes infeasible by the time CVODE gave up, that is the
+    // error to report (InfeasibleReference with its time), not the solver's.
+    throw_if_reference_infeasible(reference_, t_, y_.tail<2>(), e.time(),
+                                  integrator_->options());
+    throw;
+  }
   t_ = t;
 }
 
