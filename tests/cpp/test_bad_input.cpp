@@ -501,17 +501,23 @@ TEST(Infeasible, SideSlipRunningAwayNamesTheTime) {
     EXPECT_GT(e.time(), 3.5);
     EXPECT_LT(e.time(), 4.5);
   }
-  // In the closed loop (paper formulation) it is the same InfeasibleReference.
-  SimulationSetup setup;
-  setup.formulation = Formulation::Paper;
-  setup.reference_start.gamma0 = 0.1;
-  try {
-    simulate(kPaper, decaying_line(1.0), look_ahead(), 5.0, 0.01,
-             InitialCondition::on_reference(), setup);
-    FAIL() << "expected InfeasibleReference";
-  } catch (const InfeasibleReference& e) {
-    EXPECT_GT(e.time(), 0.6);
-    EXPECT_LT(e.time(), 0.8);
+  // In the closed loop it is the same InfeasibleReference, both formulations. (With the
+  // side-slip formulation the loop itself stalls just before the reference reaches
+  // cos(gamma) = 0 -- r_R' and the forces grow without bound -- so CVODE gives up first;
+  // the stepper then checks the reference alone and reports its infeasibility.)
+  for (Formulation f : {Formulation::Sideslip, Formulation::Paper}) {
+    SimulationSetup setup;
+    setup.formulation = f;
+    setup.reference_start.gamma0 = 0.1;
+    try {
+      simulate(kPaper, decaying_line(1.0), look_ahead(), 5.0, 0.01,
+               InitialCondition::on_reference(), setup);
+      FAIL() << "expected InfeasibleReference";
+    } catch (const InfeasibleReference& e) {
+      EXPECT_GT(e.time(), 0.6);
+      EXPECT_LT(e.time(), 0.8);
+      EXPECT_TRUE(contains(e.what(), "reached zero")) << e.what();
+    }
   }
 }
 
