@@ -144,12 +144,12 @@ def test_infeasible_reference_exits_1():
     assert 0.5 < info.value.time < 0.6
     args = ["--path", "figure-eight", "--rate", "1", "--amplitude", "1", "--t-end", "10"]
     assert_user_error(run("reference", *args), 1, "InfeasibleReferenceError", str(info.value))
-    # In the closed loop the same singularity is met inside CVODE's step: whichever
-    # RuntimeError the library raises, the command line reports it with status 1.
-    with pytest.raises(RuntimeError) as info:
+    # The closed loop meets the same infeasibility at the same time.
+    with pytest.raises(at.InfeasibleReferenceError) as info:
         at.simulate(p, path, at.InverseDynamicsController(p, kp=25.0, kd=5.0), t_end=10.0,
                     dt=0.1)
-    assert_user_error(run("simulate", *args), 1, type(info.value).__name__, str(info.value))
+    assert 0.5 < info.value.time < 0.6
+    assert_user_error(run("simulate", *args), 1, "InfeasibleReferenceError", str(info.value))
 
 
 def test_solver_failure_exits_1():
