@@ -9,7 +9,6 @@
 #include <sundials/sundials_version.h>
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
-#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <cmath>
 #include <cstdlib>
@@ -55,7 +54,6 @@ struct Integrator::Impl {
   N_Vector y = nullptr;
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
-  SUNNonlinearSolver NLS = nullptr;
   bool initialized = false;
   bool tstop_set = false;      // a stop time is active in CVODE
   bool failed = false;         // the last advance failed: CVODE's state is past t_
@@ -65,7 +63,6 @@ struct Integrator::Impl {
 
   ~Impl() {
     if (mem) CVodeFree(&mem);
-    if (NLS) SUNNonlinSolFree(NLS);
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
     if (y) N_VDestroy(y);
@@ -161,16 +158,15 @@ void Integrator::reset(double t0, const double* y0) {
     check(CVodeSetMaxNumSteps(mem, options_.max_steps), "CVodeSetMaxNumSteps", t0);
     if (options_.max_step > 0)
       check(CVodeSetMaxStep(mem, options_.max_step), "CVodeSetMaxStep", t0);
-    if (options_.method == Method::Adams) {
-      impl_->NLS = SUNNonlinSol_FixedPoint(impl_->y, 0, impl_->ctx);
-      if (!impl_->NLS) throw Error("SUNNonlinSol_FixedPoint failed");
-      check(CVodeSetNonlinearSolver(mem, impl_->NLS), "CVodeSetNonlinearSolver", t0);
-    } else {
-      impl_->A = SUNDenseMatrix(n_, n_, impl_->ctx);
-      impl_->LS = SUNLinSol_Dense(impl_->y, impl_->A, impl_->ctx);
-      if (!impl_->A || !impl_->LS) throw Error("dense linear solver creation failed");
-      check(CVodeSetLinearSolver(mem, impl_->LS, impl_->A), "CVodeSetLinearSolver", t0);
-    }
+    // Newton iteration with a dense direct solver (difference-quotient Jacobian) for both
+    // methods. The closed loop is mildly stiff (gain poles at |lambda| = sqrt(K_P) = 5 /s,
+    // forces of kN in the transient): with fixed-point iteration Adams is held to steps of
+    // ~0.05 s by corrector divergence; with Newton it takes ~4.6x fewer steps at the same
+    // local error control (benchmarks/, docs/performance.md).
+    impl_->A = SUNDenseMatrix(n_, n_, impl_->ctx);
+    impl_->LS = SUNLinSol_Dense(impl_->y, impl_->A, impl_->ctx);
+    if (!impl_->A || !impl_->LS) throw Error("dense linear solver creation failed");
+    check(CVodeSetLinearSolver(mem, impl_->LS, impl_->A), "CVodeSetLinearSolver", t0);
     impl_->initialized = true;
   } else {
     accumulated_ = stats();

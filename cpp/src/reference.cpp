@@ -231,13 +231,11 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   p.v_P_dot = k.v_P_dot;
   p.omega = k.omega;
   p.omega_dot = k.omega_dot;
-  if (formulation_ == Formulation::Sideslip) {
-    p.u = k.v_P * cg;
-    p.v = k.v_P * sg;
-  } else {
-    p.u = z[0];
-    p.v = sigma_of(k.omega) * std::sqrt(std::max(k.v_P * k.v_P - z[0] * z[0], 0.0));
-  }
+  // Both formulations: (u_R, v_R) from gamma, so that |(u_R, v_R)| = v_P exactly. (In the
+  // paper formulation this is (z0, sigma s) to rounding while z0 <= v_P; an integrated u_R
+  // that overshoots v_P by the solver's error reads as u_R = v_P, v_R = 0.)
+  p.u = k.v_P * cg;
+  p.v = k.v_P * sg;
   p.r = k.omega - gd;
   p.u_dot = k.v_P_dot * cg - k.v_P * sg * gd;
   p.v_dot = k.v_P_dot * sg + k.v_P * cg * gd;

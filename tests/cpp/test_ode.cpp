@@ -116,7 +116,18 @@ TEST(Integrator, StopExactlyGivesSameSolution) {
     a.advance(0.7 * k, ya);
     b.advance(0.7 * k, yb, /*stop_exactly=*/true);
   }
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(ya[i], yb[i], 1e-7);
+  // CVODE controls the local error per step (rtol |y| + atol); on the undamped oscillator
+  // (y1, y2) = (sin t, cos t) the global error grows at most about linearly with the
+  // number of steps, so both runs are within steps * rtol of the exact solution, and of
+  // each other within twice that.
+  const double bound = double(std::max(a.stats().steps, b.stats().steps)) * 1e-8;
+  const double exact[3] = {std::exp(-7.0), std::sin(7.0), std::cos(7.0)};
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(ya[i], exact[i], bound);
+    EXPECT_NEAR(yb[i], exact[i], bound);
+    EXPECT_NEAR(ya[i], yb[i], 2 * bound);
+  }
+  EXPECT_LT(bound, 2e-6);  // the bound itself stays meaningful
   EXPECT_NEAR(yb[0], std::exp(-7.0), 1e-8);
 }
 

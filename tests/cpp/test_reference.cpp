@@ -390,7 +390,11 @@ TEST(Reference, GivenGammaZeroConvergesToTheSteadyCircle) {
   EXPECT_TRUE(near_rel(gen.at(60.0).gamma, kGamma, 1e-9));
   ReferenceGenerator pap(kPaper, circle(), Formulation::Paper, ReferenceStart{0.1, std::nullopt}, 0.0, tight());
   EXPECT_TRUE(near_rel(pap.at(0.0).u, 0.1 * std::cos(0.1), 1e-15));
-  EXPECT_TRUE(near_rel(pap.at(60.0).gamma, kGamma, 1e-9));
+  // The paper formulation integrates u_R, and gamma = atan2(v_R, u_R) amplifies its error:
+  // d(gamma) = d(u_R) / v_R. With rtol 1e-12 on u_R ~ 0.1 m/s, |d u_R| ~ 1e-13 m/s, so
+  // |d gamma| ~ 1e-13 / 2.14e-3 = 4.7e-11 rad, 2.2e-9 relative; 1e-8 allows a factor ~5.
+  EXPECT_TRUE(near_rel(pap.at(60.0).gamma, kGamma, 1e-8));
+  EXPECT_TRUE(near_rel(pap.at(60.0).u, 0.0999770919856, 1e-11));
 }
 
 TEST(Reference, QueriesInAnyOrderAgreeToSolverTolerance) {

@@ -2,8 +2,8 @@
 /// @file ode.hpp
 /// The one wrapper around SUNDIALS CVODE. No other file includes a SUNDIALS header.
 ///
-/// RAII over the CVODE memory, context, vector and solvers; Adams (fixed-point
-/// iteration) or BDF (Newton with a dense direct solver, difference-quotient Jacobian).
+/// RAII over the CVODE memory, context, vector and solvers; Adams-Moulton or BDF, both
+/// with Newton iteration on a dense direct solver (difference-quotient Jacobian).
 /// Output is CVODE's dense interpolant: advance(t) integrates in CV_NORMAL mode past t and
 /// interpolates, so an output grid costs no restarts. Exceptions thrown by the
 /// right-hand side are caught in the C trampoline, reported to CVODE as an unrecoverable
