@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -55,7 +56,7 @@ struct Integrator::Impl {
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   bool initialized = false;
-  bool tstop_set = false;      // a stop time is active in CVODE
+  double tstop = kNoStopTime;  // the stop time active in CVODE
   bool failed = false;         // the last advance failed: CVODE's state is past t_
   std::exception_ptr pending;  // exception thrown by the right-hand side
   std::string last_message;    // last message of CVODE's error handler
@@ -150,6 +151,9 @@ void Integrator::reset(double t0, const double* y0) {
   for (int i = 0; i < n_; ++i) yp[i] = y0[i];
   impl_->last.assign(y0, y0 + n_);
   impl_->failed = false;
+  // After a (re)start the stop time is set again by the next advance (NaN equals nothing):
+  // one left from before may lie behind the new start time.
+  impl_->tstop = std::numeric_limits<double>::quiet_NaN();
   void* mem = impl_->mem;
   if (!impl_->initialized) {
     check(CVodeInit(mem, &Impl::trampoline, t0, impl_->y), "CVodeInit", t0);
@@ -176,7 +180,7 @@ void Integrator::reset(double t0, const double* y0) {
   t_ = t0;
 }
 
-void Integrator::advance(double tout, double* yout, bool stop_exactly) {
+void Integrator::advance(double tout, double* yout, double stop_time) {
   if (!impl_->initialized) throw Error("Integrator::advance called before reset");
   detail::require_finite("t", tout);
   if (tout < t_) throw InvalidArgument("t", "must be >= the current time " + std::to_string(t_));
@@ -190,16 +194,14 @@ void Integrator::advance(double tout, double* yout, bool stop_exactly) {
     const std::vector<double> y_last = impl_->last;
     reset(t_, y_last.data());
   }
-  if (stop_exactly) {
-    check(CVodeSetStopTime(impl_->mem, tout), "CVodeSetStopTime", t_);
-    impl_->tstop_set = true;
-  } else if (impl_->tstop_set) {
+  if (!(stop_time >= tout))
+    throw InvalidArgument("stop_time", "must be >= the output time " + std::to_string(tout));
+  if (stop_time != impl_->tstop) {
     // A stop time stays active after CVODE returns at it (SUNDIALS 6.4) and across
-    // CVodeReInit; later calls without stop_exactly must not be held to it (CV_ILL_INPUT,
-    // "tstop is behind current t"). 6.4 has no CVodeClearStopTime; an infinite stop time
-    // never binds, in every version.
-    check(CVodeSetStopTime(impl_->mem, INFINITY), "CVodeSetStopTime", t_);
-    impl_->tstop_set = false;
+    // CVodeReInit, so the active value is tracked and replaced when it changes; an
+    // infinite stop time never binds (6.4 has no CVodeClearStopTime).
+    check(CVodeSetStopTime(impl_->mem, stop_time), "CVodeSetStopTime", t_);
+    impl_->tstop = stop_time;
   }
   sunrealtype tret = t_;
   impl_->pending = nullptr;

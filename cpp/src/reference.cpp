@@ -267,12 +267,14 @@ ReferenceGenerator::ReferenceGenerator(const VehicleParams& params, PathPtr path
 
 ReferenceGenerator::~ReferenceGenerator() = default;
 
-ReferencePoint ReferenceGenerator::at(double t) {
+ReferencePoint ReferenceGenerator::at(double t) { return at(t, t); }
+
+ReferencePoint ReferenceGenerator::at(double t, double stop_time) {
   detail::require_finite("t", t);
   if (t < t0_) throw InvalidArgument("t", "must be >= t0 = " + num(t0_) + " (got " + num(t) + ")");
   if (t < integrator_->time()) integrator_->reset(t0_, z0_.data());
   ReferenceState z;
-  integrator_->advance(t, z.data());
+  integrator_->advance(t, z.data(), stop_time);
   return model_.evaluate(t, z);
 }
 
@@ -280,7 +282,7 @@ std::vector<ReferencePoint> ReferenceGenerator::sample(double t_end, double dt) 
   const std::vector<double> grid = time_grid(t0_, t_end, dt);
   std::vector<ReferencePoint> out;
   out.reserve(grid.size());
-  for (double t : grid) out.push_back(at(t));
+  for (double t : grid) out.push_back(at(t, grid.back()));
   return out;
 }
 

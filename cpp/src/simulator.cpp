@@ -173,9 +173,19 @@ void throw_if_reference_infeasible(const ReferenceModel& ref, double t0,
 }
 }  // namespace
 
+void ClosedLoopStepper::set_stop_time(double t_stop) {
+  detail::require_finite("stop_time", t_stop);
+  if (t_stop < t_)
+    throw InvalidArgument("stop_time", "must be >= the current time " + std::to_string(t_));
+  stop_time_ = t_stop;
+}
+
 void ClosedLoopStepper::advance_to(double t) {
+  if (t > stop_time_)
+    throw InvalidArgument("t", "must be <= the stop time " + std::to_string(stop_time_) +
+                                   " (got " + std::to_string(t) + ")");
   try {
-    integrator_->advance(t, y_.data());
+    integrator_->advance(t, y_.data(), stop_time_);
   } catch (const SolverError& e) {
     // Approaching an infeasible reference (u_R -> 0: r_R, r_R' and the forces grow without
     // bound) the closed loop can stall before its reference state reaches the infeasible
@@ -220,6 +230,7 @@ SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPt
   const std::vector<double> grid = time_grid(setup.t0, t_end, dt);
   ClosedLoopStepper stepper(plant, std::move(path), std::move(controller), initial, setup,
                             disturbance);
+  stepper.set_stop_time(grid.back());  // the path need not be defined beyond t_end
   SimulationResult result;
   result.samples.reserve(grid.size());
   for (double t : grid) {

@@ -39,6 +39,7 @@ TEST(ClosedLoopStepper, AdvancingOverTheGridIsSimulate) {
   const double t_end = 60.05, dt = 0.1;  // t_end not a multiple of dt: last point t_end
   const SimulationResult r = simulate(kPaper, circle(), look_ahead(), t_end, dt, paper_start());
   ClosedLoopStepper st(kPaper, circle(), look_ahead(), paper_start());
+  st.set_stop_time(t_end);  // as simulate() does: nothing is evaluated beyond t_end
   const std::vector<double> grid = time_grid(0.0, t_end, dt);
   ASSERT_EQ(grid.size(), r.samples.size());
   for (std::size_t i = 0; i < grid.size(); ++i) {
@@ -238,10 +239,12 @@ TEST(TrackerStepper, RespondsWithOpenLoopForcesAtZeroError) {
     tr.advance_to(t);
     gen.at(t);
     const ReferencePoint ref = tr.reference();
-    // Same ODE, same options, same sequence of output times: the same numbers.
+    // Same ODE, same options; at(t) stops CVODE at t while the stepper steps past and
+    // interpolates, so they agree to the solver tolerance: each has a global error of at
+    // most ~100 local tolerances (rtol |psi| + atol, |psi| <= ~3 rad here).
     const ReferencePoint g = gen.at(t);
-    EXPECT_EQ(ref.psi, g.psi) << t;
-    EXPECT_EQ(ref.F_u, g.F_u) << t;
+    EXPECT_NEAR(ref.psi, g.psi, 100 * (1e-8 * 3 + 1e-10)) << t;
+    EXPECT_NEAR(ref.F_u, g.F_u, 1e-6 * std::abs(g.F_u)) << t;
     const Sample s = tr.respond(on_reference(ref));
     EXPECT_EQ(s.t, t);
     EXPECT_TRUE(near_rel(s.forces.F_u, ref.F_u, 1e-9)) << t;

@@ -10,6 +10,7 @@
 /// failure and rethrown by advance() once CVODE has returned.
 
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -55,9 +56,17 @@ class Integrator {
 
   /// (Re)start at (t0, y0). The first call initializes, later calls reinitialize.
   void reset(double t0, const double* y0);
-  /// Integrate to tout (>= time()) and write y(tout) to yout. With `stop_exactly`, CVODE
-  /// does not step past tout (use where the right-hand side has a kink at tout).
-  void advance(double tout, double* yout, bool stop_exactly = false);
+  /// Integrate to tout (>= time()) and write y(tout) to yout. CVODE never evaluates the
+  /// right-hand side beyond `stop_time` (>= tout; default: no limit), e.g. the end of the
+  /// interval on which the right-hand side is defined. Otherwise it steps past tout and
+  /// interpolates, which costs no restart on an output grid.
+  void advance(double tout, double* yout, double stop_time = kNoStopTime);
+  /// The same with stop_time = tout when `stop_exactly` (where the right-hand side has a
+  /// kink at tout, e.g. piecewise-linear inputs).
+  void advance(double tout, double* yout, bool stop_exactly) {
+    advance(tout, yout, stop_exactly ? tout : kNoStopTime);
+  }
+  static constexpr double kNoStopTime = std::numeric_limits<double>::infinity();
 
   double time() const noexcept { return t_; }
   int size() const noexcept { return n_; }

@@ -117,11 +117,15 @@ class ReferenceGenerator {
 
   const ReferenceModel& model() const noexcept { return model_; }
   double t0() const noexcept { return t0_; }
+  /// The reference at t >= t0; the path is not evaluated beyond t.
   ReferencePoint at(double t);
-  /// Points at t0, t0 + dt, ..., t_end (t_end itself last).
+  /// Points at t0, t0 + dt, ..., t_end (t_end itself last); the path is not evaluated
+  /// beyond t_end.
   std::vector<ReferencePoint> sample(double t_end, double dt);
 
  private:
+  ReferencePoint at(double t, double stop_time);
+
   ReferenceModel model_;
   double t0_;
   ReferenceState z0_;

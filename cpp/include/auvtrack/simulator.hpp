@@ -108,6 +108,9 @@ class ClosedLoopStepper {
 
   /// Integrate to t >= time() (CV_NORMAL, interpolated output; no restart).
   void advance_to(double t);
+  /// Never integrate (nor evaluate the path, the controller or a disturbance function)
+  /// beyond t_stop [s]; advance_to() past it is an error. simulate() sets it to t_end.
+  void set_stop_time(double t_stop);
   double time() const noexcept { return t_; }
   State state() const { return y_.head<6>(); }
   ReferenceState reference_state() const { return y_.tail<2>(); }
@@ -139,6 +142,7 @@ class ClosedLoopStepper {
   Disturbance disturbance_;
   std::unique_ptr<Integrator> integrator_;
   double t_ = 0;
+  double stop_time_ = Integrator::kNoStopTime;
   Vector y_ = Vector::Zero();
 };
 
