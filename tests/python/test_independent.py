@@ -9,7 +9,7 @@ Tolerances. auvtrack integrates with its defaults rtol = 1e-8, atol = 1e-10; the
 side runs at rtol = 1e-11, atol = 1e-13, so its own error (measured: below 3e-10 on the
 paper scenario against DOP853 at rtol 1e-12) is negligible and the difference is
 auvtrack's error. SAFETY = 100 is the allowance for global vs local error and for the
-different method (CVODE Adams vs LSODA); the observed errors use at most ~8 % of it.
+different method (CVODE Adams vs LSODA); the observed errors use at most ~13 % of it.
 
 * Closed loop: |difference| <= rtol * SAFETY * scale, scale = the signal's peak magnitude
   and at least 1 in its unit (atol-dominated small signals). LSODA at rtol 1e-8 is itself
@@ -123,13 +123,14 @@ def test_independent_closed_loop_converges_as_spec_says():
     assert abs(res["F_u"][-1] - res["reference"]["F_u"][-1]) < 1e-4
     assert abs(res["F_r"][-1] - res["reference"]["F_r"][-1]) < 1e-4
     # a second, numpy-array coding of the same loop (the benchmark's other baseline)
-    # gives the same trajectory: both tight, so 1e-6 in every unit is generous
+    # gives the same trajectory: both at the tight rtol, states of scale <= 11
     for path in (ind.Circle(), ind.FigureEight()):
         a = ind.simulate_paper_scenario(path=path, t_end=40.0, with_outputs=False, **TIGHT)
         b = ind.simulate_paper_scenario(path=path, t_end=40.0, with_outputs=False,
                                         rhs_style="numpy", **TIGHT)
         for n in VEHICLE:
-            np.testing.assert_allclose(b[n], a[n], rtol=0, atol=1e-6, err_msg=n)
+            np.testing.assert_allclose(b[n], a[n], rtol=0,
+                                       atol=SAFETY * TIGHT["rtol"] * 11.0, err_msg=n)
     # and the paper-literal law does not converge (SPEC 6: 1.46 m at 10 s, 1.67 m at 600 s)
     lit = ind.simulate_paper_scenario("paper", **TIGHT)
     pos = np.hypot(lit["x_e"], lit["y_e"])
