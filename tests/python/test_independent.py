@@ -9,13 +9,15 @@ Tolerances. auvtrack integrates with its defaults rtol = 1e-8, atol = 1e-10; the
 side runs at rtol = 1e-11, atol = 1e-13, so its own error (measured: below 3e-10 on the
 paper scenario against DOP853 at rtol 1e-12) is negligible and the difference is
 auvtrack's error. SAFETY = 100 is the allowance for global vs local error and for the
-different method (CVODE Adams vs LSODA); the observed errors use at most ~13 % of it.
+different method (CVODE Adams vs LSODA); the observed errors use at most ~22 % of it
+(the paper-literal loop, whose position error drifts without a restoring force).
 
 * Closed loop: |difference| <= rtol * SAFETY * scale, scale = the signal's peak magnitude
   and at least 1 in its unit (atol-dominated small signals). LSODA at rtol 1e-8 is itself
   off by 1.7e-8 m on the 10 m circle and 5.6e-8 m/s on u.
-* Reference signals: each reference state z_j is held to about rtol |z_j| + atol and a
-  field inherits that through its sensitivity |df/dz_j| (see reference_tolerance). Fair
+* Reference signals: each reference state z_j is held to about rtol max(|z_j|, peak
+  |z_j|) + atol and a field inherits that through its sensitivity |df/dz_j| (see
+  reference_tolerance). Fair
   to F_rR (df/dgamma ~ 400 N m/rad against |F_rR| = 0.5 N m) and to the paper
   formulation's sqrt conditioning, yet 1e-7-tight on the small signals.
 * Pure algebra (controller forces at given (state, reference point); reference fields
@@ -145,10 +147,14 @@ def _point_dict(pt):
     return {f: float(getattr(pt, f)) for f in ind.REFERENCE_FIELDS}
 
 
-def reference_tolerance(t, z, p_ind, path, formulation="sideslip"):
+def reference_tolerance(t, z, p_ind, path, formulation="sideslip", rtol=RTOL_SOLVER,
+                        atol=ATOL_SOLVER, zscale=(0.0, 0.0)):
     """Per-field tolerance at one reference state z = (gamma or u_R, beta).
 
-    The solver keeps each state component within about rtol |z_j| + atol; a field f
+    The solver keeps each state component within about rtol scale_j + atol, scale_j =
+    max(|z_j|, zscale_j): a global error is relative to the signal's size over the run
+    (zscale, its peak), not to its current value (beta, a quadrature of omega, passes
+    through 0 carrying the error accumulated on the way). A field f
     inherits that through its sensitivity |df/dz_j| (central difference of the
     independent reference_point). This is what makes the tolerance fair to signals
     that amplify the state error: F_rR (df/dgamma ~ 400 N m/rad against |F_rR| = 0.5
@@ -167,7 +173,7 @@ def reference_tolerance(t, z, p_ind, path, formulation="sideslip"):
         zm[j] -= h
         fp = ind.reference_point(t, zp, p_ind, path, formulation)
         fm = ind.reference_point(t, zm, p_ind, path, formulation)
-        dz = RTOL_SOLVER * abs(z[j]) + ATOL_SOLVER
+        dz = rtol * max(abs(z[j]), zscale[j]) + atol
         for f in REF_FIELDS:
             tol[f] += SAFETY * abs(fp[f] - fm[f]) / (2 * h) * dz
     return tol
@@ -177,22 +183,32 @@ def _reference_state(sampled, k, formulation):
     return (sampled["gamma" if formulation == "sideslip" else "u"][k], sampled["beta"][k])
 
 
-@pytest.mark.parametrize("name, formulation", [
-    ("circle", "sideslip"), ("figure_eight", "sideslip"), ("figure_eight_phase", "sideslip"),
-    ("circle_ccw", "sideslip"), ("circle", "paper"), ("figure_eight_phase", "paper"),
-    ("circle_ccw", "paper")])
-def test_reference_sample_matches_independent(name, formulation):
-    worst = reference_sample_error_ratios(name, formulation)
+# The paper formulation on the figure-eight runs at rtol 1e-10: near each curvature sign
+# change its u_R passes within s^2 / (2 v_P) ~ 1.6e-9 m/s (6e-9 relative, below the
+# default rtol) of the spurious invariant u_R = v_P, and a solver error of that size may
+# put it on that branch for good (SPEC 4; observed with auvtrack's Adams at rtol 1e-8:
+# gamma = 0 exactly from t = 598.3 s on). The default tolerance cannot decide the branch.
+PAPER_F8_TOL = dict(rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("name, formulation, solver", [
+    ("circle", "sideslip", {}), ("figure_eight", "sideslip", {}),
+    ("figure_eight_phase", "sideslip", {}), ("circle_ccw", "sideslip", {}),
+    ("circle", "paper", {}), ("figure_eight_phase", "paper", PAPER_F8_TOL),
+    ("circle_ccw", "paper", {})])
+def test_reference_sample_matches_independent(name, formulation, solver):
+    worst = reference_sample_error_ratios(name, formulation, **solver)
     bad = {f: w for f, w in worst.items() if w[0] > 1.0}
     assert not bad, f"{name}/{formulation}: error/tolerance > 1 (ratio, t): {bad}"
 
 
-def reference_sample_error_ratios(name, formulation):
-    """{field: (max error/tolerance, at t)} of ReferenceGenerator.sample against the
-    independent reference (also used by the benchmark docs to quote the margins)."""
+def reference_sample_error_ratios(name, formulation, rtol=RTOL_SOLVER, atol=ATOL_SOLVER):
+    """{field: (max error/tolerance, at t)} of ReferenceGenerator.sample (at rtol, atol)
+    against the independent reference (also used to quote the margins in the docs)."""
     p_at, p_ind = paths()[name]
     t_end, dt = 700.0, 0.1
-    gen = at.ReferenceGenerator(PARAMS_AT, p_at, formulation=formulation)
+    gen = at.ReferenceGenerator(PARAMS_AT, p_at, formulation=formulation, rtol=rtol,
+                                atol=atol)
     got = gen.sample(t_end, dt)
     want = ind.generate_reference(PARAMS_IND, p_ind, t_end, dt, formulation=formulation,
                                   **TIGHT)
@@ -207,9 +223,12 @@ def reference_sample_error_ratios(name, formulation):
         for k in np.nonzero(np.sign(om[1:]) != np.sign(om[:-1]))[0]:
             keep &= ~((t >= t[k] - 1.0) & (t <= t[k] + 10.0))
     worst = {f: (0.0, None) for f in REF_FIELDS}
+    zscale = [float(np.max(np.abs(want["gamma" if formulation == "sideslip" else "u"]))),
+              float(np.max(np.abs(want["beta"])))]
     for k in np.nonzero(keep)[0][::2]:  # every other grid point (0.2 s) is plenty
         tol = reference_tolerance(float(t[k]), _reference_state(want, k, formulation),
-                                  p_ind=PARAMS_IND, path=p_ind, formulation=formulation)
+                                  p_ind=PARAMS_IND, path=p_ind, formulation=formulation,
+                                  rtol=rtol, atol=atol, zscale=zscale)
         for f in REF_FIELDS:
             ratio = abs(float(getattr(got, f)[k]) - want[f][k]) / tol[f]
             if ratio > worst[f][0]:
@@ -236,13 +255,15 @@ def test_reference_at_random_times_in_any_order(name, formulation):
     sol = solve_ivp(lambda s, z: ind.reference_derivatives(s, z, PARAMS_IND, p_ind,
                                                            formulation),
                     (0.0, 250.0), z0, method="LSODA", dense_output=True, **TIGHT)
+    zscale = np.max(np.abs(sol.y), axis=1)
     rng = np.random.default_rng(2)
     # random order, forwards and backwards; before the figure-eight's first sign change
     for t in rng.uniform(0.0, 250.0, 30):
         pt = gen.at(float(t))
         z = sol.sol(t)
         exp = ind.reference_point(float(t), z, PARAMS_IND, p_ind, formulation)
-        tol = reference_tolerance(float(t), z, PARAMS_IND, p_ind, formulation)
+        tol = reference_tolerance(float(t), z, PARAMS_IND, p_ind, formulation,
+                                  zscale=zscale)
         assert pt.t == pytest.approx(t, abs=1e-12)
         for f in REF_FIELDS:
             err = abs(getattr(pt, f) - exp[f])
