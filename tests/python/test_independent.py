@@ -15,11 +15,10 @@ different method (CVODE Adams vs LSODA); the observed errors use at most ~22 % o
 * Closed loop: |difference| <= rtol * SAFETY * scale, scale = the signal's peak magnitude
   and at least 1 in its unit (atol-dominated small signals). LSODA at rtol 1e-8 is itself
   off by 1.7e-8 m on the 10 m circle and 5.6e-8 m/s on u.
-* Reference signals: each reference state z_j is held to about rtol max(|z_j|, peak
-  |z_j|) + atol and a field inherits that through its sensitivity |df/dz_j| (see
-  reference_tolerance). Fair
-  to F_rR (df/dgamma ~ 400 N m/rad against |F_rR| = 0.5 N m) and to the paper
-  formulation's sqrt conditioning, yet 1e-7-tight on the small signals.
+* Reference signals: each reference state z_j is held to about rtol * peak|z_j| + atol
+  and a field inherits that through its sensitivity |df/dz_j| (see
+  reference_tolerance). Fair to F_rR (df/dgamma ~ 400 N m/rad against |F_rR| = 0.5 N m)
+  and to the paper formulation's sqrt conditioning, yet 1e-7-tight on small signals.
 * Pure algebra (controller forces at given (state, reference point); reference fields
   at the library's own reference state) has no solver error: 1e-11 relative.
 """
