@@ -206,9 +206,9 @@ const char* kStepperDoc = R"doc(The closed loop of simulate() advanced piecewise
 
 Stepper(plant_params, path, controller, initial_error=None, initial_velocity="rest",
         initial_state=None, disturbance=None, rtol=1e-8, atol=1e-10, method="adams",
-        formulation="sideslip", *, t0=0.0, gamma0=None, u_R0=None)
+        formulation="sideslip", *, t0=0.0, gamma0=None, u_R0=None, stop_time=None)
 
-Arguments as simulate() (without t_end and dt). advance_to(t) integrates to t >= time
+Arguments as simulate() (without t_end and dt); stop_time [s]: see set_stop_time(). advance_to(t) integrates to t >= time
 (CVODE's interpolated output, no restart; the GIL is released); state, forces,
 reference, errors and disturbance describe the current time; set_disturbance() changes
 the disturbance from now on; save() / restore() roll back (restore reinitializes the
@@ -293,18 +293,31 @@ void bind_simulator(py::module_& m) {
                        const py::object& initial_velocity, const py::object& initial_state,
                        const py::object& disturbance, double rtol, double atol,
                        const std::string& method, const std::string& formulation, double t0,
-                       std::optional<double> gamma0, std::optional<double> u_R0) {
-             return std::make_unique<PyStepper>(
+                       std::optional<double> gamma0, std::optional<double> u_R0,
+                       std::optional<double> stop_time) {
+             auto st = std::make_unique<PyStepper>(
                  plant, std::move(path), std::move(controller),
                  parse_initial_condition(initial_error, initial_velocity, initial_state),
                  make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method),
                  to_disturbance(disturbance, "disturbance"));
+             if (stop_time)
+               st->locked([&](ClosedLoopStepper& c) { c.set_stop_time(*stop_time); });
+             return st;
            }),
            "plant_params"_a, "path"_a, "controller"_a, "initial_error"_a = py::none(),
            "initial_velocity"_a = "rest", "initial_state"_a = py::none(),
            "disturbance"_a = py::none(), "rtol"_a = 1e-8, "atol"_a = 1e-10,
            "method"_a = "adams", "formulation"_a = "sideslip", py::kw_only(), "t0"_a = 0.0,
-           "gamma0"_a = py::none(), "u_R0"_a = py::none())
+           "gamma0"_a = py::none(), "u_R0"_a = py::none(), "stop_time"_a = py::none())
+      .def(
+          "set_stop_time",
+          [](PyStepper& s, double t) {
+            s.locked([t](ClosedLoopStepper& st) { st.set_stop_time(t); });
+          },
+          "t"_a,
+          "Never integrate (nor evaluate the path, controller or disturbance) beyond t [s]; "
+          "advance_to() past it raises ValueError. simulate() stops at its t_end, so a "
+          "Stepper with stop_time=t_end advanced over the same grid gives identical numbers.")
       .def(
           "advance_to",
           [](PyStepper& s, double t) {

@@ -17,9 +17,11 @@ std::string format_time(double t) {
 InvalidArgument::InvalidArgument(std::string parameter, const std::string& constraint)
     : Error(parameter + ": " + constraint), parameter_(std::move(parameter)) {}
 
-InfeasibleReference::InfeasibleReference(double time, const std::string& reason)
+InfeasibleReference::InfeasibleReference(double time, const std::string& reason, Cause cause)
     : Error("infeasible reference at t = " + format_time(time) + " s: " + reason),
-      time_(time) {}
+      time_(time),
+      reason_(reason),
+      cause_(cause) {}
 
 SolverError::SolverError(int flag, std::string flag_name, double time, const std::string& detail)
     : Error("CVODE failed with " + flag_name + " (flag " + std::to_string(flag) + ") at t = " +

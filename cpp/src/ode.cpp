@@ -13,7 +13,9 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <algorithm>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -59,6 +61,7 @@ struct Integrator::Impl {
   double tstop = kNoStopTime;  // the stop time active in CVODE
   bool failed = false;         // the last advance failed: CVODE's state is past t_
   std::exception_ptr pending;  // exception thrown by the right-hand side
+  std::unique_ptr<InfeasibleReference> infeasible;  // last one seen during this advance
   std::string last_message;    // last message of CVODE's error handler
   std::vector<double> last;    // state at the integrator's current output time
 
@@ -77,6 +80,17 @@ struct Integrator::Impl {
     const auto n = N_VGetLength(y);
     try {
       self->rhs(double(t), yp, dp);
+    } catch (const InfeasibleReference& e) {
+      if (e.cause() == InfeasibleReference::Cause::Reference) {
+        self->pending = std::current_exception();
+        return -1;
+      }
+      // The path itself stops being feasible at some time (independent of the state):
+      // recoverable, so CVODE retries with smaller steps and closes in on that time, where
+      // advance() reports it (else the time would be that of the first evaluation past it,
+      // up to one large step later).
+      self->infeasible = std::make_unique<InfeasibleReference>(e);
+      return 1;
     } catch (...) {
       // Never let a C++ exception cross CVODE's C frames: remember it, fail unrecoverably.
       self->pending = std::current_exception();
@@ -205,6 +219,7 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
   }
   sunrealtype tret = t_;
   impl_->pending = nullptr;
+  impl_->infeasible.reset();
   impl_->last_message.clear();
   const int flag = CVode(impl_->mem, tout, impl_->y, &tret, CV_NORMAL);
   if (impl_->pending) {
@@ -217,6 +232,12 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
     impl_->failed = true;
     sunrealtype tcur = tret;
     CVodeGetCurrentTime(impl_->mem, &tcur);
+    // CVODE could not get past a time beyond which the reference is infeasible: that is
+    // the error, at the last time it reached (the infeasibility lies within one failed
+    // step of it).
+    if (impl_->infeasible)
+      throw InfeasibleReference(std::max(double(tcur), t_), impl_->infeasible->reason(),
+                                impl_->infeasible->cause());
     throw SolverError(flag, flag_name_of(flag), double(tcur), impl_->last_message);
   }
   t_ = tout;

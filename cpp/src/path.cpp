@@ -118,7 +118,7 @@ PathKinematics PathKinematics::from(const PathDerivatives& d, double t) {
   const double yd = d(1, 1), ydd = d(1, 2), yddd = d(1, 3);
   const double v2 = xd * xd + yd * yd;
   const double v = std::sqrt(v2);
-  if (!(v > 0.0)) throw InfeasibleReference(t, "the path speed v_P is zero");
+  if (!(v > 0.0)) throw InfeasibleReference(t, "the path speed v_P is zero", InfeasibleReference::Cause::Path);
   PathKinematics k;
   k.v_P = v;
   k.v_P_dot = (xd * xdd + yd * ydd) / v;

@@ -26,8 +26,10 @@ std::string num(double x) {
 double path_direction(const PathDerivatives& D, double beta, double t) {
   const double d = std::remainder(std::atan2(D(1, 1), D(0, 1)) - beta, 2.0 * kPi);
   if (!(std::abs(d) < 0.5 * kPi))
-    throw InfeasibleReference(t, "the path reverses its direction: its speed v_P reached zero "
-                                 "at or before this time");
+    throw InfeasibleReference(t,
+                              "the path reverses its direction: its speed v_P reached zero "
+                              "at or before this time",
+                              InfeasibleReference::Cause::Path);
   return beta + d;
 }
 }  // namespace
@@ -231,11 +233,15 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   p.v_P_dot = k.v_P_dot;
   p.omega = k.omega;
   p.omega_dot = k.omega_dot;
-  // Both formulations: (u_R, v_R) from gamma, so that |(u_R, v_R)| = v_P exactly. (In the
-  // paper formulation this is (z0, sigma s) to rounding while z0 <= v_P; an integrated u_R
-  // that overshoots v_P by the solver's error reads as u_R = v_P, v_R = 0.)
-  p.u = k.v_P * cg;
-  p.v = k.v_P * sg;
+  if (formulation_ == Formulation::Sideslip) {
+    p.u = k.v_P * cg;
+    p.v = k.v_P * sg;
+  } else {
+    // The integrated u_R, capped at v_P: an overshoot by the solver's error reads as
+    // u_R = v_P, v_R = 0, so that |(u_R, v_R)| = v_P (to rounding) in every case.
+    p.u = std::min(z[0], k.v_P);
+    p.v = sigma_of(k.omega) * std::sqrt(std::max(k.v_P * k.v_P - z[0] * z[0], 0.0));
+  }
   p.r = k.omega - gd;
   p.u_dot = k.v_P_dot * cg - k.v_P * sg * gd;
   p.v_dot = k.v_P_dot * sg + k.v_P * cg * gd;

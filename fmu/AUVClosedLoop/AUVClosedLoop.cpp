@@ -55,7 +55,10 @@ class ClosedLoop final : public fmi2::Model {
                      Vector3(v.real("x_e0"), v.real("y_e0"), v.real("psi_e0")),
                      InitialCondition::Velocity::Given,
                      Vector3(v.real("u0"), v.real("v0"), v.real("r0"))),
-                 simulation_setup(v, ex), Disturbance(read_disturbance(v))) {}
+                 simulation_setup(v, ex), Disturbance(read_disturbance(v))) {
+    // As simulate() stops at t_end: never integrate past the experiment's stopTime.
+    if (ex.stop_time_defined) stepper_.set_stop_time(ex.stop_time);
+  }
 
   double time() const override { return stepper_.time(); }
   void update(Values& v) const override { writer_.write(stepper_.sample(), v); }

@@ -295,6 +295,8 @@ std::string reference_csv(const Definition& def) {
   experiment.start_time = ex.start_time;
   experiment.tolerance_defined = true;  // as a master passing the DefaultExperiment's
   experiment.tolerance = ex.tolerance;
+  experiment.stop_time_defined = true;  // fmpy passes the stop time too
+  experiment.stop_time = ex.stop_time;
   auto model = def.create(values, experiment, Interface::CoSimulation);
   std::vector<unsigned> outs;
   for (unsigned vr = 0; vr < info.size(); ++vr)

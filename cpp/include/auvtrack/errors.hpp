@@ -32,11 +32,20 @@ class InvalidArgument : public Error {
 /// The reference generator cannot continue at time `time()` [s].
 class InfeasibleReference : public Error {
  public:
-  InfeasibleReference(double time, const std::string& reason);
+  /// What makes it infeasible. Path: a property of the path at that time alone (its speed
+  /// v_P reaches zero); the integrator then retries with smaller steps and so locates the
+  /// time. Reference: the integrated reference state (u_R reaching zero).
+  enum class Cause { Path, Reference };
+
+  InfeasibleReference(double time, const std::string& reason, Cause cause = Cause::Reference);
   double time() const noexcept { return time_; }
+  const std::string& reason() const noexcept { return reason_; }
+  Cause cause() const noexcept { return cause_; }
 
  private:
   double time_;
+  std::string reason_;
+  Cause cause_;
 };
 
 /// CVODE returned a failure flag (`flag_name()`, e.g. "CV_TOO_MUCH_WORK") at `time()` [s].
