@@ -197,6 +197,22 @@ ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& st
   return ReferenceState(u, beta0);
 }
 
+void ReferenceModel::check_solution(double t, const ReferenceState& z) const {
+  if (formulation_ != Formulation::Paper) return;
+  const PathKinematics k = PathKinematics::from(path_->evaluate(t), t);
+  // u_R = v_P (s = 0) is an invariant of the paper's u_R equation but, while omega != 0,
+  // not the solution: there ds/dt = m11 u_R |omega| / (m22 - m11) > 0, the true s leaves
+  // zero at once. Near a curvature sign change the true u_R comes within ~1e-11 relative
+  // of v_P, below practical tolerances; a solution that lands on u_R >= v_P stays there
+  // (gamma = v_R = 0 from then on). Checked on accepted solutions only: trial states of
+  // the solver (Newton iterates, Jacobian perturbations) may cross u_R = v_P harmlessly.
+  if (z[0] >= k.v_P && k.omega != 0.0)
+    throw InfeasibleReference(t, "the \"paper\" formulation is on its spurious branch u_R = "
+                                 "v_P (s = 0) while the path turns (omega = " + num(k.omega) +
+                                 " rad/s): it cannot leave it; use formulation=\"sideslip\" "
+                                 "(or a much tighter rtol)");
+}
+
 ReferenceState ReferenceModel::derivatives(double t, const ReferenceState& z) const {
   const PathDerivatives D = path_->evaluate(t);
   const PathKinematics k = PathKinematics::from(D, t);
@@ -281,6 +297,7 @@ ReferencePoint ReferenceGenerator::at(double t, double stop_time) {
   if (t < integrator_->time()) integrator_->reset(t0_, z0_.data());
   ReferenceState z;
   integrator_->advance(t, z.data(), stop_time);
+  model_.check_solution(t, z);
   return model_.evaluate(t, z);
 }
 

@@ -195,6 +195,7 @@ void ClosedLoopStepper::advance_to(double t) {
                                   integrator_->options());
     throw;
   }
+  reference_.check_solution(t, y_.tail<2>());
   t_ = t;
 }
 
@@ -325,6 +326,7 @@ TrackerStepper::~TrackerStepper() = default;
 
 void TrackerStepper::advance_to(double t) {
   integrator_->advance(t, z_.data());
+  reference_.check_solution(t, z_);
   t_ = t;
 }
 

@@ -348,6 +348,28 @@ TEST(Reference, PaperFormulationSpuriousBranchIsInvariant) {
     ++checked;
   }
   EXPECT_EQ(checked, 6);
+  // ...which is why an accepted solution on it is rejected while the path turns.
+  {
+    const double t = 40.0;
+    const PathDerivatives D = model.path()->evaluate(t);
+    const PathKinematics k = PathKinematics::from(D, t);
+    const double beta = std::atan2(D(1, 1), D(0, 1));
+    EXPECT_THROW(model.check_solution(t, ReferenceState(k.v_P, beta)), InfeasibleReference);
+    EXPECT_THROW(model.check_solution(t, ReferenceState(k.v_P * (1 + 1e-12), beta)),
+                 InfeasibleReference);
+    EXPECT_NO_THROW(model.check_solution(t, ReferenceState(k.v_P * (1 - 1e-12), beta)));
+  }
+  // At the default tolerance a run through the sign changes either re-converges or says it
+  // is stuck; it never returns v_R = 0 silently while the path turns.
+  {
+    ReferenceGenerator gen(kPaper, figure_eight(0.3), Formulation::Paper);
+    try {
+      for (const ReferencePoint& p : gen.sample(1300.0, 0.1))
+        if (std::abs(p.omega) > 1e-4) EXPECT_NE(p.v, 0.0) << "t = " << p.t;
+    } catch (const InfeasibleReference& e) {
+      EXPECT_NE(std::string(e.what()).find("spurious branch"), std::string::npos) << e.what();
+    }
+  }
   // The sideslip formulation has no such branch: gamma = 0 is not a solution where the
   // path turns (gamma' = m11 v_P omega / ((m11 - m22) v_P) != 0).
   const ReferenceModel side(kPaper, figure_eight(0.0));

@@ -80,6 +80,10 @@ class ReferenceModel {
 
   /// Initial reference state at t0 (validates the start; see SPEC section 4).
   ReferenceState initial_state(double t0, const ReferenceStart& start = {}) const;
+  /// Checks an accepted solution (t, z) of the reference ODE: throws InfeasibleReference
+  /// if the paper formulation sits on its spurious branch u_R = v_P while omega != 0
+  /// (the steppers and the generator call it after each advance). No-op for sideslip.
+  void check_solution(double t, const ReferenceState& z) const;
   /// d/dt of the reference state. Throws InfeasibleReference.
   ReferenceState derivatives(double t, const ReferenceState& z) const;
   /// All reference signals at (t, z); optionally also d/dt of the reference state.
