@@ -129,19 +129,28 @@ def test_custom_path_pickles_when_fn_does():
 def test_custom_path_agrees_with_circle(params, lookahead):
     """The paper circle as a Python callable gives the built-in Circle's reference and
     closed loop. The tables agree to rounding (1e-16 relative); through the adaptive
-    solver the results can differ by at most a small multiple of its tolerance."""
+    solver that rounding changes the step sequence (and Newton's iterates, whose
+    convergence test stops at a fraction of the local tolerance), so the two closed loops
+    differ by their global errors. Each is within ~4 rtol * max(1, |signal|) of a
+    rtol = 1e-12 run (measured: 4.1e-8 on v at rtol 1e-8), so they differ by at most
+    twice that: allowed 10 rtol * max(1, |signal|). That the difference is solver error,
+    not a different problem: it shrinks with the tolerance (same bound at rtol 1e-11)."""
     custom = at.CustomPath(paper_circle_fn)
     a = at.ReferenceGenerator(params, custom).sample(100.0, 0.5)
     b = at.ReferenceGenerator(params, at.Circle()).sample(100.0, 0.5)
     for name in at.REFERENCE_SIGNALS:
         np.testing.assert_allclose(getattr(a, name), getattr(b, name), rtol=1e-9, atol=1e-12,
                                    err_msg=name)
-    ra = at.simulate(params, custom, lookahead, 60.0, 0.1, initial_error=(0.5, 1.0, 1.0))
-    rb = at.simulate(params, at.Circle(), lookahead, 60.0, 0.1, initial_error=(0.5, 1.0, 1.0))
-    for name in at.SIGNALS:
-        scale = max(1.0, float(np.max(np.abs(getattr(rb, name)))))
-        np.testing.assert_allclose(getattr(ra, name), getattr(rb, name), rtol=0,
-                                   atol=1e-8 * scale, err_msg=name)
+    for rtol in (1e-8, 1e-11):
+        tol = dict(rtol=rtol, atol=rtol * 1e-2)
+        ra = at.simulate(params, custom, lookahead, 60.0, 0.1, initial_error=(0.5, 1.0, 1.0),
+                         **tol)
+        rb = at.simulate(params, at.Circle(), lookahead, 60.0, 0.1,
+                         initial_error=(0.5, 1.0, 1.0), **tol)
+        for name in at.SIGNALS:
+            scale = max(1.0, float(np.max(np.abs(getattr(rb, name)))))
+            np.testing.assert_allclose(getattr(ra, name), getattr(rb, name), rtol=0,
+                                       atol=10 * rtol * scale, err_msg=f"{name}, rtol {rtol}")
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,7 @@ test says otherwise.
 """
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -185,11 +186,18 @@ def stopping(t):
 
 
 def test_infeasible_reference_in_simulate(params, lookahead):
-    """v_P reaching zero inside the horizon: InfeasibleReferenceError at (or just after:
-    the reversal is seen at the next evaluation) the stop, naming the time."""
-    with pytest.raises(at.InfeasibleReferenceError, match=r"t = 15\.\d+ s.*v_P") as info:
-        at.simulate(params, at.CustomPath(stopping), lookahead, 30.0, 0.1)
-    assert 0.2 / 0.013 <= info.value.time < 16.5
+    """v_P reaching zero inside the horizon: InfeasibleReferenceError naming the time of the
+    stop. The path is feasible before the stop, and a path that stops is a recoverable
+    failure for CVODE: it retries with smaller steps and reports the last time it reached,
+    at or just before the stop. It gives up on a step only after 10 failures in a row, each
+    cutting the step by 4, so that time is within 4^-10 h ~ 1e-6 h of the stop (h <= 1 s
+    here; measured: one rounding unit before it). Not after it beyond the rounding of
+    v_P = 0.2 - 0.013 t near its zero (1e-12 s)."""
+    t_stop = 0.2 / 0.013
+    for method in ("adams", "bdf"):
+        with pytest.raises(at.InfeasibleReferenceError, match=r"t = 15\.\d+ s.*v_P") as info:
+            at.simulate(params, at.CustomPath(stopping), lookahead, 30.0, 0.1, method=method)
+        assert t_stop - 1e-6 <= info.value.time <= t_stop + 1e-12, method
 
 
 def test_infeasible_reference_at_the_start(params, lookahead):
@@ -204,14 +212,33 @@ def test_infeasible_reference_at_the_start(params, lookahead):
     assert info.value.time == 0.0
 
 
+#: CVODE's integration failure flags by name (cvode.h; the same in SUNDIALS 6.4 and 7).
+CVODE_FAILURES = {
+    "CV_TOO_MUCH_WORK": -1, "CV_TOO_MUCH_ACC": -2, "CV_ERR_FAILURE": -3,
+    "CV_CONV_FAILURE": -4, "CV_LINIT_FAIL": -5, "CV_LSETUP_FAIL": -6, "CV_LSOLVE_FAIL": -7,
+    "CV_RHSFUNC_FAIL": -8, "CV_FIRST_RHSFUNC_ERR": -9, "CV_REPTD_RHSFUNC_ERR": -10,
+    "CV_UNREC_RHSFUNC_ERR": -11, "CV_RTFUNC_FAIL": -12, "CV_NLS_INIT_FAIL": -13,
+    "CV_NLS_SETUP_FAIL": -14, "CV_CONSTR_FAIL": -15, "CV_NLS_FAIL": -16}
+
+
 def test_solver_error_names_the_flag_and_time(params, circle, lookahead):
+    """A tolerance below rounding fails at once with CV_TOO_MUCH_ACC. A disturbance of
+    1e300 N makes the problem impossible to integrate; which flag CVODE ends with depends
+    on its nonlinear solver (CV_TOO_MUCH_WORK with fixed-point iteration, CV_CONV_FAILURE
+    with Newton), so any failure flag, but named consistently with its number, and with the
+    time in the message."""
     with pytest.raises(at.SolverError, match=r"CV_TOO_MUCH_ACC.*t = 0") as info:
         at.simulate(params, circle, lookahead, 10.0, 0.1, rtol=1e-30, atol=1e-30)
     assert info.value.flag_name == "CV_TOO_MUCH_ACC" and info.value.flag < 0
     assert info.value.time == 0.0
-    with pytest.raises(at.SolverError, match="CV_TOO_MUCH_WORK") as info:
+    with pytest.raises(at.SolverError) as info:
         at.simulate(params, circle, lookahead, 10.0, 0.1, disturbance=(1e300, 0.0, 0.0))
-    assert info.value.flag_name == "CV_TOO_MUCH_WORK" and 0.0 <= info.value.time < 10.0
+    e = info.value
+    assert CVODE_FAILURES.get(e.flag_name) == e.flag, (e.flag_name, e.flag)
+    assert 0.0 <= e.time < 10.0
+    assert f"{e.flag_name} (flag {e.flag}) at t = " in str(e)
+    t_text = re.search(r"at t = (\S+) s", str(e)).group(1)
+    assert float(t_text) == pytest.approx(e.time, rel=1e-9, abs=1e-12)  # 10 digits
 
 
 # ----------------------------------------------------------------- on the reference
@@ -322,23 +349,35 @@ def test_model_mismatch_stays_bounded_and_is_reported(paper_scenario, params, pa
     """Plant m22 + 10 %: the controller's inverse dynamics are off by (m22p - m22) v r in
     surge and (m22 - m22p) u v in yaw (the sway balance, hence v, is m22-free in steady
     state), a steady acceleration error delta = ((m22p - m22) v_R r_R / m11,
-    L (m22 - m22p) u_R v_R / m33) that leaves a steady offset (2.8e-6 m) where the nominal
-    run converges to 1e-9 m. The transient differs visibly, the loop stays bounded.
-    Tolerance: 1e-3 relative + 1e-8 m (the nominal residual, 2e-9 m, times 5)."""
+    L (m22 - m22p) u_R v_R / m33) that leaves a steady offset (b = (-1.0e-7, -2.8e-6) m in
+    the body frame) where the nominal run converges to 1e-9 m. The transient differs
+    visibly, the loop stays bounded (checked at the default tolerances).
+
+    The offset is checked against the prediction at rtol = 1e-11: b is the difference of
+    ~10 m positions, resolved to about the solver's local tolerance rtol * 11 m + atol, which
+    at the default rtol = 1e-8 is 1.1e-7 m, the size of b's surge component (measured
+    noise there: 1.1e-8 m, 10 %). At rtol = 1e-11 that resolution is 1.1e-10 m, 1e-3 of the
+    surge component (measured deviation from the prediction: 1.4e-12 m): 1e-3 relative
+    + atol 1.1e-10 m, which tells a wrong delta apart and also the rotation term of
+    _steady_offset (it moves the surge component by 6 %, below the default-rtol noise)."""
     plant = params.replace(m22=1.1 * params.m22)
     r = paper_scenario.replace(plant_params=plant).run()
     e, e0 = position_error(r), position_error(paper_result)
     assert np.all(np.isfinite(e)) and np.max(e) <= e[0] + 1e-12  # bounded by the start
     assert np.max(np.abs(e - e0)[r.t <= 40.0]) > 1e-2  # the mismatch shows in the transient
     late = r.t >= 500.0
+    assert np.min(np.hypot(r.x_e, r.y_e)[late]) > 1e-6  # reported, not hidden
+
+    rtol, atol = 1e-11, 1e-13
+    r = paper_scenario.replace(plant_params=plant, rtol=rtol, atol=atol).run()
     ref = r.reference
     u, v, w = ref.u[-1], ref.v[-1], ref.r[-1]
     delta = np.array([(plant.m22 - params.m22) * v * w / params.m11,
                       (params.m22 - plant.m22) * u * v / params.m33])
     expected = _steady_offset(delta, omega=w)
     b = look_ahead_point_error_body(r, 1.0)[late]
-    np.testing.assert_allclose(b, np.broadcast_to(expected, b.shape), rtol=1e-3, atol=1e-8)
-    assert np.min(np.hypot(r.x_e, r.y_e)[late]) > 1e-6  # reported, not hidden
+    np.testing.assert_allclose(b, np.broadcast_to(expected, b.shape), rtol=1e-3,
+                               atol=rtol * 11.0 + atol)
 
 
 # ----------------------------------------------------------------- solver settings

@@ -19,17 +19,40 @@ def advance_over(stepper, grid):
 
 
 def test_stepper_over_the_grid_equals_simulate(paper_scenario):
-    """simulate() is a Stepper advanced over its grid: the same computation, so the same
-    numbers (no tolerance is needed; 1e-13 allows for nothing but rounding)."""
-    r = paper_scenario.run(t_end=100.0, dt=0.5)
-    rows = advance_over(paper_scenario.stepper(), r.t)
+    """simulate() is a Stepper advanced over its grid with the stop time t_end: the same
+    computation, so the same numbers, bit for bit, and the same solver statistics. Both
+    ways of setting the stop time (set_stop_time(), the stop_time keyword) do it."""
+    t_end = 100.0
+    r = paper_scenario.run(t_end=t_end, dt=0.5)
+    st = paper_scenario.stepper()
+    st.set_stop_time(t_end)
+    rows = advance_over(st, r.t)
     for i, (t, state, forces, errors, ref) in enumerate(rows):
         assert t == r.t[i]
-        np.testing.assert_allclose(state, r.state[i], rtol=1e-13, atol=1e-15)
-        np.testing.assert_allclose(errors, r.errors[i], rtol=1e-13, atol=1e-15)
-        assert forces == pytest.approx((r.F_u[i], r.F_r[i]), rel=1e-13, abs=1e-13)
-        assert ref.psi == pytest.approx(r.reference.psi[i], rel=1e-13)
-        assert ref.F_r == pytest.approx(r.reference.F_r[i], rel=1e-13, abs=1e-15)
+        np.testing.assert_array_equal(state, r.state[i])
+        np.testing.assert_array_equal(errors, r.errors[i])
+        assert forces == (r.F_u[i], r.F_r[i])
+        assert ref.psi == r.reference.psi[i] and ref.F_r == r.reference.F_r[i]
+    assert st.stats == r.stats
+    s = paper_scenario
+    kw = at.Stepper(s.plant_params, s.path, s.controller, initial_error=s.initial_error,
+                    stop_time=t_end)
+    np.testing.assert_array_equal([row[1] for row in advance_over(kw, r.t)], r.state)
+    with pytest.raises(ValueError, match="stop time"):
+        kw.advance_to(t_end + 0.5)  # never integrates past its stop time
+
+
+def test_stepper_without_stop_time_agrees_with_simulate_to_the_solver_tolerance(
+        paper_scenario):
+    """Without a stop time CVODE's last steps may pass t_end (it interpolates back), so the
+    steps near the end differ from simulate()'s: the runs agree to their global errors, at
+    most ~100 local tolerances rtol |y| + atol each (as tests/cpp/test_steppers.cpp's
+    kRerunTol), per state component with |y| its largest value. Measured: only the last
+    point differs, by up to 4e-10 (u)."""
+    r = paper_scenario.run(t_end=100.0, dt=0.5)
+    state = np.array([row[1] for row in advance_over(paper_scenario.stepper(), r.t)])
+    bound = 100 * (paper_scenario.rtol * np.max(np.abs(r.state), axis=0) + paper_scenario.atol)
+    assert np.all(np.abs(state - r.state) <= bound)
 
 
 def test_stepper_matches_simulate_arguments(params, circle, lookahead):
