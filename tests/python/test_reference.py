@@ -167,16 +167,27 @@ def test_u_R0_transient_converges_to_steady_state(params, circle):
 
 def test_formulations_agree_on_the_circle_transient(params, circle):
     """SPEC section 4: the two agree to 1e-8 on the circle through the u_R(0) = 1e-3
-    transient. They integrate different states (gamma vs u_R), so they differ by their
-    solver errors: u_R agrees to 1e-8 at the default tolerances. The paper formulation
-    gets gamma = atan2(s, u_R) with s = sqrt(v_P^2 - u_R^2), whose sensitivity
-    |d gamma / d u_R| = 1 / |v_R| (about 47 on this circle) amplifies its u_R error, so the
-    angles and v_R agree to 1e-8 once the solver error is 1000 times smaller
-    (rtol = 1e-11)."""
-    a = at.ReferenceGenerator(params, circle, u_R0=1e-3).sample(300.0, 0.1)
-    b = at.ReferenceGenerator(params, circle, formulation="paper", u_R0=1e-3).sample(300.0, 0.1)
-    assert np.max(np.abs(a.u - b.u)) < 1e-8
-    tight = dict(rtol=1e-11, atol=1e-13)
+    transient. That is a property of the equations (runs at rtol 1e-13 agree to 1e-13 in
+    u_R, 1e-10 in the angles); each run only approximates them to its own global error, so
+    it is tested at tolerances where that error is well below 1e-8. At the default
+    rtol = 1e-8 it is not: the paper formulation's u_R equation divides by u_R, and from
+    u_R = 1e-3 its u_R carries a global error of ~1.5e-8 m/s (15 rtol * max u_R).
+
+    - u_R and u_R' (integrated or algebraic in both): at rtol = 1e-10 each run's error is
+      ~1e-10 (measured difference 7e-11), 100 times below 1e-8.
+    - the angles, v_R, v_R' and r_R: the paper formulation gets gamma = atan2(s, u_R),
+      s = sqrt(v_P^2 - u_R^2), so |d gamma / d u_R| = 1 / |v_R| (about 470 on this circle,
+      v_R = 2.1e-3 m/s) amplifies its u_R error, and r_R = omega - gamma' by a further
+      ~2 /s (the side-slip mode): at rtol = 1e-10 they differ by up to 7e-8. At
+      rtol = 1e-12 the u_R error is ~1e-12, the amplified ones ~5e-10: 20 times below
+      1e-8."""
+    tol = dict(rtol=1e-10, atol=1e-12)
+    a = at.ReferenceGenerator(params, circle, u_R0=1e-3, **tol).sample(300.0, 0.1)
+    b = at.ReferenceGenerator(params, circle, formulation="paper", u_R0=1e-3, **tol).sample(
+        300.0, 0.1)
+    for name in ("u", "u_dot"):
+        assert np.max(np.abs(getattr(a, name) - getattr(b, name))) < 1e-8, name
+    tight = dict(rtol=1e-12, atol=1e-14)
     a = at.ReferenceGenerator(params, circle, u_R0=1e-3, **tight).sample(300.0, 0.1)
     b = at.ReferenceGenerator(params, circle, formulation="paper", u_R0=1e-3, **tight).sample(
         300.0, 0.1)
@@ -200,30 +211,94 @@ def test_formulations_agree_on_the_figure_eight(params):
     and differ inside it (the paper formulation switches sigma when omega changes sign,
     the physical v_R lags by about (m22 - m11)/Yv = 0.5 s).
 
-    Tolerances. Near a sign change the paper formulation's state u_R comes within
-    s^2 / (2 v_P) ~ 2e-9 m/s (1e-8 relative) of the spurious branch u_R = v_P (the
-    minimum of |v_R| = s is ~3e-5 m/s here), so at the default rtol = 1e-8 its solver
-    error can put it on that branch (seen with some output grids: v_R = 0 from t = 598 s
-    on); rtol = 1e-10 keeps a 100x margin. u_R then agrees to 1e-6; gamma, v_R, psi_R of
-    the paper formulation are its u_R error times 1 / |v_R|, checked to be exactly that
-    amplification, and compared directly at rtol = 1e-12."""
+    Tolerances. Near a sign change the paper formulation's u_R comes within
+    s^2 / (2 v_P) ~ 1.8e-9 m/s (6e-9 relative; the minimum of |v_R| = s is 3.2e-5 m/s) of
+    its spurious invariant u_R = v_P, and the solver may land on it (then
+    InfeasibleReferenceError, see test_paper_formulation_never_silently_on_the_spurious_
+    branch). Whether it does depends on the exact step sequence, not only on rtol: at
+    rtol 1e-10 it did on 5 of 26 grids (Adams and BDF), at 1e-11 on 3 of 68, and on this
+    grid at rtol 1e-11 with atol 1e-13 (not with atol one rounding unit smaller); at
+    rtol 1e-12 on none of 300 grids and atols. So the comparison runs at rtol 1e-12.
+    u_R then agrees to 1e-6 (measured 2e-12); gamma of the paper formulation is its u_R
+    error times 1 / |v_R| (checked to be that amplification), and every angle and
+    velocity agrees to 1e-6 (measured 5e-8, r_R)."""
     path = at.FigureEight(phase=0.3)
-    tol = dict(rtol=1e-10, atol=1e-12)
-    a = at.ReferenceGenerator(params, path, **tol).sample(1300.0, 0.1)
-    b = at.ReferenceGenerator(params, path, formulation="paper", **tol).sample(1300.0, 0.1)
-    out = _sign_change_mask(a)
-    assert np.max(np.abs(a.u - b.u)[out]) < 1e-6
-    du, dg = np.abs(a.u - b.u)[out], np.abs(a.gamma - b.gamma)[out]
-    assert np.all(dg <= 1.1 * du / np.abs(a.v[out]) + 1e-10)
-    # inside the windows the paper formulation's sign switch shows
-    assert np.max(np.abs(a.gamma - b.gamma)[~out]) > 1e-4
-
     tight = dict(rtol=1e-12, atol=1e-14)
     a = at.ReferenceGenerator(params, path, **tight).sample(1300.0, 0.1)
     b = at.ReferenceGenerator(params, path, formulation="paper", **tight).sample(1300.0, 0.1)
     out = _sign_change_mask(a)
+    du, dg = np.abs(a.u - b.u)[out], np.abs(a.gamma - b.gamma)[out]
+    assert np.all(dg <= 1.1 * du / np.abs(a.v[out]) + 1e-10)
     for name in ("u", "v", "r", "psi", "gamma"):
         assert np.max(np.abs(getattr(a, name) - getattr(b, name))[out]) < 1e-6, name
+    # inside the windows the paper formulation's sign switch shows
+    assert np.max(np.abs(a.gamma - b.gamma)[~out]) > 1e-4
+
+
+def _sign_change_windows(s, before=2.0, after=10.0):
+    """[(t_c - before, t_c + after)] for every curvature sign change t_c of a sample."""
+    changes = s.t[np.nonzero(np.diff(np.sign(s.omega)))[0]]
+    assert len(changes) >= 2
+    return [(tc - before, tc + after) for tc in changes]
+
+
+def _check_paper_against_sideslip(a, b, what):
+    """b (paper formulation) returned: never silently on the spurious branch, and
+    re-converged to a (sideslip) outside the windows (u_R to 1e-6; gamma within the
+    1 / |v_R| amplification of the u_R difference plus the sideslip run's own error,
+    10 local tolerances rtol |gamma| + atol at the defaults)."""
+    assert not np.any((b.v == 0.0) & (b.omega != 0.0)), what
+    out = _sign_change_mask(a)
+    du, dg = np.abs(a.u - b.u)[out], np.abs(a.gamma - b.gamma)[out]
+    assert np.max(du) < 1e-6, what
+    floor = 10 * (1e-8 * float(np.max(np.abs(a.gamma))) + 1e-10)
+    assert np.all(dg <= 1.1 * du / np.abs(a.v[out]) + floor), what
+
+
+def test_paper_formulation_never_silently_on_the_spurious_branch(params, lookahead):
+    """SPEC section 4: u_R = v_P (s = 0) is a spurious invariant of the paper formulation.
+    On FigureEight(phase=0.3) its u_R comes within 6e-9 relative of v_P near each curvature
+    sign change, below the default rtol 1e-8, so the solver may land on it, and would then
+    stay there with v_R = 0 while the path turns. At the default tolerances every run
+    either raises InfeasibleReferenceError naming the spurious branch, at a time near a
+    sign change (from 2 s before, where the gap is already a few rtol, to 10 s after), or
+    re-converges with no sample on the branch. The generator samples several grids with
+    both methods (the grid changes CVODE's first step, hence every step); the closed loop
+    integrates the reference with the vehicle (smaller steps). At rtol 1e-12 it
+    re-converges on every grid (rtol 1e-10 is not enough: see
+    test_formulations_agree_on_the_figure_eight)."""
+    path = at.FigureEight(phase=0.3)
+    grids = (0.1, 0.25, 0.5, 1.0, 2.0)
+    for method in ("adams", "bdf"):
+        for dt in grids:
+            what = f"{method}, dt = {dt}"
+            a = at.ReferenceGenerator(params, path, method=method).sample(1300.0, dt)
+            try:
+                b = at.ReferenceGenerator(params, path, formulation="paper",
+                                          method=method).sample(1300.0, dt)
+            except at.InfeasibleReferenceError as e:
+                assert "spurious branch" in str(e) and f"t = {e.time:.10g} s" in str(e), what
+                assert any(lo <= e.time <= hi for lo, hi in _sign_change_windows(a)), (
+                    what, e.time)
+                continue
+            _check_paper_against_sideslip(a, b, what)
+    for dt in (0.1, 0.5):
+        a = at.simulate(params, path, lookahead, 1300.0, dt).reference
+        try:
+            b = at.simulate(params, path, lookahead, 1300.0, dt, formulation="paper").reference
+        except at.InfeasibleReferenceError as e:
+            assert "spurious branch" in str(e), dt
+            assert any(lo <= e.time <= hi for lo, hi in _sign_change_windows(a)), (dt, e.time)
+            continue
+        _check_paper_against_sideslip(a, b, f"closed loop, dt = {dt}")
+
+    tight = dict(rtol=1e-12, atol=1e-14)
+    for method in ("adams", "bdf"):
+        for dt in grids:
+            a = at.ReferenceGenerator(params, path, method=method, **tight).sample(1300.0, dt)
+            b = at.ReferenceGenerator(params, path, formulation="paper", method=method,
+                                      **tight).sample(1300.0, dt)
+            _check_paper_against_sideslip(a, b, f"rtol 1e-12, {method}, dt = {dt}")
 
 
 DERIVATIVES = [("x", "x_dot"), ("y", "y_dot"), ("x_dot", "x_ddot"), ("y_dot", "y_ddot"),
