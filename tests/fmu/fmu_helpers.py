@@ -148,6 +148,27 @@ def compare_closed_loop(fmu_result, res, names: Sequence[str], rel: float = REL)
     return worst
 
 
+def rerun_bounds(names: Sequence[str], horizon: float, rtol: float = 1e-8,
+                 atol: float = 1e-10) -> np.ndarray:
+    """Bounds on |re-run - run|, per output in `names`, for two runs of the same problem over
+    `horizon` seconds that differ by a solver restart (an FMU state restored: CVODE is
+    reinitialized and takes other steps). Each run's global error is at most the sum of
+    its local errors: one local tolerance rtol |y| + atol per step, |y| <= 12 (positions on
+    the 10 m circle; rtol, atol the FMUs' defaults), about 10 steps per second (measured
+    with a Stepper of the same set-ups: 7.8 /s on the circle, 6.4 /s on the figure-eight);
+    for 10 s that is tests/cpp/test_steppers.cpp's kRerunTol. States, errors and the
+    reference (integrated in the same problem) get that bound. The forces see a state
+    difference eps through the default controller (m11 = 215 kg, m33 = 80 kg m^2, kp = 25,
+    kd = 5, L = 1 m): the look-ahead point and its velocity move by at most (2 + L) eps,
+    F_u = m11 u'_cmd and F_r = m33 r'_cmd with r'_cmd = (...) / L, so
+    |dF| <= max(m11, m33 / L) (kp + kd) (2 + L) eps."""
+    steps = 10.0 * horizon
+    state_bound = steps * (rtol * 12.0 + atol)
+    force_gain = max(215.0, 80.0 / 1.0) * (25.0 + 5.0) * (2.0 + 1.0)
+    return np.array([force_gain * state_bound if n in ("F_u", "F_r") else state_bound
+                     for n in names])
+
+
 def paper_controller(params=None, **kw):
     params = params or at.VehicleParams.paper()
     return at.InverseDynamicsController(params, kp=kw.get("kp", 25.0), kd=kw.get("kd", 5.0),

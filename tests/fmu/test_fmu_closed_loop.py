@@ -100,13 +100,17 @@ def test_start_time_and_tolerance_from_the_master(fmus):
 
 
 def test_rtol_parameter_when_master_defines_no_tolerance(fmus):
+    """The rtol the core uses, told apart by the numbers: the same computation as
+    simulate() with that rtol (to rounding, 1e-12), while rtol 1e-5 and 1e-8 differ by far
+    more. simulate() stops at t_end, so the master defines the same stopTime."""
     names = outputs(fmus["AUVClosedLoop"])
     res = {rtol: at.simulate(PAPER, at.Circle(), paper_controller(), t_end=50.0, dt=0.5,
                              initial_error=(0.5, 1.0, 1.0), rtol=rtol) for rtol in (1e-5, 1e-8)}
+    assert worst_relative(res[1e-5].x, res[1e-8].x) > 1e-6
     for tolerance, rtol_parameter, expected in [(None, 1e-5, 1e-5), (1e-5, 1e-8, 1e-5),
                                                 (None, 1e-8, 1e-8)]:
         inst = Instance(fmus["AUVClosedLoop"]).initialize({"rtol": rtol_parameter},
-                                                           tolerance=tolerance)
+                                                           tolerance=tolerance, stop_time=50.0)
         rows = inst.run(0.0, 50.0, 0.5, names)
         inst.free()
         for j, n in enumerate(names):

@@ -51,15 +51,27 @@ def test_tracker_outputs_answer_the_new_inputs_at_the_current_time(fmus):
 
 
 def test_tracker_on_the_reference_outputs_the_open_loop_forces(fmus):
-    gen = at.ReferenceGenerator(at.VehicleParams.paper(), at.FigureEight(phase=0.3))
+    """Fed the reference state, the tracker outputs the open-loop forces (F_uR, F_rR) of
+    the reference (SPEC section 6: to 1e-9 relative). For that its reference must be the
+    one compared against, not another integration of it: ReferenceGenerator.at(t) stops
+    CVODE at each t, the tracker steps freely, and their references differ by the solver
+    error (1e-9 rad in psi_R), which the gains turn into 2e-6 N m of F_r. sample(100 s)
+    stops CVODE only at 100 s, beyond any step the tracker takes to reach 59.5 s, so it
+    takes the tracker's steps: the same reference (to rounding, 1e-12), and the forces to
+    1e-9."""
+    ref = at.ReferenceGenerator(at.VehicleParams.paper(), at.FigureEight(phase=0.3)).sample(
+        100.0, 0.5)
     tr = Instance(fmus["AUVTracker"]).initialize(dict(path_type=2, path_phase=0.3))
     for k, t in enumerate(np.arange(0.0, 60.0, 0.5)):
         if k:
             tr.fmu.doStep(currentCommunicationPoint=t - 0.5, communicationStepSize=0.5)
-        ref = gen.at(t)
-        tr.set(**dict(zip(STATE, (ref.x, ref.y, ref.psi, ref.u, ref.v, ref.r))))
-        np.testing.assert_allclose(tr.get(("F_u", "F_r")), (ref.F_u, ref.F_r), rtol=1e-6,
-                                   atol=1e-6)
+        assert ref.t[k] == t
+        reference_state = [getattr(ref, n)[k] for n in STATE]
+        np.testing.assert_allclose(tr.get(REF), reference_state, rtol=1e-12, atol=1e-15)
+        tr.set(**dict(zip(STATE, reference_state)))
+        np.testing.assert_allclose(tr.get(ERR), 0.0, atol=1e-12)
+        np.testing.assert_allclose(tr.get(("F_u", "F_r")), (ref.F_u[k], ref.F_r[k]), rtol=1e-9,
+                                   atol=1e-12)
     tr.free()
 
 

@@ -10,7 +10,8 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 
 import auvtrack as at
-from fmu_helpers import Instance, LogRecorder, outputs, python_signal, worst_relative
+from fmu_helpers import (Instance, LogRecorder, outputs, python_signal, rerun_bounds,
+                         worst_relative)
 
 FMI2_ERROR = 3
 
@@ -87,8 +88,10 @@ def test_get_state_run_set_state_rerun(fmus, name, serialize):
     inst = Instance(fmus[name]).initialize(dict(F_u=30.0, F_r=-1.0) if name == "AUVPlant" else {})
     first, second = _state_cycle(inst, names, "CoSimulation", serialize)
     inst.free()
-    # equal to the solver tolerance (the restore reinitializes CVODE)
-    assert worst_relative(second, first) <= 1e-6
+    # equal to the solver tolerance (the restore reinitializes CVODE): see rerun_bounds
+    bound = rerun_bounds(names, horizon=10.0)
+    worst = dict(zip(names, np.max(np.abs(second - first), axis=0)))
+    assert np.all(np.abs(second - first) <= bound), worst
     assert not np.array_equal(first[0], first[-1])
 
 
@@ -101,7 +104,10 @@ def test_state_restores_parameters_and_inputs_into_another_instance(fmus):
     b = Instance(fmus["AUVClosedLoop"], name="b").initialize()  # defaults: circle, no X_ext
     b.fmu.setFMUstate(b.fmu.deSerializeFMUstate(data))
     got = b.run(10.0, 30.0, 0.5, names)
-    assert worst_relative(got, expected) <= 1e-6
+    # the same run up to the solver restart of the restore (see rerun_bounds)
+    bound = rerun_bounds(names, horizon=20.0)
+    worst = dict(zip(names, np.max(np.abs(got - expected), axis=0)))
+    assert np.all(np.abs(got - expected) <= bound), worst
     # a state of another FMU is refused
     p = Instance(fmus["AUVPlant"]).initialize()
     with pytest.raises(FMICallException):
