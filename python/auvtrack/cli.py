@@ -565,7 +565,7 @@ Samples the reference generator (the controller's model of the vehicle: --param 
 
 examples:
   auvtrack reference --t-end 10 --dt 1
-  auvtrack reference --path figure-eight --phase 0.3 --formulation paper --out ref.csv
+  auvtrack reference --path figure-eight --phase 0.3 --out ref.csv
   auvtrack reference --u-R0 1e-3 --formulation paper --t-end 30 --dt 0.5
 """
 
