@@ -202,9 +202,9 @@ void ReferenceModel::check_solution(double t, const ReferenceState& z) const {
   const PathKinematics k = PathKinematics::from(path_->evaluate(t), t);
   // u_R = v_P (s = 0) is an invariant of the paper's u_R equation but, while omega != 0,
   // not the solution: there ds/dt = m11 u_R |omega| / (m22 - m11) > 0, the true s leaves
-  // zero at once. Near a curvature sign change the true u_R comes within ~1e-11 relative
-  // of v_P, below practical tolerances; a solution that lands on u_R >= v_P stays there
-  // (gamma = v_R = 0 from then on). Checked on accepted solutions only: trial states of
+  // zero at once. Near a curvature sign change the true u_R comes within ~6e-9 relative
+  // (1.8e-9 m/s on the figure-eight) of v_P, below the default tolerance; a solution
+  // that lands on u_R >= v_P stays there (gamma = v_R = 0 from then on). Checked on accepted solutions only: trial states of
   // the solver (Newton iterates, Jacobian perturbations) may cross u_R = v_P harmlessly.
   if (z[0] >= k.v_P && k.omega != 0.0)
     throw InfeasibleReference(t, "the \"paper\" formulation is on its spurious branch u_R = "

@@ -321,7 +321,8 @@ def cmd_reference(args: argparse.Namespace) -> int:
 
     path = build_path(args)
     params, _ = _params_from_args(args)
-    generator = at.ReferenceGenerator(params, path, **_reference_kwargs(args))
+    generator = at.ReferenceGenerator(params, path, rtol=args.rtol, atol=args.atol,
+                                      **_reference_kwargs(args))
     t_end = _default_t_end(path) if args.t_end is None else args.t_end
     sample = generator.sample(t_end, args.dt)
     _write_csv(args.out or "-", reference_columns(sample))
@@ -696,6 +697,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--t-end", type=float, metavar="S",
                    help="end time [s] (default one period of the path; 100 s for a line)")
     g.add_argument("--dt", type=float, default=0.1, metavar="S", help="output interval [s]")
+    g.add_argument("--rtol", type=float, default=1e-8, help="relative tolerance")
+    g.add_argument("--atol", type=float, default=1e-10, help="absolute tolerance")
     g.add_argument("--out", metavar="FILE.csv", help="output file (default stdout)")
     p.set_defaults(func=cmd_reference)
 

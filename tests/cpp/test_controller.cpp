@@ -20,12 +20,13 @@ Eigen::Matrix2d rot(double a) {
 /// the circle, at several times.
 std::vector<ReferencePoint> reference_points() {
   std::vector<ReferencePoint> pts;
-  // rtol 1e-10: through the curvature sign change at t = 284 s the paper formulation's
-  // u_R comes within ~1e-11 relative of v_P, which the default rtol cannot resolve (it may
-  // land on the spurious branch u_R = v_P, which check_solution() rejects).
+  // rtol 1e-12: through the curvature sign change at t = 284 s the paper formulation's
+  // u_R comes within ~6e-9 relative of v_P, which the default rtol cannot resolve (it may
+  // land on the spurious branch u_R = v_P, which check_solution() rejects; over many
+  // output grids some runs do at rtol 1e-10 and 1e-11, none at 1e-12).
   SolverOptions o;
-  o.rtol = 1e-10;
-  o.atol = 1e-12;
+  o.rtol = 1e-12;
+  o.atol = 1e-14;
   for (Formulation f : {Formulation::Sideslip, Formulation::Paper}) {
     ReferenceGenerator gen(kPaper, figure_eight(0.3), f, {}, 0.0, o);
     for (double t : {0.0, 35.0, 140.0, 333.0}) pts.push_back(gen.at(t));

@@ -350,14 +350,15 @@ def test_reference_to_stdout_equals_the_generator():
 def test_reference_options_round_trip(tmp_path):
     proc = run("reference", "--path", "figure-eight", "--amplitude", "25", "--rate", "0.015",
                "--phase", "0.3", "--center", "2", "1", "--formulation", "paper",
-               "--param", "m22=300", "--t-end", "50", "--dt", "0.5", "--out", "ref.csv",
-               cwd=tmp_path)
+               "--param", "m22=300", "--t-end", "50", "--dt", "0.5", "--rtol", "1e-11",
+               "--atol", "1e-13", "--out", "ref.csv", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert "wrote ref.csv" in proc.stdout
     got = read_csv(tmp_path / "ref.csv")
     params = at.VehicleParams.paper().replace(m22=300.0)
     path = at.FigureEight(amplitude=25.0, rate=0.015, center=(2.0, 1.0), phase=0.3)
-    sample = at.ReferenceGenerator(params, path, formulation="paper").sample(50.0, 0.5)
+    sample = at.ReferenceGenerator(params, path, formulation="paper", rtol=1e-11,
+                                   atol=1e-13).sample(50.0, 0.5)
     np.testing.assert_array_equal(got["t"], sample.t)
     for n in REF_NAMES:
         np.testing.assert_array_equal(got[n + "_R"], getattr(sample, n), err_msg=n)

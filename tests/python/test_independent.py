@@ -182,12 +182,13 @@ def _reference_state(sampled, k, formulation):
     return (sampled["gamma" if formulation == "sideslip" else "u"][k], sampled["beta"][k])
 
 
-# The paper formulation on the figure-eight runs at rtol 1e-10: near each curvature sign
+# The paper formulation on the figure-eight runs at rtol 1e-12: near each curvature sign
 # change its u_R passes within s^2 / (2 v_P) ~ 1.6e-9 m/s (6e-9 relative, below the
 # default rtol) of the spurious invariant u_R = v_P, and a solver error of that size may
-# put it on that branch for good (SPEC 4; observed with auvtrack's Adams at rtol 1e-8:
-# gamma = 0 exactly from t = 598.3 s on). The default tolerance cannot decide the branch.
-PAPER_F8_TOL = dict(rtol=1e-10, atol=1e-12)
+# put it on that branch for good (SPEC 4), which auvtrack then reports as an error. Which
+# runs land there depends on the step sequence: measured over many output grids, some do
+# at rtol 1e-10 and 1e-11, none at 1e-12 (tests/python/test_reference.py).
+PAPER_F8_TOL = dict(rtol=1e-12, atol=1e-14)
 
 
 @pytest.mark.parametrize("name, formulation, solver", [
@@ -209,8 +210,10 @@ def reference_sample_error_ratios(name, formulation, rtol=RTOL_SOLVER, atol=ATOL
     gen = at.ReferenceGenerator(PARAMS_AT, p_at, formulation=formulation, rtol=rtol,
                                 atol=atol)
     got = gen.sample(t_end, dt)
+    # the independent side stays at least 10x tighter than the run under test
+    tight = TIGHT if rtol >= 10 * TIGHT["rtol"] else dict(rtol=rtol / 10, atol=atol / 10)
     want = ind.generate_reference(PARAMS_IND, p_ind, t_end, dt, formulation=formulation,
-                                  **TIGHT)
+                                  **tight)
     t = want["t"]
     np.testing.assert_allclose(np.asarray(got.t), t, rtol=0, atol=1e-12)
     keep = np.ones(t.shape, bool)
