@@ -28,8 +28,10 @@ const py::object& infeasible_type() {
         attrs["time"] = py::none();
         return new_exception(
             "auvtrack.InfeasibleReferenceError",
-            "The reference cannot be continued (u_R reaches 0, i.e. cos(gamma) <= 0, or the "
-            "path speed v_P <= 0), or the paper formulation cannot start (s = 0).\n\n"
+            "The reference cannot be continued: u_R reaches 0 (cos(gamma) <= 0), the path "
+            "speed v_P reaches 0, no quasi-steady start exists, or the paper formulation sits "
+            "on its spurious branch u_R = v_P while the path turns. (Starting the paper "
+            "formulation with s = 0 is a ValueError.)\n\n"
             "Attributes:\n    time: the time [s] at which it happened.",
             attrs);
       })

@@ -12,8 +12,13 @@ PyCallable::PyCallable(py::object fn, std::string what)
     : fn_(std::move(fn)), what_(std::move(what)), repr_(py::repr(fn_).cast<std::string>()) {}
 
 PyCallable::~PyCallable() {
-  // Interpreter already gone (a C++ object outliving Python): leak the reference.
-  if (!Py_IsInitialized()) {
+  // Interpreter gone or shutting down (a C++ object outliving Python): leak the reference.
+#if PY_VERSION_HEX >= 0x030D0000
+  const bool finalizing = Py_IsFinalizing();
+#else
+  const bool finalizing = _Py_IsFinalizing();
+#endif
+  if (!Py_IsInitialized() || finalizing) {
     fn_.release();
     return;
   }

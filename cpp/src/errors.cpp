@@ -32,6 +32,13 @@ SolverError::SolverError(int flag, std::string flag_name, double time, const std
 
 namespace detail {
 
+std::string exact(double x) {
+  std::ostringstream os;
+  os.precision(17);
+  os << x;
+  return os.str();
+}
+
 void require_finite(const char* name, double value) {
   if (!std::isfinite(value)) {
     std::ostringstream os;

@@ -197,7 +197,7 @@ void Integrator::reset(double t0, const double* y0) {
 void Integrator::advance(double tout, double* yout, double stop_time) {
   if (!impl_->initialized) throw Error("Integrator::advance called before reset");
   detail::require_finite("t", tout);
-  if (tout < t_) throw InvalidArgument("t", "must be >= the current time " + std::to_string(t_));
+  if (tout < t_) throw InvalidArgument("t", "must be >= the current time " + detail::exact(t_));
   if (tout == t_) {  // nothing to integrate: the last output (or y0 after a reset)
     for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i];
     return;
@@ -209,7 +209,7 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
     reset(t_, y_last.data());
   }
   if (!(stop_time >= tout))
-    throw InvalidArgument("stop_time", "must be >= the output time " + std::to_string(tout));
+    throw InvalidArgument("stop_time", "must be >= the output time " + detail::exact(tout));
   if (stop_time != impl_->tstop) {
     // A stop time stays active after CVODE returns at it (SUNDIALS 6.4) and across
     // CVodeReInit, so the active value is tracked and replaced when it changes; an

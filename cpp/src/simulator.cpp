@@ -91,7 +91,7 @@ Vector3 Disturbance::at(double t) const {
   if (!fn_) return constant_;
   const Vector3 d = fn_(t);
   if (!d.allFinite())
-    throw InvalidArgument("disturbance", "returned non-finite values at t = " + std::to_string(t));
+    throw InvalidArgument("disturbance", "returned non-finite values at t = " + detail::exact(t));
   return d;
 }
 
@@ -176,16 +176,17 @@ void throw_if_reference_infeasible(const ReferenceModel& ref, double t0,
 void ClosedLoopStepper::set_stop_time(double t_stop) {
   detail::require_finite("stop_time", t_stop);
   if (t_stop < t_)
-    throw InvalidArgument("stop_time", "must be >= the current time " + std::to_string(t_));
+    throw InvalidArgument("stop_time", "must be >= the current time " + detail::exact(t_));
   stop_time_ = t_stop;
 }
 
 void ClosedLoopStepper::advance_to(double t) {
   if (t > stop_time_)
-    throw InvalidArgument("t", "must be <= the stop time " + std::to_string(stop_time_) +
-                                   " (got " + std::to_string(t) + ")");
+    throw InvalidArgument("t", "must be <= the stop time " + detail::exact(stop_time_) +
+                                   " (got " + detail::exact(t) + ")");
+  Vector y;  // committed to y_ and t_ only once accepted and checked
   try {
-    integrator_->advance(t, y_.data(), stop_time_);
+    integrator_->advance(t, y.data(), stop_time_);
   } catch (const SolverError& e) {
     // Approaching an infeasible reference (u_R -> 0: r_R, r_R' and the forces grow without
     // bound) the closed loop can stall before its reference state reaches the infeasible
@@ -195,7 +196,8 @@ void ClosedLoopStepper::advance_to(double t) {
                                   integrator_->options());
     throw;
   }
-  reference_.check_solution(t, y_.tail<2>());
+  reference_.check_solution(t, y.tail<2>());
+  y_ = y;
   t_ = t;
 }
 
@@ -325,8 +327,10 @@ TrackerStepper::TrackerStepper(PathPtr path, ControllerPtr controller, const Sim
 TrackerStepper::~TrackerStepper() = default;
 
 void TrackerStepper::advance_to(double t) {
-  integrator_->advance(t, z_.data());
-  reference_.check_solution(t, z_);
+  ReferenceState z;  // committed only once accepted and checked
+  integrator_->advance(t, z.data());
+  reference_.check_solution(t, z);
+  z_ = z;
   t_ = t;
 }
 

@@ -116,6 +116,7 @@ Trajectory Vehicle::simulate(const State& initial_state, const std::vector<doubl
   SolverOptions options;
   options.rtol = rtol;
   options.atol = atol;
+  options.validate();
   // Inputs are linear between grid points: the right-hand side interpolates them on the
   // interval being integrated, and CVODE is stopped exactly at every grid point.
   std::size_t k = 0;

@@ -2,7 +2,7 @@
 #   cmake -S examples/cpp -B build-example -DCMAKE_PREFIX_PATH=<auvtrack install prefix>
 #   cmake --build build-example && ./build-example/paper_scenario
 cmake_minimum_required(VERSION 3.18)
-project(auvtrack_example LANGUAGES C CXX)
+project(auvtrack_example LANGUAGES CXX)  # the package config enables C itself where MPI needs it
 
 find_package(auvtrack 0.1 CONFIG REQUIRED)
 

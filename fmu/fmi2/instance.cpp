@@ -527,11 +527,14 @@ fmi2Status Instance::do_step(double current, double h) {
   if (std::abs(current - t) > 1e-9 * std::max(1.0, std::abs(t)))
     throw CallError("fmi2DoStep: currentCommunicationPoint " + number(current) +
                     " differs from the FMU time " + number(t));
-  const double target = current + h;  // the master's grid, no accumulated drift
-  if (experiment_.stop_time_defined &&
-      target > experiment_.stop_time + 1e-9 * std::max(1.0, std::abs(experiment_.stop_time)))
-    throw CallError("fmi2DoStep: t + h = " + number(target) + " is beyond stopTime " +
-                    number(experiment_.stop_time));
+  double target = current + h;  // the master's grid, no accumulated drift
+  if (experiment_.stop_time_defined) {
+    if (target > experiment_.stop_time + 1e-9 * std::max(1.0, std::abs(experiment_.stop_time)))
+      throw CallError("fmi2DoStep: t + h = " + number(target) + " is beyond stopTime " +
+                      number(experiment_.stop_time));
+    // A master's accumulated grid may land a rounding error past stopTime: that is stopTime.
+    target = std::min(target, experiment_.stop_time);
+  }
   debug("logCalls", [&] { return "fmi2DoStep: " + number(current) + " -> " + number(target); });
   outputs_stale_ = true;
   m.do_step(values_, target);

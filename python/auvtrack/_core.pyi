@@ -31,8 +31,9 @@ _Array = npt.NDArray[np.float64]
 # ----------------------------------------------------------------- errors (errors.cpp)
 
 class InfeasibleReferenceError(RuntimeError):
-    """The reference cannot be continued (u_R reaches 0, v_P <= 0) or the paper
-    formulation cannot start."""
+    """The reference cannot be continued: u_R reaches 0, v_P reaches 0, no quasi-steady
+    start exists, or the paper formulation sits on its spurious branch u_R = v_P while the
+    path turns (starting it with s = 0 is a ValueError)."""
 
     #: time [s] at which it happened
     time: Optional[float]

@@ -289,3 +289,44 @@ TEST(TrackerStepper, CoSimulatedWithThePlantConverges) {
   EXPECT_LT(std::abs(end.errors[2]), 1e-4);
   EXPECT_NEAR(end.forces.F_u, end.reference.F_u, 1e-3);
 }
+
+TEST(TrackerStepper, AFailedAdvanceLeavesTimeAndStateTogether) {
+  // A path straight for t < 30 s, then turning (y = c (t - 30)^4 beyond: C^3). On the
+  // straight part the paper formulation's s decays at Yv / (m22 - m11) = 2 /s, so by
+  // t = 30 s its integrated u_R equals v_P to the last bit: its spurious branch. When the
+  // path turns, check_solution() rejects the accepted solution. The stepper must then
+  // still report the last accepted time together with the state of that time (it is what
+  // an FMU state saved now holds). ClosedLoopStepper::advance_to commits the same way.
+  // (In the closed loop the same path happens to stop u_R one rounding unit below v_P,
+  // and the reference escapes the branch: no deterministic failure to test there.)
+  const double v = 0.2, T = 30.0, c = 1e-4;
+  auto path = std::make_shared<FunctionPath>([=](double t) {
+    const double d = std::max(t - T, 0.0);
+    PathDerivatives D;
+    D << v * t, v, 0.0, 0.0, c * d * d * d * d, 4 * c * d * d * d, 12 * c * d * d, 24 * c * d;
+    return D;
+  });
+  const SimulationSetup setup{0.0, Formulation::Paper, ReferenceStart{std::nullopt, 0.19}, {}};
+  TrackerStepper st(path, look_ahead(), setup);
+  TrackerStepper twin(path, look_ahead(), setup);
+  double last_good = 0.0;
+  bool failed = false;
+  for (int k = 1; k <= 600 && !failed; ++k) {
+    const double t = 0.1 * k;
+    try {
+      st.advance_to(t);
+      twin.advance_to(t);
+      last_good = t;
+    } catch (const InfeasibleReference& e) {
+      EXPECT_NE(std::string(e.what()).find("spurious branch"), std::string::npos) << e.what();
+      EXPECT_GT(e.time(), T);
+      EXPECT_LT(e.time(), T + 5.0);
+      failed = true;
+    }
+  }
+  ASSERT_TRUE(failed);
+  EXPECT_EQ(st.time(), last_good);
+  EXPECT_EQ(st.save().t, last_good);
+  EXPECT_EQ(st.save().z, twin.save().z);  // the twin stopped at last_good, same steps
+  EXPECT_EQ(st.reference().u, v);         // on the branch, as the premise says
+}

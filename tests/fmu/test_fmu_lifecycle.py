@@ -290,3 +290,20 @@ def test_reference_result_of_the_build(fmus, fmu_folder, name):
     assert len(ref) == len(f) == 601
     for n in ref.dtype.names:
         assert worst_relative(f[n], ref[n]) <= 1e-12, n
+
+
+@pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
+def test_accumulated_master_grid_may_end_a_rounding_error_past_stop_time(fmus, name):
+    """A master stepping by accumulation (199 * 0.1 + 0.1 = 20.000000000000004) reaches
+    stopTime = 20 a rounding error late: the last step ends at stopTime, no error."""
+    inst = Instance(fmus[name])
+    inst.initialize(dict(F_u=8.0, F_r=-0.5) if name == "AUVPlant" else {}, stop_time=20.0)
+    t = 0.0
+    for _ in range(200):
+        inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=0.1)
+        t += 0.1
+    assert t > 20.0  # the premise: the accumulated grid overshoots
+    assert inst.fmu.getRealStatus(kind=2) == 20.0  # fmi2LastSuccessfulTime
+    with pytest.raises(Exception):  # a real step past stopTime is still refused
+        inst.fmu.doStep(currentCommunicationPoint=20.0, communicationStepSize=0.1)
+    inst.free()

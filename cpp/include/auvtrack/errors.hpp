@@ -63,6 +63,8 @@ class SolverError : public Error {
 };
 
 namespace detail {
+/// x with all 17 significant digits (messages comparing nearby times).
+std::string exact(double x);
 /// Throws InvalidArgument(name, "must be finite") unless `value` is finite.
 void require_finite(const char* name, double value);
 /// Throws unless value is finite and > 0.
