@@ -12,6 +12,9 @@ constexpr double kPi = 3.14159265358979323846;
 /// sigma of the paper formulation: +1 for omega <= 0 (clockwise, v_R > 0), -1 for omega > 0.
 double sigma_of(double omega) { return omega > 0.0 ? -1.0 : 1.0; }
 
+/// s = |v_R| = sqrt(max(v_P^2 - u_R^2, 0)) of the paper formulation.
+double paper_s(double v_P, double u_R) { return std::sqrt(std::max(v_P * v_P - u_R * u_R, 0.0)); }
+
 std::string num(double x) {
   std::ostringstream os;
   os.precision(12);
@@ -93,14 +96,21 @@ double ReferenceModel::gamma_rate(double t, double g, const PathKinematics& k,
   return gd;
 }
 
-double ReferenceModel::paper_u_R_rate(double t, double u, const PathKinematics& k) const {
-  const VehicleParams& p = vehicle_.params();
+namespace {
+/// The paper formulation's integrated u_R must stay > 0.
+void require_forward_surge(double t, double u) {
   if (!(u > 0.0))
     throw InfeasibleReference(t, "u_R reached zero (u_R = " + num(u) +
                                      " m/s): the vehicle cannot move forward along the path");
+}
+}  // namespace
+
+double ReferenceModel::paper_u_R_rate(double t, double u, const PathKinematics& k) const {
+  const VehicleParams& p = vehicle_.params();
+  require_forward_surge(t, u);
   const double v = k.v_P, vd = k.v_P_dot, w = k.omega;
   const double sigma = sigma_of(w);
-  const double s = std::sqrt(std::max(v * v - u * u, 0.0));
+  const double s = paper_s(v, u);
   return (-p.m22 * v * vd - sigma * p.m11 * u * w * s + p.m11 * u * u * vd / v - p.Yv * s * s -
           p.Yvv * s * s * s) /
          ((p.m11 - p.m22) * u);
@@ -109,10 +119,8 @@ double ReferenceModel::paper_u_R_rate(double t, double u, const PathKinematics& 
 double ReferenceModel::gamma_of(double t, const ReferenceState& z, const PathKinematics& k) const {
   if (formulation_ == Formulation::Sideslip) return z[0];
   const double u = z[0];
-  if (!(u > 0.0))
-    throw InfeasibleReference(t, "u_R reached zero (u_R = " + num(u) + " m/s)");
-  const double s = std::sqrt(std::max(k.v_P * k.v_P - u * u, 0.0));
-  return std::atan2(sigma_of(k.omega) * s, u);
+  require_forward_surge(t, u);
+  return std::atan2(sigma_of(k.omega) * paper_s(k.v_P, u), u);
 }
 
 double ReferenceModel::quasi_steady_gamma(double t) const {
@@ -188,7 +196,7 @@ ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& st
     u = v * std::cos(*start.gamma0);
   else
     u = v * std::cos(quasi_steady_gamma(t0));
-  const double s = std::sqrt(std::max(v * v - u * u, 0.0));
+  const double s = paper_s(v, u);
   if (!(s > 1e-12 * v))
     throw InvalidArgument("formulation",
                           "the \"paper\" formulation cannot start with u_R = v_P (s = 0, e.g. "
@@ -256,7 +264,7 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
     // The integrated u_R, capped at v_P: an overshoot by the solver's error reads as
     // u_R = v_P, v_R = 0, so that |(u_R, v_R)| = v_P (to rounding) in every case.
     p.u = std::min(z[0], k.v_P);
-    p.v = sigma_of(k.omega) * std::sqrt(std::max(k.v_P * k.v_P - z[0] * z[0], 0.0));
+    p.v = sigma_of(k.omega) * paper_s(k.v_P, z[0]);
   }
   p.r = k.omega - gd;
   p.u_dot = k.v_P_dot * cg - k.v_P * sg * gd;
