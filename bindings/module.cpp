@@ -90,6 +90,8 @@ py::dict stats_dict(const SolverStats& s) {
   d["error_test_failures"] = s.error_test_failures;
   d["nonlinear_iterations"] = s.nonlinear_iterations;
   d["nonlinear_failures"] = s.nonlinear_failures;
+  d["jacobian_evaluations"] = s.jacobian_evaluations;
+  d["linear_solver_setups"] = s.linear_solver_setups;
   d["restarts"] = s.restarts;
   d["last_step"] = s.last_step;
   return d;

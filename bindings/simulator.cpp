@@ -89,45 +89,87 @@ ControllerPtr as_controller(const std::shared_ptr<Controller>& c) {
 struct SampleField {
   const char* name;
   const char* unit;
-  double (*get)(const Sample&);
+  enum Part { Time, State, Forces, Errors, Disturbance } part;
+  int index;  // entry of the part (F_u = 0, F_r = 1)
+  double of(const Sample& s) const {
+    switch (part) {
+      case Time: return s.t;
+      case State: return s.state[index];
+      case Forces: return index == 0 ? s.forces.F_u : s.forces.F_r;
+      case Errors: return s.errors[index];
+      case Disturbance: return s.disturbance[index];
+    }
+    return 0.0;
+  }
 };
 
 // The closed-loop signals of a SimulationResult, in order (auvtrack.SIGNALS).
 const SampleField kSampleFields[] = {
-    {"t", "s", [](const Sample& s) { return s.t; }},
-    {"x", "m", [](const Sample& s) { return s.state[0]; }},
-    {"y", "m", [](const Sample& s) { return s.state[1]; }},
-    {"psi", "rad", [](const Sample& s) { return s.state[2]; }},
-    {"u", "m/s", [](const Sample& s) { return s.state[3]; }},
-    {"v", "m/s", [](const Sample& s) { return s.state[4]; }},
-    {"r", "rad/s", [](const Sample& s) { return s.state[5]; }},
-    {"F_u", "N", [](const Sample& s) { return s.forces.F_u; }},
-    {"F_r", "N m", [](const Sample& s) { return s.forces.F_r; }},
-    {"x_e", "m", [](const Sample& s) { return s.errors[0]; }},
-    {"y_e", "m", [](const Sample& s) { return s.errors[1]; }},
-    {"psi_e", "rad", [](const Sample& s) { return s.errors[2]; }},
-    {"u_e", "m/s", [](const Sample& s) { return s.errors[3]; }},
-    {"v_e", "m/s", [](const Sample& s) { return s.errors[4]; }},
-    {"r_e", "rad/s", [](const Sample& s) { return s.errors[5]; }},
-    {"X_ext", "N", [](const Sample& s) { return s.disturbance[0]; }},
-    {"Y_ext", "N", [](const Sample& s) { return s.disturbance[1]; }},
-    {"N_ext", "N m", [](const Sample& s) { return s.disturbance[2]; }},
+    {"t", "s", SampleField::Time, 0},
+    {"x", "m", SampleField::State, 0},
+    {"y", "m", SampleField::State, 1},
+    {"psi", "rad", SampleField::State, 2},
+    {"u", "m/s", SampleField::State, 3},
+    {"v", "m/s", SampleField::State, 4},
+    {"r", "rad/s", SampleField::State, 5},
+    {"F_u", "N", SampleField::Forces, 0},
+    {"F_r", "N m", SampleField::Forces, 1},
+    {"x_e", "m", SampleField::Errors, 0},
+    {"y_e", "m", SampleField::Errors, 1},
+    {"psi_e", "rad", SampleField::Errors, 2},
+    {"u_e", "m/s", SampleField::Errors, 3},
+    {"v_e", "m/s", SampleField::Errors, 4},
+    {"r_e", "rad/s", SampleField::Errors, 5},
+    {"X_ext", "N", SampleField::Disturbance, 0},
+    {"Y_ext", "N", SampleField::Disturbance, 1},
+    {"N_ext", "N m", SampleField::Disturbance, 2},
 };
+constexpr std::size_t kNumSampleFields = sizeof(kSampleFields) / sizeof(kSampleFields[0]);
 
-py::object make_result(const SimulationResult& r) {
-  const auto n = static_cast<py::ssize_t>(r.samples.size());
-  py::dict signals;
-  for (const SampleField& f : kSampleFields) {
-    py::array_t<double> a(n);
-    double* p = a.mutable_data();
-    for (py::ssize_t i = 0; i < n; ++i) p[i] = f.get(r.samples[i]);
-    signals[f.name] = std::move(a);
+/// The numpy arrays of a SimulationResult (one per signal and per reference field), filled
+/// sample by sample while simulate() runs: write() needs no GIL (it only stores doubles
+/// into a buffer allocated beforehand), and no Sample vector is kept. The arrays are the
+/// rows of one (fields x n) block: one allocation per run instead of one per signal, which
+/// the allocator reuses from run to run (41 separate ~50 kB arrays were returned to the
+/// OS and page-faulted in again on every run).
+class ResultColumns {
+ public:
+  explicit ResultColumns(py::ssize_t n)
+      : n_(n),
+        block_({static_cast<py::ssize_t>(kNumSampleFields + reference_fields().size()), n}) {
+    double* base = block_.mutable_data();
+    for (const SampleField& f : kSampleFields) add(signals_, f.name, signal_data_, base);
+    for (const ReferenceField& f : reference_fields())
+      add(reference_, f.name, reference_data_, base);
   }
-  py::dict reference =
-      reference_arrays(r.samples, [](const Sample& s) -> const ReferencePoint& { return s.reference; });
-  return result_class("SimulationResult")(signals, result_class("ReferenceTrajectory")(**reference),
-                                          stats_dict(r.stats));
-}
+
+  void write(const Sample& s) {
+    if (i_ >= n_) throw Error("simulate produced more samples than its time grid has");
+    for (std::size_t k = 0; k < kNumSampleFields; ++k) signal_data_[k][i_] = kSampleFields[k].of(s);
+    const auto& fields = reference_fields();
+    for (std::size_t k = 0; k < fields.size(); ++k)
+      reference_data_[k][i_] = s.reference.*(fields[k].member);
+    ++i_;
+  }
+
+  py::object result(const SolverStats& stats) const {
+    if (i_ != n_) throw Error("simulate produced fewer samples than its time grid has");
+    return result_class("SimulationResult")(
+        signals_, result_class("ReferenceTrajectory")(**reference_), stats_dict(stats));
+  }
+
+ private:
+  void add(py::dict& d, const char* name, std::vector<double*>& data, double* base) {
+    const auto row = static_cast<py::ssize_t>(signal_data_.size() + reference_data_.size());
+    data.push_back(base + row * n_);
+    d[name] = block_[py::int_(row)];  // a view of that row
+  }
+  py::ssize_t n_;
+  py::array_t<double> block_;
+  py::ssize_t i_ = 0;
+  py::dict signals_, reference_;
+  std::vector<double*> signal_data_, reference_data_;
+};
 
 // ------------------------------------------------------------------ Stepper
 
@@ -242,12 +284,14 @@ void bind_simulator(py::module_& m) {
         const Disturbance dist = to_disturbance(disturbance, "disturbance");
         const PathPtr p = as_path(path);
         const ControllerPtr c = as_controller(controller);
-        SimulationResult result;
+        ResultColumns columns(static_cast<py::ssize_t>(time_grid(setup.t0, t_end, dt).size()));
+        SolverStats stats;
         {
           py::gil_scoped_release release;
-          result = simulate(plant, p, c, t_end, dt, ic, setup, dist);
+          stats = simulate([&columns](const Sample& s) { columns.write(s); }, plant, p, c,
+                           t_end, dt, ic, setup, dist);
         }
-        return make_result(result);
+        return columns.result(stats);
       },
       "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a,
       "initial_error"_a = py::none(), "initial_velocity"_a = "rest",

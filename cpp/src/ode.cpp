@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <limits>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -46,8 +47,589 @@ std::map<std::string, double> SolverStats::as_map() const {
           {"error_test_failures", double(error_test_failures)},
           {"nonlinear_iterations", double(nonlinear_iterations)},
           {"nonlinear_failures", double(nonlinear_failures)},
+          {"jacobian_evaluations", double(jacobian_evaluations)},
+          {"linear_solver_setups", double(linear_solver_setups)},
           {"restarts", double(restarts)},
           {"last_step", last_step}};
+}
+
+// ---------------------------------------------------------------- small-vector kernels
+//
+// CVODE's cost on this library's problems (2, 6 or 8 states) is dominated by its per-step
+// vector arithmetic, not by the model: Adams' predictor alone is q(q+1)/2 N_VLinearSum
+// calls per step (q up to 12), and the dense interpolation on an output grid is one
+// N_VLinearCombination per point. SUNDIALS' serial kernels loop over a run-time length
+// behind several special-case branches, and its fused operations are off by default (the
+// generic fallback then chains N_VScale/N_VLinearSum). The vectors here stay ordinary
+// serial vectors (same content, N_VGetArrayPointer works, clones copy the ops table); only
+// the hot arithmetic entries of their ops table are replaced by the loops below, compiled
+// for the fixed lengths the library uses (N > 0) or a run-time length (N == 0). They
+// compute the same formulas as the serial kernels; sums may be rounded in another order.
+namespace kernels {
+
+template <int N>
+inline sunindextype length(N_Vector v) {
+  if constexpr (N > 0) {
+    (void)v;
+    return N;
+  } else {
+    return NV_LENGTH_S(v);
+  }
+}
+inline sunrealtype* data(N_Vector v) { return NV_DATA_S(v); }
+
+/// Scratch space of n values (zeroed): on the stack for a fixed length, else on the heap.
+template <int N>
+struct Scratch {
+  explicit Scratch(sunindextype n) {
+    if constexpr (N > 0) {
+      std::fill(fixed, fixed + N, 0.0);
+    } else {
+      heap.assign(std::size_t(n), 0.0);
+    }
+  }
+  sunrealtype* get() {
+    if constexpr (N > 0) {
+      return fixed;
+    } else {
+      return heap.data();
+    }
+  }
+  sunrealtype fixed[N > 0 ? N : 1];
+  std::vector<sunrealtype> heap;
+};
+
+/// z[i] = f(x[i]) (z may be x).
+template <int N, class F>
+inline void map1(N_Vector x, N_Vector z, F f) {
+  const sunrealtype* xp = data(x);
+  sunrealtype* zp = data(z);
+  const sunindextype n = length<N>(x);
+  for (sunindextype i = 0; i < n; ++i) zp[i] = f(xp[i]);
+}
+
+/// z[i] = f(x[i], y[i]) (z may be x or y).
+template <int N, class F>
+inline void map2(N_Vector x, N_Vector y, N_Vector z, F f) {
+  const sunrealtype* xp = data(x);
+  const sunrealtype* yp = data(y);
+  sunrealtype* zp = data(z);
+  const sunindextype n = length<N>(x);
+  for (sunindextype i = 0; i < n; ++i) zp[i] = f(xp[i], yp[i]);
+}
+
+template <int N>
+void linear_sum(sunrealtype a, N_Vector x, sunrealtype b, N_Vector y, N_Vector z) {
+  map2<N>(x, y, z, [a, b](sunrealtype xi, sunrealtype yi) { return a * xi + b * yi; });
+}
+
+template <int N>
+void constant(sunrealtype c, N_Vector z) {
+  map1<N>(z, z, [c](sunrealtype) { return c; });
+}
+
+template <int N>
+void prod(N_Vector x, N_Vector y, N_Vector z) {
+  map2<N>(x, y, z, [](sunrealtype xi, sunrealtype yi) { return xi * yi; });
+}
+
+template <int N>
+void div(N_Vector x, N_Vector y, N_Vector z) {
+  map2<N>(x, y, z, [](sunrealtype xi, sunrealtype yi) { return xi / yi; });
+}
+
+template <int N>
+void scale(sunrealtype c, N_Vector x, N_Vector z) {
+  map1<N>(x, z, [c](sunrealtype xi) { return c * xi; });
+}
+
+template <int N>
+void abs(N_Vector x, N_Vector z) {
+  map1<N>(x, z, [](sunrealtype xi) { return std::abs(xi); });
+}
+
+template <int N>
+void inv(N_Vector x, N_Vector z) {
+  map1<N>(x, z, [](sunrealtype xi) { return 1.0 / xi; });
+}
+
+template <int N>
+void add_const(N_Vector x, sunrealtype b, N_Vector z) {
+  map1<N>(x, z, [b](sunrealtype xi) { return xi + b; });
+}
+
+/// f(...f(f(init, x[0], y[0]), x[1], y[1])..., x[n-1], y[n-1]).
+template <int N, class F>
+inline sunrealtype reduce2(N_Vector x, N_Vector y, sunrealtype init, F f) {
+  const sunrealtype* xp = data(x);
+  const sunrealtype* yp = data(y);
+  const sunindextype n = length<N>(x);
+  sunrealtype acc = init;
+  for (sunindextype i = 0; i < n; ++i) acc = f(acc, xp[i], yp[i]);
+  return acc;
+}
+
+template <int N>
+sunrealtype dot(N_Vector x, N_Vector y) {
+  return reduce2<N>(x, y, 0.0, [](sunrealtype s, sunrealtype xi, sunrealtype yi) {
+    return s + xi * yi;
+  });
+}
+
+template <int N>
+sunrealtype max_norm(N_Vector x) {
+  return reduce2<N>(x, x, 0.0, [](sunrealtype m, sunrealtype xi, sunrealtype) {
+    return std::max(m, std::abs(xi));
+  });
+}
+
+template <int N>
+sunrealtype weighted_square_sum(N_Vector x, N_Vector w) {
+  return reduce2<N>(x, w, 0.0, [](sunrealtype s, sunrealtype xi, sunrealtype wi) {
+    return s + (xi * wi) * (xi * wi);
+  });
+}
+
+template <int N>
+sunrealtype wrms_norm(N_Vector x, N_Vector w) {
+  return std::sqrt(weighted_square_sum<N>(x, w) / sunrealtype(length<N>(x)));
+}
+
+template <int N>
+sunrealtype min_value(N_Vector x) {
+  return reduce2<N>(x, x, data(x)[0], [](sunrealtype m, sunrealtype xi, sunrealtype) {
+    return std::min(m, xi);
+  });
+}
+
+// z = sum_j c[j] X[j]; z may be one of the X[j].
+template <int N>
+int linear_combination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
+  const sunindextype n = length<N>(z);
+  Scratch<N> scratch(n);
+  sunrealtype* a = scratch.get();
+  {
+    const sunrealtype* xp = data(X[0]);
+    for (sunindextype i = 0; i < n; ++i) a[i] = c[0] * xp[i];
+  }
+  for (int j = 1; j < nvec; ++j) {
+    const sunrealtype* xp = data(X[j]);
+    const sunrealtype cj = c[j];
+    for (sunindextype i = 0; i < n; ++i) a[i] += cj * xp[i];
+  }
+  sunrealtype* zp = data(z);
+  for (sunindextype i = 0; i < n; ++i) zp[i] = a[i];
+  return 0;
+}
+
+// Z[j] = a[j] x + Y[j].
+template <int N>
+int scale_add_multi(int nvec, sunrealtype* a, N_Vector x, N_Vector* Y, N_Vector* Z) {
+  const sunrealtype* xp = data(x);
+  const sunindextype n = length<N>(x);
+  for (int j = 0; j < nvec; ++j) {
+    const sunrealtype* yp = data(Y[j]);
+    sunrealtype* zp = data(Z[j]);
+    const sunrealtype aj = a[j];
+    for (sunindextype i = 0; i < n; ++i) zp[i] = aj * xp[i] + yp[i];
+  }
+  return 0;
+}
+
+// Z[j] = c[j] X[j].
+template <int N>
+int scale_vector_array(int nvec, sunrealtype* c, N_Vector* X, N_Vector* Z) {
+  for (int j = 0; j < nvec; ++j) scale<N>(c[j], X[j], Z[j]);
+  return 0;
+}
+
+// Z[j] = a X[j] + b Y[j].
+template <int N>
+int linear_sum_vector_array(int nvec, sunrealtype a, N_Vector* X, sunrealtype b, N_Vector* Y,
+                            N_Vector* Z) {
+  for (int j = 0; j < nvec; ++j) linear_sum<N>(a, X[j], b, Y[j], Z[j]);
+  return 0;
+}
+
+template <int N>
+int const_vector_array(int nvec, sunrealtype c, N_Vector* Z) {
+  for (int j = 0; j < nvec; ++j) constant<N>(c, Z[j]);
+  return 0;
+}
+
+template <int N>
+int wrms_norm_vector_array(int nvec, N_Vector* X, N_Vector* W, sunrealtype* norms) {
+  for (int j = 0; j < nvec; ++j) norms[j] = wrms_norm<N>(X[j], W[j]);
+  return 0;
+}
+
+template <int N>
+void install(N_Vector v) {
+  N_Vector_Ops ops = v->ops;
+  ops->nvlinearsum = &linear_sum<N>;
+  ops->nvconst = &constant<N>;
+  ops->nvprod = &prod<N>;
+  ops->nvdiv = &div<N>;
+  ops->nvscale = &scale<N>;
+  ops->nvabs = &abs<N>;
+  ops->nvinv = &inv<N>;
+  ops->nvaddconst = &add_const<N>;
+  ops->nvdotprod = &dot<N>;
+  ops->nvdotprodlocal = &dot<N>;
+  ops->nvmaxnorm = &max_norm<N>;
+  ops->nvmaxnormlocal = &max_norm<N>;
+  ops->nvwrmsnorm = &wrms_norm<N>;
+  ops->nvwsqrsumlocal = &weighted_square_sum<N>;
+  ops->nvmin = &min_value<N>;
+  ops->nvminlocal = &min_value<N>;
+  ops->nvlinearcombination = &linear_combination<N>;
+  ops->nvscaleaddmulti = &scale_add_multi<N>;
+  ops->nvscalevectorarray = &scale_vector_array<N>;
+  ops->nvlinearsumvectorarray = &linear_sum_vector_array<N>;
+  ops->nvconstvectorarray = &const_vector_array<N>;
+  ops->nvwrmsnormvectorarray = &wrms_norm_vector_array<N>;
+}
+
+/// Replace the hot entries of a serial vector's ops table (clones inherit them).
+void install_for_length(N_Vector v, int n) {
+  switch (n) {
+    case 2: install<2>(v); break;
+    case 6: install<6>(v); break;
+    case 8: install<8>(v); break;
+    default: install<0>(v); break;
+  }
+}
+
+// ---------------------------------------------------------------- small dense direct solver
+//
+// A SUNDIALS direct linear solver for the Newton systems M x = b, M = I - gamma J, of
+// CVODE's dense-matrix interface. Setup (one per few steps: CVODE reuses M while gamma
+// changes little) inverts the n x n column-major M that CVLS forms, by Gauss-Jordan
+// elimination with partial pivoting; each solve (one per Newton iteration) is then a
+// single matrix-vector product, with no division and no dependency chain. SUNDIALS'
+// dense solver factors and solves through column-pointer arrays, whose indexing dominates
+// the arithmetic on n <= 8. The inverse is as accurate as an LU solve for these matrices
+// (M is within O(gamma |J|) of the identity), and the Newton iteration converges on the
+// residual, not on the solve.
+struct SmallInverse {
+  int n = 0;
+  std::vector<sunrealtype> work;     // column-major copy of M, reduced to the identity
+  std::vector<sunrealtype> inverse;  // column-major M^-1
+  int last_flag = 0;                 // 0, or k + 1 if column k had no nonzero pivot
+};
+
+/// inverse = M^-1 (column-major, n x n); returns 0, or k + 1 for a singular M.
+template <int N>
+int invert(SmallInverse& s, const sunrealtype* M) {
+  const int n = N > 0 ? N : s.n;
+  sunrealtype* a = s.work.data();
+  sunrealtype* b = s.inverse.data();
+  std::copy(M, M + n * n, a);
+  std::fill(b, b + n * n, 0.0);
+  for (int i = 0; i < n; ++i) b[i * n + i] = 1.0;
+  Scratch<N> scratch(n);
+  sunrealtype* f = scratch.get();
+  for (int k = 0; k < n; ++k) {
+    const sunrealtype* ck = a + k * n;
+    int p = k;
+    sunrealtype best = std::abs(ck[k]);
+    for (int i = k + 1; i < n; ++i)
+      if (std::abs(ck[i]) > best) {
+        best = std::abs(ck[i]);
+        p = i;
+      }
+    if (!(best > 0.0)) return k + 1;
+    if (p != k)
+      for (int j = 0; j < n; ++j) {
+        std::swap(a[j * n + k], a[j * n + p]);
+        std::swap(b[j * n + k], b[j * n + p]);
+      }
+    const sunrealtype r = 1.0 / ck[k];
+    for (int i = 0; i < n; ++i) f[i] = ck[i];  // multipliers of the unscaled pivot row
+    f[k] = 0.0;
+    // Row k /= pivot; row i -= f[i] * row k (i != k): column by column, contiguous.
+    // Columns j < k of the work matrix are already unit vectors and stay so.
+    for (int j = k; j < n; ++j) {
+      sunrealtype* c = a + j * n;
+      const sunrealtype akj = c[k] * r;
+      for (int i = 0; i < n; ++i) c[i] -= f[i] * akj;
+      c[k] = akj;
+    }
+    for (int j = 0; j < n; ++j) {
+      sunrealtype* c = b + j * n;
+      const sunrealtype bkj = c[k] * r;
+      for (int i = 0; i < n; ++i) c[i] -= f[i] * bkj;
+      c[k] = bkj;
+    }
+  }
+  return 0;
+}
+
+template <int N>
+struct InverseOps {
+  static int setup(SUNLinearSolver S, SUNMatrix A) {
+    auto& s = *static_cast<SmallInverse*>(S->content);
+    s.last_flag = invert<N>(s, SUNDenseMatrix_Data(A));
+    if (s.last_flag == 0) return 0;
+#ifdef SUNLS_LUFACT_FAIL
+    return SUNLS_LUFACT_FAIL;  // recoverable: CVODE retries with a smaller step
+#else
+    return 808;
+#endif
+  }
+  static int solve(SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
+    const auto& s = *static_cast<const SmallInverse*>(S->content);
+    const int n = N > 0 ? N : s.n;
+    const sunrealtype* bp = NV_DATA_S(b);
+    const sunrealtype* inv = s.inverse.data();
+    Scratch<N> scratch(n);
+    sunrealtype* y = scratch.get();
+    for (int j = 0; j < n; ++j) {  // y = M^-1 b, column by column (x may alias b)
+      const sunrealtype bj = bp[j];
+      const sunrealtype* col = inv + j * n;
+      for (int i = 0; i < n; ++i) y[i] += col[i] * bj;
+    }
+    std::copy(y, y + n, NV_DATA_S(x));
+    return 0;
+  }
+};
+
+SUNLinearSolver_Type solver_type(SUNLinearSolver) { return SUNLINEARSOLVER_DIRECT; }
+SUNLinearSolver_ID solver_id(SUNLinearSolver) { return SUNLINEARSOLVER_CUSTOM; }
+int solver_initialize(SUNLinearSolver) { return 0; }
+sunindextype solver_last_flag(SUNLinearSolver S) {
+  return static_cast<SmallInverse*>(S->content)->last_flag;
+}
+int solver_free(SUNLinearSolver S) {
+  if (!S) return 0;
+  delete static_cast<SmallInverse*>(S->content);
+  S->content = nullptr;
+  SUNLinSolFreeEmpty(S);
+  return 0;
+}
+
+template <int N>
+void set_inverse_ops(SUNLinearSolver S) {
+  S->ops->setup = &InverseOps<N>::setup;
+  S->ops->solve = &InverseOps<N>::solve;
+}
+
+/// A new small direct solver for n x n dense matrices (nullptr on allocation failure).
+SUNLinearSolver new_small_solver(int n, SUNContext ctx) {
+  SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
+  if (!S) return nullptr;
+  auto* s = new SmallInverse;
+  s->n = n;
+  s->work.assign(std::size_t(n) * n, 0.0);
+  s->inverse.assign(std::size_t(n) * n, 0.0);
+  S->content = s;
+  S->ops->gettype = &solver_type;
+  S->ops->getid = &solver_id;
+  S->ops->initialize = &solver_initialize;
+  S->ops->lastflag = &solver_last_flag;
+  S->ops->free = &solver_free;
+  switch (n) {
+    case 2: set_inverse_ops<2>(S); break;
+    case 6: set_inverse_ops<6>(S); break;
+    case 8: set_inverse_ops<8>(S); break;
+    default: set_inverse_ops<0>(S); break;
+  }
+  return S;
+}
+
+}  // namespace kernels
+
+// ---------------------------------------------------------------- kernel self-check
+
+namespace {
+/// A SUNDIALS context owned for the duration of a scope.
+struct ContextGuard {
+  SUNContext ctx = nullptr;
+  ContextGuard() {
+#if SUNDIALS_VERSION_MAJOR >= 7
+    if (SUNContext_Create(SUN_COMM_NULL, &ctx) != 0) throw Error("SUNContext_Create failed");
+#else
+    if (SUNContext_Create(nullptr, &ctx) != 0) throw Error("SUNContext_Create failed");
+#endif
+  }
+  ~ContextGuard() { SUNContext_Free(&ctx); }
+  ContextGuard(const ContextGuard&) = delete;
+  ContextGuard& operator=(const ContextGuard&) = delete;
+};
+
+/// Five vectors of length n, destroyed with the scope.
+struct VectorSet {
+  static constexpr int kCount = 5;
+  N_Vector v[kCount] = {};
+  ~VectorSet() {
+    for (N_Vector x : v)
+      if (x) N_VDestroy(x);
+  }
+};
+}  // namespace
+
+std::map<std::string, double> detail::integrator_kernel_discrepancies(int n, unsigned seed) {
+  if (n <= 0) throw InvalidArgument("n", "must be > 0");
+  ContextGuard guard;
+  VectorSet ref, fast;  // SUNDIALS' serial kernels (fused ones enabled) / this file's kernels
+  for (int i = 0; i < VectorSet::kCount; ++i) {
+    ref.v[i] = N_VNew_Serial(n, guard.ctx);
+    if (!ref.v[i]) throw Error("N_VNew_Serial failed");
+    N_VEnableFusedOps_Serial(ref.v[i], 1);
+  }
+  fast.v[0] = N_VNew_Serial(n, guard.ctx);
+  if (!fast.v[0]) throw Error("N_VNew_Serial failed");
+  kernels::install_for_length(fast.v[0], n);
+  for (int i = 1; i < VectorSet::kCount; ++i) fast.v[i] = N_VClone(fast.v[0]);  // as CVODE does
+
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uni(-1.0, 1.0), pos(0.5, 2.0);
+  // v0, v1: values in [-1, 1]; v2: weights in [0.5, 2]; v3: signed, |.| in [0.5, 2]
+  // (divisors); v4: output.
+  auto fill = [&]() {
+    for (int i = 0; i < n; ++i) {
+      const double a = uni(rng), b = uni(rng), w = pos(rng), d = (uni(rng) < 0 ? -1 : 1) * pos(rng);
+      const double values[4] = {a, b, w, d};
+      for (int k = 0; k < 4; ++k) {
+        NV_DATA_S(ref.v[k])[i] = values[k];
+        NV_DATA_S(fast.v[k])[i] = values[k];
+      }
+    }
+  };
+  std::map<std::string, double> out;
+  // Largest |difference| of vector k between the two sets, relative to max(1, |ref|).
+  auto vector_diff = [&](int k) {
+    double d = 0.0, scale = 1.0;
+    for (int i = 0; i < n; ++i) {
+      d = std::max(d, std::abs(NV_DATA_S(ref.v[k])[i] - NV_DATA_S(fast.v[k])[i]));
+      scale = std::max(scale, std::abs(NV_DATA_S(ref.v[k])[i]));
+    }
+    return d / scale;
+  };
+  auto scalar_diff = [](double a, double b) {
+    return std::abs(a - b) / std::max(1.0, std::abs(a));
+  };
+  auto record = [&out](const std::string& name, double d) {
+    out[name] = std::max(out.count(name) ? out[name] : 0.0, d);
+  };
+  // op(set) writes v4 (or, for in-place forms, v0).
+  auto vector_op = [&](const std::string& name, int result, auto&& op) {
+    fill();
+    op(ref);
+    op(fast);
+    record(name, vector_diff(result));
+  };
+  auto scalar_op = [&](const std::string& name, auto&& op) {
+    fill();
+    record(name, scalar_diff(op(ref), op(fast)));
+  };
+  for (double a : {1.0, -1.0, 0.75}) {
+    for (double b : {1.0, -1.0, -0.3}) {
+      vector_op("linear_sum", 4, [&](VectorSet& s) { N_VLinearSum(a, s.v[0], b, s.v[1], s.v[4]); });
+      vector_op("linear_sum", 0, [&](VectorSet& s) { N_VLinearSum(a, s.v[0], b, s.v[1], s.v[0]); });
+      vector_op("linear_sum", 1, [&](VectorSet& s) { N_VLinearSum(a, s.v[0], b, s.v[1], s.v[1]); });
+    }
+  }
+  vector_op("const", 4, [](VectorSet& s) { N_VConst(0.37, s.v[4]); });
+  vector_op("prod", 4, [](VectorSet& s) { N_VProd(s.v[0], s.v[1], s.v[4]); });
+  vector_op("div", 4, [](VectorSet& s) { N_VDiv(s.v[0], s.v[3], s.v[4]); });
+  vector_op("scale", 4, [](VectorSet& s) { N_VScale(-1.7, s.v[0], s.v[4]); });
+  vector_op("scale", 0, [](VectorSet& s) { N_VScale(1.0, s.v[0], s.v[0]); });
+  vector_op("abs", 4, [](VectorSet& s) { N_VAbs(s.v[0], s.v[4]); });
+  vector_op("inv", 4, [](VectorSet& s) { N_VInv(s.v[3], s.v[4]); });
+  vector_op("add_const", 4, [](VectorSet& s) { N_VAddConst(s.v[0], 0.5, s.v[4]); });
+  scalar_op("dot", [](VectorSet& s) { return double(N_VDotProd(s.v[0], s.v[1])); });
+  scalar_op("max_norm", [](VectorSet& s) { return double(N_VMaxNorm(s.v[0])); });
+  scalar_op("wrms_norm", [](VectorSet& s) { return double(N_VWrmsNorm(s.v[0], s.v[2])); });
+  scalar_op("weighted_square_sum",
+            [](VectorSet& s) { return double(N_VWSqrSumLocal(s.v[0], s.v[2])); });
+  scalar_op("min", [](VectorSet& s) { return double(N_VMin(s.v[0])); });
+  for (int nvec = 1; nvec <= 4; ++nvec) {
+    sunrealtype c[4] = {0.5, -1.25, 2.0, 0.125};
+    vector_op("linear_combination", 4, [&](VectorSet& s) {
+      N_Vector X[4] = {s.v[0], s.v[1], s.v[2], s.v[3]};
+      N_VLinearCombination(nvec, c, X, s.v[4]);
+    });
+    vector_op("linear_combination", 0, [&](VectorSet& s) {  // z = X[0], as CVODE uses it
+      N_Vector X[4] = {s.v[0], s.v[1], s.v[2], s.v[3]};
+      N_VLinearCombination(nvec, c, X, s.v[0]);
+    });
+  }
+  vector_op("scale_add_multi", 4, [](VectorSet& s) {
+    sunrealtype a[2] = {0.5, -2.0};
+    N_Vector Y[2] = {s.v[1], s.v[2]}, Z[2] = {s.v[4], s.v[2]};
+    N_VScaleAddMulti(2, a, s.v[0], Y, Z);
+  });
+  vector_op("scale_add_multi", 2, [](VectorSet& s) {
+    sunrealtype a[2] = {0.5, -2.0};
+    N_Vector Y[2] = {s.v[1], s.v[2]}, Z[2] = {s.v[4], s.v[2]};
+    N_VScaleAddMulti(2, a, s.v[0], Y, Z);
+  });
+  vector_op("scale_vector_array", 4, [](VectorSet& s) {
+    sunrealtype c[2] = {3.0, -0.5};
+    N_Vector X[2] = {s.v[0], s.v[1]}, Z[2] = {s.v[4], s.v[1]};
+    N_VScaleVectorArray(2, c, X, Z);
+  });
+  vector_op("linear_sum_vector_array", 4, [](VectorSet& s) {
+    N_Vector X[2] = {s.v[0], s.v[1]}, Y[2] = {s.v[2], s.v[3]}, Z[2] = {s.v[4], s.v[1]};
+    N_VLinearSumVectorArray(2, 0.25, X, -1.5, Y, Z);
+  });
+  vector_op("const_vector_array", 4, [](VectorSet& s) {
+    N_Vector Z[2] = {s.v[4], s.v[1]};
+    N_VConstVectorArray(2, -0.8, Z);
+  });
+  {
+    fill();
+    sunrealtype a[2], b[2];
+    N_Vector Xr[2] = {ref.v[0], ref.v[1]}, Wr[2] = {ref.v[2], ref.v[2]};
+    N_Vector Xf[2] = {fast.v[0], fast.v[1]}, Wf[2] = {fast.v[2], fast.v[2]};
+    N_VWrmsNormVectorArray(2, Xr, Wr, a);
+    N_VWrmsNormVectorArray(2, Xf, Wf, b);
+    record("wrms_norm_vector_array", std::max(scalar_diff(a[0], b[0]), scalar_diff(a[1], b[1])));
+  }
+
+  // The direct solver against SUNDIALS' dense LU on well-conditioned systems (so that
+  // both solutions are within a few rounding errors of the exact one): M = I - gamma J
+  // with J random, as CVODE forms it, and a row permutation of (n + 1) I + J, on which
+  // partial pivoting must reorder every row (its diagonal is zero: without pivoting the
+  // elimination fails at once).
+  SUNMatrix A = SUNDenseMatrix(n, n, guard.ctx);
+  SUNMatrix B = SUNDenseMatrix(n, n, guard.ctx);
+  SUNLinearSolver dense = SUNLinSol_Dense(ref.v[0], A, guard.ctx);
+  SUNLinearSolver small = kernels::new_small_solver(n, guard.ctx);
+  double worst = 0.0;
+  if (A && B && dense && small) {
+    for (int kind = 0; kind < 3; ++kind) {
+      fill();
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const double Jij = uni(rng);
+          double m;
+          if (kind < 2) {
+            m = (i == j ? 1.0 : 0.0) - (kind == 0 ? 0.05 : 0.3) * Jij;
+          } else {  // row i holds row (i + 1) mod n of (n + 1) I + J, zero diagonal
+            m = ((i + 1) % n) == j ? double(n + 1) + Jij : (i == j ? 0.0 : Jij);
+          }
+          SM_ELEMENT_D(A, i, j) = m;
+          SM_ELEMENT_D(B, i, j) = m;
+        }
+      if (SUNLinSolSetup(dense, A) != 0 || SUNLinSolSetup(small, B) != 0) {
+        worst = std::numeric_limits<double>::infinity();
+        continue;
+      }
+      SUNLinSolSolve(dense, A, ref.v[4], ref.v[0], 0.0);
+      SUNLinSolSolve(small, B, fast.v[4], fast.v[0], 0.0);
+      worst = std::max(worst, vector_diff(4));
+    }
+  } else {
+    worst = std::numeric_limits<double>::infinity();
+  }
+  if (small) SUNLinSolFree(small);
+  if (dense) SUNLinSolFree(dense);
+  if (B) SUNMatDestroy(B);
+  if (A) SUNMatDestroy(A);
+  out["linear_solve"] = worst;
+  return out;
 }
 
 struct Integrator::Impl {
@@ -147,6 +729,7 @@ Integrator::Integrator(int size, Rhs rhs, const SolverOptions& options)
 #endif
   impl_->y = N_VNew_Serial(size, impl_->ctx);
   if (!impl_->y) throw Error("N_VNew_Serial failed");
+  kernels::install_for_length(impl_->y, size);  // CVODE's vectors are clones of y
   N_VConst(0.0, impl_->y);
   impl_->mem = CVodeCreate(options.method == Method::Adams ? CV_ADAMS : CV_BDF, impl_->ctx);
   if (!impl_->mem) throw Error("CVodeCreate failed");
@@ -182,7 +765,7 @@ void Integrator::reset(double t0, const double* y0) {
     // ~0.05 s by corrector divergence; with Newton it takes ~4.6x fewer steps at the same
     // local error control (benchmarks/, docs/performance.md).
     impl_->A = SUNDenseMatrix(n_, n_, impl_->ctx);
-    impl_->LS = SUNLinSol_Dense(impl_->y, impl_->A, impl_->ctx);
+    impl_->LS = kernels::new_small_solver(n_, impl_->ctx);
     if (!impl_->A || !impl_->LS) throw Error("dense linear solver creation failed");
     check(CVodeSetLinearSolver(mem, impl_->LS, impl_->A), "CVodeSetLinearSolver", t0);
     impl_->initialized = true;
@@ -260,6 +843,8 @@ SolverStats Integrator::stats() const {
   if (impl_->LS) {
     long fe_ls = 0;
     if (CVodeGetNumLinRhsEvals(mem, &fe_ls) == CV_SUCCESS) s.rhs_evaluations += fe_ls;
+    if (CVodeGetNumJacEvals(mem, &v) == CV_SUCCESS) s.jacobian_evaluations += v;
+    if (CVodeGetNumLinSolvSetups(mem, &v) == CV_SUCCESS) s.linear_solver_setups += v;
   }
   return s;
 }

@@ -73,8 +73,12 @@ ReferenceModel::ReferenceModel(const VehicleParams& params, PathPtr path, Formul
 
 double ReferenceModel::gamma_rate(double t, double g, const PathKinematics& k,
                                   double* gamma_ddot) const {
+  return gamma_rate(t, g, std::cos(g), std::sin(g), k, gamma_ddot);
+}
+
+double ReferenceModel::gamma_rate(double t, double g, double cg, double sg,
+                                  const PathKinematics& k, double* gamma_ddot) const {
   const VehicleParams& p = vehicle_.params();
-  const double cg = std::cos(g), sg = std::sin(g);
   if (!(cg > 0.0))
     throw InfeasibleReference(t, "u_R = v_P cos(gamma) reached zero (gamma = " + num(g) +
                                      " rad): the vehicle cannot move forward along the path");
@@ -234,9 +238,9 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   const PathDerivatives D = path_->evaluate(t);
   const PathKinematics k = PathKinematics::from(D, t);
   const double g = gamma_of(t, z, k);
-  double gdd = 0.0;
-  const double gd = gamma_rate(t, g, k, &gdd);
   const double cg = std::cos(g), sg = std::sin(g);
+  double gdd = 0.0;
+  const double gd = gamma_rate(t, g, cg, sg, k, &gdd);
   ReferencePoint p;
   p.t = t;
   p.x = D(0, 0);

@@ -227,20 +227,30 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
 
 SolverStats ClosedLoopStepper::stats() const { return integrator_->stats(); }
 
-SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
-                          double t_end, double dt, const InitialCondition& initial,
-                          const SimulationSetup& setup, const Disturbance& disturbance) {
+SolverStats simulate(const SampleSink& sink, const VehicleParams& plant, PathPtr path,
+                     ControllerPtr controller, double t_end, double dt,
+                     const InitialCondition& initial, const SimulationSetup& setup,
+                     const Disturbance& disturbance) {
+  if (!sink) throw InvalidArgument("sink", "must be callable");
   const std::vector<double> grid = time_grid(setup.t0, t_end, dt);
   ClosedLoopStepper stepper(plant, std::move(path), std::move(controller), initial, setup,
                             disturbance);
   stepper.set_stop_time(grid.back());  // the path need not be defined beyond t_end
-  SimulationResult result;
-  result.samples.reserve(grid.size());
   for (double t : grid) {
     stepper.advance_to(t);
-    result.samples.push_back(stepper.sample());
+    sink(stepper.sample());
   }
-  result.stats = stepper.stats();
+  return stepper.stats();
+}
+
+SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
+                          double t_end, double dt, const InitialCondition& initial,
+                          const SimulationSetup& setup, const Disturbance& disturbance) {
+  SimulationResult result;
+  result.samples.reserve(time_grid(setup.t0, t_end, dt).size());
+  result.stats = simulate([&result](const Sample& s) { result.samples.push_back(s); }, plant,
+                          std::move(path), std::move(controller), t_end, dt, initial, setup,
+                          disturbance);
   return result;
 }
 

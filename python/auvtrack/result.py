@@ -100,7 +100,8 @@ class SimulationResult:
     * ``reference``: a :class:`ReferenceTrajectory` on the same grid (``reference.u`` is
       u_R, ``reference.F_u`` is F_uR, ...);
     * ``stats``: solver counters (``steps``, ``rhs_evaluations``, ``error_test_failures``,
-      ``nonlinear_iterations``, ``nonlinear_failures``, ``restarts``, ``last_step`` [s]).
+      ``nonlinear_iterations``, ``nonlinear_failures``, ``jacobian_evaluations``,
+      ``linear_solver_setups``, ``restarts``, ``last_step`` [s]).
 
     The names are :data:`SIGNALS`; ``state`` and ``errors`` stack them as (N, 6) arrays.
     """

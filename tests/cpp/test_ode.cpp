@@ -3,7 +3,12 @@
 // C frames and rethrown with their original type.
 #include "test_helpers.hpp"
 
+#include <Eigen/Dense>
+
+#include <limits>
+#include <map>
 #include <stdexcept>
+#include <tuple>
 
 using namespace auvtrack;
 using namespace auvtrack_test;
@@ -77,6 +82,101 @@ TEST_P(IntegratorMethods, MatchesExactSolutionOnGridWithoutRestarts) {
 
 INSTANTIATE_TEST_SUITE_P(AdamsAndBdf, IntegratorMethods,
                          ::testing::Values(Method::Adams, Method::BDF));
+
+// ---------------------------------------------------------------- private numerics
+//
+// The Integrator replaces SUNDIALS' serial vector kernels and dense LU with fixed-length
+// loops and a small inverse-based direct solver (ode.cpp). Sizes 2, 6 and 8 take the
+// fixed-length versions, all others the run-time-length ones.
+
+class IntegratorKernels : public ::testing::TestWithParam<int> {};
+
+TEST_P(IntegratorKernels, AgreeWithSundialsSerialAndDenseImplementations) {
+  // Inputs are O(1) (in [-2, 2]); each vector entry is a sum of at most 4 products and each
+  // reduction a sum of n, so re-ordered rounding differs by at most ~n eps relative: allow
+  // 16 n eps. The linear systems have condition numbers of a few (I - gamma J with small
+  // gamma |J|, a row permutation of a diagonally dominant matrix): both solutions are
+  // within cond * n eps of the exact one; allow 1e-13.
+  const int n = GetParam();
+  const double eps = std::numeric_limits<double>::epsilon();
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const std::map<std::string, double> d = detail::integrator_kernel_discrepancies(n, seed);
+    for (const char* name :
+         {"linear_sum", "const", "prod", "div", "scale", "abs", "inv", "add_const", "dot",
+          "max_norm", "wrms_norm", "weighted_square_sum", "min", "linear_combination",
+          "scale_add_multi", "scale_vector_array", "linear_sum_vector_array",
+          "const_vector_array", "wrms_norm_vector_array", "linear_solve"})
+      ASSERT_EQ(d.count(name), 1u) << name;
+    for (const auto& [name, value] : d) {
+      const double tol = name == "linear_solve" ? 1e-13 : 16.0 * n * eps;
+      EXPECT_LE(value, tol) << name << " n = " << n << " seed " << seed;
+    }
+  }
+  EXPECT_THROW(detail::integrator_kernel_discrepancies(0, 1), InvalidArgument);
+}
+
+INSTANTIATE_TEST_SUITE_P(FixedAndRunTimeLengths, IntegratorKernels,
+                         ::testing::Values(1, 2, 3, 6, 8, 9));
+
+namespace {
+/// y' = A y with A = S D S^-1: eigenvalues D = -(25, 0.2, 60, 1, ...) (stiff) and an
+/// eigenvector matrix S = I + 0.4 C (C a fixed pattern of +-1 entries), so that A is
+/// dense, non-symmetric and has its large entries off the diagonal (the Newton matrix
+/// I - gamma A needs pivoting). Exact solution y(t) = S exp(D t) S^-1 y0.
+struct StiffLinear {
+  Eigen::MatrixXd A, S, S_inv;
+  Eigen::VectorXd d;
+  explicit StiffLinear(int n) : S(n, n), d(n) {
+    const double rates[] = {25.0, 0.2, 60.0, 1.0, 5.0, 40.0, 0.5, 12.0, 3.0};
+    for (int i = 0; i < n; ++i) d[i] = -rates[i % 9];
+    for (int i = 0; i < n; ++i)
+      for (int j = 0; j < n; ++j) S(i, j) = (i == j ? 1.0 : 0.0) + 0.4 * (((i * 7 + j * 3) % 5) < 2 ? 1.0 : -1.0);
+    S_inv = S.inverse();
+    A = S * d.asDiagonal() * S_inv;
+  }
+  Eigen::VectorXd exact(double t, const Eigen::VectorXd& y0) const {
+    return S * (d * t).array().exp().matrix().asDiagonal() * S_inv * y0;
+  }
+};
+}  // namespace
+
+class IntegratorStiffSizes : public ::testing::TestWithParam<std::tuple<int, Method>> {};
+
+TEST_P(IntegratorStiffSizes, DenseStiffLinearSystemMatchesExactSolution) {
+  // rtol 1e-10, atol 1e-12 on a solution of size O(1) decaying over 20 s: as in
+  // MatchesExactSolutionOnGridWithoutRestarts, the global error stays below 1e3 times the
+  // local tolerance, 1e-7 (the stiff modes are damped, not accumulated).
+  const auto [n, method] = GetParam();
+  const StiffLinear sys(n);
+  ASSERT_GT(sys.A.cwiseAbs().maxCoeff(), 10.0);
+  SolverOptions opt;
+  opt.method = method;
+  opt.rtol = 1e-10;
+  opt.atol = 1e-12;
+  Integrator integ(
+      n,
+      [&sys, n](double, const double* y, double* yd) {
+        Eigen::Map<Eigen::VectorXd>(yd, n) = sys.A * Eigen::Map<const Eigen::VectorXd>(y, n);
+      },
+      opt);
+  Eigen::VectorXd y0(n), y(n);
+  for (int i = 0; i < n; ++i) y0[i] = 1.0 - 0.3 * i;
+  integ.reset(0.0, y0.data());
+  double worst = 0.0;
+  for (int k = 1; k <= 40; ++k) {
+    const double t = 0.5 * k;
+    integ.advance(t, y.data());
+    worst = std::max(worst, (y - sys.exact(t, y0)).cwiseAbs().maxCoeff());
+  }
+  EXPECT_LT(worst, 1e-7) << "n = " << n;
+  EXPECT_GT(integ.stats().linear_solver_setups, 0);
+  EXPECT_GT(integ.stats().jacobian_evaluations, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Sizes, IntegratorStiffSizes,
+    ::testing::Combine(::testing::Values(1, 2, 5, 6, 8, 9),
+                       ::testing::Values(Method::Adams, Method::BDF)));
 
 TEST(Integrator, ResetCountsRestartsAndAccumulatesStatistics) {
   Integrator integ(3, linear_rhs, SolverOptions{});

@@ -364,8 +364,11 @@ TEST(Reference, PaperFormulationSpuriousBranchIsInvariant) {
   {
     ReferenceGenerator gen(kPaper, figure_eight(0.3), Formulation::Paper);
     try {
-      for (const ReferencePoint& p : gen.sample(1300.0, 0.1))
-        if (std::abs(p.omega) > 1e-4) EXPECT_NE(p.v, 0.0) << "t = " << p.t;
+      for (const ReferencePoint& p : gen.sample(1300.0, 0.1)) {
+        if (std::abs(p.omega) > 1e-4) {
+          EXPECT_NE(p.v, 0.0) << "t = " << p.t;
+        }
+      }
     } catch (const InfeasibleReference& e) {
       EXPECT_NE(std::string(e.what()).find("spurious branch"), std::string::npos) << e.what();
     }

@@ -399,3 +399,36 @@ TEST(ClosedLoop, NonZeroStartTime) {
   // rtol |y| = 1e-7 m on |y| ~ 10 m; measured 4e-7 m transient after t0 = 100 s, damped).
   for (const Sample& smp : r.samples) EXPECT_LT(position_error(smp), 1e-6) << smp.t;
 }
+
+TEST(ClosedLoop, StreamingSimulateHandsOverTheSameSamplesInOrder) {
+  // simulate(sink, ...) is the run simulate(...) stores: same samples bit for bit, in time
+  // order, and the same statistics.
+  const SimulationResult stored =
+      simulate(kPaper, circle(), look_ahead(), 60.0, 0.5, paper_start());
+  std::vector<Sample> seen;
+  const SolverStats stats = simulate([&seen](const Sample& s) { seen.push_back(s); }, kPaper,
+                                     circle(), look_ahead(), 60.0, 0.5, paper_start());
+  ASSERT_EQ(seen.size(), stored.samples.size());
+  EXPECT_EQ(seen.size(), time_grid(0.0, 60.0, 0.5).size());
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_EQ(seen[i].t, stored.samples[i].t);
+    EXPECT_EQ(seen[i].state, stored.samples[i].state);
+    EXPECT_EQ(seen[i].errors, stored.samples[i].errors);
+    EXPECT_EQ(seen[i].forces.F_u, stored.samples[i].forces.F_u);
+    EXPECT_EQ(seen[i].reference.F_r, stored.samples[i].reference.F_r);
+  }
+  EXPECT_EQ(stats.steps, stored.stats.steps);
+  EXPECT_EQ(stats.rhs_evaluations, stored.stats.rhs_evaluations);
+  // A sink that throws ends the run with its exception; a null sink is a bad argument.
+  int calls = 0;
+  EXPECT_THROW(simulate(
+                   [&calls](const Sample& s) {
+                     ++calls;
+                     if (s.t >= 10.0) throw std::runtime_error("enough");
+                   },
+                   kPaper, circle(), look_ahead(), 60.0, 0.5, paper_start()),
+               std::runtime_error);
+  EXPECT_EQ(calls, 21);
+  EXPECT_TRUE(throws_invalid(
+      [] { simulate(SampleSink{}, kPaper, circle(), look_ahead(), 60.0, 0.5); }, "sink"));
+}

@@ -10,8 +10,8 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 
 import auvtrack as at
-from fmu_helpers import (Instance, LogRecorder, outputs, python_signal, rerun_bounds,
-                         worst_relative)
+from fmu_helpers import (FORCE_SIGNALS, REL, Instance, LogRecorder, outputs, python_signal,
+                         rerun_bounds, worst_relative)
 
 FMI2_ERROR = 3
 
@@ -36,7 +36,8 @@ def test_two_instances_in_one_process_are_independent(fmus):
     for rows, ref in ((rows_a, ref_a), (rows_b, ref_b)):
         rows = np.array(rows)
         for j, n in enumerate(names):
-            assert worst_relative(rows[:, j], python_signal(ref, n)) <= 1e-6, n
+            assert worst_relative(rows[:, j], python_signal(ref, n),
+                                  peak=n in FORCE_SIGNALS) <= REL, n
     # a plant and a tracker instance alive at the same time as well
     p = Instance(fmus["AUVPlant"]).initialize()
     t = Instance(fmus["AUVTracker"]).initialize()

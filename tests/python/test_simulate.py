@@ -327,8 +327,9 @@ def test_constant_disturbance_gives_the_predicted_offset(paper_scenario, params,
     """With body-frame (X, Y, N) the look-ahead point obeys e'' + kd e' + kp e =
     R(psi) (X/m11, Y/m22 + L N/m33) exactly; on the circle the steady error in the body
     frame solves the rotating-frame equation of _steady_offset. Tolerance: the undisturbed
-    run's residual point error at t >= 500 s is 2e-9 m (solver), 1e-6 of the 2.5e-3 m
-    offset; 1e-4 relative still tells the rotation term (2e-3 relative) apart."""
+    run's residual point error at t >= 500 s is the solver's (about 1e-8 m; bounded here by
+    rtol times the 10 m radius, 1e-7 m), below 1e-4 of the 2.5e-3 m offset; 1e-4 relative
+    still tells the rotation term (2e-3 relative) apart."""
     X, Y, N = 10.0, 5.0, 2.0
     r = paper_scenario.replace(disturbance=(X, Y, N)).run()
     np.testing.assert_array_equal(r.Y_ext, np.full(len(r), Y))
@@ -337,7 +338,7 @@ def test_constant_disturbance_gives_the_predicted_offset(paper_scenario, params,
     expected = _steady_offset(np.array([X / params.m11, Y / params.m22 + N / params.m33]),
                               omega=-0.01)
     np.testing.assert_allclose(b, np.broadcast_to(expected, b.shape), rtol=1e-4)
-    assert np.max(np.abs(look_ahead_point_error_body(paper_result, 1.0)[late])) < 1e-8
+    assert np.max(np.abs(look_ahead_point_error_body(paper_result, 1.0)[late])) < 1e-7
     # the same disturbance as a callable gives the same run
     c = paper_scenario.replace(disturbance=lambda t: (X, Y, N)).run(t_end=100.0)
     d = paper_scenario.replace(disturbance=(X, Y, N)).run(t_end=100.0)

@@ -39,6 +39,8 @@ struct SolverStats {
   long error_test_failures = 0;
   long nonlinear_iterations = 0;
   long nonlinear_failures = 0;
+  long jacobian_evaluations = 0;   ///< difference-quotient Jacobians (8 RHS calls each for 8 states)
+  long linear_solver_setups = 0;   ///< factorizations of I - gamma J
   long restarts = 0;
   double last_step = 0.0;
   std::map<std::string, double> as_map() const;
@@ -81,5 +83,14 @@ class Integrator {
   SolverOptions options_;
   SolverStats accumulated_;
 };
+
+namespace detail {
+/// Test support for the Integrator's private numerics (ode.cpp): on random data of length
+/// n (seeded), the largest relative difference of each replaced vector kernel ("linear_sum",
+/// "wrms_norm", "linear_combination", ...) and of the small direct solver
+/// ("linear_solve", on I - gamma J with random J) from SUNDIALS' own serial and dense
+/// implementations. Each should be a few rounding errors.
+std::map<std::string, double> integrator_kernel_discrepancies(int n, unsigned seed);
+}  // namespace detail
 
 }  // namespace auvtrack

@@ -101,6 +101,9 @@ class ReferenceModel {
 
  private:
   double gamma_of(double t, const ReferenceState& z, const PathKinematics& k) const;
+  /// gamma_rate with cos(gamma), sin(gamma) already computed by the caller.
+  double gamma_rate(double t, double gamma, double cos_gamma, double sin_gamma,
+                    const PathKinematics& k, double* gamma_ddot) const;
 
   Vehicle vehicle_;
   PathPtr path_;

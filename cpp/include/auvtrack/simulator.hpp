@@ -18,6 +18,7 @@
 #include <auvtrack/reference.hpp>
 #include <auvtrack/vehicle.hpp>
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -146,12 +147,23 @@ class ClosedLoopStepper {
   Vector y_ = Vector::Zero();
 };
 
-/// Batch simulation on the grid t0, t0 + dt, ..., t_end.
+/// Batch simulation on the grid t0, t0 + dt, ..., t_end (time_grid()).
 SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
                           double t_end, double dt,
                           const InitialCondition& initial = InitialCondition::on_reference(),
                           const SimulationSetup& setup = {},
                           const Disturbance& disturbance = {});
+
+/// Receives the samples of a streaming simulate(), in time order.
+using SampleSink = std::function<void(const Sample&)>;
+
+/// The same simulation without storing it: each grid sample is handed to `sink` as soon
+/// as it is computed (e.g. written straight into the caller's arrays, one per signal).
+/// Returns the solver statistics. An exception thrown by the sink ends the run.
+SolverStats simulate(const SampleSink& sink, const VehicleParams& plant, PathPtr path,
+                     ControllerPtr controller, double t_end, double dt,
+                     const InitialCondition& initial = InitialCondition::on_reference(),
+                     const SimulationSetup& setup = {}, const Disturbance& disturbance = {});
 
 /// The vehicle alone with held inputs (AUVPlant, Vehicle::simulate).
 class PlantStepper {
