@@ -116,18 +116,24 @@ struct ReferenceField {
   const char* doc;
 };
 const std::vector<ReferenceField>& reference_fields();
-/// {field name: array over `points`} for every ReferencePoint field.
+/// {field name: array over `points`} for every ReferencePoint field. The arrays are the
+/// rows of one (fields x n) block: one allocation, reused by the allocator from call to
+/// call (one ~50 kB array per field was returned to the OS and faulted in again each time).
 template <class Range, class Get>
 py::dict reference_arrays(const Range& items, Get&& point_of) {
-  py::dict out;
+  const std::vector<ReferenceField>& fields = reference_fields();
   const auto n = static_cast<py::ssize_t>(items.size());
-  for (const ReferenceField& f : reference_fields()) {
-    py::array_t<double> a(n);
-    double* p = a.mutable_data();
-    py::ssize_t i = 0;
-    for (const auto& item : items) p[i++] = point_of(item).*(f.member);
-    out[f.name] = std::move(a);
+  py::array_t<double> block({static_cast<py::ssize_t>(fields.size()), n});
+  double* base = block.mutable_data();
+  py::ssize_t i = 0;
+  for (const auto& item : items) {
+    const ReferencePoint& p = point_of(item);
+    for (std::size_t k = 0; k < fields.size(); ++k) base[k * n + i] = p.*(fields[k].member);
+    ++i;
   }
+  py::dict out;
+  for (std::size_t k = 0; k < fields.size(); ++k)
+    out[fields[k].name] = block[py::int_(k)];
   return out;
 }
 
