@@ -404,3 +404,31 @@ def test_formulations_agree_in_closed_loop_on_the_circle(paper_scenario, paper_r
         a, b = getattr(r, name), getattr(paper_result, name)
         scale = max(1.0, float(np.max(np.abs(b))))
         assert np.max(np.abs(a - b)) < 1e-6 * scale, name
+
+
+def test_ctrl_c_interrupts_a_long_simulate(params):
+    """A KeyboardInterrupt arriving while the C++ loop runs (GIL released) ends the run
+    within one signal-check interval (2000 output points) instead of after the whole
+    horizon. Without the check the interrupt would only be raised once simulate()
+    returned, so the interrupted call is compared with the time the whole run takes
+    (extrapolated from a tenth of it, measured in the same conditions)."""
+    import _thread
+    import threading
+    import time
+
+    ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0)
+    t_end, dt = 1e6, 20.0  # 50001 points; 2000 points = 4e4 s, 4 % of the run
+    t0 = time.perf_counter()
+    at.simulate(params, at.Circle(), ctrl, t_end=t_end / 10, dt=dt)
+    full = 10 * (time.perf_counter() - t0)
+    timer = threading.Timer(0.02, _thread.interrupt_main)
+    t0 = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            at.simulate(params, at.Circle(), ctrl, t_end=t_end, dt=dt)
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - t0 < 0.3 * full
+    # the module is still usable afterwards
+    assert len(at.simulate(params, at.Circle(), ctrl, t_end=1.0, dt=0.5)) == 3
