@@ -65,6 +65,7 @@ std::map<std::string, double> SolverStats::as_map() const {
 // the hot arithmetic entries of their ops table are replaced by the loops below, compiled
 // for the fixed lengths the library uses (N > 0) or a run-time length (N == 0). They
 // compute the same formulas as the serial kernels; sums may be rounded in another order.
+namespace {
 namespace kernels {
 
 template <int N>
@@ -77,27 +78,6 @@ inline sunindextype length(N_Vector v) {
   }
 }
 inline sunrealtype* data(N_Vector v) { return NV_DATA_S(v); }
-
-/// Scratch space of n values (zeroed): on the stack for a fixed length, else on the heap.
-template <int N>
-struct Scratch {
-  explicit Scratch(sunindextype n) {
-    if constexpr (N > 0) {
-      std::fill(fixed, fixed + N, 0.0);
-    } else {
-      heap.assign(std::size_t(n), 0.0);
-    }
-  }
-  sunrealtype* get() {
-    if constexpr (N > 0) {
-      return fixed;
-    } else {
-      return heap.data();
-    }
-  }
-  sunrealtype fixed[N > 0 ? N : 1];
-  std::vector<sunrealtype> heap;
-};
 
 /// z[i] = f(x[i]) (z may be x).
 template <int N, class F>
@@ -202,23 +182,22 @@ sunrealtype min_value(N_Vector x) {
   });
 }
 
-// z = sum_j c[j] X[j]; z may be one of the X[j].
+// z = sum_j c[j] X[j]; z may be X[0] (as in CVODE), not another X[j] (as in SUNDIALS'
+// own kernels).
 template <int N>
 int linear_combination(int nvec, sunrealtype* c, N_Vector* X, N_Vector z) {
+  if (nvec < 1) return -1;
   const sunindextype n = length<N>(z);
-  Scratch<N> scratch(n);
-  sunrealtype* a = scratch.get();
+  sunrealtype* zp = data(z);
   {
     const sunrealtype* xp = data(X[0]);
-    for (sunindextype i = 0; i < n; ++i) a[i] = c[0] * xp[i];
+    for (sunindextype i = 0; i < n; ++i) zp[i] = c[0] * xp[i];
   }
   for (int j = 1; j < nvec; ++j) {
     const sunrealtype* xp = data(X[j]);
     const sunrealtype cj = c[j];
-    for (sunindextype i = 0; i < n; ++i) a[i] += cj * xp[i];
+    for (sunindextype i = 0; i < n; ++i) zp[i] += cj * xp[i];
   }
-  sunrealtype* zp = data(z);
-  for (sunindextype i = 0; i < n; ++i) zp[i] = a[i];
   return 0;
 }
 
@@ -312,23 +291,28 @@ void install_for_length(N_Vector v, int n) {
 // (M is within O(gamma |J|) of the identity), and the Newton iteration converges on the
 // residual, not on the solve.
 struct SmallInverse {
-  int n = 0;
+  explicit SmallInverse(int size)
+      : n(size),
+        work(std::size_t(size) * size),
+        inverse(std::size_t(size) * size),
+        scratch(std::size_t(size)) {}
+  int n;
   std::vector<sunrealtype> work;     // column-major copy of M, reduced to the identity
   std::vector<sunrealtype> inverse;  // column-major M^-1
+  std::vector<sunrealtype> scratch;  // n values (multipliers, the solve's result)
   int last_flag = 0;                 // 0, or k + 1 if column k had no nonzero pivot
 };
 
 /// inverse = M^-1 (column-major, n x n); returns 0, or k + 1 for a singular M.
 template <int N>
-int invert(SmallInverse& s, const sunrealtype* M) {
+int invert(SmallInverse& s, const sunrealtype* M) noexcept {
   const int n = N > 0 ? N : s.n;
   sunrealtype* a = s.work.data();
   sunrealtype* b = s.inverse.data();
   std::copy(M, M + n * n, a);
   std::fill(b, b + n * n, 0.0);
   for (int i = 0; i < n; ++i) b[i * n + i] = 1.0;
-  Scratch<N> scratch(n);
-  sunrealtype* f = scratch.get();
+  sunrealtype* f = s.scratch.data();
   for (int k = 0; k < n; ++k) {
     const sunrealtype* ck = a + k * n;
     int p = k;
@@ -367,7 +351,8 @@ int invert(SmallInverse& s, const sunrealtype* M) {
 
 template <int N>
 struct InverseOps {
-  static int setup(SUNLinearSolver S, SUNMatrix A) {
+  // Called from CVODE's C frames: allocation-free, nothing throws.
+  static int setup(SUNLinearSolver S, SUNMatrix A) noexcept {
     auto& s = *static_cast<SmallInverse*>(S->content);
     s.last_flag = invert<N>(s, SUNDenseMatrix_Data(A));
     if (s.last_flag == 0) return 0;
@@ -377,13 +362,13 @@ struct InverseOps {
     return 808;
 #endif
   }
-  static int solve(SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) {
-    const auto& s = *static_cast<const SmallInverse*>(S->content);
+  static int solve(SUNLinearSolver S, SUNMatrix, N_Vector x, N_Vector b, sunrealtype) noexcept {
+    auto& s = *static_cast<SmallInverse*>(S->content);
     const int n = N > 0 ? N : s.n;
     const sunrealtype* bp = NV_DATA_S(b);
     const sunrealtype* inv = s.inverse.data();
-    Scratch<N> scratch(n);
-    sunrealtype* y = scratch.get();
+    sunrealtype* y = s.scratch.data();
+    std::fill(y, y + n, 0.0);
     for (int j = 0; j < n; ++j) {  // y = M^-1 b, column by column (x may alias b)
       const sunrealtype bj = bp[j];
       const sunrealtype* col = inv + j * n;
@@ -414,15 +399,13 @@ void set_inverse_ops(SUNLinearSolver S) {
   S->ops->solve = &InverseOps<N>::solve;
 }
 
-/// A new small direct solver for n x n dense matrices (nullptr on allocation failure).
+/// A new small direct solver for n x n dense matrices (nullptr if SUNDIALS cannot allocate
+/// it; std::bad_alloc for the content, before anything is owned by SUNDIALS).
 SUNLinearSolver new_small_solver(int n, SUNContext ctx) {
+  auto content = std::make_unique<SmallInverse>(n);
   SUNLinearSolver S = SUNLinSolNewEmpty(ctx);
   if (!S) return nullptr;
-  auto* s = new SmallInverse;
-  s->n = n;
-  s->work.assign(std::size_t(n) * n, 0.0);
-  s->inverse.assign(std::size_t(n) * n, 0.0);
-  S->content = s;
+  S->content = content.release();
   S->ops->gettype = &solver_type;
   S->ops->getid = &solver_id;
   S->ops->initialize = &solver_initialize;
@@ -438,6 +421,7 @@ SUNLinearSolver new_small_solver(int n, SUNContext ctx) {
 }
 
 }  // namespace kernels
+}  // namespace
 
 // ---------------------------------------------------------------- kernel self-check
 
@@ -512,32 +496,46 @@ std::map<std::string, double> detail::integrator_kernel_discrepancies(int n, uns
   auto record = [&out](const std::string& name, double d) {
     out[name] = std::max(out.count(name) ? out[name] : 0.0, d);
   };
-  // op(set) writes v4 (or, for in-place forms, v0).
-  auto vector_op = [&](const std::string& name, int result, auto&& op) {
+  // op(set) writes the vectors listed in `results` (v4, or for in-place forms v0, v1...).
+  auto vector_op = [&](const std::string& name, std::initializer_list<int> results, auto&& op) {
     fill();
     op(ref);
     op(fast);
-    record(name, vector_diff(result));
+    for (int k : results) record(name, vector_diff(k));
   };
+  // Every fast vector, clones included, must carry this file's kernels, and the
+  // reference vectors SUNDIALS' own (else the comparison is of a kernel with itself).
+  {
+    int missing = 0;
+    for (int i = 0; i < VectorSet::kCount; ++i) {
+      const N_Vector_Ops f = fast.v[i]->ops, r = ref.v[i]->ops;
+      if (f->nvlinearsum == r->nvlinearsum || f->nvwrmsnorm == r->nvwrmsnorm ||
+          f->nvlinearcombination == r->nvlinearcombination ||
+          f->nvlinearsum != fast.v[0]->ops->nvlinearsum)
+        ++missing;
+    }
+    out["vectors_without_kernels"] = missing;
+  }
   auto scalar_op = [&](const std::string& name, auto&& op) {
     fill();
     record(name, scalar_diff(op(ref), op(fast)));
   };
   for (double a : {1.0, -1.0, 0.75}) {
     for (double b : {1.0, -1.0, -0.3}) {
-      vector_op("linear_sum", 4, [&](VectorSet& s) { N_VLinearSum(a, s.v[0], b, s.v[1], s.v[4]); });
-      vector_op("linear_sum", 0, [&](VectorSet& s) { N_VLinearSum(a, s.v[0], b, s.v[1], s.v[0]); });
-      vector_op("linear_sum", 1, [&](VectorSet& s) { N_VLinearSum(a, s.v[0], b, s.v[1], s.v[1]); });
+      for (int z : {4, 0, 1})  // a separate result, z == x, z == y
+        vector_op("linear_sum", {z}, [&](VectorSet& s) {
+          N_VLinearSum(a, s.v[0], b, s.v[1], s.v[z]);
+        });
     }
   }
-  vector_op("const", 4, [](VectorSet& s) { N_VConst(0.37, s.v[4]); });
-  vector_op("prod", 4, [](VectorSet& s) { N_VProd(s.v[0], s.v[1], s.v[4]); });
-  vector_op("div", 4, [](VectorSet& s) { N_VDiv(s.v[0], s.v[3], s.v[4]); });
-  vector_op("scale", 4, [](VectorSet& s) { N_VScale(-1.7, s.v[0], s.v[4]); });
-  vector_op("scale", 0, [](VectorSet& s) { N_VScale(1.0, s.v[0], s.v[0]); });
-  vector_op("abs", 4, [](VectorSet& s) { N_VAbs(s.v[0], s.v[4]); });
-  vector_op("inv", 4, [](VectorSet& s) { N_VInv(s.v[3], s.v[4]); });
-  vector_op("add_const", 4, [](VectorSet& s) { N_VAddConst(s.v[0], 0.5, s.v[4]); });
+  vector_op("const", {4}, [](VectorSet& s) { N_VConst(0.37, s.v[4]); });
+  vector_op("prod", {4}, [](VectorSet& s) { N_VProd(s.v[0], s.v[1], s.v[4]); });
+  vector_op("div", {4}, [](VectorSet& s) { N_VDiv(s.v[0], s.v[3], s.v[4]); });
+  vector_op("scale", {4}, [](VectorSet& s) { N_VScale(-1.7, s.v[0], s.v[4]); });
+  vector_op("scale", {0}, [](VectorSet& s) { N_VScale(1.0, s.v[0], s.v[0]); });
+  vector_op("abs", {4}, [](VectorSet& s) { N_VAbs(s.v[0], s.v[4]); });
+  vector_op("inv", {4}, [](VectorSet& s) { N_VInv(s.v[3], s.v[4]); });
+  vector_op("add_const", {4}, [](VectorSet& s) { N_VAddConst(s.v[0], 0.5, s.v[4]); });
   scalar_op("dot", [](VectorSet& s) { return double(N_VDotProd(s.v[0], s.v[1])); });
   scalar_op("max_norm", [](VectorSet& s) { return double(N_VMaxNorm(s.v[0])); });
   scalar_op("wrms_norm", [](VectorSet& s) { return double(N_VWrmsNorm(s.v[0], s.v[2])); });
@@ -546,35 +544,30 @@ std::map<std::string, double> detail::integrator_kernel_discrepancies(int n, uns
   scalar_op("min", [](VectorSet& s) { return double(N_VMin(s.v[0])); });
   for (int nvec = 1; nvec <= 4; ++nvec) {
     sunrealtype c[4] = {0.5, -1.25, 2.0, 0.125};
-    vector_op("linear_combination", 4, [&](VectorSet& s) {
+    vector_op("linear_combination", {4}, [&](VectorSet& s) {
       N_Vector X[4] = {s.v[0], s.v[1], s.v[2], s.v[3]};
       N_VLinearCombination(nvec, c, X, s.v[4]);
     });
-    vector_op("linear_combination", 0, [&](VectorSet& s) {  // z = X[0], as CVODE uses it
+    vector_op("linear_combination", {0}, [&](VectorSet& s) {  // z = X[0], as CVODE uses it
       N_Vector X[4] = {s.v[0], s.v[1], s.v[2], s.v[3]};
       N_VLinearCombination(nvec, c, X, s.v[0]);
     });
   }
-  vector_op("scale_add_multi", 4, [](VectorSet& s) {
+  vector_op("scale_add_multi", {4, 2}, [](VectorSet& s) {  // Z[1] == Y[1], as in CVODE
     sunrealtype a[2] = {0.5, -2.0};
     N_Vector Y[2] = {s.v[1], s.v[2]}, Z[2] = {s.v[4], s.v[2]};
     N_VScaleAddMulti(2, a, s.v[0], Y, Z);
   });
-  vector_op("scale_add_multi", 2, [](VectorSet& s) {
-    sunrealtype a[2] = {0.5, -2.0};
-    N_Vector Y[2] = {s.v[1], s.v[2]}, Z[2] = {s.v[4], s.v[2]};
-    N_VScaleAddMulti(2, a, s.v[0], Y, Z);
-  });
-  vector_op("scale_vector_array", 4, [](VectorSet& s) {
+  vector_op("scale_vector_array", {4, 1}, [](VectorSet& s) {
     sunrealtype c[2] = {3.0, -0.5};
     N_Vector X[2] = {s.v[0], s.v[1]}, Z[2] = {s.v[4], s.v[1]};
     N_VScaleVectorArray(2, c, X, Z);
   });
-  vector_op("linear_sum_vector_array", 4, [](VectorSet& s) {
+  vector_op("linear_sum_vector_array", {4, 1}, [](VectorSet& s) {
     N_Vector X[2] = {s.v[0], s.v[1]}, Y[2] = {s.v[2], s.v[3]}, Z[2] = {s.v[4], s.v[1]};
     N_VLinearSumVectorArray(2, 0.25, X, -1.5, Y, Z);
   });
-  vector_op("const_vector_array", 4, [](VectorSet& s) {
+  vector_op("const_vector_array", {4, 1}, [](VectorSet& s) {
     N_Vector Z[2] = {s.v[4], s.v[1]};
     N_VConstVectorArray(2, -0.8, Z);
   });
@@ -621,6 +614,21 @@ std::map<std::string, double> detail::integrator_kernel_discrepancies(int n, uns
       SUNLinSolSolve(small, B, fast.v[4], fast.v[0], 0.0);
       worst = std::max(worst, vector_diff(4));
     }
+    // A singular matrix (column n/2 zero): setup must fail recoverably, naming the same
+    // column as SUNDIALS' LU (last flag k + 1).
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const double m = j == n / 2 ? 0.0 : (i == j ? 2.0 : 0.0) + 0.1 * uni(rng);
+        SM_ELEMENT_D(A, i, j) = m;
+        SM_ELEMENT_D(B, i, j) = m;
+      }
+    const int dense_flag = SUNLinSolSetup(dense, A);
+    const int small_flag = SUNLinSolSetup(small, B);
+    out["singular_matrix"] = (dense_flag > 0 && small_flag == dense_flag &&
+                              SUNLinSolLastFlag(small) == SUNLinSolLastFlag(dense) &&
+                              SUNLinSolLastFlag(small) == n / 2 + 1)
+                                 ? 0.0
+                                 : 1.0;
   } else {
     worst = std::numeric_limits<double>::infinity();
   }

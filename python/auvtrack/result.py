@@ -90,7 +90,8 @@ class ReferenceTrajectory:
 class SimulationResult:
     """A closed-loop simulation on its output grid.
 
-    Attributes (numpy arrays of equal length, SI units, see :data:`UNITS`):
+    Attributes (numpy arrays of equal length, SI units, see :data:`UNITS`; from
+    :func:`simulate` they are views into one block per run: ``np.array(res.x)`` copies):
 
     * ``t`` [s]; state ``x, y`` [m], ``psi`` [rad, continuous], ``u, v`` [m/s], ``r``
       [rad/s]; controller output ``F_u`` [N], ``F_r`` [N m];

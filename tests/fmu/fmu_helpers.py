@@ -132,27 +132,17 @@ def python_signal(res, name: str) -> np.ndarray:
     return np.asarray(getattr(res, name))
 
 
-#: Controller outputs: in two runs of the same loop with different solver step sequences
-#: they differ by the control law's gain (m11 K_P ~ 5e3 N/m) times the state difference,
-#: so they are compared against their peak over the run (kN in the transient, which is the
-#: same gain times the initial error), not against their current value.
-FORCE_SIGNALS = ("F_u", "F_r")
-
-
-def worst_relative(a: np.ndarray, b: np.ndarray, peak: bool = False) -> float:
-    """max |a - b| / max(1, |b|), or with ``peak`` / max(1, max |b|) (FORCE_SIGNALS)."""
+def worst_relative(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| / max(1, |b|)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     assert a.shape == b.shape, (a.shape, b.shape)
-    scale = np.maximum(1.0, np.max(np.abs(b), axis=0) if peak else np.abs(b))
-    return float(np.max(np.abs(a - b) / scale))
+    return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
 
 
 def compare_closed_loop(fmu_result, res, names: Sequence[str], rel: float = REL) -> Dict[str, float]:
-    """Every output, every sample, within rel * max(1, |value|) (forces: rel * max(1, peak
-    |value|), see FORCE_SIGNALS); returns the worst per name."""
+    """Every output, every sample, within rel * max(1, |value|); returns the worst per name."""
     np.testing.assert_allclose(fmu_result["time"], res.t, rtol=0, atol=1e-9)
-    worst = {n: worst_relative(fmu_result[n], python_signal(res, n), peak=n in FORCE_SIGNALS)
-             for n in names}
+    worst = {n: worst_relative(fmu_result[n], python_signal(res, n)) for n in names}
     bad = {n: w for n, w in worst.items() if not w <= rel}
     assert not bad, f"outputs differing by more than {rel} * max(1, |value|): {bad}"
     return worst

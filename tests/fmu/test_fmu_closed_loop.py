@@ -10,8 +10,8 @@ import pytest
 from fmpy import simulate_fmu
 
 import auvtrack as at
-from fmu_helpers import (FORCE_SIGNALS, REL, Instance, compare_closed_loop, outputs,
-                         paper_controller, python_signal, worst_relative)
+from fmu_helpers import (Instance, compare_closed_loop, outputs, paper_controller,
+                         python_signal, worst_relative)
 
 T_END, DT = 600.0, 0.1
 PAPER = at.VehicleParams.paper()
@@ -139,12 +139,7 @@ def test_disturbance_step_between_steps_equals_stepper(fmus):
     fmu_rows = np.vstack([before, after[1:]])
     cols = [names.index(n) for n in ("x", "y", "psi", "u", "v", "r", "F_u", "F_r",
                                      "x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")]
-    forces = [names.index(n) for n in FORCE_SIGNALS]
-    states = [c for c in cols if c not in forces]
-    py_cols = dict(zip(cols, range(len(cols))))
-    assert worst_relative(fmu_rows[:, states], py[:, [py_cols[c] for c in states]]) <= REL
-    assert worst_relative(fmu_rows[:, forces], py[:, [py_cols[c] for c in forces]],
-                          peak=True) <= REL
+    assert worst_relative(fmu_rows[:, cols], py) <= 1e-6
     # and the step response is visible (the disturbance acts)
     no_step = at.Scenario.paper().run(t_end=200.0, dt=0.5)
     assert abs(fmu_rows[-1, names.index("x")] - no_step.x[-1]) > 1e-3

@@ -10,16 +10,20 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 
 import auvtrack as at
-from fmu_helpers import (FORCE_SIGNALS, REL, Instance, LogRecorder, outputs, python_signal,
-                         rerun_bounds, worst_relative)
+from fmu_helpers import (Instance, LogRecorder, outputs, python_signal, rerun_bounds,
+                         worst_relative)
 
 FMI2_ERROR = 3
 
 
 def test_two_instances_in_one_process_are_independent(fmus):
     names = outputs(fmus["AUVClosedLoop"])
-    a = Instance(fmus["AUVClosedLoop"], name="a").initialize()
-    b = Instance(fmus["AUVClosedLoop"], name="b").initialize(dict(path_type=2, controller=1))
+    # Both stop at 100 s as simulate(t_end=100) does (CVODE never steps past its stop
+    # time), so each instance must reproduce its Python run to rounding, not merely to the
+    # solver tolerance: any coupling between the instances would show.
+    a = Instance(fmus["AUVClosedLoop"], name="a").initialize(stop_time=100.0)
+    b = Instance(fmus["AUVClosedLoop"], name="b").initialize(dict(path_type=2, controller=1),
+                                                             stop_time=100.0)
     rows_a, rows_b = [a.get(names)], [b.get(names)]
     for k in range(200):  # interleaved steps
         a.fmu.doStep(currentCommunicationPoint=k * 0.5, communicationStepSize=0.5)
@@ -36,8 +40,7 @@ def test_two_instances_in_one_process_are_independent(fmus):
     for rows, ref in ((rows_a, ref_a), (rows_b, ref_b)):
         rows = np.array(rows)
         for j, n in enumerate(names):
-            assert worst_relative(rows[:, j], python_signal(ref, n),
-                                  peak=n in FORCE_SIGNALS) <= REL, n
+            assert worst_relative(rows[:, j], python_signal(ref, n)) <= 1e-12, n
     # a plant and a tracker instance alive at the same time as well
     p = Instance(fmus["AUVPlant"]).initialize()
     t = Instance(fmus["AUVTracker"]).initialize()

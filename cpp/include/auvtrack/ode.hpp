@@ -89,7 +89,9 @@ namespace detail {
 /// n (seeded), the largest relative difference of each replaced vector kernel ("linear_sum",
 /// "wrms_norm", "linear_combination", ...) and of the small direct solver
 /// ("linear_solve", on I - gamma J with random J) from SUNDIALS' own serial and dense
-/// implementations. Each should be a few rounding errors.
+/// implementations, each a few rounding errors; and two failure counts that must be 0:
+/// "vectors_without_kernels" (vectors, clones included, not carrying the kernels) and
+/// "singular_matrix" (setup on a singular matrix not failing recoverably at its column).
 std::map<std::string, double> integrator_kernel_discrepancies(int n, unsigned seed);
 }  // namespace detail
 
