@@ -3,14 +3,22 @@
 Same scenario on both sides (the paper's, SPEC section 7: circle R = 10 m, rate
 0.01 rad/s, look-ahead inverse dynamics K_P = 25, K_D = 5, L = 1 m, at rest with errors
 (0.5 m, 1 m, 1 rad), 600 s, output every 0.1 s), same rtol/atol (default 1e-8 / 1e-10).
-auvtrack runs CVODE (Adams by default) in C++; the baseline is
+auvtrack runs CVODE (Adams by default) in C++; the baselines are
 ``benchmarks/numpy_closed_loop.py`` integrated with ``scipy.integrate.solve_ivp(method=
-"LSODA")``. Both timings are wall-clock (``time.perf_counter``), best and median over
+"LSODA")``. All timings are wall-clock (``time.perf_counter``), best and median over
 ``--repeat`` runs, after one untimed warm-up run each.
 
-The scipy baseline is timed twice: "solve" (solve_ivp on the grid only) and "full" (plus
-recomputing forces, reference and errors on the grid, which is what auvtrack.simulate
-returns). The headline ratio uses scipy "solve" against auvtrack's full call: the
+Two codings of the same right-hand side are timed:
+
+* "numpy-style" (``make_closed_loop_rhs_numpy``): numpy arrays, rotation matrices and
+  ufuncs, constants hoisted out of the function. This is the "plain numpy + scipy
+  solve_ivp(LSODA) implementation" that issue 2's 100x target names.
+* "math" (``make_closed_loop_rhs``): the same equations on Python floats with ``math``,
+  the fastest plain way to write a small scalar ODE in CPython (4-5x faster per call).
+
+Both are timed as "solve" (solve_ivp on the grid only), the math one also as "full" (plus
+recomputing forces, reference and errors on the grid, which auvtrack.simulate's timing
+includes). Every ratio uses the scipy "solve" time against auvtrack's full call: the
 conservative choice.
 
 Also reported: right-hand-side evaluations (auvtrack ``result.stats`` vs ``sol.nfev``),
@@ -112,6 +120,7 @@ def bench_closed_loop(args):
         t_np, sp_np = timeit(run_scipy("numpy", False), max(1, args.repeat_numpy))
         out.update(scipy_numpy_style_s=t_np, scipy_numpy_style_nfev=int(sp_np["nfev"]),
                    ratio_numpy_style_best=t_np["best"] / t_at["best"],
+                   ratio_numpy_style_median=t_np["median"] / t_at["median"],
                    max_diff_numpy_style_vs_math={
                        n: float(np.max(np.abs(sp_np[n] - sp[n]))) for n in VEHICLE})
     tight = ind.simulate_paper_scenario(t_end=args.t_end, dt=args.dt, rtol=1e-11, atol=1e-13)
@@ -216,8 +225,10 @@ def main(argv=None):
           f"median {cl['ratio_median']:.1f}x; with outputs {cl['ratio_full_best']:.1f}x; "
           f"against auvtrack({o}) {cl[f'ratio_{o}_best']:.1f}x")
     if "scipy_numpy_style_s" in cl:
-        print(f"  ratio scipy(numpy-style)/auvtrack({args.method}): "
-              f"{cl['ratio_numpy_style_best']:.1f}x")
+        r = cl["ratio_numpy_style_best"]
+        print(f"  ratio scipy(numpy-style)/auvtrack({args.method}): best {r:.1f}x, median "
+              f"{cl['ratio_numpy_style_median']:.1f}x -- issue 2 target (>= 100x against the "
+              f"numpy + scipy implementation): {'met' if r >= 100 else 'NOT met'}")
     s1, s2 = cl["auvtrack_stats"], cl[f"auvtrack_{o}_stats"]
     print(f"  RHS evaluations: auvtrack({args.method}) {s1.get('rhs_evaluations')} in "
           f"{s1.get('steps')} steps ({cl['auvtrack_us_per_step']:.2f} us/step), "

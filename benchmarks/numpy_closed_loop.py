@@ -536,22 +536,28 @@ def make_closed_loop_rhs_numpy(plant: Params, path, controller) -> Callable:
         raise TypeError("numpy-style RHS implements Circle and FigureEight")
     kp, kd, L = np.array(controller.kp), np.array(controller.kd), controller.L
     M_p = np.array([pp.m11, pp.m22, pp.m33])
-    e1 = np.array([1.0, 0.0])
+    M_c = np.array([cp.m11, cp.m33])
+    e1, e2 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    J = np.array([[0.0, 1.0], [-1.0, 0.0]])    # a x b = a @ J @ b in the plane
+    # Constants of the path table, computed once (not per call).
+    a = path.rate
+    shifts = np.arange(4) * np.pi / 2               # d^k/dt^k sin(th) = sin(th + k pi/2)
+    pw = a ** np.arange(4)                          # 1, a, a^2, a^3
+    pw2 = (2 * a) ** np.arange(4)
+    center = np.asarray(path.center, dtype=float)
 
     def path_table(t):
-        a = path.rate
         th = a * t + path.phase
-        pw = a ** np.arange(4)                     # 1, a, a^2, a^3
         if isinstance(path, Circle):
             R = path.radius
-            xs = R * pw * np.sin(th + np.arange(4) * np.pi / 2)   # d^k/dt^k R sin(th)
-            ys = R * pw * np.cos(th + np.arange(4) * np.pi / 2)
+            xs = R * pw * np.sin(th + shifts)       # d^k/dt^k R sin(th)
+            ys = R * pw * np.cos(th + shifts)
         else:
             A = path.amplitude
-            xs = A * pw * np.sin(th + np.arange(4) * np.pi / 2)
-            ys = 0.5 * A * (2 * a) ** np.arange(4) * np.sin(2 * th + np.arange(4) * np.pi / 2)
+            xs = A * pw * np.sin(th + shifts)
+            ys = 0.5 * A * pw2 * np.sin(2 * th + shifts)
         tab = np.vstack([xs, ys])
-        tab[:, 0] += np.asarray(path.center)
+        tab[:, 0] += center
         return tab                                  # rows x, y; columns 0..3rd derivative
 
     def rot(a):
@@ -565,7 +571,6 @@ def make_closed_loop_rhs_numpy(plant: Params, path, controller) -> Callable:
         vP = np.linalg.norm(d1)
         vP1 = d1 @ d2 / vP
         vP2 = (d2 @ d2 + d1 @ d3 - vP1 ** 2) / vP
-        J = np.array([[0.0, 1.0], [-1.0, 0.0]])    # a x b = a @ J @ b in the plane
         om = d1 @ J @ d2 / vP ** 2
         om1 = (d1 @ J @ d3 - 2 * om * vP * vP1) / vP ** 2
         # side-slip rate and its time derivative (quotient rule on N / D)
@@ -585,14 +590,14 @@ def make_closed_loop_rhs_numpy(plant: Params, path, controller) -> Callable:
         w = np.array([u, v + L * r])
         p, pd = pos + L * R @ e1, R @ w
         pR = tab[:, 0] + L * RR @ e1
-        pRd = d1 + L * rR * RR @ np.array([0.0, 1.0])
+        pRd = d1 + L * rR * RR @ e2
         pRdd = d2 + L * RR @ np.array([-rR ** 2, rR1])
         a1, a2 = R.T @ (pRdd + kd * (pRd - pd) + kp * (pR - p))
         vdot_model = (-cp.m11 * u * r - cp.Yv * v - cp.Yvv * v * np.abs(v)) / cp.m22
         acc_cmd = np.array([a1 + r * w[1], (a2 - vdot_model - r * u) / L])
         drag = np.array([cp.Xu * u + cp.Xuu * u * np.abs(u), cp.Nr * r + cp.Nrr * r * np.abs(r)])
         cor = np.array([-cp.m22 * v * r, -(cp.m11 - cp.m22) * u * v])
-        F = np.array([cp.m11, cp.m33]) * acc_cmd + cor + drag
+        F = M_c * acc_cmd + cor + drag
         # plant
         tau = np.array([pp.m22 * v * r - pp.Xu * u - pp.Xuu * u * np.abs(u) + F[0],
                         -pp.m11 * u * r - pp.Yv * v - pp.Yvv * v * np.abs(v),

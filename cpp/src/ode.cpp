@@ -18,6 +18,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #if SUNDIALS_VERSION_MAJOR < 6
@@ -269,14 +270,73 @@ void install(N_Vector v) {
   ops->nvwrmsnormvectorarray = &wrms_norm_vector_array<N>;
 }
 
+// The two dense-matrix operations of every linear-solver setup (CVLS: A = saved J, then
+// A = I - gamma A through SUNMatScaleAddI(-gamma, A)), on the contiguous column-major data
+// of SUNDIALS' dense matrix; SUNDIALS' versions index through column pointers. Installed on
+// the Newton matrix A; A's clone (CVLS's saved Jacobian) gets them too.
+template <int N>
+inline sunindextype entries(SUNMatrix A) {
+  if constexpr (N > 0) {
+    (void)A;
+    return N * N;
+  } else {
+    return SM_ROWS_D(A) * SM_COLUMNS_D(A);
+  }
+}
+
+template <int N>
+int matrix_copy(SUNMatrix A, SUNMatrix B) noexcept {  // B = A
+  const sunrealtype* a = SM_DATA_D(A);
+  std::copy(a, a + entries<N>(A), SM_DATA_D(B));
+  return 0;
+}
+
+template <int N>
+int matrix_scale_add_identity(sunrealtype c, SUNMatrix A) noexcept {  // A = c A + I
+  const sunindextype n = N > 0 ? N : SM_ROWS_D(A);
+  sunrealtype* a = SM_DATA_D(A);
+  for (sunindextype k = 0; k < n * n; ++k) a[k] *= c;
+  for (sunindextype i = 0; i < n; ++i) a[i * n + i] += 1.0;
+  return 0;
+}
+
+template <int N>
+void install_matrix(SUNMatrix A);
+
+template <int N>
+SUNMatrix matrix_clone(SUNMatrix A) {
+  SUNMatrix B = SUNMatClone_Dense(A);
+  if (B) install_matrix<N>(B);
+  return B;
+}
+
+template <int N>
+void install_matrix(SUNMatrix A) {
+  A->ops->clone = &matrix_clone<N>;
+  A->ops->copy = &matrix_copy<N>;
+  A->ops->scaleaddi = &matrix_scale_add_identity<N>;
+}
+
+/// f(std::integral_constant<int, N>{}) with N = n for the lengths compiled as fixed (the
+/// library's 2, 6 and 8 states), N = 0 (run-time length) otherwise.
+template <class F>
+void with_length(int n, F&& f) {
+  switch (n) {
+    case 2: f(std::integral_constant<int, 2>{}); break;
+    case 6: f(std::integral_constant<int, 6>{}); break;
+    case 8: f(std::integral_constant<int, 8>{}); break;
+    default: f(std::integral_constant<int, 0>{}); break;
+  }
+}
+
+/// Replace the hot entries of a square dense matrix's ops table (clones inherit them).
+void install_for_matrix(SUNMatrix A, int n) {
+  with_length(n, [A](auto N) { install_matrix<decltype(N)::value>(A); });
+}
+
 /// Replace the hot entries of a serial vector's ops table (clones inherit them).
 void install_for_length(N_Vector v, int n) {
-  switch (n) {
-    case 2: install<2>(v); break;
-    case 6: install<6>(v); break;
-    case 8: install<8>(v); break;
-    default: install<0>(v); break;
-  }
+  with_length(n, [v](auto N) { install<decltype(N)::value>(v); });
 }
 
 // ---------------------------------------------------------------- small dense direct solver
@@ -393,12 +453,6 @@ int solver_free(SUNLinearSolver S) {
   return 0;
 }
 
-template <int N>
-void set_inverse_ops(SUNLinearSolver S) {
-  S->ops->setup = &InverseOps<N>::setup;
-  S->ops->solve = &InverseOps<N>::solve;
-}
-
 /// A new small direct solver for n x n dense matrices (nullptr if SUNDIALS cannot allocate
 /// it; std::bad_alloc for the content, before anything is owned by SUNDIALS).
 SUNLinearSolver new_small_solver(int n, SUNContext ctx) {
@@ -411,12 +465,10 @@ SUNLinearSolver new_small_solver(int n, SUNContext ctx) {
   S->ops->initialize = &solver_initialize;
   S->ops->lastflag = &solver_last_flag;
   S->ops->free = &solver_free;
-  switch (n) {
-    case 2: set_inverse_ops<2>(S); break;
-    case 6: set_inverse_ops<6>(S); break;
-    case 8: set_inverse_ops<8>(S); break;
-    default: set_inverse_ops<0>(S); break;
-  }
+  with_length(n, [S](auto N) {
+    S->ops->setup = &InverseOps<decltype(N)::value>::setup;
+    S->ops->solve = &InverseOps<decltype(N)::value>::solve;
+  });
   return S;
 }
 
@@ -579,6 +631,41 @@ std::map<std::string, double> detail::integrator_kernel_discrepancies(int n, uns
     N_VWrmsNormVectorArray(2, Xr, Wr, a);
     N_VWrmsNormVectorArray(2, Xf, Wf, b);
     record("wrms_norm_vector_array", std::max(scalar_diff(a[0], b[0]), scalar_diff(a[1], b[1])));
+  }
+
+  // The dense-matrix operations of a setup against SUNDIALS' own: clone, copy into the
+  // clone (as CVLS saves and restores J), scale-add-identity.
+  {
+    SUNMatrix R = SUNDenseMatrix(n, n, guard.ctx);
+    SUNMatrix F = SUNDenseMatrix(n, n, guard.ctx);
+    SUNMatrix Rc = nullptr, Fc = nullptr;
+    double d = std::numeric_limits<double>::infinity();
+    int missing = 1;
+    if (R && F) {
+      kernels::install_for_matrix(F, n);
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) SM_ELEMENT_D(R, i, j) = SM_ELEMENT_D(F, i, j) = uni(rng);
+      Rc = SUNMatClone(R);
+      Fc = SUNMatClone(F);
+    }
+    if (Rc && Fc) {
+      missing = (F->ops->copy == R->ops->copy || Fc->ops->copy != F->ops->copy ||
+                 Fc->ops->scaleaddi != F->ops->scaleaddi)
+                    ? 1
+                    : 0;
+      SUNMatCopy(R, Rc);
+      SUNMatCopy(F, Fc);
+      SUNMatScaleAddI(-0.3, Rc);
+      SUNMatScaleAddI(-0.3, Fc);
+      d = 0.0;
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i)
+          d = std::max(d, std::abs(SM_ELEMENT_D(Rc, i, j) - SM_ELEMENT_D(Fc, i, j)));
+    }
+    for (SUNMatrix M : {Fc, Rc, F, R})
+      if (M) SUNMatDestroy(M);
+    out["matrix_copy_scale_add_identity"] = d;
+    out["matrices_without_kernels"] = missing;
   }
 
   // The direct solver against SUNDIALS' dense LU on well-conditioned systems (so that
@@ -773,6 +860,7 @@ void Integrator::reset(double t0, const double* y0) {
     // ~0.05 s by corrector divergence; with Newton it takes ~4.6x fewer steps at the same
     // local error control (benchmarks/, docs/performance.md).
     impl_->A = SUNDenseMatrix(n_, n_, impl_->ctx);
+    if (impl_->A) kernels::install_for_matrix(impl_->A, n_);
     impl_->LS = kernels::new_small_solver(n_, impl_->ctx);
     if (!impl_->A || !impl_->LS) throw Error("dense linear solver creation failed");
     check(CVodeSetLinearSolver(mem, impl_->LS, impl_->A), "CVodeSetLinearSolver", t0);

@@ -96,9 +96,9 @@ TEST_P(IntegratorKernels, AgreeWithSundialsSerialAndDenseImplementations) {
   // reduction a sum of n, so re-ordered rounding differs by at most ~n eps relative: allow
   // 16 n eps. The linear systems have condition numbers of a few (I - gamma J with small
   // gamma |J|, a row permutation of a diagonally dominant matrix): both solutions are
-  // within cond * n eps of the exact one; allow 1e-13. "vectors_without_kernels" (clones
-  // included) and "singular_matrix" (setup fails recoverably at the right column) are
-  // counts of failures: 0.
+  // within cond * n eps of the exact one; allow 1e-13. "vectors_without_kernels" and
+  // "matrices_without_kernels" (clones included) and "singular_matrix" (setup fails
+  // recoverably at the right column) are counts of failures: 0.
   const int n = GetParam();
   const double eps = std::numeric_limits<double>::epsilon();
   for (unsigned seed : {1u, 2u, 3u}) {
@@ -108,7 +108,8 @@ TEST_P(IntegratorKernels, AgreeWithSundialsSerialAndDenseImplementations) {
           "max_norm", "wrms_norm", "weighted_square_sum", "min", "linear_combination",
           "scale_add_multi", "scale_vector_array", "linear_sum_vector_array",
           "const_vector_array", "wrms_norm_vector_array", "linear_solve",
-          "vectors_without_kernels", "singular_matrix"})
+          "vectors_without_kernels", "singular_matrix", "matrix_copy_scale_add_identity",
+          "matrices_without_kernels"})
       ASSERT_EQ(d.count(name), 1u) << name;
     for (const auto& [name, value] : d) {
       const double tol = name == "linear_solve" ? 1e-13 : 16.0 * n * eps;

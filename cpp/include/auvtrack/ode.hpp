@@ -89,9 +89,11 @@ namespace detail {
 /// n (seeded), the largest relative difference of each replaced vector kernel ("linear_sum",
 /// "wrms_norm", "linear_combination", ...) and of the small direct solver
 /// ("linear_solve", on I - gamma J with random J) from SUNDIALS' own serial and dense
-/// implementations, each a few rounding errors; and two failure counts that must be 0:
-/// "vectors_without_kernels" (vectors, clones included, not carrying the kernels) and
-/// "singular_matrix" (setup on a singular matrix not failing recoverably at its column).
+/// implementations, and of the Newton matrix's copy and scale-add-identity
+/// ("matrix_copy_scale_add_identity"), each a few rounding errors; and failure counts
+/// that must be 0: "vectors_without_kernels" and "matrices_without_kernels" (objects,
+/// clones included, not carrying the replacements) and "singular_matrix" (setup on a
+/// singular matrix not failing recoverably at its column).
 std::map<std::string, double> integrator_kernel_discrepancies(int n, unsigned seed);
 }  // namespace detail
 
