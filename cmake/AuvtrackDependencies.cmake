@@ -2,6 +2,7 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(SUNDIALS REQUIRED CONFIG)
 message(STATUS "auvtrack: SUNDIALS ${SUNDIALS_VERSION}")
+include(${CMAKE_CURRENT_LIST_DIR}/auvtrackSundialsStaticCore.cmake)
 
 # One interface target carrying everything needed to link CVODE statically.
 add_library(auvtrack_sundials INTERFACE)
@@ -31,5 +32,8 @@ endif()
 if(AUVTRACK_SUNDIALS_MPI)
   find_package(MPI REQUIRED COMPONENTS C)
   target_link_libraries(auvtrack_sundials INTERFACE MPI::MPI_C)
+  # Only MPI's C API is linked: keep mpi.h from declaring its C++ bindings (OpenMPI 4,
+  # MPICH), whose symbols live in a separate library.
+  target_compile_definitions(auvtrack_sundials INTERFACE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
   message(STATUS "auvtrack: SUNDIALS is built with MPI: binaries linking it statically need libmpi at run time")
 endif()

@@ -44,5 +44,6 @@ if(AUVTRACK_INSTALL)
     COMPATIBILITY SameMinorVersion)
   install(FILES "${CMAKE_CURRENT_BINARY_DIR}/auvtrackConfig.cmake"
                 "${CMAKE_CURRENT_BINARY_DIR}/auvtrackConfigVersion.cmake"
+                "${PROJECT_SOURCE_DIR}/cmake/auvtrackSundialsStaticCore.cmake"
           DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/auvtrack)
 endif()
