@@ -11,10 +11,13 @@ auvtrack runs CVODE (Adams by default) in C++; the baselines are
 Two codings of the same right-hand side are timed:
 
 * "numpy-style" (``make_closed_loop_rhs_numpy``): numpy arrays, rotation matrices and
-  ufuncs, constants hoisted out of the function. This is the "plain numpy + scipy
-  solve_ivp(LSODA) implementation" that issue 2's 100x target names.
+  ufuncs, constants hoisted out of the function (about 40 us per call).
 * "math" (``make_closed_loop_rhs``): the same equations on Python floats with ``math``,
-  the fastest plain way to write a small scalar ODE in CPython (4-5x faster per call).
+  the fastest plain way to write a small scalar ODE in CPython (about 4 us per call,
+  ~9x faster; ~4.8x faster over the whole solve).
+
+Issue 2's target (>= 100x against "a plain numpy + scipy solve_ivp(LSODA)
+implementation") is reported against both codings.
 
 Both are timed as "solve" (solve_ivp on the grid only), the math one also as "full" (plus
 recomputing forces, reference and errors on the grid, which auvtrack.simulate's timing
@@ -227,8 +230,16 @@ def main(argv=None):
     if "scipy_numpy_style_s" in cl:
         r = cl["ratio_numpy_style_best"]
         print(f"  ratio scipy(numpy-style)/auvtrack({args.method}): best {r:.1f}x, median "
-              f"{cl['ratio_numpy_style_median']:.1f}x -- issue 2 target (>= 100x against the "
-              f"numpy + scipy implementation): {'met' if r >= 100 else 'NOT met'}")
+              f"{cl['ratio_numpy_style_median']:.1f}x")
+        d = cl["max_diff_numpy_style_vs_math"]
+        print("  numpy-style vs math coding, max |difference| of the states: "
+              + ", ".join(f"{k} {v:.1e}" for k, v in d.items()))
+    verdicts = [f"math coding {cl['ratio_best']:.1f}x: {'met' if cl['ratio_best'] >= 100 else 'NOT met'}"]
+    if "scipy_numpy_style_s" in cl:
+        r = cl["ratio_numpy_style_best"]
+        verdicts.insert(0, f"numpy-style coding {r:.1f}x: {'met' if r >= 100 else 'NOT met'}")
+    print("  issue 2 target (>= 100x against a plain numpy + scipy LSODA version): "
+          + "; ".join(verdicts))
     s1, s2 = cl["auvtrack_stats"], cl[f"auvtrack_{o}_stats"]
     print(f"  RHS evaluations: auvtrack({args.method}) {s1.get('rhs_evaluations')} in "
           f"{s1.get('steps')} steps ({cl['auvtrack_us_per_step']:.2f} us/step), "

@@ -22,10 +22,12 @@ Contents (SI units, angles in rad):
   ``scipy.integrate.solve_ivp`` (LSODA by default) on the output grid:
   :func:`closed_loop`, :func:`simulate_paper_scenario`.
 
-The right-hand side works on Python floats with the ``math`` module (the fastest way to
-evaluate a scalar ODE of this size in CPython; numpy ufuncs on 0-d values are several
-times slower). This keeps the benchmark baseline honest: it is a reasonably efficient
-plain-Python/scipy implementation, not a deliberately slow one.
+The closed-loop right-hand side exists in two codings, both timed by
+``bench_closed_loop.py``: :func:`make_closed_loop_rhs` on Python floats with the ``math``
+module (the fastest way to evaluate a scalar ODE of this size in CPython, about 4 us per
+call), and :func:`make_closed_loop_rhs_numpy` with numpy arrays, rotation matrices and
+ufuncs (about 40 us per call: numpy's per-call overhead dominates on 2-vectors). Neither
+is deliberately slow; the ``math`` one is the faster, stricter baseline.
 
 Run ``python benchmarks/numpy_closed_loop.py`` to print the SPEC section 4 checked values
 and the section 6/7 convergence figures as computed by this implementation.

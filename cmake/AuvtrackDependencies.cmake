@@ -32,8 +32,8 @@ endif()
 if(AUVTRACK_SUNDIALS_MPI)
   find_package(MPI REQUIRED COMPONENTS C)
   target_link_libraries(auvtrack_sundials INTERFACE MPI::MPI_C)
-  # Only MPI's C API is linked: keep mpi.h from declaring its C++ bindings (OpenMPI 4,
-  # MPICH), whose symbols live in a separate library.
+  # Only MPI's C API is used: keep mpi.h from declaring its C++ bindings (Open MPI 4,
+  # MPICH), so no object references their symbols (Open MPI 5, Debian 13, has none).
   target_compile_definitions(auvtrack_sundials INTERFACE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
   message(STATUS "auvtrack: SUNDIALS is built with MPI: binaries linking it statically need libmpi at run time")
 endif()

@@ -123,7 +123,7 @@ def test_independent_closed_loop_converges_as_spec_says():
         assert np.max(np.abs(res[e][late])) < 1e-4, e
     assert abs(res["F_u"][-1] - res["reference"]["F_u"][-1]) < 1e-4
     assert abs(res["F_r"][-1] - res["reference"]["F_r"][-1]) < 1e-4
-    # a second, numpy-array coding of the same loop (the benchmark's other baseline)
+    # a second, numpy-array coding of the same loop (the benchmark's numpy-style baseline)
     # gives the same trajectory: both at the tight rtol, states of scale <= 11
     for path in (ind.Circle(), ind.FigureEight()):
         a = ind.simulate_paper_scenario(path=path, t_end=40.0, with_outputs=False, **TIGHT)
