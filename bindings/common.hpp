@@ -116,26 +116,12 @@ struct ReferenceField {
   const char* doc;
 };
 const std::vector<ReferenceField>& reference_fields();
-/// {field name: array over `points`} for every ReferencePoint field. The arrays are the
-/// rows of one (fields x n) block: one allocation, reused by the allocator from call to
-/// call (one ~50 kB array per field was returned to the OS and faulted in again each time).
-template <class Range, class Get>
-py::dict reference_arrays(const Range& items, Get&& point_of) {
-  const std::vector<ReferenceField>& fields = reference_fields();
-  const auto n = static_cast<py::ssize_t>(items.size());
-  py::array_t<double> block({static_cast<py::ssize_t>(fields.size()), n});
-  double* base = block.mutable_data();
-  py::ssize_t i = 0;
-  for (const auto& item : items) {
-    const ReferencePoint& p = point_of(item);
-    for (std::size_t k = 0; k < fields.size(); ++k) base[k * n + i] = p.*(fields[k].member);
-    ++i;
-  }
-  py::dict out;
-  for (std::size_t k = 0; k < fields.size(); ++k)
-    out[fields[k].name] = block[py::int_(k)];
-  return out;
-}
+/// Ctrl-C in long loops that run with the GIL released: every kInterruptCheckInterval
+/// output points, check_interrupt() takes the GIL for a moment and runs Python's signal
+/// handlers; a KeyboardInterrupt (or any exception a handler raises) is thrown as
+/// py::error_already_set and ends the loop. About 1 us per check.
+constexpr std::size_t kInterruptCheckInterval = 2000;
+void check_interrupt();
 
 /// Disturbance arguments (X_ext [N], Y_ext [N], N_ext [N m]): None, three numbers, or a
 /// callable of t returning three numbers. `name` is the parameter name for messages.

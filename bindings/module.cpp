@@ -83,6 +83,11 @@ std::string optional_repr(const std::optional<double>& v) {
   return os.str();
 }
 
+void check_interrupt() {
+  py::gil_scoped_acquire gil;
+  if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+}
+
 py::dict stats_dict(const SolverStats& s) {
   py::dict d;
   d["steps"] = s.steps;

@@ -145,7 +145,7 @@ class ResultColumns {
 
   void write(const Sample& s) {
     if (i_ >= n_) throw Error("simulate produced more samples than its time grid has");
-    if (i_ > 0 && i_ % kSignalCheckInterval == 0) check_signals();
+    if (i_ > 0 && std::size_t(i_) % kInterruptCheckInterval == 0) check_interrupt();
     for (std::size_t k = 0; k < kNumSampleFields; ++k) signal_data_[k][i_] = kSampleFields[k].of(s);
     const auto& fields = reference_fields();
     for (std::size_t k = 0; k < fields.size(); ++k)
@@ -160,15 +160,6 @@ class ResultColumns {
   }
 
  private:
-  /// Ctrl-C during a long run: every kSignalCheckInterval samples the GIL is taken for a
-  /// moment and Python's signal handlers run; a KeyboardInterrupt (or any exception a
-  /// handler raises) ends the run and propagates. Costs ~1 us per check.
-  static constexpr py::ssize_t kSignalCheckInterval = 2000;
-  static void check_signals() {
-    py::gil_scoped_acquire gil;
-    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
-  }
-
   void add(py::dict& d, const char* name, std::vector<double*>& data, double* base) {
     const auto row = static_cast<py::ssize_t>(signal_data_.size() + reference_data_.size());
     data.push_back(base + row * n_);

@@ -313,11 +313,17 @@ ReferencePoint ReferenceGenerator::at(double t, double stop_time) {
   return model_.evaluate(t, z);
 }
 
-std::vector<ReferencePoint> ReferenceGenerator::sample(double t_end, double dt) {
+void ReferenceGenerator::sample(double t_end, double dt,
+                                const std::function<void(const ReferencePoint&)>& sink) {
+  if (!sink) throw InvalidArgument("sink", "must be callable");
   const std::vector<double> grid = time_grid(t0_, t_end, dt);
+  for (double t : grid) sink(at(t, grid.back()));
+}
+
+std::vector<ReferencePoint> ReferenceGenerator::sample(double t_end, double dt) {
   std::vector<ReferencePoint> out;
-  out.reserve(grid.size());
-  for (double t : grid) out.push_back(at(t, grid.back()));
+  out.reserve(time_grid(t0_, t_end, dt).size());
+  sample(t_end, dt, [&out](const ReferencePoint& p) { out.push_back(p); });
   return out;
 }
 

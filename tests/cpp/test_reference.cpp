@@ -4,6 +4,8 @@
 // spurious branch.
 #include "test_helpers.hpp"
 
+#include <stdexcept>
+
 using namespace auvtrack;
 using namespace auvtrack_test;
 
@@ -481,4 +483,30 @@ TEST(Reference, ParseFormulation) {
   EXPECT_EQ(to_string(Formulation::Sideslip), "sideslip");
   EXPECT_EQ(to_string(Formulation::Paper), "paper");
   EXPECT_TRUE(throws_invalid([] { parse_formulation("Paper"); }, "formulation"));
+}
+
+TEST(Reference, StreamingSampleHandsOverTheSamePointsInOrder) {
+  ReferenceGenerator stored(kPaper, figure_eight(0.3));
+  ReferenceGenerator streamed(kPaper, figure_eight(0.3));
+  const std::vector<ReferencePoint> want = stored.sample(100.0, 0.5);
+  std::vector<ReferencePoint> got;
+  streamed.sample(100.0, 0.5, [&got](const ReferencePoint& p) { got.push_back(p); });
+  ASSERT_EQ(got.size(), want.size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].t, want[i].t);
+    EXPECT_EQ(got[i].gamma, want[i].gamma);
+    EXPECT_EQ(got[i].F_r, want[i].F_r);
+  }
+  // A throwing sink ends the run with its exception; a null sink is a bad argument.
+  int calls = 0;
+  EXPECT_THROW(streamed.sample(100.0, 0.5,
+                               [&calls](const ReferencePoint& p) {
+                                 ++calls;
+                                 if (p.t >= 10.0) throw std::runtime_error("enough");
+                               }),
+               std::runtime_error);
+  EXPECT_EQ(calls, 21);
+  EXPECT_TRUE(throws_invalid(
+      [&streamed] { streamed.sample(100.0, 0.5, std::function<void(const ReferencePoint&)>{}); },
+      "sink"));
 }

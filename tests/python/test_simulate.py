@@ -432,3 +432,27 @@ def test_ctrl_c_interrupts_a_long_simulate(params):
     assert time.perf_counter() - t0 < 0.3 * full
     # the module is still usable afterwards
     assert len(at.simulate(params, at.Circle(), ctrl, t_end=1.0, dt=0.5)) == 3
+
+
+def test_ctrl_c_interrupts_a_long_reference_sample(params):
+    """The same for ReferenceGenerator.sample() (2e5 points over 1e6 s of the figure-eight;
+    2000 points are 1 % of the run), measured against a tenth of the run."""
+    import _thread
+    import threading
+    import time
+
+    t_end, dt = 1e6, 5.0
+    t0 = time.perf_counter()
+    at.ReferenceGenerator(params, at.FigureEight()).sample(t_end / 10, dt)
+    full = 10 * (time.perf_counter() - t0)
+    gen = at.ReferenceGenerator(params, at.FigureEight())
+    timer = threading.Timer(0.02, _thread.interrupt_main)
+    t0 = time.perf_counter()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            gen.sample(t_end, dt)
+    finally:
+        timer.cancel()
+    assert time.perf_counter() - t0 < 0.3 * full
+    assert gen.at(1.0).t == 1.0  # the generator is still usable

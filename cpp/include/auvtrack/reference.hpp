@@ -33,6 +33,7 @@
 #include <auvtrack/path.hpp>
 #include <auvtrack/vehicle.hpp>
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -129,6 +130,9 @@ class ReferenceGenerator {
   /// Points at t0, t0 + dt, ..., t_end (t_end itself last); the path is not evaluated
   /// beyond t_end.
   std::vector<ReferencePoint> sample(double t_end, double dt);
+  /// The same points handed to `sink` in time order instead of stored (an exception
+  /// thrown by the sink ends the run).
+  void sample(double t_end, double dt, const std::function<void(const ReferencePoint&)>& sink);
 
  private:
   ReferencePoint at(double t, double stop_time);
