@@ -123,6 +123,51 @@ const std::vector<ReferenceField>& reference_fields();
 constexpr std::size_t kInterruptCheckInterval = 2000;
 void check_interrupt();
 
+/// Output signals of a long C++ run, filled point by point while the GIL is released: the
+/// rows of one (rows x n) numpy block, one allocation per call instead of one per signal
+/// (separate ~50 kB arrays were returned to the OS and page-faulted in again on every
+/// call). Python sees each signal as a view of its row. next() needs no GIL, except for
+/// its Ctrl-C check (check_interrupt) every kInterruptCheckInterval points.
+class SignalBlock {
+ public:
+  SignalBlock(std::size_t rows, py::ssize_t n, const char* producer)
+      : n_(n), producer_(producer), block_({static_cast<py::ssize_t>(rows), n}) {}
+
+  /// The column of the next output point (0, 1, ..., n - 1).
+  py::ssize_t next() {
+    if (i_ >= n_)
+      throw Error(std::string(producer_) + " produced more points than its time grid has");
+    if (i_ > 0 && std::size_t(i_) % kInterruptCheckInterval == 0) check_interrupt();
+    return i_++;
+  }
+  /// Throws unless every column was written.
+  void require_complete() const {
+    if (i_ != n_)
+      throw Error(std::string(producer_) + " produced fewer points than its time grid has");
+  }
+  double* row(std::size_t k) { return block_.mutable_data() + py::ssize_t(k) * n_; }
+  py::object view(std::size_t k) const { return block_[py::int_(k)]; }
+
+  /// The ReferencePoint fields of p into rows first, first + 1, ... at column i.
+  void write_reference(std::size_t first, py::ssize_t i, const ReferencePoint& p) {
+    const std::vector<ReferenceField>& fields = reference_fields();
+    for (std::size_t k = 0; k < fields.size(); ++k) row(first + k)[i] = p.*(fields[k].member);
+  }
+  /// {field name: view} of the ReferencePoint fields stored from row first on.
+  py::dict reference_views(std::size_t first) const {
+    py::dict out;
+    const std::vector<ReferenceField>& fields = reference_fields();
+    for (std::size_t k = 0; k < fields.size(); ++k) out[fields[k].name] = view(first + k);
+    return out;
+  }
+
+ private:
+  py::ssize_t n_;
+  const char* producer_;
+  py::array_t<double> block_;
+  py::ssize_t i_ = 0;
+};
+
 /// Disturbance arguments (X_ext [N], Y_ext [N], N_ext [N m]): None, three numbers, or a
 /// callable of t returning three numbers. `name` is the parameter name for messages.
 DisturbanceFunction disturbance_function(const py::object& obj, const std::string& name);

@@ -205,27 +205,16 @@ void bind_reference(py::module_& m) {
           [](PyReferenceGenerator& g, double t_end, double dt) {
             // The streaming ReferenceGenerator::sample(), written straight into the rows of
             // one numpy block, with Ctrl-C checks.
-            const std::vector<double> grid = time_grid(g.generator().t0(), t_end, dt);
-            const std::vector<ReferenceField>& fields = reference_fields();
-            const auto n = static_cast<py::ssize_t>(grid.size());
-            py::array_t<double> block({static_cast<py::ssize_t>(fields.size()), n});
-            double* base = block.mutable_data();
-            py::ssize_t i = 0;
+            const std::size_t n = time_grid(g.generator().t0(), t_end, dt).size();
+            SignalBlock block(reference_fields().size(), static_cast<py::ssize_t>(n), "sample");
             g.locked([&](ReferenceGenerator& gen) {
-              gen.sample(t_end, dt, [&](const ReferencePoint& p) {
-                if (i >= n) throw Error("sample produced more points than its time grid has");
-                if (i > 0 && std::size_t(i) % kInterruptCheckInterval == 0) check_interrupt();
-                for (std::size_t k = 0; k < fields.size(); ++k)
-                  base[py::ssize_t(k) * n + i] = p.*(fields[k].member);
-                ++i;
+              gen.sample(t_end, dt, [&block](const ReferencePoint& p) {
+                block.write_reference(0, block.next(), p);
               });
               return 0;
             });
-            if (i != n) throw Error("sample produced fewer points than its time grid has");
-            py::dict arrays;
-            for (std::size_t k = 0; k < fields.size(); ++k)
-              arrays[fields[k].name] = block[py::int_(k)];  // row views of the block
-            return result_class("ReferenceTrajectory")(**arrays);
+            block.require_complete();
+            return result_class("ReferenceTrajectory")(**block.reference_views(0));
           },
           "t_end"_a, "dt"_a,
           "The reference on the grid t0, t0 + dt, ..., t_end [s] (t_end itself last) as an "

@@ -126,50 +126,32 @@ const SampleField kSampleFields[] = {
 };
 constexpr std::size_t kNumSampleFields = sizeof(kSampleFields) / sizeof(kSampleFields[0]);
 
-/// The numpy arrays of a SimulationResult (one per signal and per reference field), filled
-/// sample by sample while simulate() runs: write() needs no GIL (it only stores doubles
-/// into a buffer allocated beforehand), and no Sample vector is kept. The arrays are the
-/// rows of one (fields x n) block: one allocation per run instead of one per signal, which
-/// the allocator reuses from run to run (41 separate ~50 kB arrays were returned to the
-/// OS and page-faulted in again on every run).
+/// The numpy arrays of a SimulationResult, filled sample by sample while simulate() runs
+/// (no Sample vector is kept): the closed-loop signals in rows 0 .. kNumSampleFields - 1 of
+/// one SignalBlock, the reference fields after them.
 class ResultColumns {
  public:
   explicit ResultColumns(py::ssize_t n)
-      : n_(n),
-        block_({static_cast<py::ssize_t>(kNumSampleFields + reference_fields().size()), n}) {
-    double* base = block_.mutable_data();
-    for (const SampleField& f : kSampleFields) add(signals_, f.name, signal_data_, base);
-    for (const ReferenceField& f : reference_fields())
-      add(reference_, f.name, reference_data_, base);
-  }
+      : block_(kNumSampleFields + reference_fields().size(), n, "simulate") {}
 
   void write(const Sample& s) {
-    if (i_ >= n_) throw Error("simulate produced more samples than its time grid has");
-    if (i_ > 0 && std::size_t(i_) % kInterruptCheckInterval == 0) check_interrupt();
-    for (std::size_t k = 0; k < kNumSampleFields; ++k) signal_data_[k][i_] = kSampleFields[k].of(s);
-    const auto& fields = reference_fields();
-    for (std::size_t k = 0; k < fields.size(); ++k)
-      reference_data_[k][i_] = s.reference.*(fields[k].member);
-    ++i_;
+    const py::ssize_t i = block_.next();
+    for (std::size_t k = 0; k < kNumSampleFields; ++k) block_.row(k)[i] = kSampleFields[k].of(s);
+    block_.write_reference(kNumSampleFields, i, s.reference);
   }
 
   py::object result(const SolverStats& stats) const {
-    if (i_ != n_) throw Error("simulate produced fewer samples than its time grid has");
+    block_.require_complete();
+    py::dict signals;
+    for (std::size_t k = 0; k < kNumSampleFields; ++k)
+      signals[kSampleFields[k].name] = block_.view(k);
     return result_class("SimulationResult")(
-        signals_, result_class("ReferenceTrajectory")(**reference_), stats_dict(stats));
+        signals, result_class("ReferenceTrajectory")(**block_.reference_views(kNumSampleFields)),
+        stats_dict(stats));
   }
 
  private:
-  void add(py::dict& d, const char* name, std::vector<double*>& data, double* base) {
-    const auto row = static_cast<py::ssize_t>(signal_data_.size() + reference_data_.size());
-    data.push_back(base + row * n_);
-    d[name] = block_[py::int_(row)];  // a view of that row
-  }
-  py::ssize_t n_;
-  py::array_t<double> block_;
-  py::ssize_t i_ = 0;
-  py::dict signals_, reference_;
-  std::vector<double*> signal_data_, reference_data_;
+  SignalBlock block_;
 };
 
 // ------------------------------------------------------------------ Stepper
