@@ -29,7 +29,7 @@ int main() {
     for (int i = 0; i < 6; ++i) std::printf("  %-12s % .3e\n", names[i], last.errors[i]);
     std::printf("forces: F_u = %.6f N (reference %.6f), F_r = %.6f N m (reference %.6f)\n",
                 last.forces.F_u, last.reference.F_u, last.forces.F_r, last.reference.F_r);
-    // Exit status tells CI whether the loop converged as SPEC section 6 says.
+    // Exit status tells CI whether the loop converged (every error below 1e-4).
     return last.errors.cwiseAbs().maxCoeff() < 1e-4 ? 0 : 1;
   } catch (const Error& e) {
     std::fprintf(stderr, "auvtrack error: %s\n", e.what());
