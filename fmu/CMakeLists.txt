@@ -116,8 +116,10 @@ set_target_properties(auvtrack_fmu_table PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
 # The fmi2* entry points and the instance state machine (needs the FMI headers).
-add_library(auvtrack_fmi2 OBJECT fmi2/instance.cpp fmi2/fmi2_functions.cpp)
+add_library(auvtrack_fmi2 OBJECT fmi2/instance.cpp fmi2/fmi2_functions.cpp fmi2/unload.cpp)
 target_include_directories(auvtrack_fmi2 PRIVATE "${_auv_fmi2_dir}")
+# Linked only into the binaries, which carry libstdc++ statically (fmi2/unload.cpp).
+target_compile_definitions(auvtrack_fmi2 PRIVATE AUVTRACK_FMU_STATIC_LIBSTDCXX)
 target_link_libraries(auvtrack_fmi2 PUBLIC auvtrack::auvtrack)
 target_compile_options(auvtrack_fmi2 PRIVATE ${_fmu_compile_options})
 set_target_properties(auvtrack_fmi2 PROPERTIES POSITION_INDEPENDENT_CODE ON

@@ -3,6 +3,8 @@
 #include "instance.hpp"
 
 #include <algorithm>
+#include <array>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <sstream>
@@ -36,7 +38,64 @@ bool is_calculated(const Variable& v) {
 /// The serialized form: magic, the model GUID (fixed width), count, doubles.
 constexpr char kSerialMagic[8] = {'A', 'U', 'V', 'F', 'M', 'U', '2', '\0'};
 constexpr std::size_t kGuidBytes = 40;
+constexpr std::size_t kSerialHead = sizeof kSerialMagic + kGuidBytes + sizeof(std::uint64_t);
+/// No auvtrack FMU state holds more numbers than this (they hold about 100).
+constexpr std::uint64_t kMaxStateNumbers = 1u << 16;
 constexpr double kFormatVersion = 1.0;
+
+/// The GUID as stored in a serialized state: fixed width, NUL padded.
+std::array<char, kGuidBytes> guid_field(const std::string& guid) {
+  std::array<char, kGuidBytes> field{};
+  std::memcpy(field.data(), guid.data(), std::min(guid.size(), kGuidBytes - 1));
+  return field;
+}
+
+/// The one reader of serialized FMU state bytes: every length is checked against the
+/// buffer before it is used (no size arithmetic that can wrap), nothing is allocated
+/// before the count is known to match the buffer.
+std::vector<double> read_state_bytes(const fmi2Byte bytes[], std::size_t size,
+                                     const std::string& guid, const std::string& function) {
+  if (!bytes) throw Refused(function + ": serializedState is NULL");
+  if (size < kSerialHead)
+    throw Refused(function + ": " + std::to_string(size) + " bytes are too short for a "
+                  "serialized auvtrack FMU state (at least " + std::to_string(kSerialHead) + ")");
+  if (std::memcmp(bytes, kSerialMagic, sizeof kSerialMagic) != 0)
+    throw Refused(function + ": not a serialized auvtrack FMU state (wrong magic)");
+  if (std::memcmp(bytes + sizeof kSerialMagic, guid_field(guid).data(), kGuidBytes) != 0)
+    throw Refused(function + ": the state belongs to another FMU (GUID differs)");
+  std::uint64_t count = 0;
+  std::memcpy(&count, bytes + sizeof kSerialMagic + kGuidBytes, sizeof count);
+  const std::size_t payload = size - kSerialHead;
+  if (count > kMaxStateNumbers || payload % sizeof(double) != 0 ||
+      count != payload / sizeof(double))
+    throw Refused(function + ": the state declares " + std::to_string(count) +
+                  " numbers, its " + std::to_string(size) + " bytes hold " +
+                  std::to_string(payload / sizeof(double)) +
+                  (payload % sizeof(double) ? " and a partial one" : "") + " (at most " +
+                  std::to_string(kMaxStateNumbers) + " allowed)");
+  std::vector<double> numbers(static_cast<std::size_t>(count));
+  if (count) std::memcpy(numbers.data(), bytes + kSerialHead, payload);
+  return numbers;
+}
+
+/// What is wrong with an experiment set-up ("" if nothing): fmi2SetupExperiment's
+/// checks, also applied to the set-up stored in an FMU state.
+std::string experiment_problem(const Experiment& e) {
+  if (e.tolerance_defined && !(std::isfinite(e.tolerance) && e.tolerance > 0))
+    return "tolerance must be finite and > 0 (got " + number(e.tolerance) + ")";
+  if (!std::isfinite(e.start_time)) return "startTime must be finite";
+  if (e.stop_time_defined && !(std::isfinite(e.stop_time) && e.stop_time >= e.start_time))
+    return "stopTime must be finite and >= startTime (got " + number(e.stop_time) + ")";
+  return "";
+}
+
+/// Throws auvtrack::Error unless `value` (calculated variable `name`) is finite.
+void require_finite_result(const std::string& name, double value, double t) {
+  if (!std::isfinite(value))
+    throw auvtrack::Error(name + " evaluated to " + number(value) + " at t = " + number(t) +
+                          " s: the parameters or inputs are too extreme for finite "
+                          "arithmetic (non-finite values are never returned)");
+}
 
 }  // namespace
 
@@ -91,8 +150,18 @@ const Variable& Instance::variable(fmi2ValueReference vr, Type type,
   return v;
 }
 
+std::unique_ptr<Model> Instance::build_model(const Values& values,
+                                             const Experiment& experiment) const {
+  for (unsigned i = 0; i < info().size(); ++i) {
+    const Variable& v = info().at(i);
+    if (v.causality == Causality::Parameter && !std::isfinite(values[i]))
+      throw InvalidArgument(v.name, "must be finite (got " + number(values[i]) + ")");
+  }
+  return def_.create(values, experiment, kind_);
+}
+
 std::unique_ptr<Model> Instance::create_model() {
-  auto model = def_.create(values_, experiment_, kind_);
+  auto model = build_model(values_, experiment_);
   debug("logSolver", [&] {
     std::ostringstream o;
     o << "model built at t = " << number(model->time()) << " (tolerance "
@@ -117,10 +186,16 @@ Model& Instance::model_for_read() {
   return *model_;
 }
 
+void Instance::require_finite_outputs(const Model& m) const {
+  for (unsigned i = 0; i < info().size(); ++i)
+    if (is_calculated(info().at(i))) require_finite_result(info().at(i).name, values_[i], m.time());
+}
+
 void Instance::refresh_outputs() {
   Model& m = model_for_read();
   if (outputs_stale_) {
     m.update(values_);
+    require_finite_outputs(m);  // stays stale (and is checked again) if this throws
     outputs_stale_ = false;
   }
 }
@@ -160,15 +235,11 @@ fmi2Status Instance::set_debug_logging(bool on, std::size_t n, const fmi2String 
 fmi2Status Instance::setup_experiment(bool tolerance_defined, double tolerance,
                                       double start_time, bool stop_time_defined,
                                       double stop_time) {
-  if (tolerance_defined && !(std::isfinite(tolerance) && tolerance > 0))
-    throw CallError("fmi2SetupExperiment: tolerance must be finite and > 0 (got " +
-                    number(tolerance) + ")");
-  if (!std::isfinite(start_time))
-    throw CallError("fmi2SetupExperiment: startTime must be finite");
-  if (stop_time_defined && !(std::isfinite(stop_time) && stop_time >= start_time))
-    throw CallError("fmi2SetupExperiment: stopTime must be finite and >= startTime (got " +
-                    number(stop_time) + ")");
-  experiment_ = {start_time, tolerance_defined, tolerance, stop_time_defined, stop_time};
+  const Experiment experiment{start_time, tolerance_defined, tolerance, stop_time_defined,
+                              stop_time};
+  const std::string problem = experiment_problem(experiment);
+  if (!problem.empty()) throw CallError("fmi2SetupExperiment: " + problem);
+  experiment_ = experiment;
   parameters_changed_ = true;
   return fmi2OK;
 }
@@ -186,6 +257,8 @@ fmi2Status Instance::exit_initialization_mode() {
   parameters_changed_ = false;
   outputs_stale_ = true;
   mode_ = kind_ == Interface::CoSimulation ? kStepComplete : kEventMode;
+  // Finite parameters can still overflow (kp = 1e308): the initial outputs tell.
+  refresh_outputs();
   return fmi2OK;
 }
 
@@ -238,7 +311,7 @@ void check_settable(const Variable& v, unsigned mode, double value, const char* 
       break;
     case Causality::Input:
       if (!std::isfinite(value))
-        throw CallError(where + " must be finite (got " + number(value) + ")");
+        throw Refused(where + " must be finite (got " + number(value) + ")");
       break;
     case Causality::Output:
     case Causality::Local:
@@ -296,40 +369,89 @@ std::vector<double> Instance::save_numbers() const {
   return n;
 }
 
-void Instance::restore_numbers(const std::vector<double>& n) {
-  const std::size_t head = 8;
-  const auto bad = [] { return CallError("fmi2SetFMUstate: the FMU state is malformed"); };
-  if (n.size() < head + 1 || n[0] != kFormatVersion) throw bad();
-  const auto count = static_cast<std::size_t>(n[7]);
-  if (count != values_.size() || n.size() < head + count + 1) throw bad();
-  const unsigned mode = static_cast<unsigned>(n[1]);
-  if (std::string(mode_name(mode)) == "?" || mode == kFatal) throw bad();
-  const bool with_model = n[head + count] != 0.0;
-  std::vector<double> model_numbers;
-  if (with_model) {
-    if (n.size() < head + count + 2) throw bad();
-    const auto m = static_cast<std::size_t>(n[head + count + 1]);
-    if (n.size() != head + count + 2 + m) throw bad();
-    model_numbers.assign(n.begin() + static_cast<long>(head + count + 2), n.end());
-  } else if (n.size() != head + count + 1) {
-    throw bad();
-  }
-  Values values(info());
-  std::copy(n.begin() + head, n.begin() + static_cast<long>(head + count), values.data().begin());
-  Experiment experiment{n[2], n[3] != 0.0, n[4], n[5] != 0.0, n[6]};
+namespace {
+/// The modes an instance of interface `kind` can be in when it saves its state.
+bool mode_of(Interface kind, double m, unsigned& mode) {
+  static constexpr unsigned cs[] = {kInstantiated, kInitializationMode, kStepComplete,
+                                    kStepFailed,   kStepCanceled,       kTerminated, kError};
+  static constexpr unsigned me[] = {kInstantiated, kInitializationMode, kEventMode,
+                                    kContinuousTimeMode, kTerminated,   kError};
+  const auto pick = [&](const auto& modes) {
+    for (unsigned x : modes)
+      if (m == static_cast<double>(x)) return mode = x, true;  // exact: no cast of m
+    return false;
+  };
+  return kind == Interface::CoSimulation ? pick(cs) : pick(me);
+}
+}  // namespace
 
-  // Build first, then commit (a failure leaves the instance as it was, in state Error).
-  std::unique_ptr<Model> model;
-  if (with_model) {
-    model = def_.create(values, experiment, kind_);
-    model->restore(model_numbers);  // reinitializes the solver
+Instance::Decoded Instance::decode_state(const std::vector<double>& n,
+                                         const char* function) const {
+  const std::string invalid = std::string(function) + ": the FMU state is invalid: ";
+  const auto refuse = [&](const std::string& why) { return Refused(invalid + why); };
+  // Layout: version, mode, experiment (5), count, values (count), with_model,
+  // [model count, model numbers].
+  constexpr std::size_t head = 8;
+  const std::size_t count = values_.size();
+  if (n.size() < head + count + 1) throw refuse("it is truncated");
+  if (n[0] != kFormatVersion) throw refuse("unknown format version " + number(n[0]));
+  Decoded d(info());
+  if (!mode_of(kind_, n[1], d.mode))
+    throw refuse("mode " + number(n[1]) + " is not a state of a " +
+                 (kind_ == Interface::CoSimulation ? "co-simulation" : "model exchange") +
+                 " instance");
+  const auto flag = [&](double x, const char* what) {
+    if (x != 0.0 && x != 1.0) throw refuse(std::string(what) + " must be 0 or 1");
+    return x == 1.0;
+  };
+  d.experiment = {n[2], flag(n[3], "toleranceDefined"), n[4], flag(n[5], "stopTimeDefined"),
+                  n[6]};
+  if (const auto problem = experiment_problem(d.experiment); !problem.empty())
+    throw refuse(problem);
+  if (n[7] != static_cast<double>(count))
+    throw refuse("it holds " + number(n[7]) + " variables, the FMU has " +
+                 std::to_string(count));
+  for (unsigned i = 0; i < count; ++i) {
+    const Variable& v = info().at(i);
+    const double x = n[head + i];
+    if (is_calculated(v)) continue;  // recomputed before it is read: d.values keeps 0
+    if (v.causality == Causality::Input && !std::isfinite(x))
+      throw refuse("input " + v.name + " must be finite (got " + number(x) + ")");
+    if (v.type == Type::Integer &&
+        !(std::isfinite(x) && x == std::trunc(x) && x >= INT_MIN && x <= INT_MAX))
+      throw refuse(v.name + " must be an Integer (got " + number(x) + ")");
+    d.values[i] = x;  // Real parameters: checked when the model is built from them
   }
-  values_ = std::move(values);
-  experiment_ = experiment;
-  model_ = std::move(model);
-  parameters_changed_ = true;
-  outputs_stale_ = true;
-  mode_ = mode;
+  const bool with_model = flag(n[head + count], "the model flag");
+  const bool needs_model = d.mode != kInstantiated && d.mode != kInitializationMode;
+  if (with_model != needs_model && d.mode != kError)
+    throw refuse(std::string(with_model ? "a model" : "no model") + " in state " +
+                 mode_name(d.mode));
+  if (!with_model) {
+    if (n.size() != head + count + 1) throw refuse("numbers follow its end");
+    return d;
+  }
+  if (n.size() < head + count + 2) throw refuse("it is truncated");
+  const std::size_t m = n.size() - (head + count + 2);
+  if (n[head + count + 1] != static_cast<double>(m))
+    throw refuse("the model part declares " + number(n[head + count + 1]) + " numbers, " +
+                 std::to_string(m) + " follow");
+  const std::vector<double> model_numbers(n.end() - static_cast<long>(m), n.end());
+  for (double x : model_numbers)
+    if (!std::isfinite(x)) throw refuse("the model's numbers must be finite");
+  try {
+    d.model = build_model(d.values, d.experiment);  // checks the parameters
+    d.model->restore(model_numbers);                 // checks the model's numbers
+  } catch (const auvtrack::Error& e) {
+    throw refuse(e.what());
+  }
+  const double t = d.model->time();
+  const double slack = 1e-9 * std::max(1.0, std::abs(t));
+  if (kind_ == Interface::CoSimulation &&
+      (t < d.experiment.start_time - slack ||
+       (d.experiment.stop_time_defined && t > d.experiment.stop_time + slack)))
+    throw refuse("time " + number(t) + " s is outside the experiment [startTime, stopTime]");
+  return d;
 }
 
 fmi2Status Instance::get_state(fmi2FMUstate* state) {
@@ -358,7 +480,14 @@ const SavedState& saved(fmi2FMUstate state, const char* function) {
 }  // namespace
 
 fmi2Status Instance::set_state(fmi2FMUstate state) {
-  restore_numbers(saved(state, "fmi2SetFMUstate").numbers);
+  // Decoded and checked completely first; only then committed.
+  Decoded d = decode_state(saved(state, "fmi2SetFMUstate").numbers, "fmi2SetFMUstate");
+  values_ = std::move(d.values);
+  experiment_ = d.experiment;
+  model_ = std::move(d.model);
+  parameters_changed_ = true;
+  outputs_stale_ = true;
+  mode_ = d.mode;
   debug("logSolver", [&] { return "FMU state restored at t = " +
                                   (model_ ? number(model_->time()) : std::string("-")); });
   return fmi2OK;
@@ -376,8 +505,7 @@ fmi2Status Instance::free_state(fmi2FMUstate* state) {
 fmi2Status Instance::serialized_size(fmi2FMUstate state, std::size_t* size) {
   if (!size) throw CallError("fmi2SerializedFMUstateSize: size is NULL");
   const auto& s = saved(state, "fmi2SerializedFMUstateSize");
-  *size = sizeof kSerialMagic + kGuidBytes + sizeof(std::uint64_t) +
-          s.numbers.size() * sizeof(double);
+  *size = kSerialHead + s.numbers.size() * sizeof(double);
   return fmi2OK;
 }
 
@@ -391,9 +519,7 @@ fmi2Status Instance::serialize(fmi2FMUstate state, fmi2Byte bytes[], std::size_t
   char* p = bytes;
   std::memcpy(p, kSerialMagic, sizeof kSerialMagic);
   p += sizeof kSerialMagic;
-  char guid[kGuidBytes] = {};
-  std::memcpy(guid, guid_.data(), std::min(guid_.size(), kGuidBytes - 1));
-  std::memcpy(p, guid, kGuidBytes);
+  std::memcpy(p, guid_field(guid_).data(), kGuidBytes);
   p += kGuidBytes;
   const std::uint64_t count = s.numbers.size();
   std::memcpy(p, &count, sizeof count);
@@ -404,22 +530,10 @@ fmi2Status Instance::serialize(fmi2FMUstate state, fmi2Byte bytes[], std::size_t
 
 fmi2Status Instance::deserialize(const fmi2Byte bytes[], std::size_t size,
                                  fmi2FMUstate* state) {
-  if (!bytes || !state) throw CallError("fmi2DeSerializeFMUstate: NULL argument");
-  const std::size_t head = sizeof kSerialMagic + kGuidBytes + sizeof(std::uint64_t);
-  if (size < head || std::memcmp(bytes, kSerialMagic, sizeof kSerialMagic) != 0)
-    throw CallError("fmi2DeSerializeFMUstate: not a serialized auvtrack FMU state");
-  char guid[kGuidBytes] = {};
-  std::memcpy(guid, guid_.data(), std::min(guid_.size(), kGuidBytes - 1));
-  if (std::memcmp(bytes + sizeof kSerialMagic, guid, kGuidBytes) != 0)
-    throw CallError("fmi2DeSerializeFMUstate: the state belongs to another FMU (GUID differs)");
-  std::uint64_t count = 0;
-  std::memcpy(&count, bytes + sizeof kSerialMagic + kGuidBytes, sizeof count);
-  if (size != head + count * sizeof(double))
-    throw CallError("fmi2DeSerializeFMUstate: size " + std::to_string(size) +
-                    " does not match the serialized state");
+  if (!state) throw Refused("fmi2DeSerializeFMUstate: FMUstate is NULL");
   auto s = std::make_unique<SavedState>();
-  s->numbers.resize(count);
-  std::memcpy(s->numbers.data(), bytes + head, count * sizeof(double));
+  s->numbers = read_state_bytes(bytes, size, guid_, "fmi2DeSerializeFMUstate");
+  decode_state(s->numbers, "fmi2DeSerializeFMUstate");  // refused now, not when set
   if (*state) free_state(state);
   *state = s.release();
   return fmi2OK;
@@ -459,7 +573,7 @@ fmi2Status Instance::completed_integrator_step(fmi2Boolean* enter_event_mode,
 }
 
 fmi2Status Instance::set_time(double t) {
-  if (!std::isfinite(t)) throw CallError("fmi2SetTime: time must be finite");
+  if (!std::isfinite(t)) throw Refused("fmi2SetTime: time must be finite (got " + number(t) + ")");
   model_for_read().set_time(t);
   outputs_stale_ = true;
   return fmi2OK;
@@ -479,8 +593,8 @@ fmi2Status Instance::set_continuous_states(const fmi2Real x[], std::size_t n) {
   const auto states = info().states();
   for (std::size_t i = 0; i < n; ++i)
     if (!std::isfinite(x[i]))
-      throw CallError("fmi2SetContinuousStates: state " + info().at(states[i]).name +
-                      " must be finite (got " + number(x[i]) + ")");
+      throw Refused("fmi2SetContinuousStates: state " + info().at(states[i]).name +
+                    " must be finite (got " + number(x[i]) + ")");
   model_for_read().set_continuous_states(x, n);
   outputs_stale_ = true;
   return fmi2OK;
@@ -489,7 +603,11 @@ fmi2Status Instance::set_continuous_states(const fmi2Real x[], std::size_t n) {
 fmi2Status Instance::get_derivatives(fmi2Real dx[], std::size_t n) {
   check_count(n, info().number_of_continuous_states(), "fmi2GetDerivatives", "nx =");
   if (n && !dx) throw CallError("fmi2GetDerivatives: derivatives is NULL");
-  model_for_read().get_derivatives(values_, dx, n);
+  Model& m = model_for_read();
+  m.get_derivatives(values_, dx, n);
+  const auto derivatives = info().derivatives();
+  for (std::size_t i = 0; i < n; ++i)
+    require_finite_result(info().at(derivatives[i]).name, dx[i], m.time());
   return fmi2OK;
 }
 

@@ -6,8 +6,13 @@
 /// Every exported fmi2* function (fmi2_functions.cpp) is `Instance::run(name, allowed
 /// states, body)`: the state is checked against the function's mask (FMI 2.0 sections
 /// 3.2.3 and 4.2.4), the body runs, and
-///   - auvtrack::Error (bad parameters, infeasible reference, CVODE failure) and
-///     CallError (illegal call, bad argument)      -> logged, fmi2Error, state Error;
+///   - Refused (a value checked before anything changed: a non-finite input or
+///     continuous state, a malformed or invalid FMU state)
+///                                                 -> logged, fmi2Error, the instance
+///                                                    stays in its state, unchanged;
+///   - auvtrack::Error (bad parameters, infeasible reference, CVODE failure, a
+///     non-finite output) and CallError (illegal call, bad argument)
+///                                                 -> logged, fmi2Error, state Error;
 ///   - any other exception (std::bad_alloc, internal logic errors)
 ///                                                 -> logged, fmi2Fatal, state Fatal;
 ///   - warnings logged during the call raise the returned status to at least fmi2Warning.
@@ -50,6 +55,13 @@ const char* mode_name(unsigned mode);
 class CallError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// A value refused before the call changed anything: fmi2Error, but the instance keeps
+/// its state and its values (it steps on as if the call had not been made).
+class Refused : public CallError {
+ public:
+  using CallError::CallError;
 };
 
 /// The FMU state handed out by fmi2GetFMUstate: numbers only.
@@ -124,6 +136,9 @@ class Instance {
   const ModelInfo& info() const noexcept { return def_.info; }
 
  private:
+  /// The model for `values` and `experiment`: every Real parameter must be finite, the
+  /// rest is checked by the FMU's factory (auvtrack::InvalidArgument naming it).
+  std::unique_ptr<Model> build_model(const Values& values, const Experiment& experiment) const;
   std::unique_ptr<Model> create_model();
   /// The model for reading in the current state (built provisionally in
   /// initialization mode from the current parameters).
@@ -136,8 +151,20 @@ class Instance {
   fmi2Status set_values(Type type, const char* function, const fmi2ValueReference vr[],
                         std::size_t n, const T value[]);
   const Variable& variable(fmi2ValueReference vr, Type type, const char* function) const;
+  /// Throws auvtrack::Error naming the first calculated variable that is not finite.
+  void require_finite_outputs(const Model& m) const;
+  /// An FMU state's numbers, decoded and checked completely (the model built and
+  /// restored from them) without touching the instance.
+  struct Decoded {
+    explicit Decoded(const ModelInfo& info) : values(info) {}
+    unsigned mode = kInstantiated;
+    Experiment experiment;
+    Values values;
+    std::unique_ptr<Model> model;
+  };
   std::vector<double> save_numbers() const;
-  void restore_numbers(const std::vector<double>& n);
+  /// Throws Refused (naming `function` and what is wrong) for any inconsistent number.
+  Decoded decode_state(const std::vector<double>& n, const char* function) const;
 
   static constexpr std::uint64_t kMagic = 0x6175767472616b32ULL;  // "auvtrak2"
   std::uint64_t magic_ = kMagic;
@@ -167,11 +194,16 @@ fmi2Status Instance::run(const char* function, unsigned allowed, Body&& body,
   }
   worst_ = fmi2OK;
   fmi2Status status = fmi2OK;
+  bool refused = false;
   try {
     if (only) require(*only, function);
     if (!(mode_ & allowed))
       throw CallError(std::string(function) + " is not allowed in state " + mode_name(mode_));
     status = body();
+  } catch (const Refused& e) {
+    log(fmi2Error, "logStatusError", e.what());
+    status = fmi2Error;
+    refused = true;
   } catch (const auvtrack::Error& e) {
     log(fmi2Error, "logStatusError", std::string(function) + ": " + e.what());
     status = fmi2Error;
@@ -191,7 +223,7 @@ fmi2Status Instance::run(const char* function, unsigned allowed, Body&& body,
   if (worst_ > status) status = worst_;
   if (status == fmi2Fatal) {
     mode_ = kFatal;
-  } else if (status == fmi2Error) {
+  } else if (status == fmi2Error && !refused) {
     mode_ = kError;
   }
   return status;
