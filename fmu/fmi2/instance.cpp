@@ -89,12 +89,24 @@ std::string experiment_problem(const Experiment& e) {
   return "";
 }
 
+/// The parameters and inputs that differ from their start values ("kp = 1e+308, ...").
+std::string set_away_from_defaults(const Values& values) {
+  std::string out;
+  for (unsigned i = 0; i < values.size(); ++i) {
+    const Variable& v = values.info().at(i);
+    if (is_calculated(v) || !v.start || values[i] == *v.start) continue;
+    out += (out.empty() ? "" : ", ") + v.name + " = " + number(values[i]);
+  }
+  return out.empty() ? "all at their defaults" : "set away from their defaults: " + out;
+}
+
 /// Throws auvtrack::Error unless `value` (calculated variable `name`) is finite.
-void require_finite_result(const std::string& name, double value, double t) {
+void require_finite_result(const std::string& name, double value, double t,
+                           const Values& values) {
   if (!std::isfinite(value))
     throw auvtrack::Error(name + " evaluated to " + number(value) + " at t = " + number(t) +
                           " s: the parameters or inputs are too extreme for finite "
-                          "arithmetic (non-finite values are never returned)");
+                          "arithmetic (" + set_away_from_defaults(values) + ")");
 }
 
 }  // namespace
@@ -188,7 +200,8 @@ Model& Instance::model_for_read() {
 
 void Instance::require_finite_outputs(const Model& m) const {
   for (unsigned i = 0; i < info().size(); ++i)
-    if (is_calculated(info().at(i))) require_finite_result(info().at(i).name, values_[i], m.time());
+    if (is_calculated(info().at(i)))
+      require_finite_result(info().at(i).name, values_[i], m.time(), values_);
 }
 
 void Instance::refresh_outputs() {
@@ -404,6 +417,8 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n,
     if (x != 0.0 && x != 1.0) throw refuse(std::string(what) + " must be 0 or 1");
     return x == 1.0;
   };
+  for (std::size_t i = 2; i < 7; ++i)  // also the values of undefined ones
+    if (!std::isfinite(n[i])) throw refuse("the experiment's numbers must be finite");
   d.experiment = {n[2], flag(n[3], "toleranceDefined"), n[4], flag(n[5], "stopTimeDefined"),
                   n[6]};
   if (const auto problem = experiment_problem(d.experiment); !problem.empty())
@@ -607,7 +622,7 @@ fmi2Status Instance::get_derivatives(fmi2Real dx[], std::size_t n) {
   m.get_derivatives(values_, dx, n);
   const auto derivatives = info().derivatives();
   for (std::size_t i = 0; i < n; ++i)
-    require_finite_result(info().at(derivatives[i]).name, dx[i], m.time());
+    require_finite_result(info().at(derivatives[i]).name, dx[i], m.time(), values_);
   return fmi2OK;
 }
 
