@@ -266,7 +266,15 @@ fmi2Status Instance::exit_initialization_mode() {
   // Parameters are validated here, by building the model (the core throws
   // auvtrack::InvalidArgument naming the parameter and the constraint).
   model_.reset();
-  model_ = create_model();
+  try {
+    model_ = create_model();
+  } catch (const InvalidArgument&) {
+    throw;  // names the parameter already
+  } catch (const auvtrack::Error& e) {
+    // The reference is infeasible or the solver failed from the start: say which values
+    // made it so.
+    throw auvtrack::Error(std::string(e.what()) + " (" + set_away_from_defaults(values_) + ")");
+  }
   parameters_changed_ = false;
   outputs_stale_ = true;
   mode_ = kind_ == Interface::CoSimulation ? kStepComplete : kEventMode;
