@@ -1,8 +1,19 @@
-# GoogleTest suite of the C++ core (issue 2). One executable per public header.
+# GoogleTest suite of the C++ core. One executable per public header, plus the reader of
+# the checked values file they share.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# tests/data/checked_values.toml: the values the tests compare against, read at run time.
+get_filename_component(AUVTRACK_CHECKED_VALUES_FILE
+                       "${CMAKE_CURRENT_SOURCE_DIR}/../data/checked_values.toml" ABSOLUTE)
+add_library(auvtrack_test_support STATIC checked_values.cpp)
+target_include_directories(auvtrack_test_support PUBLIC "${CMAKE_CURRENT_SOURCE_DIR}")
+target_compile_definitions(auvtrack_test_support
+                           PRIVATE AUVTRACK_CHECKED_VALUES="${AUVTRACK_CHECKED_VALUES_FILE}")
+target_compile_options(auvtrack_test_support PRIVATE -Wall -Wextra)
+
 set(AUVTRACK_CPP_TESTS
+  test_checked_values
   test_ode
   test_vehicle
   test_path
@@ -16,7 +27,8 @@ set(AUVTRACK_CPP_TESTS
 foreach(name IN LISTS AUVTRACK_CPP_TESTS)
   add_executable(${name} ${name}.cpp)
   target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-  target_link_libraries(${name} PRIVATE auvtrack::auvtrack GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE auvtrack_test_support auvtrack::auvtrack
+                                        GTest::gtest_main)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
   # Discover at test time (not at build time), so a sanitizer build whose executables
   # need their runtime environment still registers every test.
