@@ -1,23 +1,37 @@
 """Constants and helpers shared by the Python tests (import as `helpers`)."""
 
-import math
+import pathlib
+from types import MappingProxyType
 
 import numpy as np
 
-#: SPEC section 4: checked values on the paper circle with the Table 1 parameters.
-CHECKED = {
-    "v_P": 0.1,
-    "omega": -0.01,
-    "gamma": 0.0214050877335,
-    "u": 0.0999770919856,
-    "v": 0.00214034532150,
-    "r": -0.01,
-    "psi": -0.0214050877335,
-    "F_u": 8.00361024629,
-    "F_r": -0.499300724946,
-}
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
 
-PAPER_T_END = 2.0 * math.pi / 0.01
+#: The data file of the checked values (shared with the C++ and FMU tests).
+CHECKED_VALUES_FILE = pathlib.Path(__file__).resolve().parents[1] / "data" / "checked_values.toml"
+
+
+def checked_values(path=CHECKED_VALUES_FILE):
+    """The tables of the checked values file, read-only: {table: {key: number or list}}.
+    A missing table or key raises KeyError."""
+    with open(path, "rb") as f:
+        tables = tomllib.load(f)
+    return MappingProxyType({name: MappingProxyType(table) for name, table in tables.items()})
+
+
+#: CHECKED["paper_circle"]["F_uR"] etc., loaded once per test session.
+CHECKED = checked_values()
+PAPER_CIRCLE = CHECKED["paper_circle"]
+PAPER_SCENARIO = CHECKED["paper_scenario"]
+PAPER_T_END = PAPER_SCENARIO["t_end"]
+
+#: ReferencePoint attribute of each [paper_circle] value.
+PAPER_CIRCLE_ATTRIBUTES = {"v_P": "v_P", "omega": "omega", "gamma": "gamma", "u_R": "u",
+                           "v_R": "v", "r_R": "r", "psi_R0": "psi", "F_uR": "F_u",
+                           "F_rR": "F_r"}
 
 
 def at_time(result, t):

@@ -1,8 +1,10 @@
-"""auvtrack against an independent numpy/scipy implementation written from SPEC.md.
+"""auvtrack against an independent numpy/scipy implementation written from the equations.
 
-``benchmarks/numpy_closed_loop.py`` re-implements SPEC sections 2-7 in plain Python
-(scipy ``solve_ivp``), sharing no code with the C++ library. Here it is first checked on
-its own (SPEC section 4's checked values, finite differences, SPEC 6 convergence), then
+``benchmarks/numpy_closed_loop.py`` re-implements the vehicle model, paths, reference
+generator, errors, controllers and closed loop of docs/theory.md in plain Python (scipy
+``solve_ivp``), sharing no code with the C++ library. Here it is first checked on its own
+(the checked values of tests/data/checked_values.toml, finite differences, the
+controllers' convergence), then
 used as the reference for the library's reference generator, controllers and closed loop.
 
 Tolerances. auvtrack integrates with its defaults rtol = 1e-8, atol = 1e-10; the scipy
@@ -36,8 +38,9 @@ sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks
 import numpy_closed_loop as ind  # noqa: E402  (the independent implementation)
 
 import auvtrack as at  # noqa: E402
+from helpers import CHECKED, PAPER_CIRCLE, PAPER_CIRCLE_ATTRIBUTES, PAPER_SCENARIO  # noqa: E402
 
-RTOL_SOLVER = 1e-8   # auvtrack's default rtol (SPEC 8, issue 2)
+RTOL_SOLVER = 1e-8   # auvtrack's default rtol (docs/theory.md#simulation)
 ATOL_SOLVER = 1e-10  # and atol
 SAFETY = 100.0
 TIGHT = dict(rtol=1e-11, atol=1e-13)  # the scipy reference
@@ -88,11 +91,9 @@ def test_independent_implementation_reproduces_spec_checked_values(formulation):
     path = ind.Circle()
     z0 = ind.initial_reference_state(PARAMS_IND, path, 0.0, formulation)
     pt = ind.reference_point(0.0, z0, PARAMS_IND, path, formulation)
-    spec = dict(v_P=0.1, omega=-0.01, gamma=0.0214050877335, u=0.0999770919856,
-                v=0.00214034532150, r=-0.01, psi=-0.0214050877335, F_u=8.00361024629,
-                F_r=-0.499300724946)
-    for name, value in spec.items():
-        assert pt[name] == pytest.approx(value, rel=1e-9, abs=0.0), name
+    for name, field in PAPER_CIRCLE_ATTRIBUTES.items():
+        assert pt[field] == pytest.approx(PAPER_CIRCLE[name], rel=PAPER_CIRCLE["rel_tol"],
+                                          abs=0.0), name
     # the circle's quasi-steady root is a steady state
     assert abs(pt["gamma_dot"]) < 1e-15
 
@@ -118,11 +119,13 @@ def test_independent_reference_derivatives_match_finite_differences():
 
 def test_independent_closed_loop_converges_as_spec_says():
     res = ind.simulate_paper_scenario(**TIGHT)
-    late = res["t"] >= 100.0
+    scen = PAPER_SCENARIO
+    assert res["t"][-1] == scen["force_time"]
+    late = res["t"] >= scen["settle_time"]
     for e in ERRORS:
-        assert np.max(np.abs(res[e][late])) < 1e-4, e
-    assert abs(res["F_u"][-1] - res["reference"]["F_u"][-1]) < 1e-4
-    assert abs(res["F_r"][-1] - res["reference"]["F_r"][-1]) < 1e-4
+        assert np.max(np.abs(res[e][late])) < scen["settle_bound"], e
+    assert abs(res["F_u"][-1] - res["reference"]["F_u"][-1]) < scen["force_abs_tol"]
+    assert abs(res["F_r"][-1] - res["reference"]["F_r"][-1]) < scen["force_abs_tol"]
     # a second, numpy-array coding of the same loop (the benchmark's numpy-style baseline)
     # gives the same trajectory: both at the tight rtol, states of scale <= 11
     for path in (ind.Circle(), ind.FigureEight()):
@@ -132,11 +135,16 @@ def test_independent_closed_loop_converges_as_spec_says():
         for n in VEHICLE:
             np.testing.assert_allclose(b[n], a[n], rtol=0,
                                        atol=SAFETY * TIGHT["rtol"] * 11.0, err_msg=n)
-    # and the paper-literal law does not converge (SPEC 6: 1.46 m at 10 s, 1.67 m at 600 s)
+    # and the paper-literal law does not converge (docs/theory.md#controllers: 1.46 m at
+    # 10 s, 1.67 m at 600 s)
     lit = ind.simulate_paper_scenario("paper", **TIGHT)
     pos = np.hypot(lit["x_e"], lit["y_e"])
-    assert pos[100] == pytest.approx(1.46, abs=0.01)
-    assert pos[-1] == pytest.approx(1.67, abs=0.01)
+    quoted = CHECKED["paper_literal"]
+    assert lit["t"][100] == 10.0 and lit["t"][-1] == 600.0
+    assert pos[100] == pytest.approx(quoted["position_error_10s"],
+                                     abs=quoted["position_error_abs_tol"])
+    assert pos[-1] == pytest.approx(quoted["position_error_600s"],
+                                    abs=quoted["position_error_abs_tol"])
 
 
 # --------------------------------------------------------------------------------------
@@ -183,11 +191,11 @@ def _reference_state(sampled, k, formulation):
 
 
 # The paper formulation on the figure-eight runs at rtol 1e-12: near each curvature sign
-# change its u_R passes within s^2 / (2 v_P) ~ 1.6e-9 m/s (6e-9 relative, below the
-# default rtol) of the spurious invariant u_R = v_P, and a solver error of that size may
-# put it on that branch for good (SPEC 4), which auvtrack then reports as an error. Which
-# runs land there depends on the step sequence: measured over many output grids, some do
-# at rtol 1e-10 and 1e-11, none at 1e-12 (tests/python/test_reference.py).
+# change its u_R passes within s^2 / (2 v_P) ~ 1.6e-9 m/s (6e-9 relative, below the default
+# rtol) of the spurious invariant u_R = v_P, and a solver error of that size may put it on
+# that branch for good (docs/theory.md#reference-generator), which auvtrack then reports as
+# an error. Which runs land there depends on the step sequence: measured over many output
+# grids, some do at rtol 1e-10 and 1e-11, none at 1e-12 (tests/python/test_reference.py).
 PAPER_F8_TOL = dict(rtol=1e-12, atol=1e-14)
 
 
@@ -219,8 +227,9 @@ def reference_sample_error_ratios(name, formulation, rtol=RTOL_SOLVER, atol=ATOL
     keep = np.ones(t.shape, bool)
     if formulation == "paper":
         # The paper formulation switches sigma where omega changes sign: v_R, psi_R, r_R
-        # jump there (SPEC 4), so which side of a grid-scale event each solver lands on
-        # is not a tolerance question. Compare outside 10 s after each sign change.
+        # jump there (docs/theory.md#reference-generator), so which side of a grid-scale
+        # event each solver lands on is not a tolerance question. Compare outside 10 s after
+        # each sign change.
         om = want["omega"]
         for k in np.nonzero(np.sign(om[1:]) != np.sign(om[:-1]))[0]:
             keep &= ~((t >= t[k] - 1.0) & (t <= t[k] + 10.0))
@@ -239,7 +248,8 @@ def reference_sample_error_ratios(name, formulation, rtol=RTOL_SOLVER, atol=ATOL
 
 
 def test_paper_formulation_rejects_a_start_at_zero_curvature_on_both_sides():
-    # phase-0 figure-eight: omega(t0) = 0, s = 0 is the spurious invariant (SPEC 4)
+    # phase-0 figure-eight: omega(t0) = 0, s = 0 is the spurious invariant
+    # (docs/theory.md#reference-generator)
     with pytest.raises(ValueError, match="sideslip"):
         at.ReferenceGenerator(PARAMS_AT, at.FigureEight(), formulation="paper")
     with pytest.raises(ValueError, match="sideslip"):
@@ -333,7 +343,7 @@ def test_controller_forces_at_random_states(which):
                 rng.uniform(-0.5, 1.5), rng.uniform(-0.5, 0.5), rng.uniform(-1.0, 1.0)])
             _check_forces(c_at.forces(state, pt), c_ind.forces(state.tolist(), ref),
                           (name, t, state))
-        # zero error: the open-loop forces (SPEC 6)
+        # zero error: the open-loop forces (docs/theory.md#controllers)
         on_ref = np.array([pt.x, pt.y, pt.psi, pt.u, pt.v, pt.r])
         for f, w in zip(c_at.forces(on_ref, pt), (pt.F_u, pt.F_r)):
             assert f == pytest.approx(w, rel=1e-9, abs=1e-12), (name, t)
@@ -379,11 +389,12 @@ def test_paper_scenario_trajectory_matches_independent(controller):
     else:
         ctrl = at.PaperInverseDynamicsController(PARAMS_AT, kp=25.0, kd=5.0)
     res = at.simulate(PARAMS_AT, at.Circle(radius=10.0, rate=0.01), ctrl, t_end=600.0,
-                      dt=0.1, initial_error=(0.5, 1.0, 1.0))
+                      dt=0.1, initial_error=PAPER_SCENARIO["initial_error"])
     want = ind.simulate_paper_scenario(controller, **TIGHT)
-    # the paper scenario's documented initial state (SPEC 7)
+    # the paper scenario's documented initial state (docs/paper.md#paper-scenario)
     np.testing.assert_allclose([res.x[0], res.y[0], res.psi[0], res.u[0], res.v[0], res.r[0]],
-                               [0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0], atol=1e-12)
+                               PAPER_SCENARIO["initial_state"],
+                               atol=PAPER_SCENARIO["initial_state_abs_tol"])
     _compare_result(res, want, controller)
 
 
@@ -415,7 +426,7 @@ def test_other_closed_loops_match_independent(case):
 
         kw_at = kw_ind = dict(disturbance=dist)
     res = at.simulate(plant_at, path_at, ctrl_at, t_end=t_end, dt=0.1,
-                      initial_error=(0.5, 1.0, 1.0), **kw_at)
+                      initial_error=PAPER_SCENARIO["initial_error"], **kw_at)
     want = ind.closed_loop(plant_ind, path_ind, ctrl_ind, t_end, 0.1,
-                           initial_error=(0.5, 1.0, 1.0), **kw_ind, **TIGHT)
+                           initial_error=PAPER_SCENARIO["initial_error"], **kw_ind, **TIGHT)
     _compare_result(res, want, case)

@@ -1,9 +1,10 @@
-"""ReferenceGenerator (SPEC section 4) through Python.
+"""ReferenceGenerator (docs/theory.md#reference-generator) through Python.
 
-Tolerances: the checked values of SPEC section 4 are given to 12 digits and, on the
-steady circle, are exact solutions (the quasi-steady root is the steady state), so they
-hold to 1e-9 relative at any time. Integrated signals carry CVODE's error, controlled by
-rtol = 1e-8, atol = 1e-10 (defaults).
+Tolerances: the checked values of the paper circle (tests/data/checked_values.toml,
+[paper_circle]) are given to 12 digits and, on the steady circle, are exact solutions
+(the quasi-steady root is the steady state), so they hold to 1e-9 relative at any time.
+Integrated signals carry CVODE's error, controlled by rtol = 1e-8, atol = 1e-10
+(defaults).
 """
 
 import math
@@ -14,7 +15,11 @@ import numpy as np
 import pytest
 
 import auvtrack as at
-from helpers import CHECKED
+from helpers import CHECKED, PAPER_CIRCLE, PAPER_CIRCLE_ATTRIBUTES
+
+C = PAPER_CIRCLE
+AGREE = CHECKED["formulations"]
+U_R0 = AGREE["u_R0_transient"]  # m/s, the paper's start u_R(0)
 
 FORMULATIONS = ["sideslip", "paper"]
 
@@ -23,8 +28,8 @@ FORMULATIONS = ["sideslip", "paper"]
 def test_spec_checked_values(params, circle, formulation):
     """At t0 the values are algebra (the quasi-steady root): 1e-9 relative."""
     pt = at.ReferenceGenerator(params, circle, formulation=formulation).at(0.0)
-    for name, value in CHECKED.items():
-        assert getattr(pt, name) == pytest.approx(value, rel=1e-9), name
+    for name, attribute in PAPER_CIRCLE_ATTRIBUTES.items():
+        assert getattr(pt, attribute) == pytest.approx(C[name], rel=C["rel_tol"]), name
 
 
 @pytest.mark.parametrize("formulation", FORMULATIONS)
@@ -36,18 +41,18 @@ def test_spec_checked_values_hold_on_the_steady_circle(params, circle, formulati
     pt = at.ReferenceGenerator(params, circle, formulation=formulation).at(t)
     assert pt.t == t
     assert pt.beta == pytest.approx(-0.01 * t, rel=1e-12)  # continuous, beta' = omega
-    assert pt.u == pytest.approx(CHECKED["u"], rel=1e-9)
-    assert pt.v_P == pytest.approx(CHECKED["v_P"], rel=1e-12)
-    assert pt.omega == pytest.approx(CHECKED["omega"], rel=1e-12)
-    rel = 1e-8 if formulation == "sideslip" else 47 * 1e-9 / CHECKED["u"] * 100
-    assert pt.gamma == pytest.approx(CHECKED["gamma"], rel=rel)
-    assert pt.psi - pt.beta == pytest.approx(CHECKED["psi"], rel=rel)
-    assert pt.F_u == pytest.approx(CHECKED["F_u"], rel=1e-9)
+    assert pt.u == pytest.approx(C["u_R"], rel=C["rel_tol"])
+    assert pt.v_P == pytest.approx(C["v_P"], rel=1e-12)
+    assert pt.omega == pytest.approx(C["omega"], rel=1e-12)
+    rel = 1e-8 if formulation == "sideslip" else 47 * 1e-9 / C["u_R"] * 100
+    assert pt.gamma == pytest.approx(C["gamma"], rel=rel)
+    assert pt.psi - pt.beta == pytest.approx(C["psi_R0"], rel=rel)
+    assert pt.F_u == pytest.approx(C["F_uR"], rel=C["rel_tol"])
 
 
 def test_checked_values_at_t0_exactly(params, circle):
     pt = at.ReferenceGenerator(params, circle).at(0.0)
-    assert pt.psi == pytest.approx(-0.0214050877335, rel=1e-9)
+    assert pt.psi == pytest.approx(C["psi_R0"], rel=C["rel_tol"])
     assert (pt.x, pt.y) == (0.0, 10.0)
     assert pt.x_dot == pytest.approx(0.1) and pt.y_ddot == pytest.approx(-0.001)
     assert pt.gamma_dot == pytest.approx(0.0, abs=1e-15)
@@ -157,21 +162,22 @@ def test_u_R0_transient_converges_to_steady_state(params, circle):
     on gamma through m33 gamma'' (about 220 N m per rad); gamma's error is ~1e-10 rad in
     the sideslip formulation and |du_R| / v_R ~ 5e-9 rad in the paper one: 1e-5 relative."""
     for formulation in FORMULATIONS:
-        s = at.ReferenceGenerator(params, circle, formulation=formulation, u_R0=1e-3).sample(
+        s = at.ReferenceGenerator(params, circle, formulation=formulation, u_R0=U_R0).sample(
             100.0, 0.1)
-        assert s.u[0] == pytest.approx(1e-3)
-        assert s.u[-1] == pytest.approx(CHECKED["u"], rel=1e-9)
-        assert s.F_r[-1] == pytest.approx(CHECKED["F_r"], rel=1e-5)
-        assert s.F_u[-1] == pytest.approx(CHECKED["F_u"], rel=1e-9)
+        assert s.u[0] == pytest.approx(U_R0)
+        assert s.u[-1] == pytest.approx(C["u_R"], rel=C["rel_tol"])
+        assert s.F_r[-1] == pytest.approx(C["F_rR"], rel=1e-5)
+        assert s.F_u[-1] == pytest.approx(C["F_uR"], rel=C["rel_tol"])
 
 
 def test_formulations_agree_on_the_circle_transient(params, circle):
-    """SPEC section 4: the two agree to 1e-8 on the circle through the u_R(0) = 1e-3
-    transient. That is a property of the equations (runs at rtol 1e-13 agree to 1e-13 in
-    u_R, 1e-10 in the angles); each run only approximates them to its own global error, so
-    it is tested at tolerances where that error is well below 1e-8. At the default
-    rtol = 1e-8 it is not: the paper formulation's u_R equation divides by u_R, and from
-    u_R = 1e-3 its u_R carries a global error of ~1.5e-8 m/s (15 rtol * max u_R).
+    """The two formulations (docs/theory.md#reference-generator) agree to 1e-8 on the circle
+    through the u_R(0) = 1e-3 transient. That is a property of the equations (runs at rtol
+    1e-13 agree to 1e-13 in u_R, 1e-10 in the angles); each run only approximates them to
+    its own global error, so it is tested at tolerances where that error is well below 1e-8.
+    At the default rtol = 1e-8 it is not: the paper formulation's u_R equation divides by
+    u_R, and from u_R = 1e-3 its u_R carries a global error of ~1.5e-8 m/s (15 rtol * max
+    u_R).
 
     - u_R and u_R' (integrated or algebraic in both): at rtol = 1e-10 each run's error is
       ~1e-10 (measured difference 7e-11), 100 times below 1e-8.
@@ -182,20 +188,22 @@ def test_formulations_agree_on_the_circle_transient(params, circle):
       rtol = 1e-12 the u_R error is ~1e-12, the amplified ones ~5e-10: 20 times below
       1e-8."""
     tol = dict(rtol=1e-10, atol=1e-12)
-    a = at.ReferenceGenerator(params, circle, u_R0=1e-3, **tol).sample(300.0, 0.1)
-    b = at.ReferenceGenerator(params, circle, formulation="paper", u_R0=1e-3, **tol).sample(
+    a = at.ReferenceGenerator(params, circle, u_R0=U_R0, **tol).sample(300.0, 0.1)
+    b = at.ReferenceGenerator(params, circle, formulation="paper", u_R0=U_R0, **tol).sample(
         300.0, 0.1)
     for name in ("u", "u_dot"):
-        assert np.max(np.abs(getattr(a, name) - getattr(b, name))) < 1e-8, name
+        diff = np.max(np.abs(getattr(a, name) - getattr(b, name)))
+        assert diff < AGREE["circle_rel_tol"], name
     tight = dict(rtol=1e-12, atol=1e-14)
-    a = at.ReferenceGenerator(params, circle, u_R0=1e-3, **tight).sample(300.0, 0.1)
-    b = at.ReferenceGenerator(params, circle, formulation="paper", u_R0=1e-3, **tight).sample(
+    a = at.ReferenceGenerator(params, circle, u_R0=U_R0, **tight).sample(300.0, 0.1)
+    b = at.ReferenceGenerator(params, circle, formulation="paper", u_R0=U_R0, **tight).sample(
         300.0, 0.1)
     for name in ("u", "v", "r", "psi", "gamma", "u_dot", "v_dot"):
-        assert np.max(np.abs(getattr(a, name) - getattr(b, name))) < 1e-8, name
+        diff = np.max(np.abs(getattr(a, name) - getattr(b, name)))
+        assert diff < AGREE["circle_rel_tol"], name
 
 
-def _sign_change_mask(s, after=10.0):
+def _sign_change_mask(s, after=AGREE["figure_eight_window"]):
     """True outside [t_c, t_c + after] for every curvature sign change t_c."""
     changes = s.t[np.nonzero(np.diff(np.sign(s.omega)))[0]]
     assert len(changes) >= 2
@@ -206,10 +214,10 @@ def _sign_change_mask(s, after=10.0):
 
 
 def test_formulations_agree_on_the_figure_eight(params):
-    """SPEC section 4: on a figure-eight started away from a sign change (phase 0.3) the
-    formulations agree to 1e-6 outside a 10 s window after each curvature sign change,
-    and differ inside it (the paper formulation switches sigma when omega changes sign,
-    the physical v_R lags by about (m22 - m11)/Yv = 0.5 s).
+    """docs/theory.md#reference-generator: on a figure-eight started away from a sign change
+    (phase 0.3) the formulations agree to 1e-6 outside a 10 s window after each curvature
+    sign change, and differ inside it (the paper formulation switches sigma when omega
+    changes sign, the physical v_R lags by about (m22 - m11)/Yv = 0.5 s).
 
     Tolerances. Near a sign change the paper formulation's u_R comes within
     s^2 / (2 v_P) ~ 1.8e-9 m/s (6e-9 relative; the minimum of |v_R| = s is 3.2e-5 m/s) of
@@ -230,12 +238,13 @@ def test_formulations_agree_on_the_figure_eight(params):
     du, dg = np.abs(a.u - b.u)[out], np.abs(a.gamma - b.gamma)[out]
     assert np.all(dg <= 1.1 * du / np.abs(a.v[out]) + 1e-10)
     for name in ("u", "v", "r", "psi", "gamma"):
-        assert np.max(np.abs(getattr(a, name) - getattr(b, name))[out]) < 1e-6, name
+        diff = np.max(np.abs(getattr(a, name) - getattr(b, name))[out])
+        assert diff < AGREE["figure_eight_rel_tol"], name
     # inside the windows the paper formulation's sign switch shows
     assert np.max(np.abs(a.gamma - b.gamma)[~out]) > 1e-4
 
 
-def _sign_change_windows(s, before=2.0, after=10.0):
+def _sign_change_windows(s, before=2.0, after=AGREE["figure_eight_window"]):
     """[(t_c - before, t_c + after)] for every curvature sign change t_c of a sample."""
     changes = s.t[np.nonzero(np.diff(np.sign(s.omega)))[0]]
     assert len(changes) >= 2
@@ -250,21 +259,21 @@ def _check_paper_against_sideslip(a, b, what):
     assert not np.any((b.v == 0.0) & (b.omega != 0.0)), what
     out = _sign_change_mask(a)
     du, dg = np.abs(a.u - b.u)[out], np.abs(a.gamma - b.gamma)[out]
-    assert np.max(du) < 1e-6, what
+    assert np.max(du) < AGREE["figure_eight_rel_tol"], what
     floor = 10 * (1e-8 * float(np.max(np.abs(a.gamma))) + 1e-10)
     assert np.all(dg <= 1.1 * du / np.abs(a.v[out]) + floor), what
 
 
 def test_paper_formulation_never_silently_on_the_spurious_branch(params, lookahead):
-    """SPEC section 4: u_R = v_P (s = 0) is a spurious invariant of the paper formulation.
-    On FigureEight(phase=0.3) its u_R comes within 6e-9 relative of v_P near each curvature
-    sign change, below the default rtol 1e-8, so the solver may land on it, and would then
-    stay there with v_R = 0 while the path turns. At the default tolerances every run
-    either raises InfeasibleReferenceError naming the spurious branch, at a time near a
-    sign change (from 2 s before, where the gap is already a few rtol, to 10 s after), or
-    re-converges with no sample on the branch. The generator samples several grids with
-    both methods (the grid changes CVODE's first step, hence every step); the closed loop
-    integrates the reference with the vehicle (smaller steps). At rtol 1e-12 it
+    """docs/theory.md#reference-generator: u_R = v_P (s = 0) is a spurious invariant of the
+    paper formulation. On FigureEight(phase=0.3) its u_R comes within 6e-9 relative of v_P
+    near each curvature sign change, below the default rtol 1e-8, so the solver may land on
+    it, and would then stay there with v_R = 0 while the path turns. At the default
+    tolerances every run either raises InfeasibleReferenceError naming the spurious branch,
+    at a time near a sign change (from 2 s before, where the gap is already a few rtol, to
+    10 s after), or re-converges with no sample on the branch. The generator samples several
+    grids with both methods (the grid changes CVODE's first step, hence every step); the
+    closed loop integrates the reference with the vehicle (smaller steps). At rtol 1e-12 it
     re-converges on every grid (rtol 1e-10 is not enough: see
     test_formulations_agree_on_the_figure_eight)."""
     path = at.FigureEight(phase=0.3)
@@ -340,7 +349,7 @@ def test_paper_formulation_cannot_start_on_the_spurious_branch(params, circle):
         at.ReferenceGenerator(params, circle, formulation="paper", u_R0=0.1)
     s = at.ReferenceGenerator(params, circle, u_R0=0.1).sample(60.0, 0.1)
     assert s.gamma[0] == 0.0
-    assert s.gamma[-1] == pytest.approx(CHECKED["gamma"], rel=1e-8)
+    assert s.gamma[-1] == pytest.approx(C["gamma"], rel=1e-8)
 
 
 def test_paper_formulation_refuses_figure_eight_at_phase_zero(params):

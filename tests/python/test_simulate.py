@@ -1,4 +1,4 @@
-"""simulate() and SimulationResult (SPEC section 7): structure, initial conditions, the
+"""simulate() and SimulationResult (docs/theory.md#simulation): structure, initial conditions, the
 paper scenario with both controllers, model mismatch, disturbances, bad input.
 
 Tolerances follow from the solver settings rtol = 1e-8, atol = 1e-10 (defaults) unless a
@@ -12,7 +12,13 @@ import numpy as np
 import pytest
 
 import auvtrack as at
-from helpers import PAPER_T_END, at_time, look_ahead_point_error_body, position_error
+from helpers import (CHECKED, PAPER_CIRCLE, PAPER_SCENARIO, PAPER_T_END, at_time,
+                     look_ahead_point_error_body, position_error)
+
+C, SCEN, LIT = PAPER_CIRCLE, PAPER_SCENARIO, CHECKED["paper_literal"]
+ON_REF = CHECKED["on_reference"]
+#: The initial velocity errors of the paper scenario's start at rest: -(u_R, v_R, r_R).
+REST_VELOCITY_ERRORS = [-C["u_R"], -C["v_R"], -C["r_R"]]
 
 
 # ----------------------------------------------------------------- result structure
@@ -22,7 +28,7 @@ def test_result_structure(paper_result):
     r = paper_result
     assert isinstance(r, at.SimulationResult)
     n = len(r)
-    assert n == 6285 and r.t[0] == 0.0 and r.t[-1] == PAPER_T_END  # t_end itself last
+    assert n == SCEN["n_samples"] and r.t[0] == 0.0 and r.t[-1] == PAPER_T_END  # t_end itself last
     for name in at.SIGNALS:
         a = getattr(r, name)
         assert isinstance(a, np.ndarray) and a.shape == (n,) and a.dtype == np.float64, name
@@ -35,7 +41,7 @@ def test_result_structure(paper_result):
     assert tuple(r.as_dict()) == at.SIGNALS
     assert set(r.stats) >= {"steps", "rhs_evaluations", "error_test_failures", "restarts"}
     assert isinstance(r.stats["steps"], int) and r.stats["restarts"] == 0
-    assert "SimulationResult" in repr(r) and "6285 points" in repr(r)
+    assert "SimulationResult" in repr(r) and f"{SCEN['n_samples']} points" in repr(r)
 
 
 def test_result_identities(paper_result, lookahead):
@@ -48,15 +54,12 @@ def test_result_identities(paper_result, lookahead):
     np.testing.assert_allclose(r.psi_e, wrapped, rtol=0, atol=1e-12)
     # continuous: no 2 pi jumps (the fastest turn, in the first second, is 0.35 rad / dt)
     assert np.max(np.abs(np.diff(r.psi))) < 1.0 and np.max(np.abs(np.diff(ref.psi))) < 0.1
-    assert ref.psi[-1] == pytest.approx(-2 * math.pi - CHECKED_GAMMA, rel=1e-6)  # not wrapped
+    assert ref.psi[-1] == pytest.approx(-2 * math.pi - C["gamma"], rel=1e-6)  # not wrapped
     for i in (0, 10, 1000, len(r) - 1):
         pt = at.ReferencePoint(**{name: getattr(ref, name)[i] for name in at.REFERENCE_SIGNALS})
         assert lookahead.forces(r.state[i], pt) == pytest.approx((r.F_u[i], r.F_r[i]),
                                                                  rel=1e-12, abs=1e-12)
     assert not np.any(r.X_ext) and not np.any(r.Y_ext) and not np.any(r.N_ext)
-
-
-CHECKED_GAMMA = 0.0214050877335
 
 
 def test_grid_with_t_end_not_a_multiple_of_dt(params, circle, lookahead):
@@ -81,13 +84,12 @@ def test_no_initial_condition_starts_on_the_reference(params, circle, lookahead)
 
 
 def test_pose_error_at_rest_is_the_spec_state(params, circle, lookahead):
-    """SPEC section 7: at rest with x_e = 0.5, y_e = 1, psi_e = 1 is the state
+    """docs/paper.md#paper-scenario: at rest with x_e = 0.5, y_e = 1, psi_e = 1 is the state
     (0.5, 11, 0.9785949122665, 0, 0, 0); the velocity errors are minus the reference's."""
-    r = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=(0.5, 1.0, 1.0))
-    np.testing.assert_allclose(r.state[0], [0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0],
-                               rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(r.errors[0, 3:], [-0.0999770919856, -0.00214034532150, 0.01],
-                               rtol=1e-9)
+    r = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=SCEN["initial_error"])
+    np.testing.assert_allclose(r.state[0], SCEN["initial_state"],
+                               rtol=1e-12, atol=SCEN["initial_state_abs_tol"])
+    np.testing.assert_allclose(r.errors[0, 3:], REST_VELOCITY_ERRORS, rtol=C["rel_tol"])
 
 
 def test_pose_error_with_reference_or_given_velocity(params, circle, lookahead):
@@ -103,10 +105,10 @@ def test_six_errors_and_absolute_state(params, circle, lookahead):
     e = [0.5, 1.0, 1.0, 0.01, 0.002, -0.003]
     r = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=e)
     np.testing.assert_allclose(r.errors[0], e, rtol=1e-12, atol=1e-15)
-    s = [0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0]
+    s = SCEN["initial_state"]
     a = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_state=s)
     np.testing.assert_array_equal(a.state[0], s)
-    b = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=(0.5, 1.0, 1.0))
+    b = at.simulate(params, circle, lookahead, 1.0, 0.5, initial_error=SCEN["initial_error"])
     np.testing.assert_allclose(a.state, b.state, rtol=1e-9, atol=1e-9)
 
 
@@ -244,14 +246,15 @@ def test_solver_error_names_the_flag_and_time(params, circle, lookahead):
 # ----------------------------------------------------------------- on the reference
 
 
-@pytest.mark.parametrize("kind, bound", [("lookahead", 1e-6), ("paper", 1e-5)])
+@pytest.mark.parametrize("kind, bound", [("lookahead", ON_REF["position_error_look_ahead"]),
+                                         ("paper", ON_REF["position_error_paper_literal"])])
 def test_starting_on_the_reference_stays_on_it(params, circle, lookahead, paper_controller,
                                                kind, bound):
-    """Issue 2: position error below 1e-6 m (look-ahead) and 1e-5 m (paper-literal, which
+    """Position error below 1e-6 m (look-ahead) and 1e-5 m (paper-literal, which
     has no position restoring force) over 600 s; the forces stay the open-loop ones up to
     the gains times that error (25 1/s^2 * 215 kg * 1e-8 m ~ 5e-5 N, 1e-5 relative)."""
     ctrl = lookahead if kind == "lookahead" else paper_controller
-    r = at.simulate(params, circle, ctrl, 600.0, 0.1)
+    r = at.simulate(params, circle, ctrl, ON_REF["horizon"], 0.1)
     assert np.max(position_error(r)) < bound
     np.testing.assert_allclose(r.F_u, r.reference.F_u, rtol=1e-4)
     np.testing.assert_allclose(r.F_r, r.reference.F_r, rtol=1e-3)
@@ -260,50 +263,55 @@ def test_starting_on_the_reference_stays_on_it(params, circle, lookahead, paper_
 # ----------------------------------------------------------------- the paper scenario
 
 
+def _assert_converged(r):
+    """Every error below settle_bound from settle_time on; the forces settled at the
+    reference's open-loop forces at force_time ([paper_scenario] of the checked values)."""
+    late = r.t >= SCEN["settle_time"]
+    for name in ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e"):
+        assert np.max(np.abs(getattr(r, name)[late])) < SCEN["settle_bound"], name
+    i = at_time(r, SCEN["force_time"])
+    assert r.t[i] == pytest.approx(SCEN["force_time"])
+    assert abs(r.F_u[i] - r.reference.F_u[i]) < SCEN["force_abs_tol"]
+    assert abs(r.F_r[i] - r.reference.F_r[i]) < SCEN["force_abs_tol"]
+    return i
+
+
 def test_paper_scenario_converges(paper_result):
-    """SPEC section 7 / issue 2: every error below 1e-4 by t = 100 s; the forces settle at
+    """docs/theory.md#controllers: every error below 1e-4 by t = 100 s; the forces settle at
     F_uR, F_rR (within 1e-4 at t = 600 s)."""
     r = paper_result
-    late = r.t >= 100.0
-    for name in ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e"):
-        assert np.max(np.abs(getattr(r, name)[late])) < 1e-4, name
-    i = at_time(r, 600.0)
-    assert r.t[i] == pytest.approx(600.0)
-    assert abs(r.F_u[i] - r.reference.F_u[i]) < 1e-4
-    assert abs(r.F_r[i] - r.reference.F_r[i]) < 1e-4
-    assert r.reference.F_u[i] == pytest.approx(8.00361024629, rel=1e-8)
+    i = _assert_converged(r)
+    assert r.reference.F_u[i] == pytest.approx(C["F_uR"], rel=1e-8)
 
 
 def test_paper_scenario_transient(paper_result):
-    """The first second holds force peaks of about 8.4 kN and 2.0 kN m (SPEC section 7);
-    the initial errors are those of a vehicle at rest."""
+    """The first second holds force peaks of about 8.4 kN and 2.0 kN m
+    (docs/paper.md#paper-scenario); the initial errors are those of a vehicle at rest."""
     r = paper_result
-    first = r.t <= 1.0
-    assert np.max(np.abs(r.F_u[first])) == pytest.approx(8.4e3, rel=0.01)
-    assert np.max(np.abs(r.F_r[first])) == pytest.approx(2.0e3, rel=0.01)
-    np.testing.assert_allclose(r.errors[0], [0.5, 1.0, 1.0, -0.0999770919856,
-                                             -0.00214034532150, 0.01], rtol=1e-9)
+    first = r.t <= SCEN["peak_window"]
+    assert np.max(np.abs(r.F_u[first])) == pytest.approx(SCEN["peak_F_u"],
+                                                         abs=SCEN["peak_F_u_abs_tol"])
+    assert np.max(np.abs(r.F_r[first])) == pytest.approx(SCEN["peak_F_r"],
+                                                         abs=SCEN["peak_F_r_abs_tol"])
+    np.testing.assert_allclose(r.errors[0], list(SCEN["initial_error"]) + REST_VELOCITY_ERRORS,
+                               rtol=C["rel_tol"])
 
 
 def test_figure_eight_converges(paper_scenario):
     r = paper_scenario.replace(path=at.FigureEight()).run()
-    late = r.t >= 100.0
-    for name in ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e"):
-        assert np.max(np.abs(getattr(r, name)[late])) < 1e-4, name
-    i = at_time(r, 600.0)
-    assert abs(r.F_u[i] - r.reference.F_u[i]) < 1e-4
-    assert abs(r.F_r[i] - r.reference.F_r[i]) < 1e-4
+    _assert_converged(r)
 
 
 def test_paper_literal_controller_does_not_converge(paper_literal_result):
-    """SPEC section 6: the law as printed leaves a position error of 1.46 m at 10 s that
-    grows slowly to 1.67 m at 600 s, while psi_e goes to 0 (no restoring force across the
-    path: sway is unactuated). Tolerance: the SPEC's 3 digits (+-0.005 m); the solver
-    error is 1e-7 m."""
+    """docs/theory.md#controllers: the law as printed leaves a position error of 1.46 m at
+    10 s that grows slowly to 1.67 m at 600 s, while psi_e goes to 0 (no restoring force
+    across the path: sway is unactuated). Tolerance: the 3 quoted digits (+-0.005 m); the
+    solver error is 1e-7 m."""
     r = paper_literal_result
     e = position_error(r)
-    assert e[at_time(r, 10.0)] == pytest.approx(1.46, abs=0.005)
-    assert e[at_time(r, 600.0)] == pytest.approx(1.67, abs=0.005)
+    tol = LIT["position_error_abs_tol"]
+    assert e[at_time(r, 10.0)] == pytest.approx(LIT["position_error_10s"], abs=tol)
+    assert e[at_time(r, 600.0)] == pytest.approx(LIT["position_error_600s"], abs=tol)
     after = r.t >= 100.0
     assert np.all(np.diff(e[after]) > 0)  # slowly growing
     assert e[-1] < 1.7
