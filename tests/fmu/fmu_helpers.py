@@ -3,6 +3,8 @@ and comparisons against the Python API."""
 
 from __future__ import annotations
 
+import pathlib
+import sys
 from ctypes import POINTER, c_double
 from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
@@ -14,6 +16,13 @@ from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
 from fmpy.fmi1 import calloc, free
 
 import auvtrack as at
+
+# The checked values (tests/data/checked_values.toml) and their loader live with the Python
+# tests' helpers; the FMU tests read the same tables.
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / "python"))
+from helpers import CHECKED  # noqa: E402
+
+PAPER_SCENARIO = CHECKED["paper_scenario"]
 
 #: The solver tolerance the tests compare against (rtol 1e-8 gives agreement far below).
 REL = 1e-6

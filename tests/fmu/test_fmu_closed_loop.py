@@ -10,8 +10,8 @@ import pytest
 from fmpy import simulate_fmu
 
 import auvtrack as at
-from fmu_helpers import (Instance, compare_closed_loop, outputs, paper_controller,
-                         python_signal, worst_relative)
+from fmu_helpers import (PAPER_SCENARIO, Instance, compare_closed_loop, outputs,
+                         paper_controller, python_signal, worst_relative)
 
 T_END, DT = 600.0, 0.1
 PAPER = at.VehicleParams.paper()
@@ -23,9 +23,12 @@ def test_default_equals_paper_scenario(fmus):
     assert len(f) == len(res.t) == 6001
     worst = compare_closed_loop(f, res, outputs(fmus["AUVClosedLoop"]))
     assert len(worst) == 20
-    # The FMU really runs the paper scenario (SPEC section 7): kN peaks, then convergence.
-    assert abs(f["F_u"][0]) > 8e3 and abs(f["F_r"][0]) > 1.9e3
-    assert max(abs(f[n][-1]) for n in ("x_e", "y_e", "psi_e")) < 1e-4
+    # The FMU really runs the paper scenario (docs/paper.md#paper-scenario): kN peaks (at
+    # t = 0), then convergence.
+    s = PAPER_SCENARIO
+    assert abs(f["F_u"][0]) == pytest.approx(s["peak_F_u"], abs=s["peak_F_u_abs_tol"])
+    assert abs(f["F_r"][0]) == pytest.approx(s["peak_F_r"], abs=s["peak_F_r_abs_tol"])
+    assert max(abs(f[n][-1]) for n in ("x_e", "y_e", "psi_e")) < s["settle_bound"]
 
 
 def _params(**kw):

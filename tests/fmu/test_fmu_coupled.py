@@ -52,7 +52,7 @@ def test_tracker_outputs_answer_the_new_inputs_at_the_current_time(fmus):
 
 def test_tracker_on_the_reference_outputs_the_open_loop_forces(fmus):
     """Fed the reference state, the tracker outputs the open-loop forces (F_uR, F_rR) of
-    the reference (SPEC section 6: to 1e-9 relative). For that its reference must be the
+    the reference (docs/theory.md#controllers: to 1e-9 relative). For that its reference must be the
     one compared against, not another integration of it: ReferenceGenerator.at(t) stops
     CVODE at each t, the tracker steps freely, and their references differ by the solver
     error (1e-9 rad in psi_R), which the gains turn into 2e-6 N m of F_r. sample(100 s)

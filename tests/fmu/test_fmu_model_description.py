@@ -1,4 +1,4 @@
-"""modelDescription.xml of the three FMUs: valid for fmpy, the variables of issue 3 with
+"""modelDescription.xml of the three FMUs: valid for fmpy, the documented variables with
 their causality and defaults, units, ModelStructure, DefaultExperiment, GUID."""
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ from fmpy import read_model_description
 from fmpy.validation import validate_fmu
 
 import auvtrack as at
+from fmu_helpers import PAPER_SCENARIO
 
 VEHICLE = ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")
 SOLVER = ("rtol", "atol")
@@ -43,7 +44,7 @@ DEFAULTS = dict(
     path_phase=0, path_speed=0.2, path_heading=0, path_x0=0, path_y0=0, controller=0, kp=25,
     kd=5, lookahead=1, F_u_max=0, F_r_max=0, x_e0=0.5, y_e0=1, psi_e0=1,
     X_ext=0, Y_ext=0, N_ext=0)
-PAPER_STATE = (0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0)
+PAPER_STATE = PAPER_SCENARIO["initial_state"]
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
@@ -73,10 +74,12 @@ def test_variables_causality_and_defaults(fmus, name):
     assert [v.valueReference for v in md.modelVariables] == list(range(len(md.modelVariables)))
     if name == "AUVClosedLoop":
         assert [float(vars_[n].start) for n in ("u0", "v0", "r0")] == [0.0, 0.0, 0.0]
-    if name != "AUVClosedLoop":  # the paper scenario's initial state (SPEC section 7)
+    # the paper scenario's initial state (docs/paper.md#paper-scenario)
+    if name != "AUVClosedLoop":
         names = ("x0", "y0", "psi0", "u0", "v0", "r0") if name == "AUVPlant" else STATE
         for n, expected in zip(names, PAPER_STATE):
-            assert float(vars_[n].start) == pytest.approx(expected, abs=1e-12), n
+            assert float(vars_[n].start) == pytest.approx(
+                expected, abs=PAPER_SCENARIO["initial_state_abs_tol"]), n
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))

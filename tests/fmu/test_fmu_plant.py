@@ -8,7 +8,7 @@ import pytest
 from fmpy import simulate_fmu
 
 import auvtrack as at
-from fmu_helpers import Instance, worst_relative
+from fmu_helpers import PAPER_SCENARIO, Instance, worst_relative
 
 STATE = ("x", "y", "psi", "u", "v", "r")
 PAPER = at.VehicleParams.paper()
@@ -101,7 +101,8 @@ def test_default_initial_state_is_the_paper_scenario(fmus):
     cs = Instance(fmus["AUVPlant"]).initialize()
     expected = at.Scenario.paper().stepper().state
     np.testing.assert_allclose(cs.get(STATE), expected, rtol=1e-15, atol=0)
-    np.testing.assert_allclose(expected, [0.5, 11.0, 0.9785949122665, 0.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(expected, PAPER_SCENARIO["initial_state"],
+                               atol=PAPER_SCENARIO["initial_state_abs_tol"])
     cs.free()
 
 

@@ -1,4 +1,4 @@
-"""The public Python names of issue 2 exist as written, documented with units."""
+"""The public Python names exist as documented (docs/python.md), with units."""
 
 import pickle
 
@@ -89,7 +89,7 @@ def test_signal_tables():
 
 
 def test_issue_example_runs(params, circle):
-    """The snippet of issue 2, line by line."""
+    """The basic usage snippet (reference, controller, simulate, Scenario), line by line."""
     ref = at.ReferenceGenerator(params, circle)
     pt = ref.at(0.0)
     for name in ("u", "v", "r", "psi", "gamma", "F_u", "F_r"):

@@ -18,6 +18,7 @@ import auvtrack as at
 from auvtrack import result as at_result
 
 from cli_helpers import SCRIPT, assert_user_error, read_csv, run
+from helpers import PAPER_CIRCLE
 
 REF_NAMES = [n for n in at_result.REFERENCE_SIGNALS if n != "t"]
 
@@ -342,9 +343,9 @@ def test_reference_to_stdout_equals_the_generator():
     sample = at.ReferenceGenerator(at.VehicleParams.paper(), at.Circle()).sample(10.0, 1.0)
     want = np.column_stack([sample.t] + [getattr(sample, n) for n in REF_NAMES])
     np.testing.assert_array_equal(got, want)
-    # the checked values of SPEC section 4, through the command line
+    # the checked values of the paper circle, through the command line
     F_u_R = got[0, rows[0].index("F_u_R")]
-    assert F_u_R == pytest.approx(8.00361024629, rel=1e-9)
+    assert F_u_R == pytest.approx(PAPER_CIRCLE["F_uR"], rel=PAPER_CIRCLE["rel_tol"])
 
 
 def test_reference_options_round_trip(tmp_path):

@@ -1,14 +1,13 @@
 """``auvtrack paper``: the files it writes, checked against the Python API.
 
 The command runs once (module fixture, through the installed console script); the
-expected values are computed here from the public API and SPEC.md, independently of
-auvtrack.report / auvtrack.tables.
+expected values are computed here from the public API and the checked values
+(tests/data/checked_values.toml), independently of auvtrack.report / auvtrack.tables.
 """
 
 from __future__ import annotations
 
 import csv
-import math
 import re
 import struct
 import subprocess
@@ -21,11 +20,19 @@ import auvtrack as at
 from auvtrack import result as at_result
 
 from cli_helpers import SCRIPT, run_env
+from helpers import CHECKED, PAPER_CIRCLE, PAPER_SCENARIO, PAPER_T_END
 
 FIGURES = ["fig03_F_u.png", "fig04_F_r.png", "fig05_u.png", "fig06_v.png", "fig07_r.png",
            "fig08_x_e.png", "fig09_y_e.png", "fig10_psi_e.png", "fig11_errors.png", "track.png"]
 REF_NAMES = [n for n in at_result.REFERENCE_SIGNALS if n != "t"]
-T_END = 2.0 * math.pi / 0.01
+T_END = PAPER_T_END
+PRINTED = CHECKED["paper_printed"]
+LIT = CHECKED["paper_literal"]
+
+
+def as_printed(name):
+    """A number of [paper_printed] as the paper prints it (the report quotes it verbatim)."""
+    return f"{PRINTED[name]:g}"
 
 
 @pytest.fixture(scope="module")
@@ -40,21 +47,22 @@ def paper_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def api_runs():
-    """The two runs of the paper scenario from the Python API (SPEC section 7)."""
+    """The two runs of the paper scenario from the Python API (docs/paper.md#paper-scenario)."""
     scenario = at.Scenario.paper()
     lookahead = scenario.run()
     p = at.VehicleParams.paper()
     paper = at.simulate(p, at.Circle(radius=10.0, rate=0.01),
                         at.PaperInverseDynamicsController(p, kp=25.0, kd=5.0),
-                        t_end=T_END, dt=0.1, initial_error=(0.5, 1.0, 1.0))
+                        t_end=T_END, dt=PAPER_SCENARIO["dt"],
+                        initial_error=PAPER_SCENARIO["initial_error"])
     return {"lookahead": lookahead, "paper": paper}
 
 
 def test_scenario_paper_is_the_spec_scenario(api_runs):
     res = api_runs["lookahead"]
     assert res.t[0] == 0.0 and res.t[-1] == pytest.approx(T_END, rel=1e-12)
-    np.testing.assert_allclose(res.state[0], (0.5, 11.0, 0.9785949122665, 0, 0, 0),
-                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res.state[0], PAPER_SCENARIO["initial_state"],
+                               rtol=0, atol=PAPER_SCENARIO["initial_state_abs_tol"])
 
 
 def test_writes_every_file(paper_dir):
@@ -138,19 +146,19 @@ def test_report_paper_numbers_equal_the_api(paper_dir):
     p = at.VehicleParams.paper()
     ref = at.ReferenceGenerator(p, at.Circle(radius=10.0, rate=0.01)).at(0.0)
     checks = {
-        "path speed v_P (eq. 3 on eq. 23)": ("0.3", ref.v_P),
-        "path turn rate omega (eq. 5)": ("-0.02", ref.omega),
-        "steady u_R (quasi-steady root, default start)": ("0.993", ref.u),
-        "v_R": ("0.0019", ref.v),
-        "r_R": ("-0.02", ref.r),
-        "side-slip gamma = atan(v_R/u_R) (eq. 10)": ("1.23", ref.gamma),
-        "open-loop surge force F_uR (eq. 20)": ("8.004", ref.F_u),
-        "open-loop yaw torque F_rR (eq. 21)": ("-0.6", ref.F_r),
+        "path speed v_P (eq. 3 on eq. 23)": (as_printed("v_P"), ref.v_P),
+        "path turn rate omega (eq. 5)": (as_printed("omega"), ref.omega),
+        "steady u_R (quasi-steady root, default start)": (as_printed("u_R"), ref.u),
+        "v_R": (as_printed("v_R"), ref.v),
+        "r_R": (as_printed("r_R"), ref.r),
+        "side-slip gamma = atan(v_R/u_R) (eq. 10)": (as_printed("gamma"), ref.gamma),
+        "open-loop surge force F_uR (eq. 20)": (as_printed("F_uR"), ref.F_u),
+        "open-loop yaw torque F_rR (eq. 21)": (as_printed("F_rR"), ref.F_r),
         "m11 = m - X_udot (Table 1)": ("215", p.m11),
         "m22 = m - Y_vdot (Table 1)": ("265", p.m22),
         "m33 = Iz - N_rdot (Table 1)": ("80", p.m33),
-        "initial error u_e (vehicle at rest)": ("0.1", -ref.u),
-        "initial error r_e (vehicle at rest)": ("-0.01", -ref.r),
+        "initial error u_e (vehicle at rest)": (as_printed("u_e0"), -ref.u),
+        "initial error r_e (vehicle at rest)": (as_printed("r_e0"), -ref.r),
         "time for the full circle (section 6)": ("around 600", T_END),
     }
     for quantity, (printed, value) in checks.items():
@@ -158,9 +166,10 @@ def test_report_paper_numbers_equal_the_api(paper_dir):
         assert cells[2] == printed, quantity
         assert float(cells[3]) == pytest.approx(value, rel=5e-6, abs=1e-15), quantity
         assert cells[4], f"{quantity}: no explanation"
-    # SPEC section 4's checked values, as printed in the report (6 significant digits)
-    assert float(rows["open-loop surge force F_uR (eq. 20)"][3]) == pytest.approx(8.00361, abs=5e-6)
-    assert float(rows["open-loop yaw torque F_rR (eq. 21)"][3]) == pytest.approx(-0.499301, abs=5e-7)
+    # the checked values of the paper circle, as printed in the report (6 significant digits)
+    for quantity, name in (("open-loop surge force F_uR (eq. 20)", "F_uR"),
+                           ("open-loop yaw torque F_rR (eq. 21)", "F_rR")):
+        assert float(rows[quantity][3]) == float(f"{PAPER_CIRCLE[name]:.6g}"), quantity
     transient = at.ReferenceGenerator(p, at.Circle(), formulation="paper", u_R0=1e-3).at(200.0)
     cells = rows["u_R after the transient from u_R(0) = 1e-3 (paper formulation)"]
     assert float(cells[3]) == pytest.approx(transient.u, rel=5e-6)
@@ -194,12 +203,14 @@ def test_report_convergence_figures_equal_the_api(paper_dir, api_runs):
                 assert got is None, (key, label)
             else:
                 assert got == pytest.approx(value, rel=5e-6, abs=1e-300), (key, label)
-    # What SPEC section 6 says the two controllers do, as the report shows it:
+    # What docs/theory.md#controllers says the two controllers do, as the report shows it:
     la, pl = (lambda c: _number(rows[c][2]), lambda c: _number(rows[c][3]))
-    assert la("time to \\|position error\\| < 1 cm (and staying below)") < 100.0
-    assert la("final \\|position error\\|") < 1e-4
+    la_settled = la("time to \\|position error\\| < 1 cm (and staying below)")
+    assert la_settled < PAPER_SCENARIO["settle_time"]
+    assert la("final \\|position error\\|") < PAPER_SCENARIO["settle_bound"]
     assert pl("time to \\|position error\\| < 1 cm (and staying below)") is None
-    assert pl("\\|position error\\| at t = 10 s") == pytest.approx(1.46, abs=0.01)
+    assert pl("\\|position error\\| at t = 10 s") == pytest.approx(
+        LIT["position_error_10s"], abs=LIT["position_error_abs_tol"])
     assert pl("final \\|position error\\|") > 1.6
 
 

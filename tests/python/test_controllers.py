@@ -1,4 +1,4 @@
-"""The tracking controllers (SPEC section 6) through Python."""
+"""The tracking controllers (docs/theory.md#controllers) through Python."""
 
 import math
 import pickle
@@ -7,6 +7,9 @@ import numpy as np
 import pytest
 
 import auvtrack as at
+from helpers import CHECKED
+
+ON_REF = CHECKED["on_reference"]
 
 CONTROLLERS = {
     "lookahead": lambda p, **kw: at.InverseDynamicsController(p, kp=25.0, kd=5.0, **kw),
@@ -21,19 +24,19 @@ def on_reference(pt):
 @pytest.mark.parametrize("kind", CONTROLLERS)
 @pytest.mark.parametrize("path", [at.Circle(), at.FigureEight(phase=0.3)], ids=repr)
 def test_open_loop_forces_at_zero_error(params, kind, path):
-    """At zero error both controllers give (F_uR, F_rR) to 1e-9 relative (SPEC section 6):
-    pure algebra, no solver error."""
+    """At zero error both controllers give (F_uR, F_rR) to 1e-9 relative
+    (docs/theory.md#controllers): pure algebra, no solver error."""
     ctrl = CONTROLLERS[kind](params)
     ref = at.ReferenceGenerator(params, path)
     for t in (0.0, 37.0, 150.0):
         pt = ref.at(t)
         F_u, F_r = ctrl.forces(on_reference(pt), pt)
-        assert F_u == pytest.approx(pt.F_u, rel=1e-9)
-        assert F_r == pytest.approx(pt.F_r, rel=1e-9)
+        assert F_u == pytest.approx(pt.F_u, rel=ON_REF["open_loop_force_rel_tol"])
+        assert F_r == pytest.approx(pt.F_r, rel=ON_REF["open_loop_force_rel_tol"])
 
 
 def test_look_ahead_law_by_hand(params, circle):
-    """The look-ahead law of SPEC section 6 written out in numpy, off the reference."""
+    """The look-ahead law of docs/theory.md#controllers written out in numpy, off the reference."""
     kp, kd, L = np.array([25.0, 16.0]), np.array([5.0, 4.0]), 0.7
     ctrl = at.InverseDynamicsController(params, kp=kp, kd=kd, lookahead=L)
     pt = at.ReferenceGenerator(params, circle).at(12.0)

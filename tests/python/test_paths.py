@@ -1,4 +1,4 @@
-"""Paths (SPEC section 3): formulas, derivative tables, value semantics, CustomPath."""
+"""Paths (docs/theory.md#paths): formulas, derivative tables, value semantics, CustomPath."""
 
 import math
 import pickle

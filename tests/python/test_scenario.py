@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import auvtrack as at
-from helpers import PAPER_T_END
+from helpers import PAPER_SCENARIO, PAPER_T_END
 
 
 def module_level_disturbance(t):
@@ -22,14 +22,16 @@ def test_paper_scenario_is_spec_section_7(paper_scenario, params):
     assert s.controller == at.InverseDynamicsController(params, kp=25.0, kd=5.0, lookahead=1.0)
     assert s.controller.params == params
     assert s.t_end == PAPER_T_END == pytest.approx(628.3185307179587)
-    assert s.dt == 0.1
-    assert s.initial_error == (0.5, 1.0, 1.0) and s.initial_velocity == "rest"
+    assert s.dt == PAPER_SCENARIO["dt"]
+    assert s.initial_error == tuple(PAPER_SCENARIO["initial_error"])
+    assert s.initial_velocity == "rest"
     assert s.initial_state is None and s.disturbance is None
     assert (s.rtol, s.atol, s.method, s.formulation) == (1e-8, 1e-10, "adams", "sideslip")
 
 
 def test_run_equals_simulate(paper_scenario, paper_result, params, circle, lookahead):
-    r = at.simulate(params, circle, lookahead, PAPER_T_END, 0.1, initial_error=(0.5, 1.0, 1.0))
+    r = at.simulate(params, circle, lookahead, PAPER_T_END, PAPER_SCENARIO["dt"],
+                    initial_error=PAPER_SCENARIO["initial_error"])
     for name in at.SIGNALS:
         np.testing.assert_array_equal(getattr(r, name), getattr(paper_result, name))
 

@@ -1,4 +1,4 @@
-"""VehicleParams and Vehicle (SPEC section 2) through Python."""
+"""VehicleParams and Vehicle (docs/theory.md#vehicle-model) through Python."""
 
 import copy
 import math
