@@ -1,7 +1,8 @@
-// The reference generator (reference.hpp, SPEC section 4): the checked values of the paper
-// circle, identities that tie every signal to the model, analytic derivatives against
-// finite differences, agreement of the two formulations and the paper formulation's
-// spurious branch.
+// The reference generator (reference.hpp, docs/theory.md#reference-generator): the checked
+// values of the paper circle, identities that tie every signal to the model, analytic
+// derivatives against finite differences, agreement of the two formulations and the paper
+// formulation's spurious branch.
+#include "checked_values.hpp"
 #include "test_helpers.hpp"
 
 #include <stdexcept>
@@ -20,24 +21,32 @@ SolverOptions tight() {
   return o;
 }
 
-// SPEC section 4, paper circle (given to 12 digits).
-constexpr double kGamma = 0.0214050877335;
-constexpr double kU = 0.0999770919856;
-constexpr double kV = 0.00214034532150;
-constexpr double kFu = 8.00361024629;
-constexpr double kFr = -0.499300724946;
+// The paper circle, tests/data/checked_values.toml [paper_circle] (given to 12 digits).
+const double kGamma = checked("paper_circle", "gamma");
+const double kU = checked("paper_circle", "u_R");
+const double kV = checked("paper_circle", "v_R");
+const double kFu = checked("paper_circle", "F_uR");
+const double kFr = checked("paper_circle", "F_rR");
+const double kPsi0 = checked("paper_circle", "psi_R0");
+// 12 printed digits: 1e-9 relative is three decades above their rounding (5e-13).
+const double kRel = checked("paper_circle", "rel_tol");
+// The two formulations' agreement (circle; figure-eight outside the window after a sign
+// change).
+const double kAgreeCircle = checked("formulations", "circle_rel_tol");
+const double kAgreeFigureEight = checked("formulations", "figure_eight_rel_tol");
+const double kAgreeWindow = checked("formulations", "figure_eight_window");
+const double kURTransient = checked("formulations", "u_R0_transient");
 
 void expect_checked_values(const ReferencePoint& p, double beta) {
-  // 12 printed digits: 1e-9 relative is three decades above their rounding (5e-13).
-  EXPECT_TRUE(near_rel(p.v_P, 0.1, 1e-9));
-  EXPECT_TRUE(near_rel(p.omega, -0.01, 1e-9));
-  EXPECT_TRUE(near_rel(p.gamma, kGamma, 1e-9));
-  EXPECT_TRUE(near_rel(p.u, kU, 1e-9));
-  EXPECT_TRUE(near_rel(p.v, kV, 1e-9));
-  EXPECT_TRUE(near_rel(p.r, -0.01, 1e-9));
-  EXPECT_TRUE(near_rel(p.psi, beta - kGamma, 1e-9));
-  EXPECT_TRUE(near_rel(p.F_u, kFu, 1e-9));
-  EXPECT_TRUE(near_rel(p.F_r, kFr, 1e-9));
+  EXPECT_TRUE(near_rel(p.v_P, checked("paper_circle", "v_P"), kRel));
+  EXPECT_TRUE(near_rel(p.omega, checked("paper_circle", "omega"), kRel));
+  EXPECT_TRUE(near_rel(p.gamma, kGamma, kRel));
+  EXPECT_TRUE(near_rel(p.u, kU, kRel));
+  EXPECT_TRUE(near_rel(p.v, kV, kRel));
+  EXPECT_TRUE(near_rel(p.r, checked("paper_circle", "r_R"), kRel));
+  EXPECT_TRUE(near_rel(p.psi, beta - kGamma, kRel));
+  EXPECT_TRUE(near_rel(p.F_u, kFu, kRel));
+  EXPECT_TRUE(near_rel(p.F_r, kFr, kRel));
   // Steady: all rates of the body signals vanish (up to the solver tolerance).
   // If gamma is within 1e-9 relative of the root (dg <= 2.1e-11), then with the fast
   // mode's rate lambda = d(gamma')/d(gamma) ~ -2 /s: |gamma'| <= 4.3e-11,
@@ -68,11 +77,11 @@ void expect_identities(const ReferencePoint& p, const VehicleParams& params, dou
 
 TEST(Reference, CheckedValuesOfThePaperCircleSideslip) {
   ReferenceGenerator gen(kPaper, circle());
-  EXPECT_TRUE(near_rel(gen.model().quasi_steady_gamma(0.0), kGamma, 1e-9));
+  EXPECT_TRUE(near_rel(gen.model().quasi_steady_gamma(0.0), kGamma, kRel));
   const ReferencePoint p0 = gen.at(0.0);
   EXPECT_EQ(p0.t, 0.0);
   EXPECT_EQ(p0.beta, 0.0);  // atan2(y', x') = atan2(0, 0.1)
-  EXPECT_TRUE(near_rel(p0.psi, -0.0214050877335, 1e-9));
+  EXPECT_TRUE(near_rel(p0.psi, kPsi0, kRel));
   expect_checked_values(p0, 0.0);
   // The quasi-steady root is the exact steady state on a circle: nothing drifts. Later
   // times carry the solver's error (at the default rtol 1e-8, atol 1e-10, gamma is off by
@@ -86,7 +95,7 @@ TEST(Reference, CheckedValuesOfThePaperCirclePaperFormulation) {
   ReferenceGenerator gen(kPaper, circle(), Formulation::Paper);
   EXPECT_EQ(gen.model().formulation(), Formulation::Paper);
   const ReferencePoint p0 = gen.at(0.0);
-  EXPECT_TRUE(near_rel(p0.psi, -0.0214050877335, 1e-9));
+  EXPECT_TRUE(near_rel(p0.psi, kPsi0, kRel));
   expect_checked_values(p0, 0.0);
   // The paper formulation integrates u_R and recovers v_R = sqrt(v_P^2 - u_R^2): an error
   // du gives dv = (u_R / v_R) du = 47 du, so with the default atol 1e-10 v_R is only good
@@ -103,12 +112,12 @@ TEST(Reference, NegativeRateMirrorsTheCircle) {
     ReferenceGenerator gen(kPaper, std::make_shared<Circle>(10.0, -0.01), f, {}, 0.0, tight());
     const ReferencePoint p = gen.at(50.0);
     EXPECT_TRUE(near_rel(p.omega, 0.01, 1e-12));
-    EXPECT_TRUE(near_rel(p.gamma, -kGamma, 1e-9));
-    EXPECT_TRUE(near_rel(p.u, kU, 1e-9));
-    EXPECT_TRUE(near_rel(p.v, -kV, 1e-9));
-    EXPECT_TRUE(near_rel(p.r, 0.01, 1e-9));
-    EXPECT_TRUE(near_rel(p.F_u, kFu, 1e-9));
-    EXPECT_TRUE(near_rel(p.F_r, -kFr, 1e-9));
+    EXPECT_TRUE(near_rel(p.gamma, -kGamma, kRel));
+    EXPECT_TRUE(near_rel(p.u, kU, kRel));
+    EXPECT_TRUE(near_rel(p.v, -kV, kRel));
+    EXPECT_TRUE(near_rel(p.r, -checked("paper_circle", "r_R"), kRel));
+    EXPECT_TRUE(near_rel(p.F_u, kFu, kRel));
+    EXPECT_TRUE(near_rel(p.F_r, -kFr, kRel));
     // starts at (0, 10) heading -x: beta(0) = pi, beta grows with omega > 0
     EXPECT_TRUE(near_rel(p.beta, M_PI + 0.01 * 50.0, 1e-10));
   }
@@ -127,7 +136,7 @@ TEST(Reference, PathDirectionBetaIsContinuous) {
   // beta(t0) = atan2(y', x') and beta' = omega: over one full circle (clockwise) beta
   // decreases by 2 pi without wrapping, and psi = beta - gamma follows it.
   ReferenceGenerator gen(kPaper, circle(), Formulation::Sideslip, {}, 0.0, tight());
-  const double T = 2 * M_PI / 0.01;
+  const double T = checked("paper_scenario", "t_end");  // one full circle
   const ReferencePoint end = gen.at(T);
   EXPECT_NEAR(end.beta, -2 * M_PI, 1e-9);
   EXPECT_NEAR(end.psi, -2 * M_PI - kGamma, 1e-9);
@@ -248,12 +257,13 @@ void expect_formulations_agree(const ReferencePoint& p, const ReferencePoint& q,
 }  // namespace
 
 TEST(Reference, FormulationsAgreeOnTheCircleSteadyAndThroughTheTransient) {
-  // SPEC section 4: to 1e-8 on the circle, steady and from u_R(0) = 1e-3 (sideslip:
-  // gamma0 = acos(1e-3 / v_P)). Both integrated with rtol 1e-12, atol 1e-14 so that the
-  // solver's error (the paper formulation amplifies du into dv = (u_R/v_R) du, a factor up
-  // to ~50) stays well below 1e-8. The transient is fast (r starts at 240 rad/s, F_u at
+  // docs/theory.md#reference-generator: to 1e-8 on the circle, steady and from
+  // u_R(0) = 1e-3 (sideslip: gamma0 = acos(1e-3 / v_P)). Both integrated with rtol 1e-12,
+  // atol 1e-14 so that the solver's error (the paper formulation amplifies du into
+  // dv = (u_R/v_R) du, a factor up to ~50) stays well below 1e-8. The transient is fast (r starts at 240 rad/s, F_u at
   // ~5 kN): sampled every 1 ms for the first 0.1 s.
-  for (const ReferenceStart start : {ReferenceStart{}, ReferenceStart{std::nullopt, 1e-3}}) {
+  for (const ReferenceStart start :
+       {ReferenceStart{}, ReferenceStart{std::nullopt, kURTransient}}) {
     ReferenceGenerator a(kPaper, circle(), Formulation::Sideslip, start, 0.0, tight());
     ReferenceGenerator b(kPaper, circle(), Formulation::Paper, start, 0.0, tight());
     std::vector<double> times;
@@ -269,13 +279,14 @@ TEST(Reference, FormulationsAgreeOnTheCircleSteadyAndThroughTheTransient) {
       sc.include(pa.back());
     }
     for (std::size_t i = 0; i < times.size(); ++i)
-      expect_formulations_agree(pa[i], pb[i], sc, 1e-8);
+      expect_formulations_agree(pa[i], pb[i], sc, kAgreeCircle);
     if (start.u_R0) {
       // The transient is real: from u_R = 1e-3 to the steady state (reached to the paper
       // formulation's accuracy, ~1e-9, hence 1e-7 relative here).
-      EXPECT_TRUE(near_rel(pa.front().u, 1e-3, 1e-12));
-      EXPECT_TRUE(near_rel(pb.front().u, 1e-3, 1e-12));
-      EXPECT_TRUE(near_rel(pa.front().gamma, std::acos(1e-2), 1e-12));
+      EXPECT_TRUE(near_rel(pa.front().u, kURTransient, 1e-12));
+      EXPECT_TRUE(near_rel(pb.front().u, kURTransient, 1e-12));
+      EXPECT_TRUE(near_rel(pa.front().gamma,
+                           std::acos(kURTransient / checked("paper_circle", "v_P")), 1e-12));
       EXPECT_GT(sc.r, 100.0);
       EXPECT_TRUE(near_rel(pa.back().u, kU, 1e-7));
       EXPECT_TRUE(near_rel(pb.back().F_r, kFr, 1e-7));
@@ -287,7 +298,8 @@ TEST(Reference, FormulationsAgreeOnTheFigureEightAwayFromSignChanges) {
   // Figure-eight at phase 0.3 (omega(0) < 0): the curvature changes sign at
   // theta = k pi, i.e. t_k = (k pi - 0.3) / 0.01. The paper formulation switches sigma
   // there while the physical v_R crosses zero ~(m22 - m11)/Yv = 0.5 s later, so the two
-  // differ near t_k; outside [t_k, t_k + 10 s] they agree to 1e-6 (SPEC section 4).
+  // differ near t_k; outside [t_k, t_k + 10 s] they agree to 1e-6
+  // (docs/theory.md#reference-generator).
   // Solver tolerance: just before each t_k, s = |v_R| -> 0 (5e-5 at 0.1 s before) and the
   // paper formulation's v_R = sigma sqrt(v_P^2 - u_R^2) amplifies an error du into
   // dv = (u_R / s) du (~4000x), and v_R' by the fast-mode rate (~2 /s) more. Comparing
@@ -304,7 +316,7 @@ TEST(Reference, FormulationsAgreeOnTheFigureEightAwayFromSignChanges) {
   auto in_window = [](double t) {
     for (int k = 1; k <= 4; ++k) {
       const double tk = (k * M_PI - 0.3) / 0.01;
-      if (t >= tk && t <= tk + 10.0) return true;
+      if (t >= tk && t <= tk + kAgreeWindow) return true;
     }
     return false;
   };
@@ -319,7 +331,7 @@ TEST(Reference, FormulationsAgreeOnTheFigureEightAwayFromSignChanges) {
       continue;
     }
     ++compared;
-    expect_formulations_agree(p, q, sc, 1e-6);
+    expect_formulations_agree(p, q, sc, kAgreeFigureEight);
   }
   EXPECT_GT(compared, pa.size() * 9 / 10);
   // ...and inside the windows they do differ, by far more than 1e-6 (measured: 8.7e-5 in
@@ -414,14 +426,14 @@ TEST(Reference, GivenGammaZeroConvergesToTheSteadyCircle) {
                          tight());
   EXPECT_EQ(gen.at(0.0).gamma, 0.1);
   EXPECT_TRUE(near_rel(gen.at(0.0).u, 0.1 * std::cos(0.1), 1e-15));
-  EXPECT_TRUE(near_rel(gen.at(60.0).gamma, kGamma, 1e-9));
+  EXPECT_TRUE(near_rel(gen.at(60.0).gamma, kGamma, kRel));
   ReferenceGenerator pap(kPaper, circle(), Formulation::Paper, ReferenceStart{0.1, std::nullopt}, 0.0, tight());
   EXPECT_TRUE(near_rel(pap.at(0.0).u, 0.1 * std::cos(0.1), 1e-15));
   // The paper formulation integrates u_R, and gamma = atan2(v_R, u_R) amplifies its error:
   // d(gamma) = d(u_R) / v_R. With rtol 1e-12 on u_R ~ 0.1 m/s, |d u_R| ~ 1e-13 m/s, so
   // |d gamma| ~ 1e-13 / 2.14e-3 = 4.7e-11 rad, 2.2e-9 relative; 1e-8 allows a factor ~5.
   EXPECT_TRUE(near_rel(pap.at(60.0).gamma, kGamma, 1e-8));
-  EXPECT_TRUE(near_rel(pap.at(60.0).u, 0.0999770919856, 1e-11));
+  EXPECT_TRUE(near_rel(pap.at(60.0).u, kU, 1e-11));
 }
 
 TEST(Reference, QueriesInAnyOrderAgreeToSolverTolerance) {
