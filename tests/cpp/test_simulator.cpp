@@ -1,7 +1,9 @@
-// Closed-loop simulation (simulator.hpp, SPEC sections 6-7): the paper scenario with both
+// Closed-loop simulation (simulator.hpp, docs/theory.md#controllers and
+// docs/theory.md#simulation): the paper scenario with both
 // controllers, starting on the reference, the figure-eight, model mismatch and constant
 // disturbances against the analytic steady offset, initial-condition forms, solver
 // settings.
+#include "checked_values.hpp"
 #include "test_helpers.hpp"
 
 #include <Eigen/LU>
@@ -12,7 +14,16 @@ using namespace auvtrack_test;
 namespace {
 
 const VehicleParams kPaper = VehicleParams::paper();
-const double kHorizon = 2 * M_PI / 0.01;  // one full circle, 628.3185 s
+const double kHorizon = checked("paper_scenario", "t_end");  // one full circle, 628.3185 s
+const double kDt = checked("paper_scenario", "dt");
+// The look-ahead controller's convergence: every error below kSettleBound from kSettleTime
+// on, forces within kForceTol of the open-loop ones at kForceTime.
+const double kSettleTime = checked("paper_scenario", "settle_time");
+const double kSettleBound = checked("paper_scenario", "settle_bound");
+const double kForceTime = checked("paper_scenario", "force_time");
+const double kForceTol = checked("paper_scenario", "force_abs_tol");
+const double kFu = checked("paper_circle", "F_uR");
+const double kFr = checked("paper_circle", "F_rR");
 
 std::shared_ptr<const InverseDynamicsController> look_ahead(const VehicleParams& p = kPaper) {
   return std::make_shared<InverseDynamicsController>(p, Vector2(25, 25), Vector2(5, 5), 1.0);
@@ -21,9 +32,16 @@ std::shared_ptr<const PaperInverseDynamicsController> paper_literal() {
   return std::make_shared<PaperInverseDynamicsController>(kPaper, Vector3(25, 25, 25),
                                                           Vector3(5, 5, 5));
 }
-/// SPEC section 7: x_e = 0.5 m, y_e = 1 m, psi_e = 1 rad, at rest.
-InitialCondition paper_start() {
-  return InitialCondition::from_pose_error(Vector3(0.5, 1.0, 1.0));
+/// docs/paper.md#paper-scenario: x_e = 0.5 m, y_e = 1 m, psi_e = 1 rad, at rest.
+Vector3 paper_pose_error() {
+  const std::vector<double> e = checked_vector("paper_scenario", "initial_error");
+  return Vector3(e.at(0), e.at(1), e.at(2));
+}
+InitialCondition paper_start() { return InitialCondition::from_pose_error(paper_pose_error()); }
+/// The state that start is (x, y, psi, u, v, r).
+State paper_state() {
+  const std::vector<double> s = checked_vector("paper_scenario", "initial_state");
+  return state(s.at(0), s.at(1), s.at(2), s.at(3), s.at(4), s.at(5));
 }
 
 double max_error_after(const SimulationResult& r, int i, double t_from) {
@@ -63,9 +81,9 @@ class PaperScenario : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     la_ = new SimulationResult(
-        simulate(kPaper, circle(), look_ahead(), kHorizon, 0.1, paper_start()));
+        simulate(kPaper, circle(), look_ahead(), kHorizon, kDt, paper_start()));
     pl_ = new SimulationResult(
-        simulate(kPaper, circle(), paper_literal(), kHorizon, 0.1, paper_start()));
+        simulate(kPaper, circle(), paper_literal(), kHorizon, kDt, paper_start()));
   }
   static void TearDownTestSuite() {
     delete la_;
@@ -82,24 +100,29 @@ SimulationResult* PaperScenario::pl_ = nullptr;
 
 TEST_F(PaperScenario, GridAndInitialState) {
   const SimulationResult& r = *la_;
-  ASSERT_EQ(r.samples.size(), 6285u);  // 0, 0.1, ..., 628.3, and t_end = 628.3185...
+  // 0, 0.1, ..., 628.3, and t_end = 628.3185...
+  ASSERT_EQ(double(r.samples.size()), checked("paper_scenario", "n_samples"));
   EXPECT_EQ(r.samples.front().t, 0.0);
   EXPECT_EQ(r.samples.back().t, kHorizon);
   EXPECT_NEAR(r.samples[1234].t, 123.4, 1e-12);
-  // SPEC section 7: the state (0.5, 11, 0.9785949122665, 0, 0, 0).
+  // docs/paper.md#paper-scenario: the state (0.5, 11, 0.9785949122665, 0, 0, 0).
   const State s0 = r.samples.front().state;
-  EXPECT_NEAR(s0[0], 0.5, 1e-15);
-  EXPECT_NEAR(s0[1], 11.0, 1e-15);
-  EXPECT_NEAR(s0[2], 0.9785949122665, 1e-12);
+  const State want = paper_state();
+  const double state_tol = checked("paper_scenario", "initial_state_abs_tol");
+  EXPECT_NEAR(s0[0], want[0], 1e-15);
+  EXPECT_NEAR(s0[1], want[1], 1e-15);
+  EXPECT_NEAR(s0[2], want[2], state_tol);
   EXPECT_EQ(s0.tail<3>(), Vector3::Zero());
+  EXPECT_EQ(want.tail<3>(), Vector3::Zero());
   // ...whose errors are (0.5, 1, 1, -u_R, -v_R, -r_R) (the paper lists the opposite signs).
   const State e0 = r.samples.front().errors;
-  EXPECT_NEAR(e0[0], 0.5, 1e-15);
-  EXPECT_NEAR(e0[1], 1.0, 1e-15);
-  EXPECT_NEAR(e0[2], 1.0, 1e-15);
-  EXPECT_NEAR(e0[3], -0.0999770919856, 1e-12);
-  EXPECT_NEAR(e0[4], -0.00214034532150, 1e-12);
-  EXPECT_NEAR(e0[5], 0.01, 1e-12);
+  const Vector3 pose = paper_pose_error();
+  EXPECT_NEAR(e0[0], pose[0], 1e-15);
+  EXPECT_NEAR(e0[1], pose[1], 1e-15);
+  EXPECT_NEAR(e0[2], pose[2], 1e-15);
+  EXPECT_NEAR(e0[3], -checked("paper_circle", "u_R"), 1e-12);
+  EXPECT_NEAR(e0[4], -checked("paper_circle", "v_R"), 1e-12);
+  EXPECT_NEAR(e0[5], -checked("paper_circle", "r_R"), 1e-12);
   // One CVODE problem, interpolated output: no restart on the 6285-point grid.
   EXPECT_EQ(r.stats.restarts, 0);
   EXPECT_GT(r.stats.steps, 100);
@@ -109,36 +132,40 @@ TEST_F(PaperScenario, GridAndInitialState) {
 TEST_F(PaperScenario, LookAheadEveryErrorBelow1e4AfterOneHundredSeconds) {
   const char* names[] = {"x_e", "y_e", "psi_e", "u_e", "v_e", "r_e"};
   for (int i = 0; i < 6; ++i) {
-    const double m = max_error_after(*la_, i, 100.0);
-    EXPECT_LT(m, 1e-4) << names[i];
+    const double m = max_error_after(*la_, i, kSettleTime);
+    EXPECT_LT(m, kSettleBound) << names[i];
     EXPECT_TRUE(std::isfinite(m));
   }
   // It does converge from a real initial error (not vacuous): 0.7 m left at 10 s.
   EXPECT_GT(position_error(sample_at(*la_, 10.0)), 0.1);
   // Forces settle at the open-loop forces (within 1e-4 N, N m at t = 600 s).
-  const Sample& s = sample_at(*la_, 600.0);
-  EXPECT_NEAR(s.t, 600.0, 1e-9);
-  EXPECT_NEAR(s.forces.F_u, s.reference.F_u, 1e-4);
-  EXPECT_NEAR(s.forces.F_r, s.reference.F_r, 1e-4);
-  EXPECT_NEAR(s.forces.F_u, 8.00361024629, 1e-4);
-  EXPECT_NEAR(s.forces.F_r, -0.499300724946, 1e-4);
+  const Sample& s = sample_at(*la_, kForceTime);
+  EXPECT_NEAR(s.t, kForceTime, 1e-9);
+  EXPECT_NEAR(s.forces.F_u, s.reference.F_u, kForceTol);
+  EXPECT_NEAR(s.forces.F_r, s.reference.F_r, kForceTol);
+  EXPECT_NEAR(s.forces.F_u, kFu, kForceTol);
+  EXPECT_NEAR(s.forces.F_r, kFr, kForceTol);
 }
 
 TEST_F(PaperScenario, LookAheadInitialForcePeaks) {
-  // SPEC section 7: peaks of about 8.4 kN and 2.0 kN m in the first second (they are at
-  // t = 0, from the start at rest with 1.1 m, 1 rad error). Printed to two digits.
+  // docs/paper.md#paper-scenario: peaks of about 8.4 kN and 2.0 kN m in the first second
+  // (they are at t = 0, from the start at rest with 1.1 m, 1 rad error). Quoted to two
+  // digits.
   double Fu = 0, Fr = 0;
   for (const Sample& s : la_->samples)
-    if (s.t <= 1.0) {
+    if (s.t <= checked("paper_scenario", "peak_window")) {
       Fu = std::max(Fu, std::abs(s.forces.F_u));
       Fr = std::max(Fr, std::abs(s.forces.F_r));
     }
-  EXPECT_NEAR(Fu, 8.4e3, 0.05e3);
-  EXPECT_NEAR(Fr, 2.0e3, 0.05e3);
+  EXPECT_NEAR(Fu, checked("paper_scenario", "peak_F_u"),
+              checked("paper_scenario", "peak_F_u_abs_tol"));
+  EXPECT_NEAR(Fr, checked("paper_scenario", "peak_F_r"),
+              checked("paper_scenario", "peak_F_r_abs_tol"));
 }
 
 TEST_F(PaperScenario, PaperLiteralPositionErrorDoesNotConverge) {
-  // SPEC section 6: |(x_e, y_e)| = 1.46 m at 10 s and 1.67 m at 600 s, slowly growing,
+  // docs/theory.md#controllers: |(x_e, y_e)| = 1.46 m at 10 s and 1.67 m at 600 s, slowly
+  // growing,
   // psi_e -> 0. Printed to three digits: +-0.005 m is the rounding interval. (Measured:
   // 1.46306 m and 1.67057 m.) What happens: heading and yaw rate lock onto the reference
   // within seconds, and with psi_e = r_e = 0 the sway row (dropped, unactuated) leaves the
@@ -146,8 +173,13 @@ TEST_F(PaperScenario, PaperLiteralPositionErrorDoesNotConverge) {
   // circle, radius 8.54 m at 10 s shrinking to 8.33 m at 600 s, at the surge speed that
   // radius needs (u = |r| x radius, u_e = -0.0167 m/s at 600 s). The error is almost all
   // radial (along-track part ~0.03 m).
-  EXPECT_NEAR(position_error(sample_at(*pl_, 10.0)), 1.46, 0.005);
-  EXPECT_NEAR(position_error(sample_at(*pl_, 600.0)), 1.67, 0.005);
+  const double quoted_tol = checked("paper_literal", "position_error_abs_tol");
+  EXPECT_NEAR(position_error(sample_at(*pl_, 10.0)), checked("paper_literal", "position_error_10s"),
+              quoted_tol);
+  EXPECT_NEAR(position_error(sample_at(*pl_, 600.0)),
+              checked("paper_literal", "position_error_600s"), quoted_tol);
+  EXPECT_NEAR(position_error(pl_->samples.back()), checked("paper_literal", "position_error_t_end"),
+              quoted_tol);
   for (double t : {10.0, 300.0, 600.0}) {
     const Sample& s = sample_at(*pl_, t);
     const double radius = s.state.head<2>().norm();
@@ -176,19 +208,23 @@ TEST_F(PaperScenario, PaperLiteralPositionErrorDoesNotConverge) {
 }
 
 TEST(ClosedLoop, OnReferenceBothControllersGiveOpenLoopForcesAndStay) {
-  // SPEC section 6: exactly on the reference, the forces at t0 are (F_uR, F_rR) to 1e-9
-  // relative, and over 600 s the position error stays below 1e-6 m (look-ahead) and
-  // 1e-5 m (paper-literal, no restoring force on the position: its drift is the
-  // integrated solver error). Measured: ~1e-8 m (circle), 2e-8 / 3e-7 m (figure-eight).
-  const std::vector<std::pair<ControllerPtr, double>> cases = {{look_ahead(), 1e-6},
-                                                               {paper_literal(), 1e-5}};
+  // docs/theory.md#controllers: exactly on the reference, the forces at t0 are
+  // (F_uR, F_rR) to 1e-9 relative, and over 600 s the position error stays below 1e-6 m
+  // (look-ahead) and 1e-5 m (paper-literal, no restoring force on the position: its drift
+  // is the integrated solver error). Measured: ~1e-8 m (circle), 2e-8 / 3e-7 m
+  // (figure-eight).
+  const double rel = checked("on_reference", "open_loop_force_rel_tol");
+  const std::vector<std::pair<ControllerPtr, double>> cases = {
+      {look_ahead(), checked("on_reference", "position_error_look_ahead")},
+      {paper_literal(), checked("on_reference", "position_error_paper_literal")}};
   for (const auto& [ctrl, bound] : cases) {
     for (const PathPtr& path : {circle(), figure_eight(0.3)}) {
-      const SimulationResult r = simulate(kPaper, path, ctrl, 600.0, 0.1);
+      const SimulationResult r =
+          simulate(kPaper, path, ctrl, checked("on_reference", "horizon"), 0.1);
       const Sample& s0 = r.samples.front();
       EXPECT_EQ(s0.errors, State::Zero()) << ctrl->repr();
-      EXPECT_TRUE(near_rel(s0.forces.F_u, s0.reference.F_u, 1e-9)) << ctrl->repr();
-      EXPECT_TRUE(near_rel(s0.forces.F_r, s0.reference.F_r, 1e-9)) << ctrl->repr();
+      EXPECT_TRUE(near_rel(s0.forces.F_u, s0.reference.F_u, rel)) << ctrl->repr();
+      EXPECT_TRUE(near_rel(s0.forces.F_r, s0.reference.F_r, rel)) << ctrl->repr();
       double worst = 0;
       for (const Sample& s : r.samples) worst = std::max(worst, position_error(s));
       EXPECT_LT(worst, bound) << ctrl->repr() << " on " << path->repr();
@@ -196,18 +232,18 @@ TEST(ClosedLoop, OnReferenceBothControllersGiveOpenLoopForcesAndStay) {
   }
   // On the paper circle the forces are the checked values.
   const SimulationResult r = simulate(kPaper, circle(), look_ahead(), 10.0, 1.0);
-  EXPECT_TRUE(near_rel(r.samples.front().forces.F_u, 8.00361024629, 1e-9));
-  EXPECT_TRUE(near_rel(r.samples.front().forces.F_r, -0.499300724946, 1e-9));
+  EXPECT_TRUE(near_rel(r.samples.front().forces.F_u, kFu, rel));
+  EXPECT_TRUE(near_rel(r.samples.front().forces.F_r, kFr, rel));
 }
 
 TEST(ClosedLoop, LookAheadConvergesOnTheFigureEight) {
   const SimulationResult r =
-      simulate(kPaper, std::make_shared<FigureEight>(), look_ahead(), kHorizon, 0.1,
+      simulate(kPaper, std::make_shared<FigureEight>(), look_ahead(), kHorizon, kDt,
                paper_start());
-  for (int i = 0; i < 6; ++i) EXPECT_LT(max_error_after(r, i, 100.0), 1e-4) << i;
-  const Sample& s = sample_at(r, 600.0);
-  EXPECT_NEAR(s.forces.F_u, s.reference.F_u, 1e-4);
-  EXPECT_NEAR(s.forces.F_r, s.reference.F_r, 1e-4);
+  for (int i = 0; i < 6; ++i) EXPECT_LT(max_error_after(r, i, kSettleTime), kSettleBound) << i;
+  const Sample& s = sample_at(r, kForceTime);
+  EXPECT_NEAR(s.forces.F_u, s.reference.F_u, kForceTol);
+  EXPECT_NEAR(s.forces.F_r, s.reference.F_r, kForceTol);
   EXPECT_GT(position_error(sample_at(r, 5.0)), 0.1);
 }
 
@@ -319,10 +355,10 @@ TEST(ClosedLoop, InitialConditionForms) {
   const ReferencePoint ref = gen.at(0.0);
   const State on = on_reference(ref);
   EXPECT_EQ(InitialCondition::on_reference().resolve(ref), on);
-  const State rest = InitialCondition::from_pose_error(Vector3(0.5, 1.0, 1.0)).resolve(ref);
-  EXPECT_TRUE(rest.isApprox(state(0.5, 11.0, 0.9785949122665, 0, 0, 0), 1e-12));
+  const State rest = InitialCondition::from_pose_error(paper_pose_error()).resolve(ref);
+  EXPECT_TRUE(rest.isApprox(paper_state(), 1e-12));
   const State refvel =
-      InitialCondition::from_pose_error(Vector3(0.5, 1.0, 1.0),
+      InitialCondition::from_pose_error(paper_pose_error(),
                                         InitialCondition::Velocity::Reference)
           .resolve(ref);
   EXPECT_EQ(refvel.tail<3>(), on.tail<3>());
@@ -341,7 +377,7 @@ TEST(ClosedLoop, InitialConditionForms) {
   const SimulationResult a = simulate(kPaper, circle(), look_ahead(), 20.0, 1.0, paper_start());
   const SimulationResult b =
       simulate(kPaper, circle(), look_ahead(), 20.0, 1.0,
-               InitialCondition::from_state(state(0.5, 11.0, 0.9785949122665, 0, 0, 0)));
+               InitialCondition::from_state(paper_state()));
   for (std::size_t i = 0; i < a.samples.size(); ++i)
     EXPECT_LT((a.samples[i].state - b.samples[i].state).cwiseAbs().maxCoeff(), 1e-8);
 }
@@ -395,9 +431,10 @@ TEST(ClosedLoop, NonZeroStartTime) {
   EXPECT_EQ(r.samples.front().t, 100.0);
   EXPECT_EQ(r.samples.back().t, 110.0);
   EXPECT_NEAR(r.samples.front().state[0], 10 * std::sin(1.0), 1e-14);
-  // On the reference: the SPEC's 1e-6 m bound (the solver may commit local errors up to
+  // On the reference: the 1e-6 m bound (the solver may commit local errors up to
   // rtol |y| = 1e-7 m on |y| ~ 10 m; measured 4e-7 m transient after t0 = 100 s, damped).
-  for (const Sample& smp : r.samples) EXPECT_LT(position_error(smp), 1e-6) << smp.t;
+  const double bound = checked("on_reference", "position_error_look_ahead");
+  for (const Sample& smp : r.samples) EXPECT_LT(position_error(smp), bound) << smp.t;
 }
 
 TEST(ClosedLoop, StreamingSimulateHandsOverTheSameSamplesInOrder) {
