@@ -1,8 +1,7 @@
-// Bad input never crashes and never gives silent NaN (DEVELOPERS.md, issue 2): every bad
-// argument is an InvalidArgument naming the parameter; an infeasible reference is an
-// InfeasibleReference carrying the time; a CVODE failure is a SolverError with the flag
-// name and the time; an exception thrown inside the right-hand side reaches the caller
-// with its own type.
+// Bad input never crashes and never gives silent NaN: every bad argument is an
+// InvalidArgument naming the parameter; an infeasible reference is an InfeasibleReference
+// carrying the time; a CVODE failure is a SolverError with the flag name and the time; an
+// exception thrown inside the right-hand side reaches the caller with its own type.
 #include "test_helpers.hpp"
 
 #include <limits>
@@ -429,9 +428,9 @@ TEST(BadInput, SteppersRejectNonFiniteValues) {
 // ------------------------------------------------------------------ infeasible references
 
 TEST(Infeasible, PathSlowingToAStopNamesTheTime) {
-  // x' = 0.2 - 0.013 t reaches zero at t* = 15.385 s and reverses: infeasible (SPEC 3). The
-  // generator notices at its first evaluation after t*; with max_step 0.5 s that is within
-  // 0.5 s of t* (CVODE may not evaluate at t* itself).
+  // x' = 0.2 - 0.013 t reaches zero at t* = 15.385 s and reverses: infeasible
+  // (docs/theory.md#paths). The generator notices at its first evaluation after t*; with
+  // max_step 0.5 s that is within 0.5 s of t* (CVODE may not evaluate at t* itself).
   SolverOptions opt;
   opt.max_step = 0.5;
   const double t_star = 0.2 / 0.013;

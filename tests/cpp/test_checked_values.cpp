@@ -31,19 +31,19 @@ TEST(CheckedValues, ReadsNumbersArraysAndComments) {
       "\n"
       "[first]   # a table\n"
       "a = 0.1            # m/s\n"
-      "b = -8.4e3\n"
-      "c = 6285\n"
+      "b = -1.5e3\n"
+      "c = 42\n"
       "  d=1e-9\n"
-      "e = [0.5, 11.0, -0.9785949122665, 0, 0, 0]\n"
+      "e = [1.5, -2.0, 3.25e-4, 0, 0, 0]\n"
       "[second]\n"
       "a = [2.5,]\n",
       "input.toml");
   EXPECT_EQ(v.number("first", "a"), 0.1);
-  EXPECT_EQ(v.number("first", "b"), -8400.0);
-  EXPECT_EQ(v.number("first", "c"), 6285.0);
+  EXPECT_EQ(v.number("first", "b"), -1500.0);
+  EXPECT_EQ(v.number("first", "c"), 42.0);
   EXPECT_EQ(v.number("first", "d"), 1e-9);
   EXPECT_EQ(v.numbers("first", "e"),
-            (std::vector<double>{0.5, 11.0, -0.9785949122665, 0.0, 0.0, 0.0}));
+            (std::vector<double>{1.5, -2.0, 3.25e-4, 0.0, 0.0, 0.0}));
   EXPECT_EQ(v.numbers("second", "a"), std::vector<double>{2.5});
 }
 

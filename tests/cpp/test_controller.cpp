@@ -1,6 +1,7 @@
-// Controllers (controller.hpp, SPEC section 6): open-loop forces at zero error, each
-// control law checked against its defining equation through the vehicle model, actuator
-// limits, angle wrapping and tracking errors.
+// Controllers (controller.hpp, docs/theory.md#controllers): open-loop forces at zero error,
+// each control law checked against its defining equation through the vehicle model,
+// actuator limits, angle wrapping and tracking errors.
+#include "checked_values.hpp"
 #include "test_helpers.hpp"
 
 using namespace auvtrack;
@@ -50,13 +51,15 @@ TEST(Controllers, OpenLoopForcesAtZeroError) {
   const InverseDynamicsController la2(kPaper, Vector2(4, 9), Vector2(1, 3), 2.5);
   const PaperInverseDynamicsController pl(kPaper, Vector3(25, 25, 25), Vector3(5, 5, 5));
   const PaperInverseDynamicsController pl2(kPaper, Vector3(1, 2, 3), Vector3(4, 5, 6));
+  const double rel = checked("on_reference", "open_loop_force_rel_tol");
   for (const ReferencePoint& p : reference_points()) {
     const State s = on_reference(p);
     for (const Controller* c : std::initializer_list<const Controller*>{&la, &la2, &pl, &pl2}) {
       const Forces f = c->forces(s, p);
-      // Exact inverse dynamics at zero error: only rounding (1e-9 relative, SPEC 6).
-      EXPECT_TRUE(near_rel(f.F_u, p.F_u, 1e-9)) << c->repr() << " t=" << p.t;
-      EXPECT_TRUE(near_rel(f.F_r, p.F_r, 1e-9)) << c->repr() << " t=" << p.t;
+      // Exact inverse dynamics at zero error: only rounding (1e-9 relative,
+      // docs/theory.md#controllers).
+      EXPECT_TRUE(near_rel(f.F_u, p.F_u, rel)) << c->repr() << " t=" << p.t;
+      EXPECT_TRUE(near_rel(f.F_r, p.F_r, rel)) << c->repr() << " t=" << p.t;
     }
     EXPECT_EQ(tracking_errors(s, p), State::Zero());
   }
@@ -161,7 +164,9 @@ TEST(Controllers, ActuatorLimitsClipSymmetrically) {
   ReferenceGenerator gen(kPaper, circle());
   const ReferencePoint ref = gen.at(0.0);
   // The paper scenario's start asks for ~8.4 kN and ~2 kN m: clipped.
-  const State s = state(0.5, 11.0, 0.9785949122665, 0, 0, 0);
+  const std::vector<double> start = checked_vector("paper_scenario", "initial_state");
+  const State s = state(start.at(0), start.at(1), start.at(2), start.at(3), start.at(4),
+                        start.at(5));
   const Forces raw = c.unlimited_forces(s, ref);
   const Forces f = c.forces(s, ref);
   ASSERT_GT(std::abs(raw.F_u), 100.0);

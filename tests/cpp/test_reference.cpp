@@ -483,9 +483,10 @@ TEST(TimeGrid, LastPointIsTEnd) {
   const std::vector<double> h = time_grid(2.0, 3.05, 0.5);
   ASSERT_EQ(h.size(), 4u);  // 2, 2.5, 3, 3.05
   EXPECT_EQ(h.back(), 3.05);
-  const std::vector<double> paper = time_grid(0.0, 2 * M_PI / 0.01, 0.1);
-  EXPECT_EQ(paper.size(), 6285u);  // 0 .. 628.3 and 628.3185...
-  EXPECT_EQ(paper.back(), 2 * M_PI / 0.01);
+  const double T = checked("paper_scenario", "t_end");  // 2 pi / 0.01
+  const std::vector<double> paper = time_grid(0.0, T, checked("paper_scenario", "dt"));
+  EXPECT_EQ(double(paper.size()), checked("paper_scenario", "n_samples"));  // 0 .. 628.3, T
+  EXPECT_EQ(paper.back(), T);
   EXPECT_EQ(time_grid(0.0, 0.1, 0.1).size(), 2u);
 }
 

@@ -1,6 +1,7 @@
 // The steppers (simulator.hpp) that simulate() and the FMUs are built on: the same calls
 // give the same numbers, snapshots re-run to the solver tolerance, restarts only when a
 // value changes; the plant and tracker halves on their own and co-simulated.
+#include "checked_values.hpp"
 #include "test_helpers.hpp"
 
 using namespace auvtrack;
@@ -14,8 +15,10 @@ std::shared_ptr<const InverseDynamicsController> look_ahead() {
   return std::make_shared<InverseDynamicsController>(kPaper, Vector2(25, 25), Vector2(5, 5),
                                                      1.0);
 }
+/// The paper scenario's start (docs/paper.md#paper-scenario): at rest, 0.5 m, 1 m, 1 rad off.
 InitialCondition paper_start() {
-  return InitialCondition::from_pose_error(Vector3(0.5, 1.0, 1.0));
+  const std::vector<double> e = auvtrack_test::checked_vector("paper_scenario", "initial_error");
+  return InitialCondition::from_pose_error(Vector3(e.at(0), e.at(1), e.at(2)));
 }
 
 void expect_same_sample(const Sample& a, const Sample& b) {

@@ -1,6 +1,6 @@
-// The vehicle model (vehicle.hpp, SPEC section 2): parameters, equations of motion against
-// values computed by hand, inverse dynamics, the open-loop simulation against closed-form
-// solutions.
+// The vehicle model (vehicle.hpp, docs/theory.md#vehicle-model): parameters, equations of
+// motion against values computed by hand, inverse dynamics, the open-loop simulation
+// against closed-form solutions.
 #include "test_helpers.hpp"
 
 using namespace auvtrack;

@@ -20,10 +20,10 @@ ERR = ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
 
 
 def load_example():
-    spec = importlib.util.spec_from_file_location(
+    found = importlib.util.spec_from_file_location(
         "cosim_plant_tracker", ROOT / "examples" / "fmu" / "cosim_plant_tracker.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = importlib.util.module_from_spec(found)
+    found.loader.exec_module(module)
     return module
 
 
