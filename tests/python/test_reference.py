@@ -25,7 +25,7 @@ FORMULATIONS = ["sideslip", "paper"]
 
 
 @pytest.mark.parametrize("formulation", FORMULATIONS)
-def test_spec_checked_values(params, circle, formulation):
+def test_checked_values(params, circle, formulation):
     """At t0 the values are algebra (the quasi-steady root): 1e-9 relative."""
     pt = at.ReferenceGenerator(params, circle, formulation=formulation).at(0.0)
     for name, attribute in PAPER_CIRCLE_ATTRIBUTES.items():
@@ -33,7 +33,7 @@ def test_spec_checked_values(params, circle, formulation):
 
 
 @pytest.mark.parametrize("formulation", FORMULATIONS)
-def test_spec_checked_values_hold_on_the_steady_circle(params, circle, formulation):
+def test_checked_values_hold_on_the_steady_circle(params, circle, formulation):
     """Later they hold to the solver tolerance: the integrated state (gamma, or u_R) stays
     within atol = 1e-10 of the equilibrium (gamma: 5e-9 relative; u_R: 1e-9); the paper
     formulation's gamma = atan2(s, u_R) turns its u_R error into |du| / v_R (x 47)."""
