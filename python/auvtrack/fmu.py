@@ -1,4 +1,4 @@
-"""The FMI 2.0 FMUs shipped inside the auvtrack package (SPEC section 8).
+"""The FMI 2.0 FMUs shipped inside the auvtrack package (docs/theory.md#fmus).
 
 Three FMUs, built from the same C++ core as :func:`auvtrack.simulate`:
 
@@ -17,6 +17,9 @@ Three FMUs, built from the same C++ core as :func:`auvtrack.simulate`:
     auvtrack.fmu.path("AUVPlant")               # the installed AUVPlant.fmu
     auvtrack.fmu.export("AUVPlant", "models/")  # copy it out for another FMI tool
 
+    report = auvtrack.fmu.check("AUVPlant")     # fmpy validation + short simulations
+    report.passed                               # True; print(report) shows every check
+
     from fmpy import simulate_fmu
     res = simulate_fmu(str(auvtrack.fmu.path("AUVClosedLoop")), output_interval=0.1)
 
@@ -25,12 +28,17 @@ See docs/fmu.md for the variables and how to couple AUVPlant and AUVTracker.
 
 from __future__ import annotations
 
+import math
 import os
 import pathlib
 import shutil
-from typing import List, Union
+from dataclasses import dataclass
+from typing import Any, List, Mapping, Optional, Tuple, Union
 
-__all__ = ["NAMES", "directory", "names", "path", "export", "runtime_dependencies"]
+import numpy as np
+
+__all__ = ["NAMES", "directory", "names", "path", "export", "runtime_dependencies", "Check",
+           "CheckReport", "check"]
 
 #: The FMUs the build produces (fmu/CMakeLists.txt).
 NAMES = ("AUVClosedLoop", "AUVPlant", "AUVTracker")
@@ -92,3 +100,122 @@ def runtime_dependencies() -> List[str]:
     if not f.is_file():
         raise FileNotFoundError(f"{f} is missing: this auvtrack was built without FMUs")
     return [line.strip() for line in f.read_text().splitlines() if line.strip()]
+
+
+@dataclass(frozen=True)
+class Check:
+    """One check of :func:`check`: its ``name`` (``"validate"``, ``"simulate
+    CoSimulation"``, ``"simulate ModelExchange"``), whether it ``passed`` and what it found
+    (``detail``). ``str()`` gives the line ``auvtrack fmu check`` prints."""
+
+    name: str
+    passed: bool
+    detail: str
+
+    def __str__(self) -> str:
+        return f"{'PASS' if self.passed else 'FAIL'} {self.name}: {self.detail}"
+
+
+@dataclass(frozen=True)
+class CheckReport:
+    """The result of :func:`check`: the checked ``filename`` and its ``checks`` in order.
+    ``str()`` gives what ``auvtrack fmu check`` prints (one line per check, then the
+    verdict)."""
+
+    filename: pathlib.Path
+    checks: Tuple[Check, ...]
+
+    @property
+    def passed(self) -> bool:
+        """True when every check passed."""
+        return bool(self.checks) and all(c.passed for c in self.checks)
+
+    def __str__(self) -> str:
+        verdict = "all checks passed" if self.passed else "FAILED"
+        return "\n".join([*(str(c) for c in self.checks), f"{self.filename.name}: {verdict}"])
+
+
+def _resolve(name_or_filename: Union[str, "os.PathLike[str]"]) -> pathlib.Path:
+    filename = os.fspath(name_or_filename)
+    if os.path.isfile(filename):
+        return pathlib.Path(filename)
+    if filename in NAMES:
+        return path(filename)
+    raise ValueError(f"no such FMU file: {filename} (nor the name of a shipped FMU: "
+                     f"{', '.join(NAMES)})")
+
+
+def check(name_or_filename: Union[str, "os.PathLike[str]"], stop_time: float = 10.0,
+          start_values: Optional[Mapping[str, float]] = None) -> CheckReport:
+    """Check one FMU: an ``.fmu`` file, or the name of a shipped FMU (``"AUVPlant"``).
+
+    First fmpy's validation of the archive and its modelDescription.xml; if that passes, a
+    simulation from 0 to ``stop_time`` [s] through every interface the FMU declares
+    (co-simulation, model exchange), from ``start_values`` (variable name -> value, e.g.
+    ``{"m22": 290.0}``), at the FMU's default step (0.1 s if it declares none), which
+    passes when it reaches ``stop_time`` with more than one output row, all finite.
+
+    Raises ValueError for a file that does not exist (and is no shipped FMU's name) or a
+    ``stop_time`` that is not a positive number, FileNotFoundError for a shipped FMU this
+    package was built without, and ImportError when fmpy is not installed.
+    """
+    stop_time = float(stop_time)
+    if not (math.isfinite(stop_time) and stop_time > 0.0):
+        raise ValueError(f"stop_time: must be a finite number > 0 s (got {stop_time:g})")
+    filename = _resolve(name_or_filename)
+    try:
+        import fmpy
+        from fmpy.validation import validate_fmu
+    except ImportError as exc:
+        raise ImportError(f"auvtrack.fmu.check() needs fmpy (pip install fmpy): {exc}") from exc
+    fmu_file = os.fspath(filename)
+    checks: List[Check] = []
+    try:
+        problems = validate_fmu(fmu_file)
+    except Exception as exc:  # fmpy raises many types for broken archives
+        problems = [f"{type(exc).__name__}: {exc}"]
+    checks.append(Check("validate", not problems,
+                        "fmpy.validation.validate_fmu: no problems" if not problems
+                        else "; ".join(str(p) for p in problems)))
+    if problems:
+        return CheckReport(filename, tuple(checks))
+    md = fmpy.read_model_description(fmu_file)
+    interfaces = [kind for kind, present in (("CoSimulation", md.coSimulation),
+                                             ("ModelExchange", md.modelExchange)) if present]
+    step = 0.1
+    if md.defaultExperiment is not None and md.defaultExperiment.stepSize:
+        step = float(md.defaultExperiment.stepSize)
+    for fmi_type in interfaces:
+        checks.append(_simulate(fmu_file, fmi_type, stop_time, step, start_values or {}))
+    return CheckReport(filename, tuple(checks))
+
+
+def _simulate(fmu_file: str, fmi_type: str, stop_time: float, step: float,
+              start_values: Mapping[str, float]) -> Check:
+    """The simulation check of one interface (``fmi_type``) of an FMU fmpy validated."""
+    import fmpy
+
+    name = f"simulate {fmi_type}"
+    messages: List[str] = []
+
+    def logger(env: Any, instance: Any, status: int, category: Any, message: Any) -> None:
+        text = message.decode(errors="replace") if isinstance(message, bytes) else str(message)
+        if status >= 1:  # warning, discard, error, fatal: shown with the result
+            messages.append(text)
+
+    try:
+        result = fmpy.simulate_fmu(fmu_file, fmi_type=fmi_type, start_time=0.0,
+                                   stop_time=stop_time, output_interval=step,
+                                   start_values=dict(start_values), logger=logger)
+    except Exception as exc:  # the FMU reported an error or crashed the importer
+        log = f" (FMU log: {'; '.join(messages)})" if messages else ""
+        return Check(name, False, f"0 .. {stop_time:g} s failed: {exc}{log}")
+    outputs = [n for n in result.dtype.names if n != "time"]
+    values = np.array([result[n] for n in outputs], dtype=float)
+    t_last = float(result["time"][-1]) if len(result) else float("nan")
+    finite = bool(np.all(np.isfinite(values)))
+    reached = abs(t_last - stop_time) <= 1e-9 * max(1.0, stop_time)
+    detail = (f"0 .. {t_last:g} s, {len(result)} output rows, {len(outputs)} outputs"
+              f"{', all finite' if finite else ', NON-FINITE outputs'}"
+              f"{'' if reached else f', stopped before {stop_time:g} s'}")
+    return Check(name, finite and reached and len(result) > 1, detail)

@@ -33,7 +33,7 @@ if (
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .tables import UNITS  # noqa: E402
+from .result import UNITS  # noqa: E402
 
 __all__ = [
     "force",

@@ -27,9 +27,7 @@ import numpy as np
 from . import result as _result
 
 __all__ = [
-    "VEHICLE_SIGNALS",
-    "REFERENCE_SIGNALS",
-    "UNITS",
+    "REFERENCE_COLUMN_SIGNALS",
     "REFERENCE_SUFFIX",
     "unit",
     "result_columns",
@@ -40,27 +38,23 @@ __all__ = [
     "to_dataframe",
 ]
 
-#: Closed-loop signals of a ``SimulationResult`` in CSV column order (``t``, state, forces,
-#: errors, disturbance ``X_ext, Y_ext, N_ext``): ``auvtrack.result.SIGNALS``.
-VEHICLE_SIGNALS: Tuple[str, ...] = tuple(_result.SIGNALS)
-
-#: Fields of a reference point in CSV column order, without ``t`` (the reference shares
-#: the result's time): ``auvtrack.result.REFERENCE_SIGNALS`` minus ``t``.
-REFERENCE_SIGNALS: Tuple[str, ...] = tuple(n for n in _result.REFERENCE_SIGNALS if n != "t")
+#: The reference signals that get a column of their own (with the suffix ``_R``), in
+#: column order: :data:`auvtrack.REFERENCE_SIGNALS` without the time ``t``, which the
+#: reference shares with the closed-loop signals (:data:`auvtrack.SIGNALS`).
+REFERENCE_COLUMN_SIGNALS: Tuple[str, ...] = tuple(
+    n for n in _result.REFERENCE_SIGNALS if n != "t")
 
 #: Suffix marking a reference signal in a table.
 REFERENCE_SUFFIX = "_R"
 
-#: SI unit of every signal name (without prefix or ``_R`` suffix): ``auvtrack.result.UNITS``.
-UNITS: Dict[str, str] = dict(_result.UNITS)
-
 
 def unit(column: str) -> str:
-    """SI unit of a column name such as ``"lookahead.F_u_R"`` (``""`` if unknown)."""
+    """SI unit of a column name such as ``"lookahead.F_u_R"`` (``""`` if unknown), from
+    :data:`auvtrack.UNITS` (the compiled core's table)."""
     name = column.rsplit(".", 1)[-1]
-    if name.endswith(REFERENCE_SUFFIX) and name[: -len(REFERENCE_SUFFIX)] in UNITS:
+    if name.endswith(REFERENCE_SUFFIX) and name[: -len(REFERENCE_SUFFIX)] in _result.UNITS:
         name = name[: -len(REFERENCE_SUFFIX)]
-    return UNITS.get(name, "")
+    return _result.UNITS.get(name, "")
 
 
 def _field(obj: Any, name: str) -> Any:
@@ -76,16 +70,16 @@ def reference_columns(reference: Any, include_time: bool = True) -> Dict[str, np
     cols: Dict[str, np.ndarray] = {}
     if include_time:
         cols["t"] = np.asarray(_field(reference, "t"), dtype=float)
-    for name in REFERENCE_SIGNALS:
+    for name in REFERENCE_COLUMN_SIGNALS:
         cols[name + REFERENCE_SUFFIX] = np.asarray(_field(reference, name), dtype=float)
     return cols
 
 
 def result_columns(result: Any) -> Dict[str, np.ndarray]:
     """Every signal of a ``SimulationResult`` as named 1-D arrays: the closed-loop signals
-    (:data:`VEHICLE_SIGNALS`), then the reference with the ``_R`` suffix."""
+    (:data:`auvtrack.SIGNALS`), then the reference with the ``_R`` suffix."""
     cols: Dict[str, np.ndarray] = {
-        name: np.asarray(_field(result, name), dtype=float) for name in VEHICLE_SIGNALS
+        name: np.asarray(_field(result, name), dtype=float) for name in _result.SIGNALS
     }
     cols.update(reference_columns(_field(result, "reference"), include_time=False))
     n = cols["t"].shape[0]

@@ -13,7 +13,7 @@ import inspect
 import pytest
 
 MODULES = ["auvtrack", "auvtrack.result", "auvtrack.scenario", "auvtrack.tables",
-           "auvtrack.plot", "auvtrack.report", "auvtrack.cli", "auvtrack.fmu"]
+           "auvtrack.plot", "auvtrack.paper", "auvtrack.cli", "auvtrack.fmu"]
 
 
 def _public_objects():

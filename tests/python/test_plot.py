@@ -181,4 +181,4 @@ def test_column_units():
     assert tables.unit("F_r") == "N m"
     assert tables.unit("paper.psi_e") == "rad"
     assert tables.unit("r_dot_R") == "rad/s^2"
-    assert all(tables.unit(c) for c in list(at_result.SIGNALS) + [n + "_R" for n in tables.REFERENCE_SIGNALS])
+    assert all(tables.unit(c) for c in list(at_result.SIGNALS) + [n + "_R" for n in tables.REFERENCE_COLUMN_SIGNALS])

@@ -1,9 +1,20 @@
-"""The reproduction report of the paper's section 6 (``auvtrack paper``'s report.md).
+"""The paper's section 6, reproduced: both runs, every number the paper prints, the
+figures, the CSV and the report (what ``auvtrack paper`` writes).
 
-``paper_numbers()`` computes, from the library, every number the paper prints and pairs
-it with the printed value and the explanation of any difference (SPEC.md section 9).
-``convergence(result)`` gives the convergence figures of one closed-loop run.
-``write_report(...)`` assembles report.md; ``summary_table(...)`` the terminal summary.
+::
+
+    import auvtrack.paper
+    results = auvtrack.paper.runs()           # {"lookahead": ..., "paper": ...}
+    for row in auvtrack.paper.numbers():      # the paper's printed values against auvtrack's
+        print(row.quantity, row.paper, row.value, row.explanation)
+    auvtrack.paper.convergence(results["lookahead"])["t_position_1cm"]   # 42.5 [s]
+    auvtrack.paper.write("results/paper")     # figures, paper.csv, report.md (needs matplotlib)
+
+The scenario is :meth:`auvtrack.Scenario.paper` (docs/paper.md#paper-scenario), run with the
+look-ahead controller it holds and with the paper-literal controller
+(:class:`auvtrack.PaperInverseDynamicsController`, the same gains). The differences between
+the paper's printed numbers and auvtrack's are explained in
+docs/paper.md#differences-from-the-paper.
 """
 
 from __future__ import annotations
@@ -15,18 +26,65 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 import numpy as np
 
-from .tables import unit
+from . import _core
+from .result import SimulationResult
+from .scenario import Scenario
+from .tables import prefixed, result_columns, unit, write_csv
 
 __all__ = [
+    "LABELS",
+    "FIGURE_DT",
+    "CSV_NAME",
+    "REPORT_NAME",
+    "PAPER_U_R0",
+    "scenarios",
+    "runs",
     "PaperNumber",
-    "paper_numbers",
+    "numbers",
     "convergence",
     "time_below",
     "CONVERGENCE_ROWS",
     "format_number",
     "summary_table",
+    "scenario_text",
     "write_report",
+    "Written",
+    "write",
 ]
+
+#: Run key -> the label used in the report, the figures and the terminal summary.
+LABELS: Dict[str, str] = {"lookahead": "look-ahead", "paper": "paper-literal"}
+
+#: Output step of the runs the figures are drawn from [s]: the paper scenario's
+#: dt = 0.1 s shows the first second's force transient as a few straight segments.
+FIGURE_DT = 0.01
+
+#: File names :func:`write` gives the CSV and the report.
+CSV_NAME = "paper.csv"
+REPORT_NAME = "report.md"
+
+#: The start value u_R(0) = 1e-3 m/s [m/s] from which the paper's section 4 integrates its
+#: u_R equation (the report shows where that transient settles).
+PAPER_U_R0 = 1e-3
+
+
+def scenarios() -> Dict[str, Scenario]:
+    """The two runs of the paper's section 6 as scenarios: ``"lookahead"`` is
+    :meth:`Scenario.paper` (look-ahead controller), ``"paper"`` the same scenario with the
+    paper-literal :class:`PaperInverseDynamicsController` (eq. 28 as printed) with the same
+    gains."""
+    scenario = Scenario.paper()
+    ctrl = scenario.controller
+    # The paper's gains are scalars (K_P I, K_D I): the look-ahead controller holds them
+    # per axis, equal.
+    literal = _core.PaperInverseDynamicsController(ctrl.params, kp=ctrl.kp[0], kd=ctrl.kd[0])
+    return {"lookahead": scenario, "paper": scenario.with_controller(literal)}
+
+
+def runs(dt: Optional[float] = None) -> Dict[str, SimulationResult]:
+    """``{"lookahead": result, "paper": result}``: the runs of :func:`scenarios` over the
+    scenario's horizon, output every ``dt`` seconds (default: the scenario's 0.1 s)."""
+    return {key: scenario.run(dt=dt) for key, scenario in scenarios().items()}
 
 
 @dataclass(frozen=True)
@@ -37,11 +95,12 @@ class PaperNumber:
     unit: str            #: SI unit ("" for dimensionless)
     paper: str           #: as printed in the paper
     value: float         #: computed by auvtrack
-    explanation: str     #: agreement or the reason for the difference (SPEC section 9)
+    explanation: str     #: agreement, or the reason for the difference
 
 
 def format_number(value: Optional[float], digits: int = 6) -> str:
-    """``value`` with ``digits`` significant digits; ``None`` -> "never"."""
+    """``value`` with ``digits`` significant digits; ``None`` (a time that is never
+    reached, see :func:`time_below`) -> ``"never"``."""
     if value is None:
         return "never"
     if value == 0:
@@ -117,30 +176,34 @@ def convergence(result: Any, threshold: float = 0.01) -> Dict[str, Optional[floa
     return out
 
 
-def paper_numbers(params: Any = None, path: Any = None,
-                  initial_error: Sequence[float] = (0.5, 1.0, 1.0),
-                  horizon: Optional[float] = None,
-                  results: Optional[Mapping[str, Any]] = None) -> List[PaperNumber]:
-    """Every number printed in the paper (Table 1 masses, section 4 circle values, the
-    gains, section 6 initial errors and horizon) next to the value auvtrack computes.
-    ``results`` (label -> run, e.g. from ``auvtrack paper``) adds the forces at 40 s."""
-    import auvtrack as at
+_DIFFERENCES = "docs/paper.md#differences-from-the-paper"
 
-    params = at.VehicleParams.paper() if params is None else params
-    path = at.Circle(radius=10.0, rate=0.01) if path is None else path
-    steady = at.ReferenceGenerator(params, path).at(0.0)
+
+def numbers(scenario: Optional[Scenario] = None,
+            results: Optional[Mapping[str, Any]] = None) -> List[PaperNumber]:
+    """Every number printed in the paper (Table 1 masses, section 4 circle values, the
+    gains, section 6 initial errors and horizon) next to the value auvtrack computes for
+    ``scenario`` (default :meth:`Scenario.paper`; its controller's vehicle, path, gains and
+    initial error). ``results`` (label -> run, e.g. from :func:`runs`) adds the forces at
+    40 s."""
+    scenario = Scenario.paper() if scenario is None else scenario
+    params = scenario.controller.params
+    path = scenario.path
+    steady = _core.ReferenceGenerator(params, path).at(0.0)
     # The paper integrates its u_R equation from u_R(0) = 1e-3 (section 4); after the
     # transient (time constant ~ m22/Yv) it settles; 200 s is ~75 time constants.
-    transient = at.ReferenceGenerator(params, path, formulation="paper", u_R0=1e-3).at(200.0)
+    transient = _core.ReferenceGenerator(params, path, formulation="paper",
+                                         u_R0=PAPER_U_R0).at(200.0)
     period = 2.0 * math.pi / abs(path.rate) if hasattr(path, "rate") else float("nan")
-    x_e0, y_e0, psi_e0 = (float(v) for v in initial_error)
+    x_e0, y_e0, psi_e0 = (float(v) for v in (scenario.initial_error or (0.0, 0.0, 0.0))[:3])
+    kp, kd = scenario.controller.kp[0], scenario.controller.kd[0]
     printed_21 = (params.m33 * steady.r_dot + (params.m22 - params.m11) * steady.u * steady.v
                   + params.Nr * steady.r - params.Nrr * steady.r)
     rows = [
         PaperNumber("m11 = m - X_udot (Table 1)", "kg", "215", params.m11, "agrees"),
         PaperNumber("m22 = m - Y_vdot (Table 1)", "kg", "265", params.m22,
                     "agrees (Table 1 names the sway terms Y_udot, Y_u, Y_u\\|u\\|: they are "
-                    "Y_vdot, Y_v, Y_v\\|v\\|; SPEC 9)"),
+                    "Y_vdot, Y_v, Y_v\\|v\\|; " + _DIFFERENCES + ")"),
         PaperNumber("m33 = Iz - N_rdot (Table 1)", "kg m^2", "80", params.m33, "agrees"),
         PaperNumber("path speed v_P (eq. 3 on eq. 23)", "m/s", "0.3", steady.v_P,
                     "eq. 23 gives v_P = 10 m x 0.01 rad/s = 0.1 m/s; 0.3 does not follow "
@@ -153,7 +216,7 @@ def paper_numbers(params: Any = None, path: Any = None,
                     "u_R <= v_P = 0.1 m/s (eq. 13), so 0.993 is impossible; auvtrack gives "
                     "v_P cos(gamma)"),
         PaperNumber("steady u_R (quasi-steady root, default start)", "m/s", "0.993",
-                    steady.u, "as above; both starts agree (SPEC 4)"),
+                    steady.u, "as above; both starts agree (docs/theory.md#reference-generator)"),
         PaperNumber("u_R_dot", "m/s^2", "0", steady.u_dot, "agrees (steady circle)"),
         PaperNumber("v_R", "m/s", "0.0019", steady.v,
                     "v_R = v_P sin(gamma) = 0.00214 m/s; the printed 0.0019 does not solve "
@@ -168,19 +231,20 @@ def paper_numbers(params: Any = None, path: Any = None,
         PaperNumber("open-loop surge force F_uR (eq. 20)", "N", "8.004", steady.F_u,
                     "agrees to the printed digits"),
         PaperNumber("open-loop yaw torque F_rR (eq. 21)", "N m", "-0.6", steady.F_r,
-                    "eq. 21 corrected (+ N_r\\|r\\| r_R\\|r_R\\|, SPEC 9); the printed "
+                    "eq. 21 corrected (+ N_r\\|r\\| r_R\\|r_R\\|, " + _DIFFERENCES + "); the printed "
                     f"eq. 21 would give {printed_21:.4g} N m; -0.6 follows from neither"),
         PaperNumber("initial error x_e", "m", "0.5", x_e0, "agrees"),
         PaperNumber("initial error y_e", "m", "1", y_e0, "agrees"),
         PaperNumber("initial error psi_e", "rad", "1", psi_e0, "agrees"),
         PaperNumber("initial error u_e (vehicle at rest)", "m/s", "0.1", -steady.u,
-                    "at rest u_e = 0 - u_R: the sign is opposite to the paper's (SPEC 7)"),
+                    "at rest u_e = 0 - u_R: the sign is opposite to the paper's "
+                    "(docs/paper.md#paper-scenario)"),
         PaperNumber("initial error v_e (vehicle at rest)", "m/s", "0.0021", -steady.v,
                     "v_e = -v_R, opposite sign"),
         PaperNumber("initial error r_e (vehicle at rest)", "rad/s", "-0.01", -steady.r,
                     "r_e = -r_R = +0.01 rad/s, opposite sign"),
-        PaperNumber("gain K_P", "1/s^2", "25", 25.0, "same gains for both controllers"),
-        PaperNumber("gain K_D", "1/s", "5", 5.0, "same gains for both controllers"),
+        PaperNumber("gain K_P", "1/s^2", "25", kp, "same gains for both controllers"),
+        PaperNumber("gain K_D", "1/s", "5", kd, "same gains for both controllers"),
         PaperNumber("time for the full circle (section 6)", "s", "around 600", period,
                     "2 pi / 0.01 = 628.3 s; the runs cover the whole circle"),
     ]
@@ -236,7 +300,7 @@ def write_report(path: "os.PathLike[str] | str", results: Mapping[str, Any],
                  csv_columns: Sequence[str] = (), threshold: float = 0.01) -> str:
     """Write report.md: the scenario, the paper's numbers against auvtrack's, the
     convergence figures of every run, the figures (relative links) and the CSV columns."""
-    import auvtrack as at
+    from . import __version__
 
     metrics = {label: convergence(res, threshold) for label, res in results.items()}
     labels = list(results)
@@ -244,8 +308,8 @@ def write_report(path: "os.PathLike[str] | str", results: Mapping[str, Any],
     out.append("# Reproduction of \"Design of a Path Following Controller for an "
                "Underactuated AUV\"")
     out.append("")
-    out.append(f"Generated by `auvtrack paper` (auvtrack {at.__version__}). Numbers are "
-               "computed by the library at generation time; SPEC.md section 9 lists the known "
+    out.append(f"Generated by `auvtrack paper` (auvtrack {__version__}). Numbers are "
+               f"computed by the library at generation time; {_DIFFERENCES} lists the known "
                "differences from the paper.")
     out.append("")
     out.append("## Scenario")
@@ -293,3 +357,75 @@ def write_report(path: "os.PathLike[str] | str", results: Mapping[str, Any],
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)
     return text
+
+
+def scenario_text(scenarios_: Optional[Mapping[str, Scenario]] = None,
+                  result: Optional[SimulationResult] = None) -> str:
+    """The "Scenario" section of the report (Markdown): path, vehicle, gains, initial
+    error and horizon of :func:`scenarios` (or the given ones), the output grid of
+    ``result`` (default: the scenario's own) and the two runs."""
+    scenarios_ = scenarios() if scenarios_ is None else scenarios_
+    scenario = scenarios_["lookahead"]
+    ctrl, path = scenario.controller, scenario.path
+    x_e, y_e, psi_e = scenario.initial_error[:3]
+    t_first, t_last = scenario.t0, scenario.t_end
+    dt = scenario.dt
+    if result is not None and len(result.t) > 1:
+        t_first, t_last, dt = result.t[0], result.t[-1], result.t[1] - result.t[0]
+    return (
+        f"Paper circle (eq. 23: radius {path.radius:g} m, rate {path.rate:g} rad/s, "
+        f"clockwise), Table 1 vehicle, K_P = {ctrl.kp[0]:g}, K_D = {ctrl.kd[0]:g}; the vehicle "
+        f"starts at rest with x_e = {x_e:g} m, y_e = {y_e:g} m, psi_e = {psi_e:g} rad; "
+        f"t = {t_first:g} .. {t_last:.4f} s (one full circle), dt = {dt:g} s (the figures are "
+        f"drawn from the same runs output every {FIGURE_DT:g} s).\n\n"
+        f"Runs: **{LABELS['lookahead']}** = `InverseDynamicsController` (L = "
+        f"{ctrl.lookahead:g} m, the library default, `Scenario.paper()`; CSV prefix "
+        f"`lookahead.`) and **{LABELS['paper']}** = `PaperInverseDynamicsController`, the law "
+        f"of eq. 28 as printed (CSV prefix `paper.`).\n\n`Scenario.paper()` = `{scenario!r}`")
+
+
+@dataclass(frozen=True)
+class Written:
+    """What :func:`write` produced: the ``directory``, the ``results`` of both runs keyed
+    by :data:`LABELS` values, the ``figures`` (file name -> caption), the ``csv`` and
+    ``report`` file paths and the terminal ``summary`` (:func:`summary_table`)."""
+
+    directory: str
+    results: Dict[str, SimulationResult]
+    figures: Dict[str, str]
+    csv: str
+    report: str
+    summary: str
+
+
+def write(directory: "os.PathLike[str] | str" = os.path.join("results", "paper"),
+          dpi: int = 120) -> Written:
+    """Run :func:`scenarios` and write into ``directory`` (created if needed) what
+    ``auvtrack paper`` writes: the figures 3-11 and the x-y track (PNG, ``dpi``; drawn from
+    the same runs output every :data:`FIGURE_DT` s), :data:`CSV_NAME` (every signal of both
+    runs on the scenario's grid, columns ``lookahead.<name>`` and ``paper.<name>``) and
+    :data:`REPORT_NAME` (the paper's numbers against auvtrack's, the convergence figures,
+    the figures embedded). Needs matplotlib. Raises OSError when a file cannot be written
+    and the simulation errors of :meth:`Scenario.run`."""
+    from . import plot
+
+    directory = os.fspath(directory)
+    os.makedirs(directory, exist_ok=True)
+    runs_ = scenarios()
+    results = {key: s.run() for key, s in runs_.items()}
+    labelled = {LABELS[key]: res for key, res in results.items()}
+    # The figures: the same runs sampled every FIGURE_DT (CVODE's dense output of the same
+    # solution, to the solver tolerance), so the transients are drawn smoothly.
+    fine = {LABELS[key]: s.run(dt=FIGURE_DT) for key, s in runs_.items()}
+    figures = plot.paper_figures(fine, directory, dpi=dpi)
+    columns: Dict[str, Any] = {}
+    for key, res in results.items():
+        columns.update(prefixed(key, result_columns(res)))
+    csv_path = os.path.join(directory, CSV_NAME)
+    write_csv(csv_path, columns)
+    report_path = os.path.join(directory, REPORT_NAME)
+    write_report(report_path, labelled, figures, numbers(runs_["lookahead"], labelled),
+                 scenario_text(runs_, results["lookahead"]), csv_name=CSV_NAME,
+                 csv_columns=list(columns))
+    return Written(directory=directory, results=labelled, figures=figures, csv=csv_path,
+                   report=report_path, summary=summary_table(labelled))

@@ -1,0 +1,70 @@
+"""What every ``auvtrack`` command shares: its errors, the parser and help classes, and
+file output."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from typing import Any, Dict, NoReturn
+
+PROG = "auvtrack"
+
+
+class CommandError(Exception):
+    """An error reported as one line on stderr with the given exit status."""
+
+    def __init__(self, message: str, status: int = 1):
+        super().__init__(message)
+        self.status = status
+
+
+class UsageError(CommandError):
+    """Bad command-line usage found after parsing (exit status 2)."""
+
+    def __init__(self, message: str):
+        super().__init__(message, 2)
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (status 2) instead of usage + error."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+class Formatter(argparse.RawDescriptionHelpFormatter):
+    """Keeps the examples' layout; appends the default to options that have one."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (action.default not in (None, False, argparse.SUPPRESS) and action.option_strings
+                and "%(default)" not in text and "(default" not in text):
+            text += " (default: %(default)s)"
+        return text
+
+
+def add_command(sub: Any, name: str, help: str, description: str) -> argparse.ArgumentParser:
+    """A sub-command parser with the shared help layout."""
+    return sub.add_parser(name, help=help, description=description, formatter_class=Formatter)
+
+
+def os_error(exc: OSError) -> str:
+    """The reason of an OSError without its errno prefix."""
+    return str(exc.strerror or exc)
+
+
+def write_csv(target: str, columns: Dict[str, Any]) -> None:
+    """Write ``columns`` as CSV to the file ``target`` (its folder created if needed), or
+    to stdout for ``"-"``; CommandError when it cannot be written."""
+    from ..tables import write_csv as _write
+
+    if target == "-":
+        _write(sys.stdout, columns)
+        return
+    directory = os.path.dirname(os.path.abspath(target))
+    try:
+        os.makedirs(directory, exist_ok=True)
+        _write(target, columns)
+    except OSError as exc:
+        raise CommandError(f"cannot write {target}: {os_error(exc)}") from None

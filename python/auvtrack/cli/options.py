@@ -1,0 +1,308 @@
+"""The option groups the ``auvtrack`` commands share (path, vehicle, controller,
+reference, time grid and tolerances) and what they build: the path, the vehicle
+parameters, the controller and the reference settings.
+
+Defaults come from the library: the paper scenario (:meth:`auvtrack.Scenario.paper`:
+vehicle, gains, look-ahead distance, output step, tolerances) and the path classes'
+own defaults.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import math
+from typing import Any, Dict, Optional, Sequence, Tuple
+
+from .. import _core
+from ..scenario import Scenario
+from .common import UsageError
+
+#: Vehicle parameter names accepted by --param and the [vehicle]/[plant] TOML tables.
+PARAM_NAMES = ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")
+#: The rigid-body form of the masses (m11 = m - X_udot, m22 = m - Y_vdot, m33 = Iz - N_rdot).
+RIGID_BODY_NAMES = ("m", "Iz", "X_udot", "Y_vdot", "N_rdot")
+DRAG_NAMES = ("Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")
+
+#: Path family -> its class and the path options it takes (argparse dest names).
+PATHS = {
+    "circle": (_core.Circle, ("radius", "rate", "center", "phase")),
+    "figure-eight": (_core.FigureEight, ("amplitude", "rate", "center", "phase")),
+    "line": (_core.StraightLine, ("start", "heading", "speed")),
+}
+_ALL_PATH_OPTIONS = ("radius", "amplitude", "rate", "phase", "center", "start", "heading", "speed")
+
+
+@functools.lru_cache(maxsize=1)
+def paper() -> Scenario:
+    """The paper scenario, the source of the commands' defaults."""
+    return Scenario.paper()
+
+
+def _g(values: Any) -> str:
+    """``10``, ``0.01`` or ``0 0``: a default as the help texts show it."""
+    if isinstance(values, (tuple, list)):
+        return " ".join(f"{v:g}" for v in values)
+    return f"{values:g}"
+
+
+# --------------------------------------------------------------------------- path
+
+
+def add_path_options(p: argparse.ArgumentParser) -> None:
+    """--path and the options of each path family."""
+    circle, eight, line = _core.Circle(), _core.FigureEight(), _core.StraightLine()
+    g = p.add_argument_group("path (docs/theory.md#paths; theta = rate t + phase)")
+    g.add_argument("--path", choices=tuple(PATHS), default="circle", help="path family")
+    g.add_argument("--radius", type=float, metavar="M",
+                   help=f"circle radius [m] (default {_g(circle.radius)})")
+    g.add_argument("--amplitude", type=float, metavar="M",
+                   help=f"figure-eight amplitude [m] (default {_g(eight.amplitude)})")
+    g.add_argument("--rate", type=float, metavar="RAD_S",
+                   help=f"circle/figure-eight rate [rad/s] (default {_g(circle.rate)}; "
+                        "negative reverses)")
+    g.add_argument("--phase", type=float, metavar="RAD",
+                   help=f"circle/figure-eight phase [rad] (default {_g(circle.phase)})")
+    g.add_argument("--center", type=float, nargs=2, metavar=("X", "Y"),
+                   help=f"circle/figure-eight center [m] (default {_g(circle.center)})")
+    g.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"),
+                   help=f"line start point [m] (default {_g(line.start)})")
+    g.add_argument("--heading", type=float, metavar="RAD",
+                   help=f"line heading [rad] (default {_g(line.heading)})")
+    g.add_argument("--speed", type=float, metavar="M_S",
+                   help=f"line speed [m/s] (default {_g(line.speed)})")
+
+
+def build_path(args: argparse.Namespace) -> Any:
+    """The path object for the --path family and its options."""
+    cls, allowed = PATHS[args.path]
+    kwargs: Dict[str, Any] = {}
+    for name in _ALL_PATH_OPTIONS:
+        value = getattr(args, name, None)
+        if value is None:
+            continue
+        if name not in allowed:
+            takes = ", ".join("--" + n for n in allowed)
+            raise UsageError(f"--{name} does not apply to --path {args.path} (it takes {takes})")
+        kwargs[name] = tuple(value) if isinstance(value, list) else value
+    return cls(**kwargs)
+
+
+def default_t_end(path: Any) -> float:
+    """One period of a periodic path [s]; 100 s for a line."""
+    rate = getattr(path, "rate", None)
+    return 2.0 * math.pi / abs(rate) if rate else 100.0
+
+
+# --------------------------------------------------------------------------- vehicle
+
+
+def add_vehicle_options(p: argparse.ArgumentParser, plant: bool) -> None:
+    """--params, --param and (``plant``) --plant-param."""
+    g = p.add_argument_group("vehicle (docs/theory.md#vehicle-model; default: the paper's "
+                             "Table 1)")
+    g.add_argument("--params", metavar="FILE.toml",
+                   help="TOML file with a [vehicle] table" + (" and an optional [plant] table"
+                                                              if plant else ""))
+    g.add_argument("--param", action="append", metavar="NAME=VALUE",
+                   help="set one vehicle parameter, e.g. m11=215 (repeatable)")
+    if plant:
+        g.add_argument("--plant-param", action="append", metavar="NAME=VALUE",
+                       help="set one parameter of the plant only (model mismatch; repeatable)")
+
+
+def _load_toml(filename: str) -> Dict[str, Any]:
+    try:
+        import tomllib  # Python 3.11+
+    except ModuleNotFoundError:  # pragma: no cover - depends on the Python version
+        try:
+            import tomli as tomllib  # type: ignore[no-redef]
+        except ModuleNotFoundError:
+            raise UsageError("--params needs Python 3.11+ (tomllib) or the 'tomli' package "
+                             "(pip install tomli)") from None
+    try:
+        with open(filename, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise UsageError(f"--params: no such file: {filename}") from None
+    except OSError as exc:
+        raise UsageError(f"--params: cannot read {filename}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise UsageError(f"--params {filename}: invalid TOML: {exc}") from None
+    unknown = sorted(set(data) - {"vehicle", "plant"})
+    if unknown:
+        raise UsageError(f"--params {filename}: unknown table(s) {', '.join(unknown)} "
+                         "(allowed: [vehicle], [plant])")
+    return data
+
+
+def _check_settings(settings: Dict[str, Any], where: str) -> Dict[str, float]:
+    out: Dict[str, float] = {}
+    allowed = PARAM_NAMES + RIGID_BODY_NAMES
+    for key, value in settings.items():
+        if key not in allowed:
+            raise UsageError(f"{where}: unknown vehicle parameter {key!r} "
+                             f"(allowed: {', '.join(allowed)})")
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise UsageError(f"{where}: {key} must be a number (got {value!r})")
+        out[key] = float(value)
+    return out
+
+
+def _parse_assignments(items: Optional[Sequence[str]], option: str) -> Dict[str, float]:
+    """``NAME=NUMBER`` vehicle parameters as a dict; UsageError naming ``option``."""
+    out: Dict[str, float] = {}
+    for item in items or ():
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise UsageError(f"{option} expects NAME=VALUE (got {item!r})")
+        try:
+            out[name] = float(text)
+        except ValueError:
+            raise UsageError(f"{option} {name}: {text!r} is not a number") from None
+    return _check_settings(out, option)
+
+
+def _paper_rigid_body() -> Dict[str, float]:
+    """The paper's rigid-body masses; ``VehicleParams.from_rigid_body``'s own defaults
+    (the paper's Table 1) when the core does not list them separately."""
+    if hasattr(_core, "paper_scenario"):
+        return {k: float(v) for k, v in dict(_core.paper_scenario().rigid_body).items()}
+    return {}
+
+
+def vehicle_params(settings: Dict[str, float]) -> Any:
+    """VehicleParams from the paper's values overridden by ``settings`` (names of either
+    form: m11, m22, m33, ... or the rigid-body m, Iz, X_udot, Y_vdot, N_rdot)."""
+    base = paper().plant_params
+    values = {name: getattr(base, name) for name in PARAM_NAMES}
+    rigid = {k: v for k, v in settings.items() if k in RIGID_BODY_NAMES}
+    direct = {k: v for k, v in settings.items() if k in PARAM_NAMES}
+    if rigid:
+        both = sorted(set(direct) & {"m11", "m22", "m33"})
+        if both:
+            raise UsageError(f"give the masses either as m11, m22, m33 or as m, Iz, X_udot, "
+                             f"Y_vdot, N_rdot, not both (got {', '.join(both)} and "
+                             f"{', '.join(sorted(rigid))})")
+        drags = {k: direct.get(k, values[k]) for k in DRAG_NAMES}
+        return _core.VehicleParams.from_rigid_body(**{**_paper_rigid_body(), **rigid}, **drags)
+    values.update(direct)
+    return _core.VehicleParams(**values)
+
+
+def params_from_args(args: argparse.Namespace) -> Tuple[Any, Any]:
+    """(controller/reference params, plant params) from --params FILE and --param
+    (and --plant-param where the command has it)."""
+    vehicle: Dict[str, float] = {}
+    plant: Dict[str, float] = {}
+    if getattr(args, "params", None):
+        data = _load_toml(args.params)
+        for table, target in (("vehicle", vehicle), ("plant", plant)):
+            section = data.get(table, {})
+            if not isinstance(section, dict):
+                raise UsageError(f"--params {args.params}: [{table}] must be a table")
+            target.update(_check_settings(section, f"--params {args.params} [{table}]"))
+    vehicle.update(_parse_assignments(getattr(args, "param", None), "--param"))
+    plant.update(_parse_assignments(getattr(args, "plant_param", None), "--plant-param"))
+    params = vehicle_params(vehicle)
+    if not plant:
+        return params, params
+    if any(k in RIGID_BODY_NAMES for k in plant):
+        return params, vehicle_params({**vehicle, **plant})
+    # m11-form changes apply to the resolved vehicle (whatever form it was given in)
+    values = {name: getattr(params, name) for name in PARAM_NAMES}
+    values.update(plant)
+    return params, vehicle_params(values)
+
+
+# --------------------------------------------------------------------------- controller
+
+
+def add_controller_options(p: argparse.ArgumentParser) -> None:
+    """--controller, its gains, look-ahead distance and force limits."""
+    ctrl = paper().controller
+    g = p.add_argument_group("controller (docs/theory.md#controllers)")
+    g.add_argument("--controller", choices=("lookahead", "paper"), default="lookahead",
+                   help="InverseDynamicsController (look-ahead) or "
+                        "PaperInverseDynamicsController (paper-literal)")
+    g.add_argument("--kp", type=float, nargs="+", default=[ctrl.kp[0]], metavar="KP",
+                   help="K_P [1/s^2]: one value or the diagonal (x y for lookahead, "
+                        f"x y psi for paper) (default {_g(ctrl.kp[0])})")
+    g.add_argument("--kd", type=float, nargs="+", default=[ctrl.kd[0]], metavar="KD",
+                   help=f"K_D [1/s]: one value or the diagonal (default {_g(ctrl.kd[0])})")
+    g.add_argument("--lookahead", type=float, metavar="L",
+                   help="look-ahead distance L [m] (lookahead controller; default "
+                        f"{_g(ctrl.lookahead)})")
+    g.add_argument("--F-u-max", dest="F_u_max", type=float, metavar="N",
+                   help="surge force limit |F_u| <= N [N] (default unlimited)")
+    g.add_argument("--F-r-max", dest="F_r_max", type=float, metavar="NM",
+                   help="yaw torque limit |F_r| <= NM [N m] (default unlimited)")
+
+
+def _gain(values: Sequence[float]) -> Any:
+    return float(values[0]) if len(values) == 1 else tuple(float(v) for v in values)
+
+
+def build_controller(args: argparse.Namespace, params: Any) -> Any:
+    """The controller of --controller with the given gains, limits and ``params``."""
+    limits = {"F_u_max": args.F_u_max, "F_r_max": args.F_r_max}
+    axes = 2 if args.controller == "lookahead" else 3
+    for option, values in (("--kp", args.kp), ("--kd", args.kd)):
+        if len(values) not in (1, axes):
+            raise UsageError(f"{option} takes 1 value or {axes} (one per axis) for "
+                             f"--controller {args.controller}, got {len(values)}")
+    kp, kd = _gain(args.kp), _gain(args.kd)
+    if args.controller == "lookahead":
+        lookahead = paper().controller.lookahead if args.lookahead is None else args.lookahead
+        return _core.InverseDynamicsController(params, kp=kp, kd=kd, lookahead=lookahead,
+                                               **limits)
+    if args.lookahead is not None:
+        raise UsageError("--lookahead applies to --controller lookahead only")
+    return _core.PaperInverseDynamicsController(params, kp=kp, kd=kd, **limits)
+
+
+# --------------------------------------------------------------------------- reference
+
+
+def add_reference_options(p: argparse.ArgumentParser) -> None:
+    """--formulation, --gamma0 and --u-R0."""
+    g = p.add_argument_group("reference (docs/theory.md#reference-generator)")
+    g.add_argument("--formulation", choices=("sideslip", "paper"),
+                   default=paper().formulation, help="reference formulation")
+    g.add_argument("--gamma0", type=float, metavar="RAD",
+                   help="initial side-slip angle (default: quasi-steady root)")
+    g.add_argument("--u-R0", dest="u_R0", type=float, metavar="M_S",
+                   help="initial reference surge velocity (e.g. the paper's 1e-3)")
+
+
+def reference_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
+    """formulation, gamma0 and u_R0 as given (the generator's defaults otherwise)."""
+    kwargs: Dict[str, Any] = {"formulation": args.formulation}
+    if args.gamma0 is not None:
+        kwargs["gamma0"] = args.gamma0
+    if args.u_R0 is not None:
+        kwargs["u_R0"] = args.u_R0
+    return kwargs
+
+
+# --------------------------------------------------------------------------- time, solver
+
+
+def add_time_options(g: Any) -> None:
+    """--t-end and --dt."""
+    g.add_argument("--t-end", type=float, metavar="S",
+                   help="end time [s] (default one period of the path; 100 s for a line)")
+    g.add_argument("--dt", type=float, default=paper().dt, metavar="S",
+                   help="output interval [s]")
+
+
+def add_tolerance_options(g: Any) -> None:
+    """--rtol and --atol."""
+    g.add_argument("--rtol", type=float, default=paper().rtol, help="relative tolerance")
+    g.add_argument("--atol", type=float, default=paper().atol, help="absolute tolerance")
+
+
+def t_end(args: argparse.Namespace, path: Any) -> float:
+    """--t-end, or one period of the path."""
+    return default_t_end(path) if args.t_end is None else args.t_end

@@ -1,0 +1,44 @@
+"""The argument parser of the ``auvtrack`` command: the top level and one sub-command
+per module (paper, simulate, reference, fmu)."""
+
+from __future__ import annotations
+
+import argparse
+
+from . import fmu, paper, reference, simulate
+from .common import PROG, Parser, UsageError
+
+EPILOG = """\
+examples:
+  auvtrack paper --out results/paper
+  auvtrack simulate --path figure-eight --initial-error 0.5 1 1 --out run.csv --plot run.png
+  auvtrack reference --path circle --radius 20 --t-end 60 --dt 1 --out ref.csv
+  auvtrack fmu list
+
+exit status: 0 success; 2 usage error or a value the library rejects (ValueError);
+1 runtime failure (InfeasibleReferenceError, SolverError, failed FMU check, unwritable
+file). Errors are one line on stderr. Guide: docs/cli.md.
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``auvtrack`` command."""
+    from .. import __version__
+
+    parser = Parser(prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
+                    description="Trajectory tracking of an underactuated planar AUV: "
+                                "reproduce the paper, simulate, sample references, FMUs.",
+                    epilog=EPILOG)
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
+    paper.add_parser(sub)
+    simulate.add_parser(sub)
+    reference.add_parser(sub)
+    p = fmu.add_parser(sub)
+    p.set_defaults(func=lambda args: _missing(p, "ACTION (list, export or check)"))
+    parser.set_defaults(func=lambda args: _missing(parser, "COMMAND"))
+    return parser
+
+
+def _missing(parser: argparse.ArgumentParser, what: str) -> int:
+    raise UsageError(f"missing {what} (see '{parser.prog} --help')")

@@ -1,0 +1,145 @@
+"""``auvtrack simulate``: any closed-loop scenario -> summary, CSV, plot."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any, Dict, Optional
+
+from ..scenario import Scenario
+from . import options
+from .common import CommandError, UsageError, add_command, os_error, write_csv
+
+
+def _description() -> str:
+    s = options.paper()
+    c = s.controller
+    return f"""\
+Simulates the closed loop (plant + reference + controller). Defaults: the paper's
+circle and vehicle, look-ahead controller with K_P = {c.kp[0]:g}, K_D = {c.kd[0]:g}, \
+L = {c.lookahead:g} m, vehicle
+exactly on the reference, one period of the path (100 s for a line), dt = {s.dt:g} s.
+Vehicle parameters: --params FILE.toml ([vehicle] table: controller and plant;
+optional [plant] table: plant only), then --param (both) and --plant-param (plant only)
+override; names m11 m22 m33 Xu Xuu Yv Yvv Nr Nrr, or the rigid-body m Iz X_udot Y_vdot
+N_rdot. CSV columns are the Python attribute names (t, x, ..., F_u, F_r, x_e, ...);
+reference signals carry the suffix _R (x_R, psi_R, u_R, F_u_R, ...).
+
+examples:
+  auvtrack simulate --initial-error 0.5 1 1
+  auvtrack simulate --path figure-eight --amplitude 20 --rate 0.01 --phase 0.3 \\
+      --F-u-max 500 --F-r-max 100 --param m22=300 --out fig8.csv --plot fig8.png
+  auvtrack simulate --path line --heading 0.5 --speed 0.3 --controller paper \\
+      --initial-error 0 1 0 --t-end 60
+  auvtrack simulate --params auv.toml --plant-param m22=290 --disturbance 0 2 0
+"""
+
+
+def add_parser(sub: Any) -> None:
+    """Register the ``simulate`` command."""
+    p = add_command(sub, "simulate", "simulate any closed-loop scenario", _description())
+    options.add_path_options(p)
+    options.add_controller_options(p)
+    options.add_vehicle_options(p, plant=True)
+    g = p.add_argument_group("run (docs/theory.md#simulation)")
+    options.add_time_options(g)
+    g.add_argument("--initial-error", type=float, nargs="+", metavar="E",
+                   help="X_E Y_E PSI_E [m m rad] (velocities from --initial-velocity), "
+                        "or all six errors X_E Y_E PSI_E U_E V_E R_E; default: on the reference")
+    g.add_argument("--initial-velocity", nargs="+", metavar="V",
+                   help="with a 3-value --initial-error: rest (default), reference, or U V R")
+    g.add_argument("--initial-state", type=float, nargs=6,
+                   metavar=("X", "Y", "PSI", "U", "V", "R"),
+                   help="absolute initial state instead of --initial-error")
+    g.add_argument("--disturbance", type=float, nargs=3, metavar=("X", "Y", "N"),
+                   help="constant body-frame disturbance X_ext [N], Y_ext [N], N_ext [N m]")
+    g.add_argument("--method", choices=("adams", "bdf"), default=options.paper().method,
+                   help="CVODE method")
+    options.add_tolerance_options(g)
+    options.add_reference_options(p)
+    g = p.add_argument_group("output")
+    g.add_argument("--out", metavar="FILE.csv", help="write every signal as CSV ('-': stdout)")
+    g.add_argument("--plot", metavar="FILE.png", help="write an overview figure")
+    g.add_argument("-q", "--quiet", action="store_true", help="no summary on stdout")
+    p.set_defaults(func=run)
+
+
+def _initial_condition(args: argparse.Namespace) -> Dict[str, Any]:
+    kwargs: Dict[str, Any] = {}
+    if args.initial_error is not None:
+        if len(args.initial_error) not in (3, 6):
+            raise UsageError("--initial-error takes 3 values (X_E Y_E PSI_E) or 6 "
+                             f"(... U_E V_E R_E), got {len(args.initial_error)}")
+        kwargs["initial_error"] = tuple(args.initial_error)
+    if args.initial_state is not None:
+        kwargs["initial_state"] = tuple(args.initial_state)
+    if args.initial_velocity is not None:
+        iv = args.initial_velocity
+        if len(iv) == 1 and iv[0] in ("rest", "reference"):
+            kwargs["initial_velocity"] = iv[0]
+        elif len(iv) == 3:
+            try:
+                kwargs["initial_velocity"] = tuple(float(v) for v in iv)
+            except ValueError:
+                raise UsageError(f"--initial-velocity: {' '.join(iv)!r} are not 3 "
+                                 "numbers") from None
+        else:
+            raise UsageError("--initial-velocity takes 'rest', 'reference' or three numbers "
+                             "U V R")
+    return kwargs
+
+
+def scenario_from_args(args: argparse.Namespace) -> Scenario:
+    """The :class:`auvtrack.Scenario` the ``simulate`` options describe."""
+    path = options.build_path(args)
+    params, plant_params = options.params_from_args(args)
+    controller = options.build_controller(args, params)
+    return Scenario(plant_params=plant_params, path=path, controller=controller,
+                    t_end=options.t_end(args, path), dt=args.dt,
+                    disturbance=None if args.disturbance is None else tuple(args.disturbance),
+                    rtol=args.rtol, atol=args.atol, method=args.method,
+                    **_initial_condition(args), **options.reference_kwargs(args))
+
+
+def _number(value: Optional[float]) -> str:
+    from ..paper import format_number
+
+    return format_number(value, 5)
+
+
+def _settling(t_settled: Optional[float]) -> str:
+    if t_settled is None:
+        return "|e_p| does not settle below 1 cm within the run"
+    return f"|e_p| < 1 cm from t = {_number(t_settled)} s"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``auvtrack simulate``."""
+    from ..paper import convergence
+    from ..tables import result_columns
+
+    result = scenario_from_args(args).run()
+    if args.out:
+        write_csv(args.out, result_columns(result))
+    if args.plot:
+        from .. import plot
+
+        label = f"{args.controller} controller"
+        try:
+            plot.save(plot.overview({label: result}, title=f"{args.path}, {label}"), args.plot)
+        except OSError as exc:
+            raise CommandError(f"cannot write {args.plot}: {os_error(exc)}") from None
+    if not args.quiet and args.out != "-":
+        m = convergence(result)
+        t = result.t
+        print(f"{args.path} path, {args.controller} controller, t = {t[0]:g} .. {t[-1]:g} s, "
+              f"{len(t)} samples")
+        print(f"final errors: x_e = {_number(m['x_e_final'])} m, "
+              f"y_e = {_number(m['y_e_final'])} m, psi_e = {_number(m['psi_e_final'])} rad; "
+              f"{_settling(m['t_position_1cm'])}")
+        print(f"peak |F_u| = {_number(m['F_u_peak'])} N at t = {_number(m['t_F_u_peak'])} s, "
+              f"peak |F_r| = {_number(m['F_r_peak'])} N m at t = "
+              f"{_number(m['t_F_r_peak'])} s")
+        for name in (args.out, args.plot):
+            if name:
+                print(f"wrote {name}")
+    return 0
