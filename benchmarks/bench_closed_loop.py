@@ -1,6 +1,6 @@
 """Benchmark: auvtrack.simulate against the plain numpy/scipy closed loop.
 
-Same scenario on both sides (the paper's, SPEC section 7: circle R = 10 m, rate
+Same scenario on both sides (the paper's, docs/paper.md#paper-scenario: circle R = 10 m, rate
 0.01 rad/s, look-ahead inverse dynamics K_P = 25, K_D = 5, L = 1 m, at rest with errors
 (0.5 m, 1 m, 1 rad), 600 s, output every 0.1 s), same rtol/atol (default 1e-8 / 1e-10).
 auvtrack runs CVODE (Adams by default) in C++; the baselines are
@@ -16,7 +16,7 @@ Two codings of the same right-hand side are timed:
   the fastest plain way to write a small scalar ODE in CPython (about 4 us per call,
   ~9x faster; ~4.8x faster over the whole solve).
 
-Issue 2's target (>= 100x against "a plain numpy + scipy solve_ivp(LSODA)
+The speed target (>= 100x against "a plain numpy + scipy solve_ivp(LSODA)
 implementation") is reported against both codings.
 
 Both are timed as "solve" (solve_ivp on the grid only), the math one also as "full" (plus
@@ -51,9 +51,9 @@ import numpy as np
 import scipy
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-import numpy_closed_loop as ind  # noqa: E402
-
 import auvtrack as at  # noqa: E402
+
+import numpy_closed_loop as ind  # noqa: E402
 
 VEHICLE = ("x", "y", "psi", "u", "v", "r")
 COMPARED = VEHICLE + ("F_u", "F_r", "x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
@@ -166,10 +166,10 @@ def bench_reference(args):
     out = {}
     for name, p_at, p_sp in (("circle", at.Circle(), ind.Circle()),
                              ("figure_eight", at.FigureEight(), ind.FigureEight())):
-        def run_at():
+        def run_at(p_at=p_at):
             return at.ReferenceGenerator(params, p_at).sample(args.t_end, args.dt)
 
-        def run_sp():
+        def run_sp(p_sp=p_sp):
             return ind.generate_reference(p_ind, p_sp, args.t_end, args.dt, rtol=args.rtol,
                                           atol=args.atol)
 
@@ -234,11 +234,12 @@ def main(argv=None):
         d = cl["max_diff_numpy_style_vs_math"]
         print("  numpy-style vs math coding, max |difference| of the states: "
               + ", ".join(f"{k} {v:.1e}" for k, v in d.items()))
-    verdicts = [f"math coding {cl['ratio_best']:.1f}x: {'met' if cl['ratio_best'] >= 100 else 'NOT met'}"]
+    met = "met" if cl["ratio_best"] >= 100 else "NOT met"
+    verdicts = [f"math coding {cl['ratio_best']:.1f}x: {met}"]
     if "scipy_numpy_style_s" in cl:
         r = cl["ratio_numpy_style_best"]
         verdicts.insert(0, f"numpy-style coding {r:.1f}x: {'met' if r >= 100 else 'NOT met'}")
-    print("  issue 2 target (>= 100x against a plain numpy + scipy LSODA version): "
+    print("  speed target (>= 100x against a plain numpy + scipy LSODA version): "
           + "; ".join(verdicts))
     s1, s2 = cl["auvtrack_stats"], cl[f"auvtrack_{o}_stats"]
     print(f"  RHS evaluations: auvtrack({args.method}) {s1.get('rhs_evaluations')} in "

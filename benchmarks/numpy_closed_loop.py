@@ -1,24 +1,25 @@
 """Independent numpy + scipy implementation of the auvtrack closed loop.
 
-Written from ``SPEC.md`` (sections 2-7) alone, without looking at the C++ code, so that
-it can serve as an independent reference for the tests (``tests/python/
+An independent coding of the equations of ``docs/theory.md`` (vehicle model, paths,
+reference generator, controllers, simulation), written without looking at the C++ code, so
+that it can serve as an independent reference for the tests (``tests/python/
 test_independent.py``) and as the baseline of the speed benchmark
 (``benchmarks/bench_closed_loop.py``).
 
 Contents (SI units, angles in rad):
 
-* vehicle model (SPEC 2): :class:`Params`, :func:`vehicle_derivatives`;
-* paths (SPEC 3): :class:`Circle`, :class:`FigureEight`, :class:`StraightLine`, each with
+* vehicle model: :class:`Params`, :func:`vehicle_derivatives`;
+* paths: :class:`Circle`, :class:`FigureEight`, :class:`StraightLine`, each with
   ``evaluate(t)`` -> ``((x, x', x'', x'''), (y, y', y'', y'''))``; :func:`path_kinematics`
   gives ``(v_P, v_P', v_P'', omega, omega')``;
-* reference (SPEC 4): formulation ``"sideslip"`` (state ``gamma``) and ``"paper"``
+* reference: formulation ``"sideslip"`` (state ``gamma``) and ``"paper"``
   (state ``u_R`` with the sigma sign switch), ``beta`` a state with ``beta' = omega``;
   :func:`gamma_rates` (gamma' and gamma'' obtained by differentiating the gamma'
   expression analytically), :func:`quasi_steady_gamma`, :func:`reference_point`,
   :func:`reference_derivatives`, :func:`generate_reference`;
-* controllers (SPEC 6): :class:`InverseDynamicsController` (look-ahead point) and
+* controllers: :class:`InverseDynamicsController` (look-ahead point) and
   :class:`PaperInverseDynamicsController` (paper-literal 3-DOF law, sway row dropped);
-* closed loop (SPEC 7): state ``[x, y, psi, u, v, r, gamma|u_R, beta]`` integrated by
+* closed loop: state ``[x, y, psi, u, v, r, gamma|u_R, beta]`` integrated by
   ``scipy.integrate.solve_ivp`` (LSODA by default) on the output grid:
   :func:`closed_loop`, :func:`simulate_paper_scenario`.
 
@@ -29,15 +30,15 @@ call), and :func:`make_closed_loop_rhs_numpy` with numpy arrays, rotation matric
 ufuncs (about 40 us per call: numpy's per-call overhead dominates on 2-vectors). Neither
 is deliberately slow; the ``math`` one is the faster, stricter baseline.
 
-Run ``python benchmarks/numpy_closed_loop.py`` to print the SPEC section 4 checked values
-and the section 6/7 convergence figures as computed by this implementation.
+Run ``python benchmarks/numpy_closed_loop.py`` to print the paper circle's checked values
+and the paper scenario's convergence figures (docs/paper.md) as computed by this implementation.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable, Dict, Optional, Sequence, Tuple, Union
+from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -55,14 +56,14 @@ __all__ = [
 
 TWO_PI = 2.0 * math.pi
 
-#: Fields of a reference point, named as in ``auvtrack`` (issue 2).
+#: Fields of a reference point, named as in ``auvtrack`` (``auvtrack.REFERENCE_SIGNALS``).
 REFERENCE_FIELDS = (
     "t", "x", "y", "x_dot", "y_dot", "x_ddot", "y_ddot", "psi", "u", "v", "r",
     "u_dot", "v_dot", "r_dot", "gamma", "gamma_dot", "beta", "v_P", "v_P_dot", "omega",
     "omega_dot", "F_u", "F_r",
 )
 
-#: Paper scenario initial error (x_e, y_e, psi_e), vehicle at rest (SPEC 7).
+#: Paper scenario initial error (x_e, y_e, psi_e), vehicle at rest (docs/paper.md#paper-scenario).
 PAPER_INITIAL_ERROR = (0.5, 1.0, 1.0)
 
 
@@ -71,7 +72,7 @@ class InfeasibleReference(RuntimeError):
 
 
 # ---------------------------------------------------------------------------------------
-# Vehicle (SPEC 2)
+# Vehicle (docs/theory.md#vehicle-model)
 # ---------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Params:
@@ -92,8 +93,9 @@ class Params:
         return cls(m - X_udot, m - Y_vdot, Iz - N_rdot, Xu, Xuu, Yv, Yvv, Nr, Nrr)
 
     @classmethod
-    def paper(cls) -> "Params":
-        """Table 1 of the paper, corrected (SPEC 2): m11 = 215, m22 = 265, m33 = 80."""
+    def paper(cls) -> Params:
+        """Table 1 of the paper, corrected (docs/theory.md#vehicle-model): m11 = 215,
+        m22 = 265, m33 = 80."""
         return cls.from_rigid_body(m=185.0, Iz=50.0, X_udot=-30.0, Y_vdot=-80.0,
                                    N_rdot=-30.0, Xu=70.0, Xuu=100.0, Yv=100.0,
                                    Yvv=200.0, Nr=50.0, Nrr=100.0)
@@ -101,7 +103,8 @@ class Params:
 
 def vehicle_derivatives(p: Params, state: Sequence[float], F_u: float, F_r: float,
                         disturbance: Sequence[float] = (0.0, 0.0, 0.0)) -> Tuple[float, ...]:
-    """Time derivative of ``(x, y, psi, u, v, r)`` (SPEC 2, paper eq. 1-2 corrected)."""
+    """Time derivative of ``(x, y, psi, u, v, r)`` (paper eq. 1-2 corrected,
+    docs/theory.md#vehicle-model)."""
     _, _, psi, u, v, r = state
     X, Y, N = disturbance
     c, s = math.cos(psi), math.sin(psi)
@@ -116,7 +119,7 @@ def vehicle_derivatives(p: Params, state: Sequence[float], F_u: float, F_r: floa
 
 
 # ---------------------------------------------------------------------------------------
-# Paths (SPEC 3)
+# Paths (docs/theory.md#paths)
 # ---------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Circle:
@@ -169,7 +172,7 @@ class StraightLine:
 
 
 def path_kinematics(d) -> Tuple[float, float, float, float, float]:
-    """``(v_P, v_P', v_P'', omega, omega')`` from the derivative table (SPEC 3).
+    """``(v_P, v_P', v_P'', omega, omega')`` from the derivative table (docs/theory.md#paths).
 
     ``v_P^2 = x'^2 + y'^2``; differentiating ``v_P v_P' = x' x'' + y' y''`` once more
     gives ``v_P''``; ``omega = c / v_P^2`` with ``c = x' y'' - y' x''``, ``c' = x' y''' -
@@ -188,7 +191,7 @@ def path_kinematics(d) -> Tuple[float, float, float, float, float]:
 
 
 # ---------------------------------------------------------------------------------------
-# Reference generator (SPEC 4)
+# Reference generator (docs/theory.md#reference-generator)
 # ---------------------------------------------------------------------------------------
 def gamma_rates(p: Params, kin, g: float) -> Tuple[float, float]:
     """``(gamma', gamma'')`` for side-slip ``g``.
@@ -217,7 +220,8 @@ def gamma_rates(p: Params, kin, g: float) -> Tuple[float, float]:
 
 
 def _sigma(omega: float) -> float:
-    # SPEC 4: +1 for omega < 0, -1 for omega > 0 (omega == 0 taken as +1).
+    # docs/theory.md#reference-generator: +1 for omega < 0, -1 for omega > 0 (omega == 0
+    # taken as +1).
     return 1.0 if omega <= 0.0 else -1.0
 
 
@@ -249,7 +253,7 @@ def quasi_steady_gamma(p: Params, path, t: float) -> float:
 def initial_reference_state(p: Params, path, t0: float = 0.0, formulation: str = "sideslip",
                             gamma0: Optional[float] = None,
                             u_R0: Optional[float] = None) -> Tuple[float, float]:
-    """``(gamma0 or u_R0, beta0)`` as SPEC 4 prescribes."""
+    """``(gamma0 or u_R0, beta0)`` as docs/theory.md#reference-generator prescribes."""
     if gamma0 is not None and u_R0 is not None:
         raise ValueError("give at most one of gamma0 and u_R0")
     d = path.evaluate(t0)
@@ -336,7 +340,7 @@ def reference_point(t: float, z: Sequence[float], p: Params, path,
 
 
 def time_grid(t0: float, t_end: float, dt: float) -> np.ndarray:
-    """``t0, t0 + dt, ...`` with ``t_end`` itself the last point (SPEC 7)."""
+    """``t0, t0 + dt, ...`` with ``t_end`` itself the last point (docs/theory.md#simulation)."""
     if not (dt > 0.0 and t_end > t0):
         raise ValueError("need dt > 0 and t_end > t0")
     n = int(math.floor((t_end - t0) / dt + 1e-9))
@@ -369,7 +373,7 @@ def generate_reference(p: Params, path, t_end: float, dt: float,
 
 
 # ---------------------------------------------------------------------------------------
-# Controllers (SPEC 6)
+# Controllers (docs/theory.md#controllers)
 # ---------------------------------------------------------------------------------------
 def wrap_angle(a: float) -> float:
     """Angle wrapped to (-pi, pi]."""
@@ -391,7 +395,7 @@ def _inverse_dynamics(p: Params, u, v, r, ud_cmd, rd_cmd):
 
 
 class InverseDynamicsController:
-    """Look-ahead point inverse dynamics (SPEC 6), gains on (x, y)."""
+    """Look-ahead point inverse dynamics (docs/theory.md#controllers), gains on (x, y)."""
 
     def __init__(self, params: Params, kp=25.0, kd=5.0, lookahead=1.0):
         self.params = params
@@ -429,7 +433,8 @@ class InverseDynamicsController:
 
 
 class PaperInverseDynamicsController:
-    """The paper's 3-DOF law on q = (x, y, psi) as printed; sway row dropped (SPEC 6)."""
+    """The paper's 3-DOF law on q = (x, y, psi) as printed; sway row dropped
+    (docs/theory.md#controllers)."""
 
     def __init__(self, params: Params, kp=25.0, kd=5.0):
         self.params = params
@@ -456,11 +461,11 @@ class PaperInverseDynamicsController:
 
 
 # ---------------------------------------------------------------------------------------
-# Closed loop (SPEC 7)
+# Closed loop (docs/theory.md#simulation)
 # ---------------------------------------------------------------------------------------
 def initial_vehicle_state(ref0: Dict[str, float], initial_error=None, initial_velocity="rest",
                           initial_state=None) -> Tuple[float, ...]:
-    """Vehicle state at t0 from one initial-condition form (SPEC 7)."""
+    """Vehicle state at t0 from one initial-condition form (docs/theory.md#simulation)."""
     if initial_state is not None:
         if initial_error is not None:
             raise ValueError("give either initial_state or initial_error")
@@ -528,7 +533,7 @@ def make_closed_loop_rhs_numpy(plant: Params, path, controller) -> Callable:
     Sideslip formulation, look-ahead controller (:class:`InverseDynamicsController`),
     no disturbance. Vectors and rotation matrices are numpy arrays and the elementary
     functions numpy ufuncs, the way the equations are usually transcribed with numpy; it
-    is a separate coding of SPEC 2-6 (a cross-check of the ``math`` version) and several
+    is a separate coding of the same equations (a cross-check of the ``math`` version) and several
     times slower per call, because numpy's per-call overhead dominates on 2-vectors.
     """
     if not isinstance(controller, InverseDynamicsController):
@@ -577,7 +582,8 @@ def make_closed_loop_rhs_numpy(plant: Params, path, controller) -> Callable:
         om1 = (d1 @ J @ d3 - 2 * om * vP * vP1) / vP ** 2
         # side-slip rate and its time derivative (quotient rule on N / D)
         sg, cg = np.sin(g), np.cos(g)
-        N = cp.m11 * vP * cg * om + cp.m22 * vP1 * sg + cp.Yv * vP * sg + cp.Yvv * vP ** 2 * sg * np.abs(sg)
+        N = (cp.m11 * vP * cg * om + cp.m22 * vP1 * sg + cp.Yv * vP * sg
+             + cp.Yvv * vP ** 2 * sg * np.abs(sg))
         D = (cp.m11 - cp.m22) * vP * cg
         gd = N / D
         Nd = (cp.m11 * (vP1 * cg * om - vP * sg * gd * om + vP * cg * om1)
@@ -627,7 +633,8 @@ def closed_loop(plant: Params, path, controller, t_end: float, dt: float,
     grid = time_grid(t0, t_end, dt)
     z0 = initial_reference_state(cp, path, t0, formulation, gamma0, u_R0)
     ref0 = reference_point(t0, z0, cp, path, formulation)
-    X0 = list(initial_vehicle_state(ref0, initial_error, initial_velocity, initial_state)) + list(z0)
+    X0 = (list(initial_vehicle_state(ref0, initial_error, initial_velocity, initial_state))
+          + list(z0))
     if rhs_style == "numpy":
         if formulation != "sideslip" or disturbance is not None:
             raise ValueError("rhs_style='numpy' supports the sideslip formulation, no disturbance")
@@ -667,8 +674,8 @@ def simulate_paper_scenario(controller: str = "lookahead", t_end: float = 600.0,
                             method: str = "LSODA", formulation: str = "sideslip",
                             path=None, with_outputs: bool = True,
                             rhs_style: str = "math") -> Dict[str, object]:
-    """The paper's section 6 scenario (SPEC 7): circle R = 10, rate 0.01, paper vehicle,
-    K_P = 25, K_D = 5, L = 1 m, at rest with errors (0.5 m, 1 m, 1 rad).
+    """The paper's section 6 scenario (docs/paper.md#paper-scenario): circle R = 10, rate
+    0.01, paper vehicle, K_P = 25, K_D = 5, L = 1 m, at rest with errors (0.5 m, 1 m, 1 rad).
 
     ``controller``: ``"lookahead"`` (InverseDynamicsController) or ``"paper"``
     (PaperInverseDynamicsController). ``path`` defaults to ``Circle()``.
@@ -707,7 +714,8 @@ def _main():  # pragma: no cover - a self-check printout
         print(f"[{name}] nfev={res['nfev']} max|error| for t>=100: {emax:.3e}; "
               f"|pos err| at 10 s {pos[100]:.4f}, at 600 s {pos[-1]:.4f}; "
               f"F_u(600)={res['F_u'][-1]:.8g} F_r(600)={res['F_r'][-1]:.8g}; "
-              f"max|F_u|={np.max(np.abs(res['F_u'])):.1f} max|F_r|={np.max(np.abs(res['F_r'])):.1f}")
+              f"max|F_u|={np.max(np.abs(res['F_u'])):.1f} "
+              f"max|F_r|={np.max(np.abs(res['F_r'])):.1f}")
 
 
 if __name__ == "__main__":

@@ -135,7 +135,7 @@ class CheckReport:
         return "\n".join([*(str(c) for c in self.checks), f"{self.filename.name}: {verdict}"])
 
 
-def _resolve(name_or_filename: Union[str, "os.PathLike[str]"]) -> pathlib.Path:
+def _resolve(name_or_filename: Union[str, os.PathLike[str]]) -> pathlib.Path:
     filename = os.fspath(name_or_filename)
     if os.path.isfile(filename):
         return pathlib.Path(filename)
@@ -145,7 +145,7 @@ def _resolve(name_or_filename: Union[str, "os.PathLike[str]"]) -> pathlib.Path:
                      f"{', '.join(NAMES)})")
 
 
-def check(name_or_filename: Union[str, "os.PathLike[str]"], stop_time: float = 10.0,
+def check(name_or_filename: Union[str, os.PathLike[str]], stop_time: float = 10.0,
           start_values: Optional[Mapping[str, float]] = None) -> CheckReport:
     """Check one FMU: an ``.fmu`` file, or the name of a shipped FMU (``"AUVPlant"``).
 

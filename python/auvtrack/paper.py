@@ -34,6 +34,7 @@ from .tables import prefixed, result_columns, unit, write_csv
 __all__ = [
     "LABELS",
     "FIGURE_DT",
+    "DEFAULT_DIRECTORY",
     "CSV_NAME",
     "REPORT_NAME",
     "PAPER_U_R0",
@@ -58,6 +59,9 @@ LABELS: Dict[str, str] = {"lookahead": "look-ahead", "paper": "paper-literal"}
 #: Output step of the runs the figures are drawn from [s]: the paper scenario's
 #: dt = 0.1 s shows the first second's force transient as a few straight segments.
 FIGURE_DT = 0.01
+
+#: Where :func:`write` (and ``auvtrack paper``) writes by default.
+DEFAULT_DIRECTORY = os.path.join("results", "paper")
 
 #: File names :func:`write` gives the CSV and the report.
 CSV_NAME = "paper.csv"
@@ -231,8 +235,8 @@ def numbers(scenario: Optional[Scenario] = None,
         PaperNumber("open-loop surge force F_uR (eq. 20)", "N", "8.004", steady.F_u,
                     "agrees to the printed digits"),
         PaperNumber("open-loop yaw torque F_rR (eq. 21)", "N m", "-0.6", steady.F_r,
-                    "eq. 21 corrected (+ N_r\\|r\\| r_R\\|r_R\\|, " + _DIFFERENCES + "); the printed "
-                    f"eq. 21 would give {printed_21:.4g} N m; -0.6 follows from neither"),
+                    f"eq. 21 corrected (+ N_r\\|r\\| r_R\\|r_R\\|, {_DIFFERENCES}); the "
+                    f"printed eq. 21 would give {printed_21:.4g} N m; -0.6 follows from neither"),
         PaperNumber("initial error x_e", "m", "0.5", x_e0, "agrees"),
         PaperNumber("initial error y_e", "m", "1", y_e0, "agrees"),
         PaperNumber("initial error psi_e", "rad", "1", psi_e0, "agrees"),
@@ -294,7 +298,7 @@ def summary_table(results: Mapping[str, Any], threshold: float = 0.01) -> str:
     return "\n".join(lines)
 
 
-def write_report(path: "os.PathLike[str] | str", results: Mapping[str, Any],
+def write_report(path: os.PathLike[str] | str, results: Mapping[str, Any],
                  figures: Mapping[str, str], numbers: Sequence[PaperNumber],
                  scenario_text: str, csv_name: Optional[str] = "paper.csv",
                  csv_columns: Sequence[str] = (), threshold: float = 0.01) -> str:
@@ -324,9 +328,9 @@ def write_report(path: "os.PathLike[str] | str", results: Mapping[str, Any],
     out.append("")
     out.append("## Convergence")
     out.append("")
-    out.append(f"Position error e_p = sqrt(x_e^2 + y_e^2). A time is the first output time "
-               f"from which the error stays below the threshold until the end of the run "
-               f"(\"never\": still above at the end).")
+    out.append("Position error e_p = sqrt(x_e^2 + y_e^2). A time is the first output time "
+               "from which the error stays below the threshold until the end of the run "
+               "(\"never\": still above at the end).")
     out.append("")
     out.append(_md_table(
         ("figure", "unit", *labels),
@@ -398,8 +402,7 @@ class Written:
     summary: str
 
 
-def write(directory: "os.PathLike[str] | str" = os.path.join("results", "paper"),
-          dpi: int = 120) -> Written:
+def write(directory: os.PathLike[str] | str = DEFAULT_DIRECTORY, dpi: int = 120) -> Written:
     """Run :func:`scenarios` and write into ``directory`` (created if needed) what
     ``auvtrack paper`` writes: the figures 3-11 and the x-y track (PNG, ``dpi``; drawn from
     the same runs output every :data:`FIGURE_DT` s), :data:`CSV_NAME` (every signal of both

@@ -17,9 +17,8 @@ import sys
 from collections.abc import Mapping
 from typing import Any, Dict, List, Optional, Tuple
 
-import numpy as np
-
 import matplotlib
+import numpy as np
 
 if (
     "MPLBACKEND" not in os.environ
@@ -218,7 +217,7 @@ def error_trajectory(results: Any, t_max: Optional[float] = None,
         t = np.asarray(res.t)[w]
         color = f"C{i}"
 
-        def shown(values):
+        def shown(values, w=w):
             return np.maximum(np.abs(np.asarray(values)[w]), floor)
 
         ax_p.plot(t, shown(np.hypot(res.x_e, res.y_e)), color=color, label=f"{label}: $|e_p|$")
@@ -367,7 +366,7 @@ def plot(results: Any, kind: str = "overview", **kwargs: Any) -> Figure:
     return fn(results, **fixed, **kwargs)
 
 
-def save(fig: Figure, path: "os.PathLike[str] | str", dpi: int = 120) -> str:
+def save(fig: Figure, path: os.PathLike[str] | str, dpi: int = 120) -> str:
     """Write the figure (format from the file name, e.g. PNG) and close it."""
     path = os.fspath(path)
     try:
@@ -381,8 +380,10 @@ def save(fig: Figure, path: "os.PathLike[str] | str", dpi: int = 120) -> str:
 PAPER_FIGURES: Dict[str, Tuple[str, Dict[str, Any], str]] = {
     "fig03_F_u.png": ("F_u", {"t_max": 40.0}, "Fig. 3: control force F_u needed for tracking"),
     "fig04_F_r.png": ("F_r", {"t_max": 40.0}, "Fig. 4: control torque F_r needed for tracking"),
-    "fig05_u.png": ("u", {"t_max": 40.0}, "Fig. 5: linear velocity tracking in x direction (surge u)"),
-    "fig06_v.png": ("v", {"t_max": 40.0}, "Fig. 6: linear velocity tracking in y direction (sway v)"),
+    "fig05_u.png": ("u", {"t_max": 40.0},
+                    "Fig. 5: linear velocity tracking in x direction (surge u)"),
+    "fig06_v.png": ("v", {"t_max": 40.0},
+                    "Fig. 6: linear velocity tracking in y direction (sway v)"),
     "fig07_r.png": ("r", {"t_max": 40.0}, "Fig. 7: angular velocity tracking (yaw rate r)"),
     "fig08_x_e.png": ("x_e", {"t_max": 40.0}, "Fig. 8: position tracking error in x"),
     "fig09_y_e.png": ("y_e", {"t_max": 40.0}, "Fig. 9: position tracking error in y"),
@@ -392,7 +393,7 @@ PAPER_FIGURES: Dict[str, Tuple[str, Dict[str, Any], str]] = {
 }
 
 
-def paper_figures(results: Any, directory: "os.PathLike[str] | str",
+def paper_figures(results: Any, directory: os.PathLike[str] | str,
                   dpi: int = 120) -> Dict[str, str]:
     """Write the paper's figures 3-11 and the x-y track as PNG files into ``directory``
     (created if needed). Returns file name -> caption, in figure order."""

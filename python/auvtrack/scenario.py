@@ -80,7 +80,7 @@ class Scenario:
         self.stepper()
 
     @classmethod
-    def paper(cls) -> "Scenario":
+    def paper(cls) -> Scenario:
         """The paper's section 6 (SPEC section 7): Table 1 vehicle, the circle of eq. 23
         (radius 10 m, rate 0.01 rad/s), the look-ahead controller with K_P = 25, K_D = 5,
         L = 1 m, the vehicle at rest with x_e = 0.5 m, y_e = 1 m, psi_e = 1 rad; one full
@@ -126,10 +126,10 @@ class Scenario:
         """A :class:`Stepper` at t0 with the scenario's settings (advance it yourself)."""
         return _core.Stepper(self.plant_params, self.path, self.controller, **self._kwargs())
 
-    def replace(self, **changes: Any) -> "Scenario":
+    def replace(self, **changes: Any) -> Scenario:
         """A copy with some fields changed, e.g. ``s.replace(t_end=100.0)``."""
         return dataclasses.replace(self, **changes)
 
-    def with_controller(self, controller: _core.Controller) -> "Scenario":
+    def with_controller(self, controller: _core.Controller) -> Scenario:
         """The same scenario with another controller (it brings its own VehicleParams)."""
         return self.replace(controller=controller)

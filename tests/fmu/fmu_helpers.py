@@ -8,10 +8,15 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
-                       fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                       fmi2CallbackLoggerTYPE)
 from fmpy.fmi1 import calloc, free
+from fmpy.fmi2 import (
+    FMU2Model,
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
 
 import auvtrack as at
 
@@ -34,6 +39,7 @@ class LogRecorder:
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
         try:  # fmpy's native proxy formats printf-style messages as a C importer would
             from ctypes import byref
+
             from fmpy.logging import addLoggerProxy
             addLoggerProxy(byref(self.callbacks))
         except Exception:
@@ -69,7 +75,7 @@ class Instance:
 
     def initialize(self, start_values: Optional[Mapping[str, float]] = None,
                    start_time: float = 0.0, tolerance: Optional[float] = None,
-                   stop_time: Optional[float] = None) -> "Instance":
+                   stop_time: Optional[float] = None) -> Instance:
         self.fmu.setupExperiment(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
         self.fmu.enterInitializationMode()
         self.set(**(start_values or {}))
@@ -139,7 +145,8 @@ def worst_relative(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))))
 
 
-def compare_closed_loop(fmu_result, res, names: Sequence[str], rel: float = REL) -> Dict[str, float]:
+def compare_closed_loop(fmu_result, res, names: Sequence[str],
+                        rel: float = REL) -> Dict[str, float]:
     """Every output, every sample, within rel * max(1, |value|); returns the worst per name."""
     np.testing.assert_allclose(fmu_result["time"], res.t, rtol=0, atol=1e-9)
     worst = {n: worst_relative(fmu_result[n], python_signal(res, n)) for n in names}

@@ -11,8 +11,8 @@ import shutil
 import subprocess
 import zipfile
 
-import pytest
 import fmpy
+import pytest
 
 # glibc itself: libc, libm and the libraries it splits out (loader, dl, pthread, rt).
 GLIBC = re.compile(r"^(libc\.so\.6|libm\.so\.6|ld-linux[-\w.]*\.so\.\d+|libdl\.so\.2|"
@@ -87,7 +87,7 @@ def test_only_the_fmi2_functions_are_exported(binaries, fmu_folder):
         # ones (transactional-memory and profiling hooks) may stay unresolved
         out = subprocess.run([tool("nm"), "-D", "--undefined-only", str(so)],
                              capture_output=True, text=True, check=True).stdout
-        strong = [l.split()[-1] for l in out.splitlines() if l.split()[:1] == ["U"]]
+        strong = [line.split()[-1] for line in out.splitlines() if line.split()[:1] == ["U"]]
         assert strong
         not_glibc = [u for u in strong if "@GLIBC_" not in u]
         assert not_glibc == [] or (mpi and reported_extra_allowed(not_glibc)), (name, not_glibc)

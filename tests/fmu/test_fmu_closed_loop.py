@@ -10,8 +10,15 @@ import pytest
 from fmpy import simulate_fmu
 
 import auvtrack as at
-from fmu_helpers import (Instance, compare_closed_loop, outputs, paper_controller,
-                         python_signal, worst_relative)
+
+from fmu_helpers import (
+    Instance,
+    compare_closed_loop,
+    outputs,
+    paper_controller,
+    python_signal,
+    worst_relative,
+)
 
 T_END, DT = 600.0, 0.1
 PAPER = at.VehicleParams.paper()

@@ -7,11 +7,11 @@ import importlib.util
 import pathlib
 
 import numpy as np
-import pytest
 from fmpy import read_model_description, simulate_fmu
 
 import auvtrack as at
-from fmu_helpers import Instance, paper_controller, worst_relative
+
+from fmu_helpers import Instance, paper_controller
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 STATE = ("x", "y", "psi", "u", "v", "r")
@@ -34,7 +34,7 @@ def test_tracker_outputs_answer_the_new_inputs_at_the_current_time(fmus):
     tr = Instance(fmus["AUVTracker"]).initialize()
     rng = np.random.default_rng(3)
     t = 0.0
-    for step in range(4):
+    for _ in range(4):
         ref = gen.at(t)
         np.testing.assert_allclose(tr.get(REF), [ref.x, ref.y, ref.psi, ref.u, ref.v, ref.r],
                                    rtol=1e-9, atol=1e-12)
@@ -106,7 +106,8 @@ def test_coupled_plant_tracker_converges_to_closed_loop(fmus, record_property):
         print(f"   {h:5.2f}   {d:.4e}                          {t:.2f}")
     record_property("convergence", table)
     for (h1, d1, _), (h2, d2, _) in zip(table, table[1:]):
-        assert d1 / d2 >= 1.8, f"halving h from {h1} to {h2} reduced the difference only {d1 / d2:.2f}x"
+        assert d1 / d2 >= 1.8, (f"halving h from {h1} to {h2} reduced the difference only "
+                                f"{d1 / d2:.2f}x")
     assert table[-1][1] < 5e-2
     assert all(t < 10.0 for _, _, t in table)  # the peak sits in the first seconds (kN forces)
     # The coupled loop converges itself (the hold error does not accumulate).

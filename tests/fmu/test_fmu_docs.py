@@ -17,7 +17,7 @@ def table(name):
     m = re.search(rf"<!-- BEGIN GENERATED: {name} variables -->\n(.*?)<!-- END GENERATED: "
                   rf"{name} variables -->", text, re.S)
     assert m, f"docs/fmu.md has no generated table for {name}"
-    rows = [l for l in m.group(1).splitlines() if l.startswith("| `")]
+    rows = [line for line in m.group(1).splitlines() if line.startswith("| `")]
     return [[c.strip().replace("\\|", "|") for c in re.split(r"(?<!\\)\|", r)[1:-1]]
             for r in rows]
 

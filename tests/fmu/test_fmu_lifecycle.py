@@ -10,8 +10,8 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 
 import auvtrack as at
-from fmu_helpers import (Instance, LogRecorder, outputs, python_signal, rerun_bounds,
-                         worst_relative)
+
+from fmu_helpers import Instance, LogRecorder, outputs, python_signal, rerun_bounds, worst_relative
 
 FMI2_ERROR = 3
 
@@ -136,7 +136,8 @@ def test_model_exchange_state(fmus):
     np.testing.assert_array_equal(me.states(), [1, 2, 3, 4, 5, 6])
     assert me.get(["F_u"])[0] == 7.0
     np.testing.assert_allclose(
-        me.derivatives(), at.Vehicle(at.VehicleParams.paper()).derivatives([1, 2, 3, 4, 5, 6], 7.0, 0.0),
+        me.derivatives(),
+        at.Vehicle(at.VehicleParams.paper()).derivatives([1, 2, 3, 4, 5, 6], 7.0, 0.0),
         rtol=1e-14)
     me.free()
 
@@ -233,12 +234,12 @@ def test_instantiate_checks_guid_and_interface(fmus):
     log = LogRecorder()
     wrong = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=d,
                       modelIdentifier="AUVClosedLoop", instanceName="x")
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate"):
         wrong.instantiate(callbacks=log.callbacks)
     assert "does not match this FMU's GUID" in log.text()
     me = FMU2Model(guid=md.guid, unzipDirectory=d, modelIdentifier="AUVClosedLoop",
                    instanceName="y")
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate"):
         me.instantiate(callbacks=log.callbacks)
     assert "does not provide model exchange" in log.text()
 
@@ -308,6 +309,6 @@ def test_accumulated_master_grid_may_end_a_rounding_error_past_stop_time(fmus, n
         t += 0.1
     assert t > 20.0  # the premise: the accumulated grid overshoots
     assert inst.fmu.getRealStatus(kind=2) == 20.0  # fmi2LastSuccessfulTime
-    with pytest.raises(Exception):  # a real step past stopTime is still refused
+    with pytest.raises(FMICallException):  # a real step past stopTime is still refused
         inst.fmu.doStep(currentCommunicationPoint=20.0, communicationStepSize=0.1)
     inst.free()

@@ -3,7 +3,6 @@ their causality and defaults, units, ModelStructure, DefaultExperiment, GUID."""
 
 from __future__ import annotations
 
-import math
 import zipfile
 
 import pytest
@@ -23,7 +22,8 @@ ERR = tuple(s + "_e" for s in STATE)
 
 EXPECTED = {
     "AUVClosedLoop": dict(
-        parameter=VEHICLE + SOLVER + PATH + CONTROLLER + ("x_e0", "y_e0", "psi_e0", "u0", "v0", "r0"),
+        parameter=(VEHICLE + SOLVER + PATH + CONTROLLER
+                   + ("x_e0", "y_e0", "psi_e0", "u0", "v0", "r0")),
         input=("X_ext", "Y_ext", "N_ext"),
         output=STATE + ("F_u", "F_r") + REF + ERR),
     "AUVPlant": dict(
@@ -83,7 +83,8 @@ def test_variables_causality_and_defaults(fmus, name):
 def test_units_interfaces_and_experiment(fmus, name):
     md = read_model_description(fmus[name])
     units = {u.name: u for u in md.unitDefinitions}
-    base = {n: {k: getattr(u.baseUnit, k) for k in ("kg", "m", "s", "rad")} for n, u in units.items()}
+    base = {n: {k: getattr(u.baseUnit, k) for k in ("kg", "m", "s", "rad")}
+            for n, u in units.items()}
     assert base["N"] == dict(kg=1, m=1, s=-2, rad=0)
     assert base["N.m"] == dict(kg=1, m=2, s=-2, rad=0)
     vars_ = {v.name: v for v in md.modelVariables}

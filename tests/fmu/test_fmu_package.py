@@ -41,5 +41,5 @@ def test_unknown_names_are_errors():
 def test_runtime_dependencies_are_the_configure_list():
     deps = auvtrack.fmu.runtime_dependencies()
     text = (auvtrack.fmu.directory() / "runtime-dependencies.txt").read_text()
-    assert deps == [l.strip() for l in text.splitlines() if l.strip()]
+    assert deps == [line.strip() for line in text.splitlines() if line.strip()]
     assert all(d.startswith("lib") for d in deps)

@@ -8,6 +8,7 @@ import pytest
 from fmpy import simulate_fmu
 
 import auvtrack as at
+
 from fmu_helpers import Instance, worst_relative
 
 STATE = ("x", "y", "psi", "u", "v", "r")

@@ -1,4 +1,4 @@
-"""The public Python names of issue 2 exist as written, documented with units."""
+"""The public Python names exist as documented (docs/python.md), with units."""
 
 import pickle
 
@@ -88,8 +88,8 @@ def test_signal_tables():
     assert at.UNITS["F_r"] == "N m" and at.UNITS["omega_dot"] == "rad/s^2"
 
 
-def test_issue_example_runs(params, circle):
-    """The snippet of issue 2, line by line."""
+def test_package_example_runs(params, circle):
+    """The package docstring's example, line by line."""
     ref = at.ReferenceGenerator(params, circle)
     pt = ref.at(0.0)
     for name in ("u", "v", "r", "psi", "gamma", "F_u", "F_r"):

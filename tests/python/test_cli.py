@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import csv
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,6 +22,7 @@ from auvtrack import result as at_result
 from cli_helpers import SCRIPT, assert_user_error, read_csv, run
 
 REF_NAMES = [n for n in at_result.REFERENCE_SIGNALS if n != "t"]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def expected_columns(res):
@@ -61,6 +64,36 @@ def test_every_command_has_help_with_examples(command):
     assert example_lines, proc.stdout
     if command:
         assert any(line.startswith("auvtrack " + " ".join(command)) for line in example_lines)
+
+
+UNSHIPPED = re.compile(r"\bSPEC\b|SPEC\.md|\bissue [0-9]|DEVELOPERS|\bcommit [0-9a-f]{7}",
+                       re.IGNORECASE)
+
+
+@pytest.mark.parametrize("command", [
+    [], ["paper"], ["simulate"], ["reference"], ["fmu"],
+    ["fmu", "list"], ["fmu", "export"], ["fmu", "check"],
+])
+def test_help_cites_only_shipped_documents(command):
+    text = run(*command, "--help").stdout
+    assert not UNSHIPPED.search(text), UNSHIPPED.search(text).group(0)
+    for ref in re.findall(r"docs/[a-z]+\.md", text):
+        assert (ROOT / ref).is_file(), ref
+
+
+def test_simulate_defaults_are_the_paper_scenario():
+    """simulate builds an auvtrack.Scenario; its defaults with the paper's initial error
+    are Scenario.paper()."""
+    from auvtrack.cli import build_parser
+    from auvtrack.cli.simulate import scenario_from_args
+
+    args = build_parser().parse_args(["simulate", "--initial-error", "0.5", "1", "1"])
+    assert scenario_from_args(args) == at.Scenario.paper()
+    args = build_parser().parse_args(["simulate", "--path", "line", "--disturbance", "1", "2",
+                                      "3", "--method", "bdf", "--u-R0", "0.05"])
+    s = scenario_from_args(args)
+    assert s.path == at.StraightLine() and s.t_end == 100.0 and s.initial_error is None
+    assert (s.disturbance, s.method, s.u_R0) == ((1.0, 2.0, 3.0), "bdf", 0.05)
 
 
 def test_simulate_help_lists_every_option_of_the_issue():
@@ -328,6 +361,18 @@ def test_simulate_summary_reports_the_run():
     assert f"{len(res.t)} samples" in text
     assert f"peak |F_u| = {np.max(np.abs(res.F_u)):.5g} N" in text
     assert f"peak |F_r| = {np.max(np.abs(res.F_r)):.5g} N m" in text
+    e_p = np.hypot(res.x_e, res.y_e)
+    settled = res.t[np.nonzero(e_p >= 0.01)[0][-1] + 1]
+    assert f"|e_p| < 1 cm from t = {settled:.5g} s" in text
+
+
+def test_simulate_summary_of_an_error_that_never_settles():
+    # the paper-literal controller leaves a position error of about 1.5 m
+    proc = run("simulate", "--controller", "paper", "--initial-error", "0.5", "1", "1",
+               "--t-end", "50")
+    assert proc.returncode == 0, proc.stderr
+    assert "|e_p| does not settle below 1 cm within the run" in proc.stdout
+    assert "never" not in proc.stdout
 
 
 # ------------------------------------------------------------------ reference
@@ -342,7 +387,7 @@ def test_reference_to_stdout_equals_the_generator():
     sample = at.ReferenceGenerator(at.VehicleParams.paper(), at.Circle()).sample(10.0, 1.0)
     want = np.column_stack([sample.t] + [getattr(sample, n) for n in REF_NAMES])
     np.testing.assert_array_equal(got, want)
-    # the checked values of SPEC section 4, through the command line
+    # the checked values of the paper circle (docs/paper.md), through the command line
     F_u_R = got[0, rows[0].index("F_u_R")]
     assert F_u_R == pytest.approx(8.00361024629, rel=1e-9)
 

@@ -1,8 +1,8 @@
 """``auvtrack paper``: the files it writes, checked against the Python API.
 
 The command runs once (module fixture, through the installed console script); the
-expected values are computed here from the public API and SPEC.md, independently of
-auvtrack.report / auvtrack.tables.
+expected values are computed here from the public API and docs/paper.md, independently of
+auvtrack.paper / auvtrack.tables.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ def paper_dir(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def api_runs():
-    """The two runs of the paper scenario from the Python API (SPEC section 7)."""
+    """The two runs of the paper scenario from the Python API (docs/paper.md#paper-scenario)."""
     scenario = at.Scenario.paper()
     lookahead = scenario.run()
     p = at.VehicleParams.paper()
@@ -50,7 +50,7 @@ def api_runs():
     return {"lookahead": lookahead, "paper": paper}
 
 
-def test_scenario_paper_is_the_spec_scenario(api_runs):
+def test_scenario_paper_is_the_documented_scenario(api_runs):
     res = api_runs["lookahead"]
     assert res.t[0] == 0.0 and res.t[-1] == pytest.approx(T_END, rel=1e-12)
     np.testing.assert_allclose(res.state[0], (0.5, 11.0, 0.9785949122665, 0, 0, 0),
@@ -158,9 +158,11 @@ def test_report_paper_numbers_equal_the_api(paper_dir):
         assert cells[2] == printed, quantity
         assert float(cells[3]) == pytest.approx(value, rel=5e-6, abs=1e-15), quantity
         assert cells[4], f"{quantity}: no explanation"
-    # SPEC section 4's checked values, as printed in the report (6 significant digits)
-    assert float(rows["open-loop surge force F_uR (eq. 20)"][3]) == pytest.approx(8.00361, abs=5e-6)
-    assert float(rows["open-loop yaw torque F_rR (eq. 21)"][3]) == pytest.approx(-0.499301, abs=5e-7)
+    # the paper circle's checked values, as printed in the report (6 significant digits)
+    F_u_R = float(rows["open-loop surge force F_uR (eq. 20)"][3])
+    F_r_R = float(rows["open-loop yaw torque F_rR (eq. 21)"][3])
+    assert F_u_R == pytest.approx(8.00361, abs=5e-6)
+    assert F_r_R == pytest.approx(-0.499301, abs=5e-7)
     transient = at.ReferenceGenerator(p, at.Circle(), formulation="paper", u_R0=1e-3).at(200.0)
     cells = rows["u_R after the transient from u_R(0) = 1e-3 (paper formulation)"]
     assert float(cells[3]) == pytest.approx(transient.u, rel=5e-6)
@@ -194,7 +196,7 @@ def test_report_convergence_figures_equal_the_api(paper_dir, api_runs):
                 assert got is None, (key, label)
             else:
                 assert got == pytest.approx(value, rel=5e-6, abs=1e-300), (key, label)
-    # What SPEC section 6 says the two controllers do, as the report shows it:
+    # What docs/paper.md says the two controllers do, as the report shows it:
     la, pl = (lambda c: _number(rows[c][2]), lambda c: _number(rows[c][3]))
     assert la("time to \\|position error\\| < 1 cm (and staying below)") < 100.0
     assert la("final \\|position error\\|") < 1e-4
@@ -211,17 +213,20 @@ def test_report_embeds_every_figure_and_lists_units(paper_dir):
         assert f"Fig. {fig}:" in text
     rows = _tables(text)
     assert rows["`F_u`"][1] == "N" and rows["`F_r_R`"][1] == "N m"
+    # only shipped documents are cited
+    assert not re.search(r"\bSPEC\b|SPEC\.md|\bissue [0-9]|DEVELOPERS", text, re.IGNORECASE)
+    assert "docs/paper.md#differences-from-the-paper" in text
     assert rows["`psi_e`"][1] == "rad" and rows["`t`"][1] == "s"
 
 
 def test_summary_table_on_stdout(paper_dir, api_runs):
     stdout = paper_dir[1]
     assert "look-ahead" in stdout and "paper-literal" in stdout
-    line = next(l for l in stdout.splitlines() if l.startswith("peak |F_u| [N]"))
+    line = next(x for x in stdout.splitlines() if x.startswith("peak |F_u| [N]"))
     values = [float(v) for v in line.split()[3:]]
     want = [np.max(np.abs(api_runs[k].F_u)) for k in ("lookahead", "paper")]
     assert values == pytest.approx(want, rel=5e-5)
-    line = next(l for l in stdout.splitlines() if l.startswith("time to |e_p| < 1 cm"))
+    line = next(x for x in stdout.splitlines() if x.startswith("time to |e_p| < 1 cm"))
     assert line.split()[-1] == "never"
 
 

@@ -252,5 +252,6 @@ def test_cpp_examples_compile_and_run(tmp_path):
         assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     for name, block in names:
         proc = subprocess.run([str(build / name)], capture_output=True, text=True, timeout=600)
-        assert proc.returncode == 0, f"{block.where}: exit {proc.returncode}\n{proc.stdout}{proc.stderr}"
+        assert proc.returncode == 0, (f"{block.where}: exit {proc.returncode}\n"
+                                      f"{proc.stdout}{proc.stderr}")
         assert proc.stdout.strip(), f"{block.where}: printed nothing"

@@ -20,7 +20,7 @@ def _public_objects():
     for name in MODULES:
         module = importlib.import_module(name)
         assert (module.__doc__ or "").strip(), f"{name}: no module docstring"
-        for attr in getattr(module, "__all__"):
+        for attr in module.__all__:
             obj = getattr(module, attr)
             if inspect.isclass(obj) or inspect.isroutine(obj):
                 yield f"{name}.{attr}", obj
@@ -34,7 +34,8 @@ def _public_objects():
                             yield f"{name}.{attr}.{member}", value
 
 
-@pytest.mark.parametrize("name, obj", list(_public_objects()), ids=lambda v: v if isinstance(v, str) else "")
+@pytest.mark.parametrize("name, obj", list(_public_objects()),
+                         ids=lambda v: v if isinstance(v, str) else "")
 def test_public_name_has_a_docstring(name, obj):
     doc = obj.__doc__ if not isinstance(obj, property) else (obj.__doc__ or obj.fget.__doc__)
     assert (doc or "").strip(), f"{name} has no docstring"

@@ -1,4 +1,5 @@
-"""examples/python runs and prints what it claims (examples/fmu is exercised by tests/fmu/test_fmu_coupled.py)."""
+"""examples/python runs and prints what it claims (examples/fmu is exercised by
+tests/fmu/test_fmu_coupled.py)."""
 import subprocess
 import sys
 from pathlib import Path

@@ -33,9 +33,9 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
-import numpy_closed_loop as ind  # noqa: E402  (the independent implementation)
-
 import auvtrack as at  # noqa: E402
+
+import numpy_closed_loop as ind  # noqa: E402  (the independent implementation)
 
 RTOL_SOLVER = 1e-8   # auvtrack's default rtol (SPEC 8, issue 2)
 ATOL_SOLVER = 1e-10  # and atol

@@ -122,7 +122,7 @@ def test_custom_path_evaluates_fn():
 def test_custom_path_pickles_when_fn_does():
     p = pickle.loads(pickle.dumps(at.CustomPath(paper_circle_fn)))
     assert p.fn is paper_circle_fn
-    with pytest.raises(Exception):
+    with pytest.raises((pickle.PicklingError, AttributeError)):  # "Can't pickle local object"
         pickle.dumps(at.CustomPath(lambda t: circle_table(t)))
 
 

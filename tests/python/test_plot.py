@@ -89,7 +89,7 @@ def test_force_plot_keeps_peak_and_steady_level_readable(runs):
 
 def test_velocity_plot_shows_reference(runs):
     fig = plot.velocity(runs, "v")
-    ref_line = [l for l in _lines(fig.axes[1]) if "v_R" in l.get_label()]
+    ref_line = [line for line in _lines(fig.axes[1]) if "v_R" in line.get_label()]
     assert len(ref_line) == 1
     np.testing.assert_array_equal(ref_line[0].get_ydata(),
                                   runs["look-ahead"].reference.v[runs["look-ahead"].t <= 40 + 1e-9])
@@ -181,4 +181,5 @@ def test_column_units():
     assert tables.unit("F_r") == "N m"
     assert tables.unit("paper.psi_e") == "rad"
     assert tables.unit("r_dot_R") == "rad/s^2"
-    assert all(tables.unit(c) for c in list(at_result.SIGNALS) + [n + "_R" for n in tables.REFERENCE_COLUMN_SIGNALS])
+    columns = list(at_result.SIGNALS) + [n + "_R" for n in tables.REFERENCE_COLUMN_SIGNALS]
+    assert all(tables.unit(c) for c in columns)

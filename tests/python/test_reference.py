@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import auvtrack as at
+
 from helpers import CHECKED
 
 FORMULATIONS = ["sideslip", "paper"]

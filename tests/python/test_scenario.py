@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import auvtrack as at
+
 from helpers import PAPER_T_END
 
 
@@ -15,7 +16,7 @@ def module_level_disturbance(t):
     return (math.sin(0.1 * t), 0.0, 0.0)
 
 
-def test_paper_scenario_is_spec_section_7(paper_scenario, params):
+def test_paper_scenario_is_the_documented_one(paper_scenario, params):
     s = paper_scenario
     assert s.plant_params == params
     assert s.path == at.Circle(radius=10.0, rate=0.01)
@@ -63,11 +64,11 @@ def test_replace_and_with_controller(paper_scenario, paper_controller):
 
 def test_picklable_unless_it_holds_a_python_callable(paper_scenario):
     with_lambda = paper_scenario.replace(disturbance=lambda t: (0.0, 0.0, 0.0))
-    with pytest.raises(Exception):
+    with pytest.raises((pickle.PicklingError, AttributeError)):  # "Can't pickle local object"
         pickle.dumps(with_lambda)
     with_path_lambda = paper_scenario.replace(path=at.CustomPath(lambda t: np.zeros((2, 4))
                                                                  + [[0, 1, 0, 0], [0] * 4]))
-    with pytest.raises(Exception):
+    with pytest.raises((pickle.PicklingError, AttributeError)):
         pickle.dumps(with_path_lambda)
     # a module-level function pickles by reference
     ok = paper_scenario.replace(disturbance=module_level_disturbance)

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import auvtrack as at
-from helpers import PAPER_T_END, at_time, look_ahead_point_error_body, position_error
 
+from helpers import PAPER_T_END, at_time, look_ahead_point_error_body, position_error
 
 # ----------------------------------------------------------------- result structure
 

@@ -2,7 +2,6 @@
 their exceptions come back as themselves, shared objects survive concurrent use."""
 
 import gc
-import math
 import sys
 import threading
 import time
@@ -93,7 +92,10 @@ class Boom(Exception):
     pass
 
 
-def exploding_after(t_fail, table=at.Circle().evaluate):
+_CIRCLE_TABLE = at.Circle().evaluate
+
+
+def exploding_after(t_fail, table=_CIRCLE_TABLE):
     def fn(t):
         if t > t_fail:
             raise Boom(f"fn failed at t = {t}")

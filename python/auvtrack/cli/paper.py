@@ -31,7 +31,9 @@ def add_parser(sub: Any) -> None:
     """Register the ``paper`` command."""
     p = add_command(sub, "paper", "reproduce the paper's section 6 (figures, CSV, report)",
                     _description())
-    p.add_argument("--out", default=os.path.join("results", "paper"), metavar="DIR",
+    from .. import paper
+
+    p.add_argument("--out", default=paper.DEFAULT_DIRECTORY, metavar="DIR",
                    help="output directory")
     p.set_defaults(func=run)
 
