@@ -93,9 +93,22 @@ __all__ = [
 
 # The compiled classes present themselves (repr, help, pickle) as auvtrack.<name>.
 for _obj in (
-    Circle, Controller, CustomPath, FigureEight, InverseDynamicsController,
-    PaperInverseDynamicsController, Path, ReferenceGenerator, ReferencePoint, Stepper,
-    StepperSnapshot, StraightLine, Vehicle, VehicleParams, simulate, tracking_errors,
+    Circle,
+    Controller,
+    CustomPath,
+    FigureEight,
+    InverseDynamicsController,
+    PaperInverseDynamicsController,
+    Path,
+    ReferenceGenerator,
+    ReferencePoint,
+    Stepper,
+    StepperSnapshot,
+    StraightLine,
+    Vehicle,
+    VehicleParams,
+    simulate,
+    tracking_errors,
     wrap_angle,
 ):
     _obj.__module__ = __name__

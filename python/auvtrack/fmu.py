@@ -37,8 +37,17 @@ from typing import Any, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
-__all__ = ["NAMES", "directory", "names", "path", "export", "runtime_dependencies", "Check",
-           "CheckReport", "check"]
+__all__ = [
+    "NAMES",
+    "directory",
+    "names",
+    "path",
+    "export",
+    "runtime_dependencies",
+    "Check",
+    "CheckReport",
+    "check",
+]
 
 #: The FMUs the build produces (fmu/CMakeLists.txt).
 NAMES = ("AUVClosedLoop", "AUVPlant", "AUVTracker")
@@ -141,12 +150,16 @@ def _resolve(name_or_filename: Union[str, os.PathLike[str]]) -> pathlib.Path:
         return pathlib.Path(filename)
     if filename in NAMES:
         return path(filename)
-    raise ValueError(f"no such FMU file: {filename} (nor the name of a shipped FMU: "
-                     f"{', '.join(NAMES)})")
+    raise ValueError(
+        f"no such FMU file: {filename} (nor the name of a shipped FMU: {', '.join(NAMES)})"
+    )
 
 
-def check(name_or_filename: Union[str, os.PathLike[str]], stop_time: float = 10.0,
-          start_values: Optional[Mapping[str, float]] = None) -> CheckReport:
+def check(
+    name_or_filename: Union[str, os.PathLike[str]],
+    stop_time: float = 10.0,
+    start_values: Optional[Mapping[str, float]] = None,
+) -> CheckReport:
     """Check one FMU: an ``.fmu`` file, or the name of a shipped FMU (``"AUVPlant"``).
 
     First fmpy's validation of the archive and its modelDescription.xml; if that passes, a
@@ -174,14 +187,26 @@ def check(name_or_filename: Union[str, os.PathLike[str]], stop_time: float = 10.
         problems = validate_fmu(fmu_file)
     except Exception as exc:  # fmpy raises many types for broken archives
         problems = [f"{type(exc).__name__}: {exc}"]
-    checks.append(Check("validate", not problems,
-                        "fmpy.validation.validate_fmu: no problems" if not problems
-                        else "; ".join(str(p) for p in problems)))
+    checks.append(
+        Check(
+            "validate",
+            not problems,
+            "fmpy.validation.validate_fmu: no problems"
+            if not problems
+            else "; ".join(str(p) for p in problems),
+        )
+    )
     if problems:
         return CheckReport(filename, tuple(checks))
     md = fmpy.read_model_description(fmu_file)
-    interfaces = [kind for kind, present in (("CoSimulation", md.coSimulation),
-                                             ("ModelExchange", md.modelExchange)) if present]
+    interfaces = [
+        kind
+        for kind, present in (
+            ("CoSimulation", md.coSimulation),
+            ("ModelExchange", md.modelExchange),
+        )
+        if present
+    ]
     step = 0.1
     if md.defaultExperiment is not None and md.defaultExperiment.stepSize:
         step = float(md.defaultExperiment.stepSize)
@@ -190,8 +215,9 @@ def check(name_or_filename: Union[str, os.PathLike[str]], stop_time: float = 10.
     return CheckReport(filename, tuple(checks))
 
 
-def _simulate(fmu_file: str, fmi_type: str, stop_time: float, step: float,
-              start_values: Mapping[str, float]) -> Check:
+def _simulate(
+    fmu_file: str, fmi_type: str, stop_time: float, step: float, start_values: Mapping[str, float]
+) -> Check:
     """The simulation check of one interface (``fmi_type``) of an FMU fmpy validated."""
     import fmpy
 
@@ -204,9 +230,15 @@ def _simulate(fmu_file: str, fmi_type: str, stop_time: float, step: float,
             messages.append(text)
 
     try:
-        result = fmpy.simulate_fmu(fmu_file, fmi_type=fmi_type, start_time=0.0,
-                                   stop_time=stop_time, output_interval=step,
-                                   start_values=dict(start_values), logger=logger)
+        result = fmpy.simulate_fmu(
+            fmu_file,
+            fmi_type=fmi_type,
+            start_time=0.0,
+            stop_time=stop_time,
+            output_interval=step,
+            start_values=dict(start_values),
+            logger=logger,
+        )
     except Exception as exc:  # the FMU reported an error or crashed the importer
         log = f" (FMU log: {'; '.join(messages)})" if messages else ""
         return Check(name, False, f"0 .. {stop_time:g} s failed: {exc}{log}")
@@ -215,7 +247,9 @@ def _simulate(fmu_file: str, fmi_type: str, stop_time: float, step: float,
     t_last = float(result["time"][-1]) if len(result) else float("nan")
     finite = bool(np.all(np.isfinite(values)))
     reached = abs(t_last - stop_time) <= 1e-9 * max(1.0, stop_time)
-    detail = (f"0 .. {t_last:g} s, {len(result)} output rows, {len(outputs)} outputs"
-              f"{', all finite' if finite else ', NON-FINITE outputs'}"
-              f"{'' if reached else f', stopped before {stop_time:g} s'}")
+    detail = (
+        f"0 .. {t_last:g} s, {len(result)} output rows, {len(outputs)} outputs"
+        f"{', all finite' if finite else ', NON-FINITE outputs'}"
+        f"{'' if reached else f', stopped before {stop_time:g} s'}"
+    )
     return Check(name, finite and reached and len(result) > 1, detail)

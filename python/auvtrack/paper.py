@@ -95,11 +95,11 @@ def runs(dt: Optional[float] = None) -> Dict[str, SimulationResult]:
 class PaperNumber:
     """One number the paper prints, the value auvtrack computes, and why they differ."""
 
-    quantity: str        #: what it is (Markdown)
-    unit: str            #: SI unit ("" for dimensionless)
-    paper: str           #: as printed in the paper
-    value: float         #: computed by auvtrack
-    explanation: str     #: agreement, or the reason for the difference
+    quantity: str  #: what it is (Markdown)
+    unit: str  #: SI unit ("" for dimensionless)
+    paper: str  #: as printed in the paper
+    value: float  #: computed by auvtrack
+    explanation: str  #: agreement, or the reason for the difference
 
 
 def format_number(value: Optional[float], digits: int = 6) -> str:
@@ -183,74 +183,148 @@ def convergence(result: Any, threshold: float = 0.01) -> Dict[str, Optional[floa
 _DIFFERENCES = "docs/paper.md#differences-from-the-paper"
 
 
-def numbers(scenario: Optional[Scenario] = None,
-            results: Optional[Mapping[str, Any]] = None) -> List[PaperNumber]:
+def numbers(
+    scenario: Optional[Scenario] = None, results: Optional[Mapping[str, Any]] = None
+) -> List[PaperNumber]:
     """Every number printed in the paper (Table 1 masses, section 4 circle values, the
     gains, section 6 initial errors and horizon) next to the value auvtrack computes for
     ``scenario`` (default :meth:`Scenario.paper`; its controller's vehicle, path, gains and
-    initial error). ``results`` (label -> run, e.g. from :func:`runs`) adds the forces at
-    40 s."""
+    initial error; the explanations are written for the paper's scenario). ``results``
+    (label -> run, e.g. from :func:`runs`) adds the forces at 40 s."""
     scenario = Scenario.paper() if scenario is None else scenario
     params = scenario.controller.params
     path = scenario.path
     steady = _core.ReferenceGenerator(params, path).at(0.0)
     # The paper integrates its u_R equation from u_R(0) = 1e-3 (section 4); after the
     # transient (time constant ~ m22/Yv) it settles; 200 s is ~75 time constants.
-    transient = _core.ReferenceGenerator(params, path, formulation="paper",
-                                         u_R0=PAPER_U_R0).at(200.0)
+    transient = _core.ReferenceGenerator(params, path, formulation="paper", u_R0=PAPER_U_R0).at(
+        200.0
+    )
     period = 2.0 * math.pi / abs(path.rate) if hasattr(path, "rate") else float("nan")
     x_e0, y_e0, psi_e0 = (float(v) for v in (scenario.initial_error or (0.0, 0.0, 0.0))[:3])
     kp, kd = scenario.controller.kp[0], scenario.controller.kd[0]
-    printed_21 = (params.m33 * steady.r_dot + (params.m22 - params.m11) * steady.u * steady.v
-                  + params.Nr * steady.r - params.Nrr * steady.r)
+    printed_21 = (
+        params.m33 * steady.r_dot
+        + (params.m22 - params.m11) * steady.u * steady.v
+        + params.Nr * steady.r
+        - params.Nrr * steady.r
+    )
     rows = [
         PaperNumber("m11 = m - X_udot (Table 1)", "kg", "215", params.m11, "agrees"),
-        PaperNumber("m22 = m - Y_vdot (Table 1)", "kg", "265", params.m22,
-                    "agrees (Table 1 names the sway terms Y_udot, Y_u, Y_u\\|u\\|: they are "
-                    "Y_vdot, Y_v, Y_v\\|v\\|; " + _DIFFERENCES + ")"),
+        PaperNumber(
+            "m22 = m - Y_vdot (Table 1)",
+            "kg",
+            "265",
+            params.m22,
+            "agrees (Table 1 names the sway terms Y_udot, Y_u, Y_u\\|u\\|: they are "
+            "Y_vdot, Y_v, Y_v\\|v\\|; " + _DIFFERENCES + ")",
+        ),
         PaperNumber("m33 = Iz - N_rdot (Table 1)", "kg m^2", "80", params.m33, "agrees"),
-        PaperNumber("path speed v_P (eq. 3 on eq. 23)", "m/s", "0.3", steady.v_P,
-                    "eq. 23 gives v_P = 10 m x 0.01 rad/s = 0.1 m/s; 0.3 does not follow "
-                    "from the printed path"),
+        PaperNumber(
+            "path speed v_P (eq. 3 on eq. 23)",
+            "m/s",
+            "0.3",
+            steady.v_P,
+            "eq. 23 gives v_P = 10 m x 0.01 rad/s = 0.1 m/s; 0.3 does not follow "
+            "from the printed path",
+        ),
         PaperNumber("v_P_dot", "m/s^2", "0", steady.v_P_dot, "agrees"),
-        PaperNumber("path turn rate omega (eq. 5)", "rad/s", "-0.02", steady.omega,
-                    "eq. 5 on eq. 23 gives omega = -0.01 rad/s (clockwise circle)"),
-        PaperNumber("u_R after the transient from u_R(0) = 1e-3 (paper formulation)", "m/s",
-                    "0.993", transient.u,
-                    "u_R <= v_P = 0.1 m/s (eq. 13), so 0.993 is impossible; auvtrack gives "
-                    "v_P cos(gamma)"),
-        PaperNumber("steady u_R (quasi-steady root, default start)", "m/s", "0.993",
-                    steady.u, "as above; both starts agree (docs/theory.md#reference-generator)"),
+        PaperNumber(
+            "path turn rate omega (eq. 5)",
+            "rad/s",
+            "-0.02",
+            steady.omega,
+            "eq. 5 on eq. 23 gives omega = -0.01 rad/s (clockwise circle)",
+        ),
+        PaperNumber(
+            "u_R after the transient from u_R(0) = 1e-3 (paper formulation)",
+            "m/s",
+            "0.993",
+            transient.u,
+            "u_R <= v_P = 0.1 m/s (eq. 13), so 0.993 is impossible; auvtrack gives v_P cos(gamma)",
+        ),
+        PaperNumber(
+            "steady u_R (quasi-steady root, default start)",
+            "m/s",
+            "0.993",
+            steady.u,
+            "as above; both starts agree (docs/theory.md#reference-generator)",
+        ),
         PaperNumber("u_R_dot", "m/s^2", "0", steady.u_dot, "agrees (steady circle)"),
-        PaperNumber("v_R", "m/s", "0.0019", steady.v,
-                    "v_R = v_P sin(gamma) = 0.00214 m/s; the printed 0.0019 does not solve "
-                    "the sway equation"),
+        PaperNumber(
+            "v_R",
+            "m/s",
+            "0.0019",
+            steady.v,
+            "v_R = v_P sin(gamma) = 0.00214 m/s; the printed 0.0019 does not solve "
+            "the sway equation",
+        ),
         PaperNumber("v_R_dot", "m/s^2", "0", steady.v_dot, "agrees"),
-        PaperNumber("r_R", "rad/s", "-0.02", steady.r,
-                    "r_R = omega on a steady circle: -0.01 rad/s (follows the omega row)"),
+        PaperNumber(
+            "r_R",
+            "rad/s",
+            "-0.02",
+            steady.r,
+            "r_R = omega on a steady circle: -0.01 rad/s (follows the omega row)",
+        ),
         PaperNumber("r_R_dot", "rad/s^2", "0", steady.r_dot, "agrees"),
-        PaperNumber("side-slip gamma = atan(v_R/u_R) (eq. 10)", "rad", "1.23", steady.gamma,
-                    "even the paper's own u_R, v_R give atan(0.0019/0.993) = 0.0019 rad; "
-                    "1.23 rad is inconsistent with them"),
-        PaperNumber("open-loop surge force F_uR (eq. 20)", "N", "8.004", steady.F_u,
-                    "agrees to the printed digits"),
-        PaperNumber("open-loop yaw torque F_rR (eq. 21)", "N m", "-0.6", steady.F_r,
-                    f"eq. 21 corrected (+ N_r\\|r\\| r_R\\|r_R\\|, {_DIFFERENCES}); the "
-                    f"printed eq. 21 would give {printed_21:.4g} N m; -0.6 follows from neither"),
+        PaperNumber(
+            "side-slip gamma = atan(v_R/u_R) (eq. 10)",
+            "rad",
+            "1.23",
+            steady.gamma,
+            "even the paper's own u_R, v_R give atan(0.0019/0.993) = 0.0019 rad; "
+            "1.23 rad is inconsistent with them",
+        ),
+        PaperNumber(
+            "open-loop surge force F_uR (eq. 20)",
+            "N",
+            "8.004",
+            steady.F_u,
+            "agrees to the printed digits",
+        ),
+        PaperNumber(
+            "open-loop yaw torque F_rR (eq. 21)",
+            "N m",
+            "-0.6",
+            steady.F_r,
+            f"eq. 21 corrected (+ N_r\\|r\\| r_R\\|r_R\\|, {_DIFFERENCES}); the "
+            f"printed eq. 21 would give {printed_21:.4g} N m; -0.6 follows from neither",
+        ),
         PaperNumber("initial error x_e", "m", "0.5", x_e0, "agrees"),
         PaperNumber("initial error y_e", "m", "1", y_e0, "agrees"),
         PaperNumber("initial error psi_e", "rad", "1", psi_e0, "agrees"),
-        PaperNumber("initial error u_e (vehicle at rest)", "m/s", "0.1", -steady.u,
-                    "at rest u_e = 0 - u_R: the sign is opposite to the paper's "
-                    "(docs/paper.md#paper-scenario)"),
-        PaperNumber("initial error v_e (vehicle at rest)", "m/s", "0.0021", -steady.v,
-                    "v_e = -v_R, opposite sign"),
-        PaperNumber("initial error r_e (vehicle at rest)", "rad/s", "-0.01", -steady.r,
-                    "r_e = -r_R = +0.01 rad/s, opposite sign"),
+        PaperNumber(
+            "initial error u_e (vehicle at rest)",
+            "m/s",
+            "0.1",
+            -steady.u,
+            "at rest u_e = 0 - u_R: the sign is opposite to the paper's "
+            "(docs/paper.md#paper-scenario)",
+        ),
+        PaperNumber(
+            "initial error v_e (vehicle at rest)",
+            "m/s",
+            "0.0021",
+            -steady.v,
+            "v_e = -v_R, opposite sign",
+        ),
+        PaperNumber(
+            "initial error r_e (vehicle at rest)",
+            "rad/s",
+            "-0.01",
+            -steady.r,
+            "r_e = -r_R = +0.01 rad/s, opposite sign",
+        ),
         PaperNumber("gain K_P", "1/s^2", "25", kp, "same gains for both controllers"),
         PaperNumber("gain K_D", "1/s", "5", kd, "same gains for both controllers"),
-        PaperNumber("time for the full circle (section 6)", "s", "around 600", period,
-                    "2 pi / 0.01 = 628.3 s; the runs cover the whole circle"),
+        PaperNumber(
+            "time for the full circle (section 6)",
+            "s",
+            "around 600",
+            period,
+            "2 pi / 0.01 = 628.3 s; the runs cover the whole circle",
+        ),
     ]
     if results:
         for label, res in results.items():
@@ -259,18 +333,22 @@ def numbers(scenario: Optional[Scenario] = None,
                 continue
             for name, unit_, ref_value in (("F_u", "N", steady.F_u), ("F_r", "N m", steady.F_r)):
                 final = float(np.asarray(getattr(res, name))[-1])
-                rows.append(PaperNumber(
-                    f"{name} at t = 40 s, {label}", unit_, "\"zero value after 40 second\"",
-                    _at_time(t, getattr(res, name), 40.0),
-                    f"not zero: {final:.4g} {unit_} at the end (open loop {name}R = "
-                    f"{ref_value:.4g} {unit_}), which only looks like zero on the kN scale of "
-                    f"the first second"))
+                rows.append(
+                    PaperNumber(
+                        f"{name} at t = 40 s, {label}",
+                        unit_,
+                        '"zero value after 40 second"',
+                        _at_time(t, getattr(res, name), 40.0),
+                        f"not zero: {final:.4g} {unit_} at the end (open loop {name}R = "
+                        f"{ref_value:.4g} {unit_}), which only looks like zero on the kN scale of "
+                        f"the first second",
+                    )
+                )
     return rows
 
 
 def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |",
-             "|" + "|".join(" --- " for _ in header) + "|"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(" --- " for _ in header) + "|"]
     lines += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(lines)
 
@@ -298,10 +376,16 @@ def summary_table(results: Mapping[str, Any], threshold: float = 0.01) -> str:
     return "\n".join(lines)
 
 
-def write_report(path: os.PathLike[str] | str, results: Mapping[str, Any],
-                 figures: Mapping[str, str], numbers: Sequence[PaperNumber],
-                 scenario_text: str, csv_name: Optional[str] = "paper.csv",
-                 csv_columns: Sequence[str] = (), threshold: float = 0.01) -> str:
+def write_report(
+    path: os.PathLike[str] | str,
+    results: Mapping[str, Any],
+    figures: Mapping[str, str],
+    numbers: Sequence[PaperNumber],
+    scenario_text: str,
+    csv_name: Optional[str] = "paper.csv",
+    csv_columns: Sequence[str] = (),
+    threshold: float = 0.01,
+) -> str:
     """Write report.md: the scenario, the paper's numbers against auvtrack's, the
     convergence figures of every run, the figures (relative links) and the CSV columns."""
     from . import __version__
@@ -309,12 +393,13 @@ def write_report(path: os.PathLike[str] | str, results: Mapping[str, Any],
     metrics = {label: convergence(res, threshold) for label, res in results.items()}
     labels = list(results)
     out: List[str] = []
-    out.append("# Reproduction of \"Design of a Path Following Controller for an "
-               "Underactuated AUV\"")
+    out.append('# Reproduction of "Design of a Path Following Controller for an Underactuated AUV"')
     out.append("")
-    out.append(f"Generated by `auvtrack paper` (auvtrack {__version__}). Numbers are "
-               f"computed by the library at generation time; {_DIFFERENCES} lists the known "
-               "differences from the paper.")
+    out.append(
+        f"Generated by `auvtrack paper` (auvtrack {__version__}). Numbers are "
+        f"computed by the library at generation time; {_DIFFERENCES} lists the known "
+        "differences from the paper."
+    )
     out.append("")
     out.append("## Scenario")
     out.append("")
@@ -322,20 +407,30 @@ def write_report(path: os.PathLike[str] | str, results: Mapping[str, Any],
     out.append("")
     out.append("## Every number the paper prints, against auvtrack")
     out.append("")
-    out.append(_md_table(
-        ("quantity", "unit", "paper", "auvtrack", "difference explained"),
-        [(n.quantity, n.unit, n.paper, format_number(n.value), n.explanation) for n in numbers]))
+    out.append(
+        _md_table(
+            ("quantity", "unit", "paper", "auvtrack", "difference explained"),
+            [(n.quantity, n.unit, n.paper, format_number(n.value), n.explanation) for n in numbers],
+        )
+    )
     out.append("")
     out.append("## Convergence")
     out.append("")
-    out.append("Position error e_p = sqrt(x_e^2 + y_e^2). A time is the first output time "
-               "from which the error stays below the threshold until the end of the run "
-               "(\"never\": still above at the end).")
+    out.append(
+        "Position error e_p = sqrt(x_e^2 + y_e^2). A time is the first output time "
+        "from which the error stays below the threshold until the end of the run "
+        '("never": still above at the end).'
+    )
     out.append("")
-    out.append(_md_table(
-        ("figure", "unit", *labels),
-        [(text, unit, *(format_number(metrics[label][key]) for label in labels))
-         for key, text, unit in CONVERGENCE_ROWS]))
+    out.append(
+        _md_table(
+            ("figure", "unit", *labels),
+            [
+                (text, unit, *(format_number(metrics[label][key]) for label in labels))
+                for key, text, unit in CONVERGENCE_ROWS
+            ],
+        )
+    )
     out.append("")
     out.append("## Figures")
     out.append("")
@@ -347,9 +442,11 @@ def write_report(path: os.PathLike[str] | str, results: Mapping[str, Any],
     if csv_name:
         out.append("## Data")
         out.append("")
-        out.append(f"`{csv_name}` holds every signal of every run, one column each, named "
-                   "`<run>.<signal>`; reference signals carry the suffix `_R` (e.g. "
-                   "`lookahead.x_R`, `paper.F_u_R`). Units:")
+        out.append(
+            f"`{csv_name}` holds every signal of every run, one column each, named "
+            "`<run>.<signal>`; reference signals carry the suffix `_R` (e.g. "
+            "`lookahead.x_R`, `paper.F_u_R`). Units:"
+        )
         out.append("")
         seen: Dict[str, str] = {}
         for c in csv_columns:
@@ -363,8 +460,9 @@ def write_report(path: os.PathLike[str] | str, results: Mapping[str, Any],
     return text
 
 
-def scenario_text(scenarios_: Optional[Mapping[str, Scenario]] = None,
-                  result: Optional[SimulationResult] = None) -> str:
+def scenario_text(
+    scenarios_: Optional[Mapping[str, Scenario]] = None, result: Optional[SimulationResult] = None
+) -> str:
     """The "Scenario" section of the report (Markdown): path, vehicle, gains, initial
     error and horizon of :func:`scenarios` (or the given ones), the output grid of
     ``result`` (default: the scenario's own) and the two runs."""
@@ -385,7 +483,8 @@ def scenario_text(scenarios_: Optional[Mapping[str, Scenario]] = None,
         f"Runs: **{LABELS['lookahead']}** = `InverseDynamicsController` (L = "
         f"{ctrl.lookahead:g} m, the library default, `Scenario.paper()`; CSV prefix "
         f"`lookahead.`) and **{LABELS['paper']}** = `PaperInverseDynamicsController`, the law "
-        f"of eq. 28 as printed (CSV prefix `paper.`).\n\n`Scenario.paper()` = `{scenario!r}`")
+        f"of eq. 28 as printed (CSV prefix `paper.`).\n\n`Scenario.paper()` = `{scenario!r}`"
+    )
 
 
 @dataclass(frozen=True)
@@ -427,8 +526,20 @@ def write(directory: os.PathLike[str] | str = DEFAULT_DIRECTORY, dpi: int = 120)
     csv_path = os.path.join(directory, CSV_NAME)
     write_csv(csv_path, columns)
     report_path = os.path.join(directory, REPORT_NAME)
-    write_report(report_path, labelled, figures, numbers(runs_["lookahead"], labelled),
-                 scenario_text(runs_, results["lookahead"]), csv_name=CSV_NAME,
-                 csv_columns=list(columns))
-    return Written(directory=directory, results=labelled, figures=figures, csv=csv_path,
-                   report=report_path, summary=summary_table(labelled))
+    write_report(
+        report_path,
+        labelled,
+        figures,
+        numbers(runs_["lookahead"], labelled),
+        scenario_text(runs_, results["lookahead"]),
+        csv_name=CSV_NAME,
+        csv_columns=list(columns),
+    )
+    return Written(
+        directory=directory,
+        results=labelled,
+        figures=figures,
+        csv=csv_path,
+        report=report_path,
+        summary=summary_table(labelled),
+    )

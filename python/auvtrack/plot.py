@@ -64,13 +64,24 @@ _LABELS = {
     "r_e": "yaw-rate error $r_e$",
 }
 _SYMBOLS = {
-    "F_u": "$F_u$", "F_r": "$F_r$", "u": "$u$", "v": "$v$", "r": "$r$",
-    "x_e": "$x_e$", "y_e": "$y_e$", "psi_e": r"$\psi_e$",
-    "u_e": "$u_e$", "v_e": "$v_e$", "r_e": "$r_e$",
+    "F_u": "$F_u$",
+    "F_r": "$F_r$",
+    "u": "$u$",
+    "v": "$v$",
+    "r": "$r$",
+    "x_e": "$x_e$",
+    "y_e": "$y_e$",
+    "psi_e": r"$\psi_e$",
+    "u_e": "$u_e$",
+    "v_e": "$v_e$",
+    "r_e": "$r_e$",
 }
 _REF_SYMBOLS = {
-    "F_u": "$F_{uR}$ (open loop)", "F_r": "$F_{rR}$ (open loop)",
-    "u": "$u_R$", "v": "$v_R$", "r": "$r_R$",
+    "F_u": "$F_{uR}$ (open loop)",
+    "F_r": "$F_{rR}$ (open loop)",
+    "u": "$u_R$",
+    "v": "$v_R$",
+    "r": "$r_R$",
 }
 _REFERENCE_STYLE = dict(color="black", linestyle="--", linewidth=1.2)
 
@@ -120,8 +131,14 @@ def _default_zoom(ref: np.ndarray) -> Tuple[float, float]:
     return min(lo - margin, 0.0), max(hi + margin, 0.0)
 
 
-def _signal_with_zoom(runs: Runs, name: str, t_full: Optional[float], t_max: Optional[float],
-                      title: str, zoom: Optional[Tuple[float, float]]) -> Figure:
+def _signal_with_zoom(
+    runs: Runs,
+    name: str,
+    t_full: Optional[float],
+    t_max: Optional[float],
+    title: str,
+    zoom: Optional[Tuple[float, float]],
+) -> Figure:
     """Two panels: the signal at full scale over [t0, t_full] and a zoom on the reference
     level over [t0, t_max]; the reference dashed in both."""
     fig, (full, detail) = _new_figure(2, 1, height=7.0)
@@ -129,8 +146,11 @@ def _signal_with_zoom(runs: Runs, name: str, t_full: Optional[float], t_max: Opt
         w = _window(res, t_max)
         t, f = np.asarray(res.t)[w], np.asarray(getattr(res, name))[w]
         k = int(np.argmax(np.abs(f)))
-        line, = full.plot(t, f, label=f"{label}: {_SYMBOLS[name]} (peak {f[k]:.4g} "
-                                      f"{UNITS[name]} at t = {t[k]:.2f} s)")
+        (line,) = full.plot(
+            t,
+            f,
+            label=f"{label}: {_SYMBOLS[name]} (peak {f[k]:.4g} {UNITS[name]} at t = {t[k]:.2f} s)",
+        )
         detail.plot(t, f, color=line.get_color(), label=f"{label}: {_SYMBOLS[name]}")
     res = runs[0][1]
     w = _window(res, t_max)
@@ -141,11 +161,15 @@ def _signal_with_zoom(runs: Runs, name: str, t_full: Optional[float], t_max: Opt
     detail.set_ylim(*(zoom or _default_zoom(f_ref)))
     full.set_ylabel(_axis_label(name))
     detail.set_ylabel(_axis_label(name))
-    full.set_title("full scale" + (f", first {t_full:g} s" if t_full is not None else ""),
-                   fontsize="medium")
+    full.set_title(
+        "full scale" + (f", first {t_full:g} s" if t_full is not None else ""), fontsize="medium"
+    )
     ref_sym = _REF_SYMBOLS[name].split(" ")[0]
-    detail.set_title(f"zoom on the reference level ({ref_sym} = {f_ref[-1]:.4g} "
-                     f"{UNITS[name]} at t = {t_ref[-1]:g} s)", fontsize="medium")
+    detail.set_title(
+        f"zoom on the reference level ({ref_sym} = {f_ref[-1]:.4g} "
+        f"{UNITS[name]} at t = {t_ref[-1]:g} s)",
+        fontsize="medium",
+    )
     _finish(full, t_full if t_full is not None else t_max, runs)
     _finish(detail, t_max, runs)
     fig.suptitle(title)
@@ -153,9 +177,14 @@ def _signal_with_zoom(runs: Runs, name: str, t_full: Optional[float], t_max: Opt
     return fig
 
 
-def force(results: Any, name: str = "F_u", t_max: Optional[float] = 40.0,
-          title: Optional[str] = None, zoom: Optional[Tuple[float, float]] = None,
-          t_transient: Optional[float] = 5.0) -> Figure:
+def force(
+    results: Any,
+    name: str = "F_u",
+    t_max: Optional[float] = 40.0,
+    title: Optional[str] = None,
+    zoom: Optional[Tuple[float, float]] = None,
+    t_transient: Optional[float] = 5.0,
+) -> Figure:
     """Control force ``F_u`` [N] or torque ``F_r`` [N m] against time, with the open-loop
     reference force ``F_uR`` / ``F_rR``. Two panels, so that both the kN peaks of the first
     second and the steady level of a few N are readable: the first ``t_transient``
@@ -163,23 +192,33 @@ def force(results: Any, name: str = "F_u", t_max: Optional[float] = 40.0,
     level (``zoom=(lo, hi)``; by default the open-loop range plus twice its magnitude)."""
     if name not in ("F_u", "F_r"):
         raise ValueError(f"name must be 'F_u' or 'F_r' (got {name!r})")
-    return _signal_with_zoom(_runs(results), name, t_transient, t_max,
-                             title or _LABELS[name], zoom)
+    return _signal_with_zoom(_runs(results), name, t_transient, t_max, title or _LABELS[name], zoom)
 
 
-def velocity(results: Any, name: str = "u", t_max: Optional[float] = 40.0,
-             title: Optional[str] = None, zoom: Optional[Tuple[float, float]] = None) -> Figure:
+def velocity(
+    results: Any,
+    name: str = "u",
+    t_max: Optional[float] = 40.0,
+    title: Optional[str] = None,
+    zoom: Optional[Tuple[float, float]] = None,
+) -> Figure:
     """Body velocity ``u`` or ``v`` [m/s] or yaw rate ``r`` [rad/s] against its reference
     ``u_R``, ``v_R``, ``r_R``: full scale (the start from rest) and zoomed on the reference
     level (``zoom=(lo, hi)``), both up to ``t_max``."""
     if name not in ("u", "v", "r"):
         raise ValueError(f"name must be 'u', 'v' or 'r' (got {name!r})")
-    return _signal_with_zoom(_runs(results), name, None, t_max,
-                             title or f"{_LABELS[name]} and its reference", zoom)
+    return _signal_with_zoom(
+        _runs(results), name, None, t_max, title or f"{_LABELS[name]} and its reference", zoom
+    )
 
 
-def error(results: Any, name: str = "x_e", t_max: Optional[float] = 40.0,
-          title: Optional[str] = None, log: bool = False) -> Figure:
+def error(
+    results: Any,
+    name: str = "x_e",
+    t_max: Optional[float] = 40.0,
+    title: Optional[str] = None,
+    log: bool = False,
+) -> Figure:
     """A tracking error (``x_e``, ``y_e`` [m], ``psi_e`` [rad], ``u_e``, ``v_e``, ``r_e``)
     against time; ``log=True`` plots its absolute value on a log scale."""
     if name not in _SYMBOLS or name in ("F_u", "F_r", "u", "v", "r"):
@@ -189,8 +228,7 @@ def error(results: Any, name: str = "x_e", t_max: Optional[float] = 40.0,
     for label, res in runs:
         w = _window(res, t_max)
         e = np.asarray(getattr(res, name))[w]
-        ax.plot(np.asarray(res.t)[w], np.abs(e) if log else e,
-                label=f"{label}: {_SYMBOLS[name]}")
+        ax.plot(np.asarray(res.t)[w], np.abs(e) if log else e, label=f"{label}: {_SYMBOLS[name]}")
     if log:
         ax.set_yscale("log")
         ax.set_ylabel(f"|{_SYMBOLS[name]}| [{UNITS[name]}]")
@@ -203,9 +241,13 @@ def error(results: Any, name: str = "x_e", t_max: Optional[float] = 40.0,
     return fig
 
 
-def error_trajectory(results: Any, t_max: Optional[float] = None,
-                     title: Optional[str] = None, threshold: float = 0.01,
-                     floor: float = 1e-12) -> Figure:
+def error_trajectory(
+    results: Any,
+    t_max: Optional[float] = None,
+    title: Optional[str] = None,
+    threshold: float = 0.01,
+    floor: float = 1e-12,
+) -> Figure:
     """Tracking errors over the whole run on log scales: the position error magnitude
     ``|e_p| = sqrt(x_e^2 + y_e^2)`` [m] (with the ``threshold`` line, 1 cm), ``|psi_e|``
     [rad] and the velocity errors ``|u_e|``, ``|v_e|`` [m/s]. Values below ``floor`` are
@@ -224,8 +266,9 @@ def error_trajectory(results: Any, t_max: Optional[float] = None,
         ax_psi.plot(t, shown(res.psi_e), color=color, label=rf"{label}: $|\psi_e|$")
         ax_v.plot(t, shown(res.u_e), color=color, label=f"{label}: $|u_e|$")
         ax_v.plot(t, shown(res.v_e), color=color, linestyle=":", label=f"{label}: $|v_e|$")
-    ax_p.axhline(threshold, color="gray", linestyle="--", linewidth=1.0,
-                 label=f"{threshold * 100:g} cm")
+    ax_p.axhline(
+        threshold, color="gray", linestyle="--", linewidth=1.0, label=f"{threshold * 100:g} cm"
+    )
     ax_p.set_ylabel(r"$|e_p| = \sqrt{x_e^2 + y_e^2}$ [m]")
     ax_psi.set_ylabel(r"$|\psi_e|$ [rad]")
     ax_v.set_ylabel("$|u_e|$, $|v_e|$ [m/s]")
@@ -243,8 +286,12 @@ def error_trajectory(results: Any, t_max: Optional[float] = None,
     return fig
 
 
-def track(results: Any, title: Optional[str] = None, t_max: Optional[float] = None,
-          t_zoom: Optional[float] = 20.0) -> Figure:
+def track(
+    results: Any,
+    title: Optional[str] = None,
+    t_max: Optional[float] = None,
+    t_zoom: Optional[float] = 20.0,
+) -> Figure:
     """The x-y track of the vehicle against the reference path (x [m] to the right, y [m]
     up, equal axes; start points marked, arrows give the direction of travel). A second
     panel magnifies the first ``t_zoom`` seconds (``None``: one panel only)."""
@@ -253,8 +300,9 @@ def track(results: Any, title: Optional[str] = None, t_max: Optional[float] = No
         fig, ax = plt.subplots(figsize=(7.5, 7.5))
         panels = [(ax, t_max)]
     else:
-        fig, (ax, zoom_ax) = plt.subplots(1, 2, figsize=(13.0, 6.8),
-                                          gridspec_kw=dict(width_ratios=(1.15, 1.0)))
+        fig, (ax, zoom_ax) = plt.subplots(
+            1, 2, figsize=(13.0, 6.8), gridspec_kw=dict(width_ratios=(1.15, 1.0))
+        )
         panels = [(ax, t_max), (zoom_ax, t_zoom)]
     ref = runs[0][1]
     for target, limit in panels:
@@ -269,8 +317,12 @@ def track(results: Any, title: Optional[str] = None, t_max: Optional[float] = No
             target.plot(x[0], y[0], "o", color=f"C{i}", label=f"{label}: start")
             k = max(1, len(x) // 8)
             for j in range(k, len(x) - 1, k):
-                target.annotate("", xy=(x[j + 1], y[j + 1]), xytext=(x[j], y[j]),
-                                arrowprops=dict(arrowstyle="->", color=f"C{i}"))
+                target.annotate(
+                    "",
+                    xy=(x[j + 1], y[j + 1]),
+                    xytext=(x[j], y[j]),
+                    arrowprops=dict(arrowstyle="->", color=f"C{i}"),
+                )
         target.set_aspect("equal", adjustable="datalim")
         target.set_xlabel("x [m]")
         target.set_ylabel("y [m]")
@@ -380,10 +432,16 @@ def save(fig: Figure, path: os.PathLike[str] | str, dpi: int = 120) -> str:
 PAPER_FIGURES: Dict[str, Tuple[str, Dict[str, Any], str]] = {
     "fig03_F_u.png": ("F_u", {"t_max": 40.0}, "Fig. 3: control force F_u needed for tracking"),
     "fig04_F_r.png": ("F_r", {"t_max": 40.0}, "Fig. 4: control torque F_r needed for tracking"),
-    "fig05_u.png": ("u", {"t_max": 40.0},
-                    "Fig. 5: linear velocity tracking in x direction (surge u)"),
-    "fig06_v.png": ("v", {"t_max": 40.0},
-                    "Fig. 6: linear velocity tracking in y direction (sway v)"),
+    "fig05_u.png": (
+        "u",
+        {"t_max": 40.0},
+        "Fig. 5: linear velocity tracking in x direction (surge u)",
+    ),
+    "fig06_v.png": (
+        "v",
+        {"t_max": 40.0},
+        "Fig. 6: linear velocity tracking in y direction (sway v)",
+    ),
     "fig07_r.png": ("r", {"t_max": 40.0}, "Fig. 7: angular velocity tracking (yaw rate r)"),
     "fig08_x_e.png": ("x_e", {"t_max": 40.0}, "Fig. 8: position tracking error in x"),
     "fig09_y_e.png": ("y_e", {"t_max": 40.0}, "Fig. 9: position tracking error in y"),
@@ -393,8 +451,9 @@ PAPER_FIGURES: Dict[str, Tuple[str, Dict[str, Any], str]] = {
 }
 
 
-def paper_figures(results: Any, directory: os.PathLike[str] | str,
-                  dpi: int = 120) -> Dict[str, str]:
+def paper_figures(
+    results: Any, directory: os.PathLike[str] | str, dpi: int = 120
+) -> Dict[str, str]:
     """Write the paper's figures 3-11 and the x-y track as PNG files into ``directory``
     (created if needed). Returns file name -> caption, in figure order."""
     os.makedirs(directory, exist_ok=True)

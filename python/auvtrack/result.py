@@ -183,8 +183,9 @@ class Trajectory:
         self.t = np.asarray(t, dtype=float)
         self.state = np.asarray(state, dtype=float)
         if self.state.shape != (len(self.t), 6):
-            raise ValueError(f"Trajectory: state has shape {self.state.shape}, "
-                             f"expected ({len(self.t)}, 6)")
+            raise ValueError(
+                f"Trajectory: state has shape {self.state.shape}, expected ({len(self.t)}, 6)"
+            )
         for i, name in enumerate(STATE_SIGNALS):
             setattr(self, name, self.state[:, i])
         self.stats = dict(stats)

@@ -116,7 +116,9 @@ class Scenario:
         """Simulate (GIL released) up to t_end [s] (default: the scenario's) with output
         step dt [s] (default: the scenario's)."""
         return _core.simulate(
-            self.plant_params, self.path, self.controller,
+            self.plant_params,
+            self.path,
+            self.controller,
             self.t_end if t_end is None else t_end,
             self.dt if dt is None else dt,
             **self._kwargs(),

@@ -41,8 +41,7 @@ __all__ = [
 #: The reference signals that get a column of their own (with the suffix ``_R``), in
 #: column order: :data:`auvtrack.REFERENCE_SIGNALS` without the time ``t``, which the
 #: reference shares with the closed-loop signals (:data:`auvtrack.SIGNALS`).
-REFERENCE_COLUMN_SIGNALS: Tuple[str, ...] = tuple(
-    n for n in _result.REFERENCE_SIGNALS if n != "t")
+REFERENCE_COLUMN_SIGNALS: Tuple[str, ...] = tuple(n for n in _result.REFERENCE_SIGNALS if n != "t")
 
 #: Suffix marking a reference signal in a table.
 REFERENCE_SUFFIX = "_R"

@@ -34,8 +34,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, usage errors
         return int(exc.code or 0) if not isinstance(exc.code, str) else 2
-    prog = " ".join([PROG] + [c for c in (getattr(args, "command", None),
-                                          getattr(args, "fmu_command", None)) if c])
+    prog = " ".join(
+        [PROG]
+        + [c for c in (getattr(args, "command", None), getattr(args, "fmu_command", None)) if c]
+    )
     try:
         return int(args.func(args) or 0)
     except CommandError as exc:

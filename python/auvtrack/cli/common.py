@@ -38,8 +38,12 @@ class Formatter(argparse.RawDescriptionHelpFormatter):
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""
-        if (action.default not in (None, False, argparse.SUPPRESS) and action.option_strings
-                and "%(default)" not in text and "(default" not in text):
+        if (
+            action.default not in (None, False, argparse.SUPPRESS)
+            and action.option_strings
+            and "%(default)" not in text
+            and "(default" not in text
+        ):
             text += " (default: %(default)s)"
         return text
 

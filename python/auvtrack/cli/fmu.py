@@ -29,23 +29,36 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Register the ``fmu`` command and its actions; returns its parser."""
     p = add_command(sub, "fmu", "list, export and check the FMI 2.0 FMUs", DESCRIPTION)
     fsub = p.add_subparsers(dest="fmu_command", metavar="ACTION", parser_class=Parser)
-    q = add_command(fsub, "list", "list the FMUs shipped with auvtrack",
-                    "examples:\n  auvtrack fmu list")
+    q = add_command(
+        fsub, "list", "list the FMUs shipped with auvtrack", "examples:\n  auvtrack fmu list"
+    )
     q.set_defaults(func=run_list)
-    q = add_command(fsub, "export", "copy an FMU into a directory",
-                    "examples:\n  auvtrack fmu export AUVClosedLoop -o fmus\n"
-                    "  auvtrack fmu export AUVPlant")
+    q = add_command(
+        fsub,
+        "export",
+        "copy an FMU into a directory",
+        "examples:\n  auvtrack fmu export AUVClosedLoop -o fmus\n  auvtrack fmu export AUVPlant",
+    )
     q.add_argument("name", metavar="NAME", help="FMU name (see 'auvtrack fmu list')")
     q.add_argument("-o", "--output", default=".", metavar="DIR", help="target directory")
     q.set_defaults(func=run_export)
-    q = add_command(fsub, "check", "validate an FMU with fmpy and co-simulate it briefly",
-                    CHECK_DESCRIPTION)
+    q = add_command(
+        fsub, "check", "validate an FMU with fmpy and co-simulate it briefly", CHECK_DESCRIPTION
+    )
     q.add_argument("file", metavar="FILE", help=".fmu file, or the name of a shipped FMU")
-    q.add_argument("--stop-time", type=float, default=10.0, metavar="S",
-                   help="length of the test simulation [s]")
-    q.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="start value of an FMU variable for the test simulation, e.g. "
-                        "m22=290 (repeatable)")
+    q.add_argument(
+        "--stop-time",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="length of the test simulation [s]",
+    )
+    q.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        help="start value of an FMU variable for the test simulation, e.g. m22=290 (repeatable)",
+    )
     q.set_defaults(func=run_check)
     return p
 
@@ -76,8 +89,7 @@ def run_export(args: argparse.Namespace) -> int:
     try:
         written = fmu.export(args.name, args.output)
     except OSError as exc:
-        raise CommandError(f"cannot export {args.name} to {args.output}: "
-                           f"{os_error(exc)}") from None
+        raise CommandError(f"cannot export {args.name} to {args.output}: {os_error(exc)}") from None
     print(f"wrote {os.fspath(written)}")
     return 0
 

@@ -54,23 +54,50 @@ def add_path_options(p: argparse.ArgumentParser) -> None:
     circle, eight, line = _core.Circle(), _core.FigureEight(), _core.StraightLine()
     g = p.add_argument_group("path (docs/theory.md#paths; theta = rate t + phase)")
     g.add_argument("--path", choices=tuple(PATHS), default="circle", help="path family")
-    g.add_argument("--radius", type=float, metavar="M",
-                   help=f"circle radius [m] (default {_g(circle.radius)})")
-    g.add_argument("--amplitude", type=float, metavar="M",
-                   help=f"figure-eight amplitude [m] (default {_g(eight.amplitude)})")
-    g.add_argument("--rate", type=float, metavar="RAD_S",
-                   help=f"circle/figure-eight rate [rad/s] (default {_g(circle.rate)}; "
-                        "negative reverses)")
-    g.add_argument("--phase", type=float, metavar="RAD",
-                   help=f"circle/figure-eight phase [rad] (default {_g(circle.phase)})")
-    g.add_argument("--center", type=float, nargs=2, metavar=("X", "Y"),
-                   help=f"circle/figure-eight center [m] (default {_g(circle.center)})")
-    g.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"),
-                   help=f"line start point [m] (default {_g(line.start)})")
-    g.add_argument("--heading", type=float, metavar="RAD",
-                   help=f"line heading [rad] (default {_g(line.heading)})")
-    g.add_argument("--speed", type=float, metavar="M_S",
-                   help=f"line speed [m/s] (default {_g(line.speed)})")
+    g.add_argument(
+        "--radius", type=float, metavar="M", help=f"circle radius [m] (default {_g(circle.radius)})"
+    )
+    g.add_argument(
+        "--amplitude",
+        type=float,
+        metavar="M",
+        help=f"figure-eight amplitude [m] (default {_g(eight.amplitude)})",
+    )
+    g.add_argument(
+        "--rate",
+        type=float,
+        metavar="RAD_S",
+        help=f"circle/figure-eight rate [rad/s] (default {_g(circle.rate)}; negative reverses)",
+    )
+    g.add_argument(
+        "--phase",
+        type=float,
+        metavar="RAD",
+        help=f"circle/figure-eight phase [rad] (default {_g(circle.phase)})",
+    )
+    g.add_argument(
+        "--center",
+        type=float,
+        nargs=2,
+        metavar=("X", "Y"),
+        help=f"circle/figure-eight center [m] (default {_g(circle.center)})",
+    )
+    g.add_argument(
+        "--start",
+        type=float,
+        nargs=2,
+        metavar=("X", "Y"),
+        help=f"line start point [m] (default {_g(line.start)})",
+    )
+    g.add_argument(
+        "--heading",
+        type=float,
+        metavar="RAD",
+        help=f"line heading [rad] (default {_g(line.heading)})",
+    )
+    g.add_argument(
+        "--speed", type=float, metavar="M_S", help=f"line speed [m/s] (default {_g(line.speed)})"
+    )
 
 
 def build_path(args: argparse.Namespace) -> Any:
@@ -99,16 +126,26 @@ def default_t_end(path: Any) -> float:
 
 def add_vehicle_options(p: argparse.ArgumentParser, plant: bool) -> None:
     """--params, --param and (``plant``) --plant-param."""
-    g = p.add_argument_group("vehicle (docs/theory.md#vehicle-model; default: the paper's "
-                             "Table 1)")
-    g.add_argument("--params", metavar="FILE.toml",
-                   help="TOML file with a [vehicle] table" + (" and an optional [plant] table"
-                                                              if plant else ""))
-    g.add_argument("--param", action="append", metavar="NAME=VALUE",
-                   help="set one vehicle parameter, e.g. m11=215 (repeatable)")
+    g = p.add_argument_group("vehicle (docs/theory.md#vehicle-model; default: the paper's Table 1)")
+    g.add_argument(
+        "--params",
+        metavar="FILE.toml",
+        help="TOML file with a [vehicle] table"
+        + (" and an optional [plant] table" if plant else ""),
+    )
+    g.add_argument(
+        "--param",
+        action="append",
+        metavar="NAME=VALUE",
+        help="set one vehicle parameter, e.g. m11=215 (repeatable)",
+    )
     if plant:
-        g.add_argument("--plant-param", action="append", metavar="NAME=VALUE",
-                       help="set one parameter of the plant only (model mismatch; repeatable)")
+        g.add_argument(
+            "--plant-param",
+            action="append",
+            metavar="NAME=VALUE",
+            help="set one parameter of the plant only (model mismatch; repeatable)",
+        )
 
 
 def _load_toml(filename: str) -> Dict[str, Any]:
@@ -118,8 +155,9 @@ def _load_toml(filename: str) -> Dict[str, Any]:
         try:
             import tomli as tomllib  # type: ignore[no-redef]
         except ModuleNotFoundError:
-            raise UsageError("--params needs Python 3.11+ (tomllib) or the 'tomli' package "
-                             "(pip install tomli)") from None
+            raise UsageError(
+                "--params needs Python 3.11+ (tomllib) or the 'tomli' package (pip install tomli)"
+            ) from None
     try:
         with open(filename, "rb") as fh:
             data = tomllib.load(fh)
@@ -131,8 +169,10 @@ def _load_toml(filename: str) -> Dict[str, Any]:
         raise UsageError(f"--params {filename}: invalid TOML: {exc}") from None
     unknown = sorted(set(data) - {"vehicle", "plant"})
     if unknown:
-        raise UsageError(f"--params {filename}: unknown table(s) {', '.join(unknown)} "
-                         "(allowed: [vehicle], [plant])")
+        raise UsageError(
+            f"--params {filename}: unknown table(s) {', '.join(unknown)} "
+            "(allowed: [vehicle], [plant])"
+        )
     return data
 
 
@@ -141,8 +181,9 @@ def _check_settings(settings: Dict[str, Any], where: str) -> Dict[str, float]:
     allowed = PARAM_NAMES + RIGID_BODY_NAMES
     for key, value in settings.items():
         if key not in allowed:
-            raise UsageError(f"{where}: unknown vehicle parameter {key!r} "
-                             f"(allowed: {', '.join(allowed)})")
+            raise UsageError(
+                f"{where}: unknown vehicle parameter {key!r} (allowed: {', '.join(allowed)})"
+            )
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise UsageError(f"{where}: {key} must be a number (got {value!r})")
         out[key] = float(value)
@@ -182,9 +223,11 @@ def vehicle_params(settings: Dict[str, float]) -> Any:
     if rigid:
         both = sorted(set(direct) & {"m11", "m22", "m33"})
         if both:
-            raise UsageError(f"give the masses either as m11, m22, m33 or as m, Iz, X_udot, "
-                             f"Y_vdot, N_rdot, not both (got {', '.join(both)} and "
-                             f"{', '.join(sorted(rigid))})")
+            raise UsageError(
+                f"give the masses either as m11, m22, m33 or as m, Iz, X_udot, "
+                f"Y_vdot, N_rdot, not both (got {', '.join(both)} and "
+                f"{', '.join(sorted(rigid))})"
+            )
         drags = {k: direct.get(k, values[k]) for k in DRAG_NAMES}
         return _core.VehicleParams.from_rigid_body(**{**_paper_rigid_body(), **rigid}, **drags)
     values.update(direct)
@@ -223,21 +266,50 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
     """--controller, its gains, look-ahead distance and force limits."""
     ctrl = paper().controller
     g = p.add_argument_group("controller (docs/theory.md#controllers)")
-    g.add_argument("--controller", choices=("lookahead", "paper"), default="lookahead",
-                   help="InverseDynamicsController (look-ahead) or "
-                        "PaperInverseDynamicsController (paper-literal)")
-    g.add_argument("--kp", type=float, nargs="+", default=[ctrl.kp[0]], metavar="KP",
-                   help="K_P [1/s^2]: one value or the diagonal (x y for lookahead, "
-                        f"x y psi for paper) (default {_g(ctrl.kp[0])})")
-    g.add_argument("--kd", type=float, nargs="+", default=[ctrl.kd[0]], metavar="KD",
-                   help=f"K_D [1/s]: one value or the diagonal (default {_g(ctrl.kd[0])})")
-    g.add_argument("--lookahead", type=float, metavar="L",
-                   help="look-ahead distance L [m] (lookahead controller; default "
-                        f"{_g(ctrl.lookahead)})")
-    g.add_argument("--F-u-max", dest="F_u_max", type=float, metavar="N",
-                   help="surge force limit |F_u| <= N [N] (default unlimited)")
-    g.add_argument("--F-r-max", dest="F_r_max", type=float, metavar="NM",
-                   help="yaw torque limit |F_r| <= NM [N m] (default unlimited)")
+    g.add_argument(
+        "--controller",
+        choices=("lookahead", "paper"),
+        default="lookahead",
+        help="InverseDynamicsController (look-ahead) or "
+        "PaperInverseDynamicsController (paper-literal)",
+    )
+    g.add_argument(
+        "--kp",
+        type=float,
+        nargs="+",
+        default=[ctrl.kp[0]],
+        metavar="KP",
+        help="K_P [1/s^2]: one value or the diagonal (x y for lookahead, "
+        f"x y psi for paper) (default {_g(ctrl.kp[0])})",
+    )
+    g.add_argument(
+        "--kd",
+        type=float,
+        nargs="+",
+        default=[ctrl.kd[0]],
+        metavar="KD",
+        help=f"K_D [1/s]: one value or the diagonal (default {_g(ctrl.kd[0])})",
+    )
+    g.add_argument(
+        "--lookahead",
+        type=float,
+        metavar="L",
+        help=f"look-ahead distance L [m] (lookahead controller; default {_g(ctrl.lookahead)})",
+    )
+    g.add_argument(
+        "--F-u-max",
+        dest="F_u_max",
+        type=float,
+        metavar="N",
+        help="surge force limit |F_u| <= N [N] (default unlimited)",
+    )
+    g.add_argument(
+        "--F-r-max",
+        dest="F_r_max",
+        type=float,
+        metavar="NM",
+        help="yaw torque limit |F_r| <= NM [N m] (default unlimited)",
+    )
 
 
 def _gain(values: Sequence[float]) -> Any:
@@ -250,13 +322,14 @@ def build_controller(args: argparse.Namespace, params: Any) -> Any:
     axes = 2 if args.controller == "lookahead" else 3
     for option, values in (("--kp", args.kp), ("--kd", args.kd)):
         if len(values) not in (1, axes):
-            raise UsageError(f"{option} takes 1 value or {axes} (one per axis) for "
-                             f"--controller {args.controller}, got {len(values)}")
+            raise UsageError(
+                f"{option} takes 1 value or {axes} (one per axis) for "
+                f"--controller {args.controller}, got {len(values)}"
+            )
     kp, kd = _gain(args.kp), _gain(args.kd)
     if args.controller == "lookahead":
         lookahead = paper().controller.lookahead if args.lookahead is None else args.lookahead
-        return _core.InverseDynamicsController(params, kp=kp, kd=kd, lookahead=lookahead,
-                                               **limits)
+        return _core.InverseDynamicsController(params, kp=kp, kd=kd, lookahead=lookahead, **limits)
     if args.lookahead is not None:
         raise UsageError("--lookahead applies to --controller lookahead only")
     return _core.PaperInverseDynamicsController(params, kp=kp, kd=kd, **limits)
@@ -268,12 +341,25 @@ def build_controller(args: argparse.Namespace, params: Any) -> Any:
 def add_reference_options(p: argparse.ArgumentParser) -> None:
     """--formulation, --gamma0 and --u-R0."""
     g = p.add_argument_group("reference (docs/theory.md#reference-generator)")
-    g.add_argument("--formulation", choices=("sideslip", "paper"),
-                   default=paper().formulation, help="reference formulation")
-    g.add_argument("--gamma0", type=float, metavar="RAD",
-                   help="initial side-slip angle (default: quasi-steady root)")
-    g.add_argument("--u-R0", dest="u_R0", type=float, metavar="M_S",
-                   help="initial reference surge velocity (e.g. the paper's 1e-3)")
+    g.add_argument(
+        "--formulation",
+        choices=("sideslip", "paper"),
+        default=paper().formulation,
+        help="reference formulation",
+    )
+    g.add_argument(
+        "--gamma0",
+        type=float,
+        metavar="RAD",
+        help="initial side-slip angle (default: quasi-steady root)",
+    )
+    g.add_argument(
+        "--u-R0",
+        dest="u_R0",
+        type=float,
+        metavar="M_S",
+        help="initial reference surge velocity (e.g. the paper's 1e-3)",
+    )
 
 
 def reference_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
@@ -291,10 +377,13 @@ def reference_kwargs(args: argparse.Namespace) -> Dict[str, Any]:
 
 def add_time_options(g: Any) -> None:
     """--t-end and --dt."""
-    g.add_argument("--t-end", type=float, metavar="S",
-                   help="end time [s] (default one period of the path; 100 s for a line)")
-    g.add_argument("--dt", type=float, default=paper().dt, metavar="S",
-                   help="output interval [s]")
+    g.add_argument(
+        "--t-end",
+        type=float,
+        metavar="S",
+        help="end time [s] (default one period of the path; 100 s for a line)",
+    )
+    g.add_argument("--dt", type=float, default=paper().dt, metavar="S", help="output interval [s]")
 
 
 def add_tolerance_options(g: Any) -> None:

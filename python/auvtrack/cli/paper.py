@@ -29,12 +29,12 @@ examples:
 
 def add_parser(sub: Any) -> None:
     """Register the ``paper`` command."""
-    p = add_command(sub, "paper", "reproduce the paper's section 6 (figures, CSV, report)",
-                    _description())
+    p = add_command(
+        sub, "paper", "reproduce the paper's section 6 (figures, CSV, report)", _description()
+    )
     from .. import paper
 
-    p.add_argument("--out", default=paper.DEFAULT_DIRECTORY, metavar="DIR",
-                   help="output directory")
+    p.add_argument("--out", default=paper.DEFAULT_DIRECTORY, metavar="DIR", help="output directory")
     p.set_defaults(func=run)
 
 
@@ -52,9 +52,9 @@ def run(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise CommandError(f"cannot write into {out}: {os_error(exc)}") from None
     t = written.results[paper.LABELS["lookahead"]].t
-    print(f"auvtrack paper: paper scenario, one full circle (0 .. {t[-1]:.1f} s), "
-          f"two controllers")
+    print(f"auvtrack paper: paper scenario, one full circle (0 .. {t[-1]:.1f} s), two controllers")
     print(written.summary)
-    print(f"wrote {len(written.figures)} figures, {paper.CSV_NAME} and {paper.REPORT_NAME} "
-          f"to {out}")
+    print(
+        f"wrote {len(written.figures)} figures, {paper.CSV_NAME} and {paper.REPORT_NAME} to {out}"
+    )
     return 0

@@ -25,10 +25,13 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``auvtrack`` command."""
     from .. import __version__
 
-    parser = Parser(prog=PROG, formatter_class=argparse.RawDescriptionHelpFormatter,
-                    description="Trajectory tracking of an underactuated planar AUV: "
-                                "reproduce the paper, simulate, sample references, FMUs.",
-                    epilog=EPILOG)
+    parser = Parser(
+        prog=PROG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Trajectory tracking of an underactuated planar AUV: "
+        "reproduce the paper, simulate, sample references, FMUs.",
+        epilog=EPILOG,
+    )
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     paper.add_parser(sub)

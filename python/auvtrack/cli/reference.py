@@ -23,8 +23,7 @@ examples:
 
 def add_parser(sub: Any) -> None:
     """Register the ``reference`` command."""
-    p = add_command(sub, "reference", "sample the reference signals of a path (CSV)",
-                    DESCRIPTION)
+    p = add_command(sub, "reference", "sample the reference signals of a path (CSV)", DESCRIPTION)
     options.add_path_options(p)
     options.add_vehicle_options(p, plant=False)
     options.add_reference_options(p)
@@ -41,8 +40,9 @@ def run(args: argparse.Namespace) -> int:
 
     path = options.build_path(args)
     params, _ = options.params_from_args(args)
-    generator = _core.ReferenceGenerator(params, path, rtol=args.rtol, atol=args.atol,
-                                         **options.reference_kwargs(args))
+    generator = _core.ReferenceGenerator(
+        params, path, rtol=args.rtol, atol=args.atol, **options.reference_kwargs(args)
+    )
     sample = generator.sample(options.t_end(args, path), args.dt)
     write_csv(args.out or "-", reference_columns(sample))
     if args.out:

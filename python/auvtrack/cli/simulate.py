@@ -42,18 +42,37 @@ def add_parser(sub: Any) -> None:
     options.add_vehicle_options(p, plant=True)
     g = p.add_argument_group("run (docs/theory.md#simulation)")
     options.add_time_options(g)
-    g.add_argument("--initial-error", type=float, nargs="+", metavar="E",
-                   help="X_E Y_E PSI_E [m m rad] (velocities from --initial-velocity), "
-                        "or all six errors X_E Y_E PSI_E U_E V_E R_E; default: on the reference")
-    g.add_argument("--initial-velocity", nargs="+", metavar="V",
-                   help="with a 3-value --initial-error: rest (default), reference, or U V R")
-    g.add_argument("--initial-state", type=float, nargs=6,
-                   metavar=("X", "Y", "PSI", "U", "V", "R"),
-                   help="absolute initial state instead of --initial-error")
-    g.add_argument("--disturbance", type=float, nargs=3, metavar=("X", "Y", "N"),
-                   help="constant body-frame disturbance X_ext [N], Y_ext [N], N_ext [N m]")
-    g.add_argument("--method", choices=("adams", "bdf"), default=options.paper().method,
-                   help="CVODE method")
+    g.add_argument(
+        "--initial-error",
+        type=float,
+        nargs="+",
+        metavar="E",
+        help="X_E Y_E PSI_E [m m rad] (velocities from --initial-velocity), "
+        "or all six errors X_E Y_E PSI_E U_E V_E R_E; default: on the reference",
+    )
+    g.add_argument(
+        "--initial-velocity",
+        nargs="+",
+        metavar="V",
+        help="with a 3-value --initial-error: rest (default), reference, or U V R",
+    )
+    g.add_argument(
+        "--initial-state",
+        type=float,
+        nargs=6,
+        metavar=("X", "Y", "PSI", "U", "V", "R"),
+        help="absolute initial state instead of --initial-error",
+    )
+    g.add_argument(
+        "--disturbance",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "N"),
+        help="constant body-frame disturbance X_ext [N], Y_ext [N], N_ext [N m]",
+    )
+    g.add_argument(
+        "--method", choices=("adams", "bdf"), default=options.paper().method, help="CVODE method"
+    )
     options.add_tolerance_options(g)
     options.add_reference_options(p)
     g = p.add_argument_group("output")
@@ -67,8 +86,10 @@ def _initial_condition(args: argparse.Namespace) -> Dict[str, Any]:
     kwargs: Dict[str, Any] = {}
     if args.initial_error is not None:
         if len(args.initial_error) not in (3, 6):
-            raise UsageError("--initial-error takes 3 values (X_E Y_E PSI_E) or 6 "
-                             f"(... U_E V_E R_E), got {len(args.initial_error)}")
+            raise UsageError(
+                "--initial-error takes 3 values (X_E Y_E PSI_E) or 6 "
+                f"(... U_E V_E R_E), got {len(args.initial_error)}"
+            )
         kwargs["initial_error"] = tuple(args.initial_error)
     if args.initial_state is not None:
         kwargs["initial_state"] = tuple(args.initial_state)
@@ -80,11 +101,11 @@ def _initial_condition(args: argparse.Namespace) -> Dict[str, Any]:
             try:
                 kwargs["initial_velocity"] = tuple(float(v) for v in iv)
             except ValueError:
-                raise UsageError(f"--initial-velocity: {' '.join(iv)!r} are not 3 "
-                                 "numbers") from None
+                raise UsageError(
+                    f"--initial-velocity: {' '.join(iv)!r} are not 3 numbers"
+                ) from None
         else:
-            raise UsageError("--initial-velocity takes 'rest', 'reference' or three numbers "
-                             "U V R")
+            raise UsageError("--initial-velocity takes 'rest', 'reference' or three numbers U V R")
     return kwargs
 
 
@@ -93,11 +114,19 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     path = options.build_path(args)
     params, plant_params = options.params_from_args(args)
     controller = options.build_controller(args, params)
-    return Scenario(plant_params=plant_params, path=path, controller=controller,
-                    t_end=options.t_end(args, path), dt=args.dt,
-                    disturbance=None if args.disturbance is None else tuple(args.disturbance),
-                    rtol=args.rtol, atol=args.atol, method=args.method,
-                    **_initial_condition(args), **options.reference_kwargs(args))
+    return Scenario(
+        plant_params=plant_params,
+        path=path,
+        controller=controller,
+        t_end=options.t_end(args, path),
+        dt=args.dt,
+        disturbance=None if args.disturbance is None else tuple(args.disturbance),
+        rtol=args.rtol,
+        atol=args.atol,
+        method=args.method,
+        **_initial_condition(args),
+        **options.reference_kwargs(args),
+    )
 
 
 def _number(value: Optional[float]) -> str:
@@ -131,14 +160,20 @@ def run(args: argparse.Namespace) -> int:
     if not args.quiet and args.out != "-":
         m = convergence(result)
         t = result.t
-        print(f"{args.path} path, {args.controller} controller, t = {t[0]:g} .. {t[-1]:g} s, "
-              f"{len(t)} samples")
-        print(f"final errors: x_e = {_number(m['x_e_final'])} m, "
-              f"y_e = {_number(m['y_e_final'])} m, psi_e = {_number(m['psi_e_final'])} rad; "
-              f"{_settling(m['t_position_1cm'])}")
-        print(f"peak |F_u| = {_number(m['F_u_peak'])} N at t = {_number(m['t_F_u_peak'])} s, "
-              f"peak |F_r| = {_number(m['F_r_peak'])} N m at t = "
-              f"{_number(m['t_F_r_peak'])} s")
+        print(
+            f"{args.path} path, {args.controller} controller, t = {t[0]:g} .. {t[-1]:g} s, "
+            f"{len(t)} samples"
+        )
+        print(
+            f"final errors: x_e = {_number(m['x_e_final'])} m, "
+            f"y_e = {_number(m['y_e_final'])} m, psi_e = {_number(m['psi_e_final'])} rad; "
+            f"{_settling(m['t_position_1cm'])}"
+        )
+        print(
+            f"peak |F_u| = {_number(m['F_u_peak'])} N at t = {_number(m['t_F_u_peak'])} s, "
+            f"peak |F_r| = {_number(m['F_r_peak'])} N m at t = "
+            f"{_number(m['t_F_r_peak'])} s"
+        )
         for name in (args.out, args.plot):
             if name:
                 print(f"wrote {name}")
