@@ -88,7 +88,7 @@ def test_signal_tables():
     assert at.UNITS["F_r"] == "N m" and at.UNITS["omega_dot"] == "rad/s^2"
 
 
-def test_issue_example_runs(params, circle):
+def test_package_example_runs(params, circle):
     """The basic usage snippet (reference, controller, simulate, Scenario), line by line."""
     ref = at.ReferenceGenerator(params, circle)
     pt = ref.at(0.0)

@@ -58,7 +58,7 @@ def api_runs():
     return {"lookahead": lookahead, "paper": paper}
 
 
-def test_scenario_paper_is_the_spec_scenario(api_runs):
+def test_scenario_paper_is_the_documented_scenario(api_runs):
     res = api_runs["lookahead"]
     assert res.t[0] == 0.0 and res.t[-1] == pytest.approx(T_END, rel=1e-12)
     np.testing.assert_allclose(res.state[0], PAPER_SCENARIO["initial_state"],
@@ -222,17 +222,20 @@ def test_report_embeds_every_figure_and_lists_units(paper_dir):
         assert f"Fig. {fig}:" in text
     rows = _tables(text)
     assert rows["`F_u`"][1] == "N" and rows["`F_r_R`"][1] == "N m"
+    # only shipped documents are cited
+    assert not re.search(r"\bSPEC\b|SPEC\.md|\bissue [0-9]|DEVELOPERS", text, re.IGNORECASE)
+    assert "docs/paper.md#differences-from-the-paper" in text
     assert rows["`psi_e`"][1] == "rad" and rows["`t`"][1] == "s"
 
 
 def test_summary_table_on_stdout(paper_dir, api_runs):
     stdout = paper_dir[1]
     assert "look-ahead" in stdout and "paper-literal" in stdout
-    line = next(l for l in stdout.splitlines() if l.startswith("peak |F_u| [N]"))
+    line = next(x for x in stdout.splitlines() if x.startswith("peak |F_u| [N]"))
     values = [float(v) for v in line.split()[3:]]
     want = [np.max(np.abs(api_runs[k].F_u)) for k in ("lookahead", "paper")]
     assert values == pytest.approx(want, rel=5e-5)
-    line = next(l for l in stdout.splitlines() if l.startswith("time to |e_p| < 1 cm"))
+    line = next(x for x in stdout.splitlines() if x.startswith("time to |e_p| < 1 cm"))
     assert line.split()[-1] == "never"
 
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import auvtrack as at
+
 from helpers import CHECKED
 
 ON_REF = CHECKED["on_reference"]

@@ -77,7 +77,7 @@ class Block:
     lang: str
     text: str
     markers: List[str] = field(default_factory=list)
-    output: Optional["Block"] = None  # the ```text block showing what this block prints
+    output: Optional[Block] = None  # the ```text block showing what this block prints
 
     @property
     def where(self) -> str:
@@ -166,7 +166,7 @@ def _literal(text: str) -> str:
             continue
         if piece.isspace():
             newlines = piece.count("\n")
-            out.append(r"[ \t]*(?:\n[ \t]*)" + "{%d}" % newlines if newlines else r"[ \t]+")
+            out.append(r"[ \t]*(?:\n[ \t]*)" + f"{{{newlines}}}" if newlines else r"[ \t]+")
         else:
             out.append(re.escape(piece))
     return "".join(out)
@@ -434,6 +434,7 @@ def test_cpp_examples_compile_and_run(tmp_path):
         assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     for name, block in names:
         proc = subprocess.run([str(build / name)], capture_output=True, text=True, timeout=600)
-        assert proc.returncode == 0, f"{block.where}: exit {proc.returncode}\n{proc.stdout}{proc.stderr}"
+        assert proc.returncode == 0, (f"{block.where}: exit {proc.returncode}\n"
+                                      f"{proc.stdout}{proc.stderr}")
         assert proc.stdout.strip(), f"{block.where}: printed nothing"
         check_output(block, proc.stdout + proc.stderr)

@@ -35,9 +35,9 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
-import numpy_closed_loop as ind  # noqa: E402  (the independent implementation)
-
 import auvtrack as at  # noqa: E402
+
+import numpy_closed_loop as ind  # noqa: E402  (the independent implementation)
 from helpers import CHECKED, PAPER_CIRCLE, PAPER_CIRCLE_ATTRIBUTES, PAPER_SCENARIO  # noqa: E402
 
 RTOL_SOLVER = 1e-8   # auvtrack's default rtol (docs/theory.md#simulation)

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import auvtrack as at
+
 from helpers import CHECKED, PAPER_CIRCLE, PAPER_CIRCLE_ATTRIBUTES
 
 C = PAPER_CIRCLE

@@ -40,7 +40,7 @@ import auvtrack
 ROOT = Path(__file__).resolve().parents[2]
 SCRIPT = Path(sys.executable).with_name("auvtrack")
 
-FORBIDDEN: Dict[str, "re.Pattern[str]"] = {
+FORBIDDEN: Dict[str, re.Pattern[str]] = {
     "design document (SPEC)": re.compile(r"\bSPEC(?:\.md)?\b|\bsection\s+\d+\s+of\s+the\s+spec\b"
                                          r"|\bspec(?:\.md)?,?\s+section\b", re.IGNORECASE),
     "developers' guide": re.compile(r"DEVELOPERS(?:\.md)?\b|\bdevelopers'?\s+guide\b",

@@ -12,8 +12,16 @@ import numpy as np
 import pytest
 
 import auvtrack as at
-from helpers import (CHECKED, PAPER_CIRCLE, PAPER_SCENARIO, PAPER_T_END, at_time,
-                     look_ahead_point_error_body, position_error)
+
+from helpers import (
+    CHECKED,
+    PAPER_CIRCLE,
+    PAPER_SCENARIO,
+    PAPER_T_END,
+    at_time,
+    look_ahead_point_error_body,
+    position_error,
+)
 
 C, SCEN, LIT = PAPER_CIRCLE, PAPER_SCENARIO, CHECKED["paper_literal"]
 ON_REF = CHECKED["on_reference"]

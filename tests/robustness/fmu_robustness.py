@@ -77,10 +77,15 @@ class Fmu:
 
     def __init__(self, name: str, kind: str = "CoSimulation") -> None:
         from fmpy import extract, read_model_description
-        from fmpy.fmi2 import (FMU2Model, FMU2Slave, fmi2CallbackAllocateMemoryTYPE,
-                               fmi2CallbackFreeMemoryTYPE, fmi2CallbackFunctions,
-                               fmi2CallbackLoggerTYPE)
         from fmpy.fmi1 import calloc, free
+        from fmpy.fmi2 import (
+            FMU2Model,
+            FMU2Slave,
+            fmi2CallbackAllocateMemoryTYPE,
+            fmi2CallbackFreeMemoryTYPE,
+            fmi2CallbackFunctions,
+            fmi2CallbackLoggerTYPE,
+        )
         path = fmu_path(name)
         if path not in Fmu._extracted:
             Fmu._extracted[path] = extract(path)

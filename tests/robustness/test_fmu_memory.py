@@ -14,7 +14,6 @@ from __future__ import annotations
 import ctypes
 
 import pytest
-
 from fmu_robustness import NAMES, Fmu, child_main, emit, run_child
 
 WARMUP, CYCLES = 5, 60
@@ -69,6 +68,7 @@ def test_simulate_fmu_in_a_loop_does_not_grow_the_heap():
 
 def simulate_loop(warmup: int, cycles: int) -> None:
     import gc
+
     from fmpy import extract, simulate_fmu
     from fmu_robustness import fmu_path
     folder = extract(fmu_path("AUVClosedLoop"))

@@ -16,9 +16,17 @@ from __future__ import annotations
 import math
 
 import pytest
-
-from fmu_robustness import (FMI2_ERROR, FMI2_OK, Fmu, all_finite, child_main,
-                            clean_failure, emit, run_child, started)
+from fmu_robustness import (
+    FMI2_ERROR,
+    FMI2_OK,
+    Fmu,
+    all_finite,
+    child_main,
+    clean_failure,
+    emit,
+    run_child,
+    started,
+)
 
 VALUES = [0.0, -1.0, 1e-300, -1e-300, 1e300, -1e300, 1e308, math.nan, math.inf, -math.inf]
 KINDS = [("AUVClosedLoop", "CoSimulation"), ("AUVPlant", "CoSimulation"),

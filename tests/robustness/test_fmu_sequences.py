@@ -13,9 +13,18 @@ from __future__ import annotations
 import math
 
 import pytest
-
-from fmu_robustness import (FMI2_DISCARD, FMI2_ERROR, FMI2_OK, FMI2_WARNING, Fmu,
-                            all_finite, child_main, emit, run_child, started)
+from fmu_robustness import (
+    FMI2_DISCARD,
+    FMI2_ERROR,
+    FMI2_OK,
+    FMI2_WARNING,
+    Fmu,
+    all_finite,
+    child_main,
+    emit,
+    run_child,
+    started,
+)
 
 KINDS = [("AUVClosedLoop", "CoSimulation"), ("AUVPlant", "CoSimulation"),
          ("AUVPlant", "ModelExchange"), ("AUVTracker", "CoSimulation")]

@@ -20,12 +20,19 @@ from __future__ import annotations
 
 import math
 import struct
-import sys
 
 import pytest
-
-from fmu_robustness import (FMI2_ERROR, FMI2_OK, Fmu, all_finite, child_main,
-                            clean_failure, emit, run_child, started)
+from fmu_robustness import (
+    FMI2_ERROR,
+    FMI2_OK,
+    Fmu,
+    all_finite,
+    child_main,
+    clean_failure,
+    emit,
+    run_child,
+    started,
+)
 
 HEAD = 56  # magic, GUID, count
 KINDS = [("AUVClosedLoop", "CoSimulation"), ("AUVPlant", "CoSimulation"),
