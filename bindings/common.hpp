@@ -20,8 +20,11 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <atomic>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <thread>
 #include <string>
 #include <vector>
 
@@ -167,6 +170,87 @@ class SignalBlock {
   py::array_t<double> block_;
   py::ssize_t i_ = 0;
 };
+
+/// Every class of the module refuses use before __init__ (an instance made by
+/// cls.__new__(cls) alone, or whose __setstate__ failed): pybind11 would otherwise allocate
+/// an uninitialised C++ value for it on first use. The one place pybind11 does that
+/// allocation calls the type's operator_new hook; refuse_uninitialised(m) sets that hook,
+/// on every class m holds, to a function raising TypeError. Call it last in the module.
+void refuse_uninitialised(py::module_& m);
+
+/// obj as a float; TypeError naming `name` unless it is a real number (int, float, numpy
+/// scalar; not str). The value is validated by whoever uses it (ValueError).
+double to_number(py::handle obj, const std::string& name);
+
+/// The state tuple of a __setstate__: a tuple of exactly `n` items, else TypeError naming
+/// the class. number(i, name) is item i as a float (TypeError if it is not a number; the
+/// value itself is validated by the constructor, ValueError).
+class StateTuple {
+ public:
+  StateTuple(const py::tuple& t, std::size_t n, const char* cls);
+  py::handle operator[](std::size_t i) const { return t_[i]; }
+  double number(std::size_t i, const char* name) const;
+  std::optional<double> optional_number(std::size_t i, const char* name) const;
+  std::string text(std::size_t i, const char* name) const;
+  /// Item i as a bound C++ type T (TypeError naming `name` if it is not one).
+  template <class T>
+  T as(std::size_t i, const char* name) const {
+    try {
+      return t_[i].cast<T>();
+    } catch (const py::cast_error&) {
+      throw type_error(name, "of the wrong type");
+    }
+  }
+
+ private:
+  py::type_error type_error(const char* name, const char* what) const;
+  py::tuple t_;
+  const char* cls_;
+};
+
+/// A mutex for a Python object whose methods release the GIL, with a re-entrancy guard.
+/// Python callbacks (paths, disturbances) run while the mutex is held by their thread; a
+/// callback that calls back into the same object would wait for itself forever. lock()
+/// is taken with the GIL held and:
+///  - from the thread that owns the mutex: raises RuntimeError naming the re-entrant call;
+///  - from another thread: releases the GIL and waits, checking for Ctrl-C every 50 ms
+///    (a KeyboardInterrupt ends the wait).
+/// Usage: `auto guard = mutex.lock("Stepper.time");` then release the GIL and work.
+class GuardedMutex {
+ public:
+  class Lock {
+   public:
+    explicit Lock(GuardedMutex* m) : m_(m) {}
+    Lock(Lock&& o) noexcept : m_(o.m_) { o.m_ = nullptr; }
+    Lock(const Lock&) = delete;
+    Lock& operator=(const Lock&) = delete;
+    Lock& operator=(Lock&&) = delete;
+    ~Lock() {
+      if (m_) m_->unlock();
+    }
+
+   private:
+    GuardedMutex* m_;
+  };
+
+  /// Needs the GIL. `call` names the method for the re-entrancy error ("Stepper.time").
+  Lock lock(const char* object, const char* call);
+
+ private:
+  void unlock();
+  std::timed_mutex mutex_;
+  std::atomic<std::thread::id> owner_{};
+  const char* owner_call_ = "";
+};
+
+/// Runs f(object) under `mutex` with the GIL released (the re-entrancy-guarded pattern of
+/// the Stepper and ReferenceGenerator wrappers).
+template <class T, class F>
+auto run_locked(GuardedMutex& mutex, const char* object, const char* call, T& target, F&& f) {
+  GuardedMutex::Lock lock = mutex.lock(object, call);
+  py::gil_scoped_release release;
+  return f(target);
+}
 
 /// Disturbance arguments (X_ext [N], Y_ext [N], N_ext [N m]): None, three numbers, or a
 /// callable of t returning three numbers. `name` is the parameter name for messages.

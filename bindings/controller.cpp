@@ -114,10 +114,11 @@ lookahead L [m] > 0. F_u_max [N], F_r_max [N m]: actuator limits > 0, None = unl
           "velocity gains (x, y) [1/s]")
       .def_property_readonly("lookahead", &InverseDynamicsController::lookahead,
                              "look-ahead distance L [m]")
-      .def(py::pickle(&look_ahead_state, [](const py::tuple& t) {
-        return make_look_ahead(t[0].cast<VehicleParams>(), t[1], t[2], t[3].cast<double>(),
-                               t[4].cast<std::optional<double>>(),
-                               t[5].cast<std::optional<double>>());
+      .def(py::pickle(&look_ahead_state, [](const py::tuple& state) {
+        const StateTuple t(state, 6, "InverseDynamicsController");
+        return make_look_ahead(t.as<VehicleParams>(0, "params"), t[1], t[2],
+                               t.number(3, "lookahead"), t.optional_number(4, "F_u_max"),
+                               t.optional_number(5, "F_r_max"));
       }));
   value_semantics<InverseDynamicsController>(look_ahead, &look_ahead_state);
 
@@ -141,9 +142,10 @@ per-axis (x, y, psi) values, all > 0. F_u_max [N], F_r_max [N m]: limits > 0 or 
       .def_property_readonly(
           "kd", [](const PaperInverseDynamicsController& c) { return vector_tuple(c.kd()); },
           "gains (x, y, psi) [1/s]")
-      .def(py::pickle(&paper_state, [](const py::tuple& t) {
-        return make_paper(t[0].cast<VehicleParams>(), t[1], t[2],
-                          t[3].cast<std::optional<double>>(), t[4].cast<std::optional<double>>());
+      .def(py::pickle(&paper_state, [](const py::tuple& state) {
+        const StateTuple t(state, 5, "PaperInverseDynamicsController");
+        return make_paper(t.as<VehicleParams>(0, "params"), t[1], t[2],
+                          t.optional_number(3, "F_u_max"), t.optional_number(4, "F_r_max"));
       }));
   value_semantics<PaperInverseDynamicsController>(paper, &paper_state);
 

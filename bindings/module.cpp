@@ -107,6 +107,87 @@ PathPtr as_path(const std::shared_ptr<Path>& path, const char* name) {
   return path;
 }
 
+namespace {
+void* refuse_allocation(std::size_t) {
+  throw py::type_error(
+      "this auvtrack object is not initialised: it was created by cls.__new__(cls) without "
+      "__init__ (or its __setstate__ failed); build it by calling the class");
+}
+}  // namespace
+
+void refuse_uninitialised(py::module_& m) {
+  for (auto item : m.attr("__dict__").cast<py::dict>()) {
+    if (!PyType_Check(item.second.ptr())) continue;
+    if (py::detail::type_info* info =
+            py::detail::get_type_info(reinterpret_cast<PyTypeObject*>(item.second.ptr())))
+      info->operator_new = &refuse_allocation;
+  }
+}
+
+StateTuple::StateTuple(const py::tuple& t, std::size_t n, const char* cls) : t_(t), cls_(cls) {
+  if (t_.size() != n)
+    throw py::type_error(std::string(cls_) + ".__setstate__: the state must be a tuple of " +
+                         std::to_string(n) + " items, got " + std::to_string(t_.size()));
+}
+
+py::type_error StateTuple::type_error(const char* name, const char* what) const {
+  return py::type_error(std::string(cls_) + ".__setstate__: " + name + " is " + what);
+}
+
+double to_number(py::handle obj, const std::string& name) {
+  const bool text = py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj);
+  const double v = text ? -1.0 : PyFloat_AsDouble(obj.ptr());
+  if (text || (v == -1.0 && PyErr_Occurred())) {
+    PyErr_Clear();
+    throw py::type_error(name + " must be a number, got " + py::repr(obj).cast<std::string>());
+  }
+  return v;
+}
+
+double StateTuple::number(std::size_t i, const char* name) const {
+  return to_number(t_[i], std::string(cls_) + ".__setstate__: " + name);
+}
+
+std::optional<double> StateTuple::optional_number(std::size_t i, const char* name) const {
+  if (t_[i].is_none()) return std::nullopt;
+  return number(i, name);
+}
+
+std::string StateTuple::text(std::size_t i, const char* name) const {
+  if (!py::isinstance<py::str>(t_[i]))
+    throw py::type_error(std::string(cls_) + ".__setstate__: " + name + " must be a str, got " +
+                         py::repr(t_[i]).cast<std::string>());
+  return t_[i].cast<std::string>();
+}
+
+GuardedMutex::Lock GuardedMutex::lock(const char* object, const char* call) {
+  const std::thread::id me = std::this_thread::get_id();
+  if (owner_.load() == me)
+    throw Error(std::string(call) + " was called re-entrantly, from a Python callback (path, "
+                "disturbance) running inside " + owner_call_ + " of the same " + object +
+                ": a callback must not use the object that is calling it");
+  if (!mutex_.try_lock()) {
+    // Another thread holds it: wait without the GIL, interruptible by Ctrl-C.
+    for (;;) {
+      bool got;
+      {
+        py::gil_scoped_release release;
+        got = mutex_.try_lock_for(std::chrono::milliseconds(50));
+      }
+      if (got) break;
+      if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+    }
+  }
+  owner_.store(me);
+  owner_call_ = call;
+  return Lock(this);
+}
+
+void GuardedMutex::unlock() {
+  owner_.store(std::thread::id());
+  mutex_.unlock();
+}
+
 }  // namespace auvtrack::python
 
 PYBIND11_MODULE(_core, m) {
@@ -121,4 +202,5 @@ PYBIND11_MODULE(_core, m) {
   ap::bind_reference(m);
   ap::bind_controller(m);
   ap::bind_simulator(m);
+  ap::refuse_uninitialised(m);
 }

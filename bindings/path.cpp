@@ -89,9 +89,10 @@ v_P = R |rate| and the turn rate omega = -rate.)doc");
   auto circle_state = [](const Circle& c) {
     return py::make_tuple(c.radius(), c.rate(), point_tuple(c.center()), c.phase());
   };
-  circle.def(py::pickle(circle_state, [](const py::tuple& t) {
-    return std::make_shared<Circle>(t[0].cast<double>(), t[1].cast<double>(),
-                                    point_arg(t[2], "center"), t[3].cast<double>());
+  circle.def(py::pickle(circle_state, [](const py::tuple& state) {
+    const StateTuple t(state, 4, "Circle");
+    return std::make_shared<Circle>(t.number(0, "radius"), t.number(1, "rate"),
+                                    point_arg(t[2], "center"), t.number(3, "phase"));
   }));
   value_semantics<Circle>(circle, circle_state);
 
@@ -117,9 +118,10 @@ phase [rad]. The curvature changes sign (omega = 0 at theta = 0, pi, ...).)doc")
   auto eight_state = [](const FigureEight& c) {
     return py::make_tuple(c.amplitude(), c.rate(), point_tuple(c.center()), c.phase());
   };
-  eight.def(py::pickle(eight_state, [](const py::tuple& t) {
-    return std::make_shared<FigureEight>(t[0].cast<double>(), t[1].cast<double>(),
-                                         point_arg(t[2], "center"), t[3].cast<double>());
+  eight.def(py::pickle(eight_state, [](const py::tuple& state) {
+    const StateTuple t(state, 4, "FigureEight");
+    return std::make_shared<FigureEight>(t.number(0, "amplitude"), t.number(1, "rate"),
+                                         point_arg(t[2], "center"), t.number(3, "phase"));
   }));
   value_semantics<FigureEight>(eight, eight_state);
 
@@ -140,9 +142,10 @@ start [m]; heading [rad] (counter-clockwise from the x axis); speed [m/s] > 0.)d
   auto line_state = [](const StraightLine& l) {
     return py::make_tuple(point_tuple(l.start()), l.heading(), l.speed());
   };
-  line.def(py::pickle(line_state, [](const py::tuple& t) {
-    return std::make_shared<StraightLine>(point_arg(t[0], "start"), t[1].cast<double>(),
-                                          t[2].cast<double>());
+  line.def(py::pickle(line_state, [](const py::tuple& state) {
+    const StateTuple t(state, 3, "StraightLine");
+    return std::make_shared<StraightLine>(point_arg(t[0], "start"), t.number(1, "heading"),
+                                          t.number(2, "speed"));
   }));
   value_semantics<StraightLine>(line, line_state);
 
@@ -158,7 +161,10 @@ held (simulations release it otherwise). Picklable when fn is (a module-level fu
       .def(py::init([](const py::object& fn) { return std::make_shared<CustomPath>(fn); }), "fn"_a)
       .def_property_readonly("fn", &CustomPath::fn, "The callable fn(t).")
       .def(py::pickle([](const CustomPath& p) { return py::make_tuple(p.fn()); },
-                      [](const py::tuple& t) { return std::make_shared<CustomPath>(t[0]); }));
+                      [](const py::tuple& state) {
+                        return std::make_shared<CustomPath>(
+                            py::reinterpret_borrow<py::object>(StateTuple(state, 1, "CustomPath")[0]));
+                      }));
 }
 
 }  // namespace auvtrack::python

@@ -39,6 +39,12 @@ const std::vector<ReferenceField>& reference_fields() {
 
 namespace {
 
+/// A ReferencePoint built from Python values: every field finite (ValueError naming it).
+ReferencePoint checked_point(const ReferencePoint& p) {
+  for (const ReferenceField& f : reference_fields()) detail::require_finite(f.name, p.*(f.member));
+  return p;
+}
+
 py::tuple point_tuple(const ReferencePoint& p) {
   const auto& fields = reference_fields();
   py::tuple t(fields.size());
@@ -53,7 +59,7 @@ ReferencePoint point_from_kwargs(const py::dict& kwargs) {
     bool found = false;
     for (const ReferenceField& f : reference_fields())
       if (key == f.name) {
-        p.*(f.member) = item.second.cast<double>();
+        p.*(f.member) = to_number(item.second, f.name);
         found = true;
       }
     if (!found) throw InvalidArgument(key, "is not a ReferencePoint field");
@@ -75,11 +81,11 @@ class PyReferenceGenerator {
         gen_(params, as_path(path_), parse_formulation(formulation), start_, t0, options),
         options_(options) {}
 
+  /// f(generator) with the GIL released, under the re-entrancy-guarded mutex; `call`
+  /// names the method ("ReferenceGenerator.at").
   template <class F>
-  auto locked(F&& f) {
-    py::gil_scoped_release release;
-    std::lock_guard<std::mutex> lock(mutex_);
-    return f(gen_);
+  auto locked(const char* call, F&& f) {
+    return run_locked(mutex_, "ReferenceGenerator", call, gen_, std::forward<F>(f));
   }
 
   const ReferenceGenerator& generator() const { return gen_; }
@@ -90,7 +96,7 @@ class PyReferenceGenerator {
  private:
   std::shared_ptr<Path> path_;
   ReferenceStart start_;
-  std::mutex mutex_;
+  GuardedMutex mutex_;
   ReferenceGenerator gen_;
   SolverOptions options_;
 };
@@ -129,7 +135,7 @@ void bind_reference(py::module_& m) {
                                    "All reference signals at one time (SI units; angles in "
                                    "rad, continuous). ReferencePoint(**fields) builds one by "
                                    "hand (missing fields are 0).");
-  point.def(py::init([](const py::kwargs& kwargs) { return point_from_kwargs(kwargs); }));
+  point.def(py::init([](const py::kwargs& kwargs) { return checked_point(point_from_kwargs(kwargs)); }));
   py::tuple names(reference_fields().size());
   py::dict units;
   std::size_t i = 0;
@@ -172,14 +178,13 @@ void bind_reference(py::module_& m) {
              return os.str();
            })
       .def(py::pickle([](const ReferencePoint& p) { return point_tuple(p); },
-                      [](const py::tuple& t) {
+                      [](const py::tuple& state) {
                         const auto& fields = reference_fields();
-                        if (t.size() != fields.size())
-                          throw InvalidArgument("ReferencePoint state", "has the wrong size");
+                        const StateTuple t(state, fields.size(), "ReferencePoint");
                         ReferencePoint p;
                         for (std::size_t k = 0; k < fields.size(); ++k)
-                          p.*(fields[k].member) = t[k].cast<double>();
-                        return p;
+                          p.*(fields[k].member) = t.number(k, fields[k].name);
+                        return checked_point(p);
                       }));
 
   py::class_<PyReferenceGenerator>(m, "ReferenceGenerator", kGeneratorDoc)
@@ -197,7 +202,7 @@ void bind_reference(py::module_& m) {
       .def(
           "at",
           [](PyReferenceGenerator& g, double t) {
-            return g.locked([t](ReferenceGenerator& gen) { return gen.at(t); });
+            return g.locked("ReferenceGenerator.at", [t](ReferenceGenerator& gen) { return gen.at(t); });
           },
           "t"_a, "The ReferencePoint at time t [s] >= t0 (GIL released).")
       .def(
@@ -207,7 +212,7 @@ void bind_reference(py::module_& m) {
             // one numpy block, with Ctrl-C checks.
             const std::size_t n = time_grid(g.generator().t0(), t_end, dt).size();
             SignalBlock block(reference_fields().size(), static_cast<py::ssize_t>(n), "sample");
-            g.locked([&](ReferenceGenerator& gen) {
+            g.locked("ReferenceGenerator.sample", [&](ReferenceGenerator& gen) {
               gen.sample(t_end, dt, [&block](const ReferencePoint& p) {
                 block.write_reference(0, block.next(), p);
               });
@@ -267,13 +272,13 @@ void bind_reference(py::module_& m) {
                                   g.start().u_R0, gen.t0(), g.options().rtol, g.options().atol,
                                   to_string(g.options().method));
           },
-          [](const py::tuple& t) {
+          [](const py::tuple& state) {
+            const StateTuple t(state, 9, "ReferenceGenerator");
             return std::make_unique<PyReferenceGenerator>(
-                t[0].cast<VehicleParams>(), t[1].cast<std::shared_ptr<Path>>(),
-                t[2].cast<std::string>(), t[3].cast<std::optional<double>>(),
-                t[4].cast<std::optional<double>>(), t[5].cast<double>(),
-                solver_options(t[6].cast<double>(), t[7].cast<double>(),
-                               t[8].cast<std::string>()));
+                t.as<VehicleParams>(0, "params"), t.as<std::shared_ptr<Path>>(1, "path"),
+                t.text(2, "formulation"), t.optional_number(3, "gamma0"),
+                t.optional_number(4, "u_R0"), t.number(5, "t0"),
+                solver_options(t.number(6, "rtol"), t.number(7, "atol"), t.text(8, "method")));
           }));
 }
 

@@ -169,11 +169,11 @@ class PyStepper {
         setup_(setup),
         stepper_(plant, as_path(path_), as_controller(controller_), initial, setup, disturbance) {}
 
+  /// f(stepper) with the GIL released, under the re-entrancy-guarded mutex; `call` names
+  /// the method ("Stepper.advance_to").
   template <class F>
-  auto locked(F&& f) {
-    py::gil_scoped_release release;
-    std::lock_guard<std::mutex> lock(mutex_);
-    return f(stepper_);
+  auto locked(const char* call, F&& f) {
+    return run_locked(mutex_, "Stepper", call, stepper_, std::forward<F>(f));
   }
 
   const std::shared_ptr<Path>& path() const { return path_; }
@@ -185,9 +185,16 @@ class PyStepper {
   std::shared_ptr<Path> path_;
   std::shared_ptr<Controller> controller_;
   SimulationSetup setup_;
-  std::mutex mutex_;
+  GuardedMutex mutex_;
   ClosedLoopStepper stepper_;
 };
+
+/// copy / deepcopy / pickle of a Stepper: a running solver is not copied.
+[[noreturn]] void refuse_copy() {
+  throw py::type_error(
+      "a Stepper cannot be copied or pickled (it owns a running solver): save() gives a "
+      "picklable StepperSnapshot, restore() continues from it on another Stepper");
+}
 
 using Snapshot = ClosedLoopStepper::Snapshot;
 
@@ -311,8 +318,10 @@ void bind_simulator(py::module_& m) {
             return a.t == b.t && a.y == b.y && a.disturbance == b.disturbance;
           },
           py::is_operator())
-      .def(py::pickle(&snapshot_state, [](const py::tuple& t) {
-        return make_snapshot(t[0].cast<double>(), t[1], t[2]);
+      .def(py::pickle(&snapshot_state, [](const py::tuple& state) {
+        const StateTuple t(state, 3, "StepperSnapshot");
+        return make_snapshot(t.number(0, "t"), py::reinterpret_borrow<py::object>(t[1]),
+                             py::reinterpret_borrow<py::object>(t[2]));
       }));
 
   py::class_<PyStepper>(m, "Stepper", kStepperDoc)
@@ -329,7 +338,7 @@ void bind_simulator(py::module_& m) {
                  make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method),
                  to_disturbance(disturbance, "disturbance"));
              if (stop_time)
-               st->locked([&](ClosedLoopStepper& c) { c.set_stop_time(*stop_time); });
+               st->locked("Stepper()", [&](ClosedLoopStepper& c) { c.set_stop_time(*stop_time); });
              return st;
            }),
            "plant_params"_a, "path"_a, "controller"_a, "initial_error"_a = py::none(),
@@ -340,7 +349,7 @@ void bind_simulator(py::module_& m) {
       .def(
           "set_stop_time",
           [](PyStepper& s, double t) {
-            s.locked([t](ClosedLoopStepper& st) { st.set_stop_time(t); });
+            s.locked("Stepper.set_stop_time", [t](ClosedLoopStepper& st) { st.set_stop_time(t); });
           },
           "t"_a,
           "Never integrate (nor evaluate the path, controller or disturbance) beyond t [s]; "
@@ -349,48 +358,48 @@ void bind_simulator(py::module_& m) {
       .def(
           "advance_to",
           [](PyStepper& s, double t) {
-            s.locked([t](ClosedLoopStepper& st) { st.advance_to(t); });
+            s.locked("Stepper.advance_to", [t](ClosedLoopStepper& st) { st.advance_to(t); });
           },
           "t"_a, "Integrate to time t [s] >= time (GIL released).")
       .def_property_readonly(
-          "time", [](PyStepper& s) { return s.locked([](ClosedLoopStepper& st) { return st.time(); }); },
+          "time", [](PyStepper& s) { return s.locked("Stepper.time", [](ClosedLoopStepper& st) { return st.time(); }); },
           "current time [s]")
       .def_property_readonly(
           "state",
           [](PyStepper& s) {
-            return to_numpy(s.locked([](ClosedLoopStepper& st) { return st.state(); }));
+            return to_numpy(s.locked("Stepper.state", [](ClosedLoopStepper& st) { return st.state(); }));
           },
           "vehicle state (x, y, psi, u, v, r) [m, m, rad, m/s, m/s, rad/s], shape (6,)")
       .def_property_readonly(
           "forces",
           [](PyStepper& s) {
-            const Forces f = s.locked([](ClosedLoopStepper& st) { return st.forces(); });
+            const Forces f = s.locked("Stepper.forces", [](ClosedLoopStepper& st) { return st.forces(); });
             return py::make_tuple(f.F_u, f.F_r);
           },
           "controller output (F_u [N], F_r [N m]) at the current time")
       .def_property_readonly(
           "reference",
           [](PyStepper& s) {
-            return s.locked([](ClosedLoopStepper& st) { return st.sample().reference; });
+            return s.locked("Stepper.reference", [](ClosedLoopStepper& st) { return st.sample().reference; });
           },
           "the ReferencePoint at the current time")
       .def_property_readonly(
           "errors",
           [](PyStepper& s) {
-            return to_numpy(s.locked([](ClosedLoopStepper& st) { return st.sample().errors; }));
+            return to_numpy(s.locked("Stepper.errors", [](ClosedLoopStepper& st) { return st.sample().errors; }));
           },
           "tracking errors (x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped, shape (6,)")
       .def_property_readonly(
           "disturbance",
           [](PyStepper& s) {
             return to_numpy(
-                s.locked([](ClosedLoopStepper& st) { return st.sample().disturbance; }));
+                s.locked("Stepper.disturbance", [](ClosedLoopStepper& st) { return st.sample().disturbance; }));
           },
           "disturbance (X_ext [N], Y_ext [N], N_ext [N m]) at the current time, shape (3,)")
       .def_property_readonly(
           "stats",
           [](PyStepper& s) {
-            return stats_dict(s.locked([](ClosedLoopStepper& st) { return st.stats(); }));
+            return stats_dict(s.locked("Stepper.stats", [](ClosedLoopStepper& st) { return st.stats(); }));
           },
           "solver counters (steps, rhs_evaluations, ..., restarts) so far")
       .def(
@@ -401,7 +410,7 @@ void bind_simulator(py::module_& m) {
                 throw InvalidArgument("set_disturbance",
                                       "takes (X, Y, N) numbers or a single callable of t");
               DisturbanceFunction fn = disturbance_function(X, "disturbance");
-              s.locked([&fn](ClosedLoopStepper& st) { st.set_disturbance(std::move(fn)); });
+              s.locked("Stepper.set_disturbance", [&fn](ClosedLoopStepper& st) { st.set_disturbance(std::move(fn)); });
               return;
             }
             if (Y.is_none() || N.is_none())
@@ -409,23 +418,26 @@ void bind_simulator(py::module_& m) {
                                     "takes (X, Y, N) numbers or a single callable of t");
             const Vector3 d = to_fixed<3>(py::make_tuple(X, Y, N), "disturbance",
                                           "(X [N], Y [N], N [N m])");
-            s.locked([&d](ClosedLoopStepper& st) { st.set_disturbance(d); });
+            s.locked("Stepper.set_disturbance", [&d](ClosedLoopStepper& st) { st.set_disturbance(d); });
           },
           "X"_a, "Y"_a = py::none(), "N"_a = py::none(),
           "Hold the disturbance (X_ext [N], Y_ext [N], N_ext [N m]) from now on (the solver "
           "is reinitialized only if it changes), or pass one callable of t [s] returning "
           "those three.")
       .def(
-          "save", [](PyStepper& s) { return s.locked([](ClosedLoopStepper& st) { return st.save(); }); },
+          "save", [](PyStepper& s) { return s.locked("Stepper.save", [](ClosedLoopStepper& st) { return st.save(); }); },
           "A StepperSnapshot of the current time, state and held disturbance.")
       .def(
           "restore",
           [](PyStepper& s, const Snapshot& snap) {
-            s.locked([&snap](ClosedLoopStepper& st) { st.restore(snap); });
+            s.locked("Stepper.restore", [&snap](ClosedLoopStepper& st) { st.restore(snap); });
           },
           "snapshot"_a,
           "Continue from a StepperSnapshot (reinitializes the solver; a callable "
           "disturbance is kept).")
+      .def("__reduce_ex__", [](const PyStepper&, const py::object&) -> py::object { refuse_copy(); })
+      .def("__copy__", [](const PyStepper&) -> py::object { refuse_copy(); })
+      .def("__deepcopy__", [](const PyStepper&, const py::object&) -> py::object { refuse_copy(); })
       .def_property_readonly("plant_params", &PyStepper::plant_params, "the plant's VehicleParams")
       .def_property_readonly("path", &PyStepper::path, "the Path")
       .def_property_readonly("controller", &PyStepper::controller, "the controller")
@@ -436,7 +448,7 @@ void bind_simulator(py::module_& m) {
         std::ostringstream os;
         os.precision(17);
         const SimulationSetup& setup = s.setup();
-        const double t = s.locked([](ClosedLoopStepper& st) { return st.time(); });
+        const double t = s.locked("Stepper.__repr__", [](ClosedLoopStepper& st) { return st.time(); });
         os << "Stepper(" << s.plant_params().repr() << ", " << s.path()->repr() << ", "
            << s.controller()->repr() << ", formulation='" << to_string(setup.formulation)
            << "', t0=" << setup.t0 << ", gamma0=" << optional_repr(setup.reference_start.gamma0)

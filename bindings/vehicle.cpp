@@ -32,12 +32,11 @@ py::tuple params_tuple(const VehicleParams& p) {
   return t;
 }
 
-VehicleParams params_from_tuple(const py::tuple& t) {
-  if (t.size() != std::size(kParamFields))
-    throw InvalidArgument("VehicleParams state", "must hold 9 values");
+VehicleParams params_from_tuple(const py::tuple& state) {
+  const StateTuple t(state, std::size(kParamFields), "VehicleParams");
   VehicleParams p;
   for (std::size_t i = 0; i < std::size(kParamFields); ++i)
-    p.*(kParamFields[i].member) = t[i].cast<double>();
+    p.*(kParamFields[i].member) = t.number(i, kParamFields[i].name);
   p.validate();
   return p;
 }
@@ -138,7 +137,7 @@ void bind_vehicle(py::module_& m) {
               bool found = false;
               for (const ParamField& f : kParamFields)
                 if (key == f.name) {
-                  q.*(f.member) = item.second.cast<double>();
+                  q.*(f.member) = to_number(item.second, f.name);
                   found = true;
                 }
               if (!found)
@@ -235,7 +234,9 @@ is released while CVODE runs.)doc")
           py::is_operator())
       .def("__repr__", [](const Vehicle& v) { return "Vehicle(" + v.params().repr() + ")"; })
       .def(py::pickle([](const Vehicle& v) { return py::make_tuple(v.params()); },
-                      [](const py::tuple& t) { return Vehicle(t[0].cast<VehicleParams>()); }));
+                      [](const py::tuple& t) {
+                        return Vehicle(StateTuple(t, 1, "Vehicle").as<VehicleParams>(0, "params"));
+                      }));
 }
 
 }  // namespace auvtrack::python

@@ -42,16 +42,53 @@ std::string limits_repr(const ActuatorLimits& l) {
 }
 }  // namespace
 
-double wrap_angle(double a) {
+namespace {
+/// wrap_angle without the argument check (NaN in, NaN out): the callers check results.
+double wrap(double a) {
   double w = std::remainder(a, 2.0 * kPi);  // [-pi, pi]
   if (w <= -kPi) w += 2.0 * kPi;
   return w;
 }
 
+/// The reference fields a controller or tracking_errors() reads, named for messages.
+struct RefField {
+  const char* name;
+  double ReferencePoint::*member;
+};
+constexpr RefField kRefFields[] = {
+    {"ref_point.x", &ReferencePoint::x},         {"ref_point.y", &ReferencePoint::y},
+    {"ref_point.x_dot", &ReferencePoint::x_dot}, {"ref_point.y_dot", &ReferencePoint::y_dot},
+    {"ref_point.x_ddot", &ReferencePoint::x_ddot}, {"ref_point.y_ddot", &ReferencePoint::y_ddot},
+    {"ref_point.psi", &ReferencePoint::psi},     {"ref_point.u", &ReferencePoint::u},
+    {"ref_point.v", &ReferencePoint::v},         {"ref_point.r", &ReferencePoint::r},
+    {"ref_point.r_dot", &ReferencePoint::r_dot},
+};
+
+/// Called when a result computed from (state, ref) is not finite: names the first
+/// non-finite argument, else reports the overflow of `function`.
+[[noreturn]] void diagnose(const char* function, const State& s, const ReferencePoint& ref) {
+  detail::require_finite("state", s.data(), 6);
+  for (const RefField& f : kRefFields) detail::require_finite(f.name, ref.*(f.member));
+  detail::throw_non_finite_result(function);
+}
+
+/// Forces of a controller: finite, or the argument / overflow named.
+Forces checked(const Forces& f, const char* function, const State& s, const ReferencePoint& ref) {
+  if (!(std::isfinite(f.F_u) && std::isfinite(f.F_r))) diagnose(function, s, ref);
+  return f;
+}
+}  // namespace
+
+double wrap_angle(double a) {
+  detail::require_finite("angle", a);
+  return wrap(a);
+}
+
 State tracking_errors(const State& s, const ReferencePoint& ref) {
   State e;
-  e << s[0] - ref.x, s[1] - ref.y, wrap_angle(s[2] - ref.psi), s[3] - ref.u, s[4] - ref.v,
+  e << s[0] - ref.x, s[1] - ref.y, wrap(s[2] - ref.psi), s[3] - ref.u, s[4] - ref.v,
       s[5] - ref.r;
+  if (!e.allFinite()) diagnose("tracking_errors", s, ref);
   return e;
 }
 
@@ -102,8 +139,9 @@ Forces InverseDynamicsController::unlimited_forces(const State& s,
   const double a1 = c * a[0] + sn * a[1];
   const double a2 = -sn * a[0] + c * a[1];
   const double u_dot_cmd = a1 + r * bv;
-  const double r_dot_cmd = (a2 - vehicle_.sway_acceleration(u, v, r) - r * u) / L;
-  return vehicle_.inverse_dynamics(u, v, r, u_dot_cmd, r_dot_cmd);
+  const double r_dot_cmd = (a2 - vehicle_.raw_sway_acceleration(u, v, r) - r * u) / L;
+  return checked(vehicle_.raw_inverse_dynamics(u, v, r, u_dot_cmd, r_dot_cmd),
+                 "InverseDynamicsController.forces", s, ref);
 }
 
 std::string InverseDynamicsController::repr() const {
@@ -129,7 +167,7 @@ Forces PaperInverseDynamicsController::unlimited_forces(const State& s,
   const double c = std::cos(psi), sn = std::sin(psi);
   // q' = J(psi) nu
   const Vector3 q_dot(u * c - v * sn, u * sn + v * c, r);
-  const Vector3 e(ref.x - s[0], ref.y - s[1], wrap_angle(ref.psi - psi));
+  const Vector3 e(ref.x - s[0], ref.y - s[1], wrap(ref.psi - psi));
   const Vector3 qR_dot(ref.x_dot, ref.y_dot, ref.r);
   const Vector3 qR_ddot(ref.x_ddot, ref.y_ddot, ref.r_dot);
   const Vector3 q_ddot_cmd = qR_ddot + kd_.cwiseProduct(qR_dot - q_dot) + kp_.cwiseProduct(e);
@@ -139,7 +177,8 @@ Forces PaperInverseDynamicsController::unlimited_forces(const State& s,
   // nu'_cmd = J^T w; keep the surge and yaw rows.
   const double u_dot_cmd = c * w[0] + sn * w[1];
   const double r_dot_cmd = w[2];
-  return vehicle_.inverse_dynamics(u, v, r, u_dot_cmd, r_dot_cmd);
+  return checked(vehicle_.raw_inverse_dynamics(u, v, r, u_dot_cmd, r_dot_cmd),
+                 "PaperInverseDynamicsController.forces", s, ref);
 }
 
 std::string PaperInverseDynamicsController::repr() const {

@@ -39,12 +39,33 @@ std::string exact(double x) {
   return os.str();
 }
 
-void require_finite(const char* name, double value) {
-  if (!std::isfinite(value)) {
-    std::ostringstream os;
-    os << "must be finite (got " << value << ")";
-    throw InvalidArgument(name, os.str());
-  }
+void throw_non_finite(const char* name, double value) {
+  std::ostringstream os;
+  os << "must be finite (got " << value << ")";
+  throw NonFiniteValue(name, os.str());
+}
+
+void throw_non_finite(const char* name, const double* values, std::size_t n) {
+  std::size_t i = 0;
+  while (i < n && std::isfinite(values[i])) ++i;
+  std::ostringstream os;
+  os << "must be finite (got " << (i < n ? values[i] : 0.0) << " at index " << i << ")";
+  throw NonFiniteValue(name, os.str());
+}
+
+void throw_non_finite_result(const char* function) {
+  throw NonFiniteValue(function,
+                       "the result is not finite although every argument is (overflow of "
+                       "double precision): the arguments or parameters are too large");
+}
+
+void throw_unresolved(const char* name, double value, double limit, const char* unit) {
+  std::ostringstream os;
+  os.precision(6);
+  os << "lost double precision: |" << name << "| must be < " << limit << " " << unit << " (got "
+     << value << " " << unit << "; beyond that, neighbouring doubles are more than "
+     << limit * 0x1p-52 << " " << unit << " apart)";
+  throw InvalidArgument(name, os.str());
 }
 
 void require_positive(const char* name, double value) {

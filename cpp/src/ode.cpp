@@ -768,6 +768,10 @@ struct Integrator::Impl {
       // up to one large step later).
       self->infeasible = std::make_unique<InfeasibleReference>(e);
       return 1;
+    } catch (const NonFiniteValue&) {
+      // A non-finite value in the model's functions (a trial state or its forces
+      // overflowing): the same as a non-finite derivative below.
+      return 1;
     } catch (...) {
       // Never let a C++ exception cross CVODE's C frames: remember it, fail unrecoverably.
       self->pending = std::current_exception();

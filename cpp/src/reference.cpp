@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 
 namespace auvtrack {
 
@@ -165,7 +166,7 @@ double ReferenceModel::quasi_steady_gamma(double t) const {
 }
 
 ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& start) const {
-  detail::require_finite("t0", t0);
+  detail::require_time("t0", t0);
   if (start.gamma0 && start.u_R0)
     throw InvalidArgument("gamma0, u_R0", "give at most one of gamma0 and u_R0");
   const PathDerivatives D = path_->evaluate(t0);
@@ -274,7 +275,7 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   p.u_dot = k.v_P_dot * cg - k.v_P * sg * gd;
   p.v_dot = k.v_P_dot * sg + k.v_P * cg * gd;
   p.r_dot = k.omega_dot - gdd;
-  const Forces f = vehicle_.inverse_dynamics(p.u, p.v, p.r, p.u_dot, p.r_dot);
+  const Forces f = vehicle_.raw_inverse_dynamics(p.u, p.v, p.r, p.u_dot, p.r_dot);
   p.F_u = f.F_u;
   p.F_r = f.F_r;
   if (rate) {
@@ -304,13 +305,19 @@ ReferenceGenerator::~ReferenceGenerator() = default;
 ReferencePoint ReferenceGenerator::at(double t) { return at(t, t); }
 
 ReferencePoint ReferenceGenerator::at(double t, double stop_time) {
-  detail::require_finite("t", t);
+  detail::require_time("t", t);
   if (t < t0_) throw InvalidArgument("t", "must be >= t0 = " + num(t0_) + " (got " + num(t) + ")");
   if (t < integrator_->time()) integrator_->reset(t0_, z0_.data());
   ReferenceState z;
   integrator_->advance(t, z.data(), stop_time);
   model_.check_solution(t, z);
-  return model_.evaluate(t, z);
+  const ReferencePoint p = model_.evaluate(t, z);
+  // Every field is a double (checked below): the point is finite or an error, never a result.
+  static_assert(std::is_standard_layout_v<ReferencePoint> &&
+                sizeof(ReferencePoint) % sizeof(double) == 0);
+  detail::require_finite_result("ReferenceGenerator.at", &p.t,
+                                sizeof(ReferencePoint) / sizeof(double));
+  return p;
 }
 
 void ReferenceGenerator::sample(double t_end, double dt,

@@ -61,13 +61,31 @@ std::string VehicleParams::repr() const {
 
 Vehicle::Vehicle(const VehicleParams& params) : p_(params) { p_.validate(); }
 
+namespace {
+/// Non-finite arguments of the vehicle's pure functions, named; nothing when all are finite.
+void require_finite_motion(const double* nu_or_state, std::size_t n, const char* name,
+                           const Forces& f, const Vector3& d) {
+  detail::require_finite(name, nu_or_state, n);
+  detail::require_finite("F_u", f.F_u);
+  detail::require_finite("F_r", f.F_r);
+  detail::require_finite("disturbance", d.data(), 3);
+}
+}  // namespace
+
 Vector3 Vehicle::accelerations(const Vector3& nu, const Forces& f,
                                const Vector3& d) const {
   const double u = nu[0], v = nu[1], r = nu[2];
-  return Vector3((p_.m22 * v * r - p_.Xu * u - p_.Xuu * u * std::abs(u) + f.F_u + d[0]) / p_.m11,
-                 (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v) + d[1]) / p_.m22,
-                 ((p_.m11 - p_.m22) * u * v - p_.Nr * r - p_.Nrr * r * std::abs(r) + f.F_r + d[2]) /
-                     p_.m33);
+  const Vector3 a((p_.m22 * v * r - p_.Xu * u - p_.Xuu * u * std::abs(u) + f.F_u + d[0]) / p_.m11,
+                  (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v) + d[1]) / p_.m22,
+                  ((p_.m11 - p_.m22) * u * v - p_.Nr * r - p_.Nrr * r * std::abs(r) + f.F_r +
+                   d[2]) /
+                      p_.m33);
+  // One check of the result on the fast path; the arguments are named only when it fails.
+  if (!a.allFinite()) {
+    require_finite_motion(nu.data(), 3, "nu", f, d);
+    detail::throw_non_finite_result("Vehicle.accelerations");
+  }
+  return a;
 }
 
 State Vehicle::derivatives(const State& s, const Forces& f, const Vector3& d) const {
@@ -78,17 +96,47 @@ State Vehicle::derivatives(const State& s, const Forces& f, const Vector3& d) co
   ds[1] = u * sn + v * c;
   ds[2] = r;
   ds.tail<3>() = accelerations(s.tail<3>(), f, d);
+  // x and y do not enter ds/dt: checked explicitly; the rest through the result.
+  if (!(std::isfinite(s[0]) && std::isfinite(s[1]) && ds.allFinite())) {
+    require_finite_motion(s.data(), 6, "state", f, d);
+    detail::throw_non_finite_result("Vehicle.derivatives");
+  }
   return ds;
 }
 
-double Vehicle::sway_acceleration(double u, double v, double r) const {
+double Vehicle::raw_sway_acceleration(double u, double v, double r) const {
   return (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v)) / p_.m22;
+}
+
+double Vehicle::sway_acceleration(double u, double v, double r) const {
+  const double a = raw_sway_acceleration(u, v, r);
+  if (!std::isfinite(a)) {
+    detail::require_finite("u", u);
+    detail::require_finite("v", v);
+    detail::require_finite("r", r);
+    detail::throw_non_finite_result("Vehicle.sway_acceleration");
+  }
+  return a;
+}
+
+Forces Vehicle::raw_inverse_dynamics(double u, double v, double r, double u_dot,
+                                     double r_dot) const {
+  return Forces{p_.m11 * u_dot - p_.m22 * v * r + p_.Xu * u + p_.Xuu * u * std::abs(u),
+                p_.m33 * r_dot - (p_.m11 - p_.m22) * u * v + p_.Nr * r + p_.Nrr * r * std::abs(r)};
 }
 
 Forces Vehicle::inverse_dynamics(double u, double v, double r, double u_dot,
                                  double r_dot) const {
-  return Forces{p_.m11 * u_dot - p_.m22 * v * r + p_.Xu * u + p_.Xuu * u * std::abs(u),
-                p_.m33 * r_dot - (p_.m11 - p_.m22) * u * v + p_.Nr * r + p_.Nrr * r * std::abs(r)};
+  const Forces f = raw_inverse_dynamics(u, v, r, u_dot, r_dot);
+  if (!(std::isfinite(f.F_u) && std::isfinite(f.F_r))) {
+    detail::require_finite("u", u);
+    detail::require_finite("v", v);
+    detail::require_finite("r", r);
+    detail::require_finite("u_dot", u_dot);
+    detail::require_finite("r_dot", r_dot);
+    detail::throw_non_finite_result("Vehicle.inverse_dynamics");
+  }
+  return f;
 }
 
 Trajectory Vehicle::simulate(const State& initial_state, const std::vector<double>& t,

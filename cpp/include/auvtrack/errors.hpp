@@ -4,11 +4,14 @@
 ///
 ///   Error                  base of everything the library throws
 ///   ├── InvalidArgument    a parameter violates its constraint (Python: ValueError)
+///   │   └── NonFiniteValue an argument or a computed result is NaN or infinite
 ///   ├── InfeasibleReference the reference cannot be continued (u_R <= 0, v_P <= 0),
 ///   │                      carries the time (Python: auvtrack.InfeasibleReferenceError)
 ///   └── SolverError        CVODE failed, carries the flag name and the time
 ///                          (Python: auvtrack.SolverError)
 
+#include <cmath>
+#include <cstddef>
 #include <stdexcept>
 #include <string>
 
@@ -27,6 +30,16 @@ class InvalidArgument : public Error {
 
  private:
   std::string parameter_;
+};
+
+/// A NaN or infinite argument, or a non-finite result computed from finite arguments
+/// (overflow). Thrown by the detail::require_finite family. Inside an integrator's
+/// right-hand side it counts as a non-finite derivative: CVODE retries with a smaller step
+/// (a trial state may overflow where the solution does not), and fails with a SolverError
+/// if it cannot get past.
+class NonFiniteValue : public InvalidArgument {
+ public:
+  using InvalidArgument::InvalidArgument;
 };
 
 /// The reference generator cannot continue at time `time()` [s].
@@ -65,8 +78,47 @@ class SolverError : public Error {
 namespace detail {
 /// x with all 17 significant digits (messages comparing nearby times).
 std::string exact(double x);
-/// Throws InvalidArgument(name, "must be finite") unless `value` is finite.
-void require_finite(const char* name, double value);
+/// The one validation path for numeric arguments and results. Each check is inline and
+/// branch-light (cheap enough for a right-hand side); the message is built out of line.
+[[noreturn]] void throw_non_finite(const char* name, double value);
+[[noreturn]] void throw_non_finite(const char* name, const double* values, std::size_t n);
+[[noreturn]] void throw_non_finite_result(const char* function);
+
+/// Throws NonFiniteValue(name, "must be finite (got ...)") unless `value` is finite.
+inline void require_finite(const char* name, double value) {
+  if (!std::isfinite(value)) throw_non_finite(name, value);
+}
+/// The same for n values (a vector argument); the message gives the first bad entry.
+inline bool all_finite(const double* values, std::size_t n) {
+  bool ok = true;
+  for (std::size_t i = 0; i < n; ++i) ok &= std::isfinite(values[i]);
+  return ok;
+}
+inline void require_finite(const char* name, const double* values, std::size_t n) {
+  if (!all_finite(values, n)) throw_non_finite(name, values, n);
+}
+/// A result computed from finite arguments: throws NonFiniteValue(function, "overflows
+/// ...") unless every value is finite. Call after the arguments were checked.
+inline void require_finite_result(const char* function, const double* values, std::size_t n) {
+  if (!all_finite(values, n)) throw_non_finite_result(function);
+}
+/// Lost precision: beyond |value| = limit, neighbouring doubles are more than
+/// limit * 2^-52 apart. kMaxTime = 2^33 s (about 272 years): below it times are resolved to
+/// better than 1 us; kMaxPhase = 2^32 rad: below it a path's angle rate t + phase is
+/// resolved to better than 1e-6 rad.
+constexpr double kMaxTime = 8589934592.0;   // 2^33 s
+constexpr double kMaxPhase = 4294967296.0;  // 2^32 rad
+[[noreturn]] void throw_unresolved(const char* name, double value, double limit, const char* unit);
+/// Throws NonFiniteValue unless finite, InvalidArgument(name, "... double precision ...")
+/// unless |value| < limit.
+inline void require_resolved(const char* name, double value, double limit, const char* unit) {
+  if (!(std::abs(value) < limit)) {
+    if (!std::isfinite(value)) throw_non_finite(name, value);
+    throw_unresolved(name, value, limit, unit);
+  }
+}
+/// A time [s]: finite and |t| < kMaxTime.
+inline void require_time(const char* name, double t) { require_resolved(name, t, kMaxTime, "s"); }
 /// Throws unless value is finite and > 0.
 void require_positive(const char* name, double value);
 /// Throws unless value is finite and >= 0.

@@ -82,6 +82,10 @@ class Vehicle {
   const VehicleParams& params() const noexcept { return p_; }
 
   /// Body accelerations (u', v', r') at velocities nu = (u, v, r).
+  /// The four functions below throw NonFiniteValue naming the argument when one is NaN or
+  /// infinite, and naming the function when finite arguments overflow: their results are
+  /// always finite. The check is one test of the result (the arguments are examined only
+  /// when it fails), so right-hand sides use them as they are.
   Vector3 accelerations(const Vector3& nu, const Forces& f,
                         const Vector3& disturbance = Vector3::Zero()) const;
   /// Full state derivative ds/dt.
@@ -91,6 +95,10 @@ class Vehicle {
   double sway_acceleration(double u, double v, double r) const;
   /// Inverse dynamics of the actuated rows: the forces that give (u', r') at (u, v, r).
   Forces inverse_dynamics(double u, double v, double r, double u_dot, double r_dot) const;
+  /// The same two without any check (NaN in, NaN out), for callers that check their own
+  /// results and name their own arguments (the controllers, the reference model).
+  double raw_sway_acceleration(double u, double v, double r) const;
+  Forces raw_inverse_dynamics(double u, double v, double r, double u_dot, double r_dot) const;
 
   /// Open loop: inputs piecewise linear on the grid `t`, CVODE stopped at the grid
   /// points (the inputs have kinks there). Returns the state at every grid point.
