@@ -14,11 +14,27 @@ __all__ = ["Scenario"]
 Vector = Tuple[float, ...]
 
 
-def _floats(value: Any) -> Optional[Vector]:
-    """A sequence as a tuple of floats (None stays None)."""
+def _floats(value: Any, name: str) -> Optional[Vector]:
+    """A sequence as a tuple of floats (None stays None); ValueError naming the argument
+    when it is not a sequence of numbers."""
     if value is None:
         return None
-    return tuple(float(v) for v in value)
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a sequence of numbers, got {value!r}")
+    try:
+        return tuple(float(v) for v in value)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ValueError(f"{name} must be a sequence of numbers, got {value!r} ({exc})") from None
+
+
+def _float(value: Any, name: str) -> float:
+    """A number as a float; ValueError naming the argument otherwise."""
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{name} must be a number, got {value!r}")
+    try:
+        return float(value)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ValueError(f"{name} must be a number, got {value!r} ({exc})") from None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,14 +84,19 @@ class Scenario:
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
-        set_(self, "t_end", float(self.t_end))
-        set_(self, "dt", float(self.dt))
-        set_(self, "initial_error", _floats(self.initial_error))
-        set_(self, "initial_state", _floats(self.initial_state))
+        set_(self, "t_end", _float(self.t_end, "t_end"))
+        set_(self, "dt", _float(self.dt, "dt"))
+        set_(self, "initial_error", _floats(self.initial_error, "initial_error"))
+        set_(self, "initial_state", _floats(self.initial_state, "initial_state"))
         if not isinstance(self.initial_velocity, str):
-            set_(self, "initial_velocity", _floats(self.initial_velocity))
+            set_(self, "initial_velocity", _floats(self.initial_velocity, "initial_velocity"))
         if self.disturbance is not None and not callable(self.disturbance):
-            set_(self, "disturbance", _floats(self.disturbance))
+            set_(self, "disturbance", _floats(self.disturbance, "disturbance"))
+        for name, expected in (("plant_params", _core.VehicleParams), ("path", _core.Path),
+                               ("controller", _core.Controller)):
+            if not isinstance(getattr(self, name), expected):
+                raise ValueError(f"{name} must be a {expected.__name__}, got "
+                                 f"{getattr(self, name)!r}")
         # Every argument but the horizon is checked by building the closed loop once.
         self.stepper()
 
