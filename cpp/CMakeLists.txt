@@ -4,7 +4,9 @@ configure_file(include/auvtrack/version.hpp.in
 
 add_library(auvtrack STATIC
   src/errors.cpp
-  src/ode.cpp
+  src/integrator.cpp
+  src/vector_kernels.cpp
+  src/dense_solver.cpp
   src/vehicle.cpp
   src/path.cpp
   src/reference.cpp

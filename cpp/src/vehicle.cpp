@@ -1,5 +1,5 @@
 #include <auvtrack/errors.hpp>
-#include <auvtrack/ode.hpp>
+#include <auvtrack/integrator.hpp>
 #include <auvtrack/vehicle.hpp>
 
 #include <cmath>

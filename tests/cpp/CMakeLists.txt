@@ -1,9 +1,9 @@
-# GoogleTest suite of the C++ core (issue 2). One executable per public header.
+# GoogleTest suite of the C++ core. One executable per public header.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
 set(AUVTRACK_CPP_TESTS
-  test_ode
+  test_integrator
   test_vehicle
   test_path
   test_reference
@@ -23,3 +23,10 @@ foreach(name IN LISTS AUVTRACK_CPP_TESTS)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 120)
 endforeach()
+
+# The kernel self-check compares the Integrator's private numerics with SUNDIALS' own
+# implementations: it needs the private headers of cpp/src and SUNDIALS, and is linked
+# into this test only (never into the library).
+target_sources(test_integrator PRIVATE kernel_check.cpp)
+target_include_directories(test_integrator PRIVATE "${PROJECT_SOURCE_DIR}/cpp/src")
+target_link_libraries(test_integrator PRIVATE auvtrack_sundials)

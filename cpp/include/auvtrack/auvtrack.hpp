@@ -3,7 +3,7 @@
 /// Umbrella header of auvtrack: trajectory tracking for an underactuated planar AUV.
 #include <auvtrack/controller.hpp>
 #include <auvtrack/errors.hpp>
-#include <auvtrack/ode.hpp>
+#include <auvtrack/integrator.hpp>
 #include <auvtrack/path.hpp>
 #include <auvtrack/reference.hpp>
 #include <auvtrack/simulator.hpp>

@@ -29,7 +29,7 @@
 /// The generator requires m11 < m22 (for m11 == m22 the ODE is singular, for m11 > m22
 /// unstable forward in time). It is infeasible when cos(gamma) <= 0 (u_R <= 0) or v_P <= 0.
 
-#include <auvtrack/ode.hpp>
+#include <auvtrack/integrator.hpp>
 #include <auvtrack/path.hpp>
 #include <auvtrack/vehicle.hpp>
 

@@ -13,7 +13,7 @@
 /// (AUVTracker), so the same settings give the same numbers everywhere.
 
 #include <auvtrack/controller.hpp>
-#include <auvtrack/ode.hpp>
+#include <auvtrack/integrator.hpp>
 #include <auvtrack/path.hpp>
 #include <auvtrack/reference.hpp>
 #include <auvtrack/vehicle.hpp>

@@ -1,6 +1,7 @@
-// The CVODE wrapper (ode.hpp): accuracy, dense output without restarts, statistics,
+// The CVODE wrapper (integrator.hpp): accuracy, dense output without restarts, statistics,
 // failures reported with the flag name and the time, exceptions kept out of CVODE's
 // C frames and rethrown with their original type.
+#include "kernel_check.hpp"
 #include "test_helpers.hpp"
 
 #include <Eigen/Dense>
@@ -86,7 +87,7 @@ INSTANTIATE_TEST_SUITE_P(AdamsAndBdf, IntegratorMethods,
 // ---------------------------------------------------------------- private numerics
 //
 // The Integrator replaces SUNDIALS' serial vector kernels and dense LU with fixed-length
-// loops and a small inverse-based direct solver (ode.cpp). Sizes 2, 6 and 8 take the
+// loops and a small inverse-based direct solver (cpp/src/vector_kernels.cpp, dense_solver.cpp). Sizes 2, 6 and 8 take the
 // fixed-length versions, all others the run-time-length ones.
 
 class IntegratorKernels : public ::testing::TestWithParam<int> {};
@@ -102,7 +103,7 @@ TEST_P(IntegratorKernels, AgreeWithSundialsSerialAndDenseImplementations) {
   const int n = GetParam();
   const double eps = std::numeric_limits<double>::epsilon();
   for (unsigned seed : {1u, 2u, 3u}) {
-    const std::map<std::string, double> d = detail::integrator_kernel_discrepancies(n, seed);
+    const std::map<std::string, double> d = test_support::integrator_kernel_discrepancies(n, seed);
     for (const char* name :
          {"linear_sum", "const", "prod", "div", "scale", "abs", "inv", "add_const", "dot",
           "max_norm", "wrms_norm", "weighted_square_sum", "min", "linear_combination",
@@ -116,7 +117,7 @@ TEST_P(IntegratorKernels, AgreeWithSundialsSerialAndDenseImplementations) {
       EXPECT_LE(value, tol) << name << " n = " << n << " seed " << seed;
     }
   }
-  EXPECT_THROW(detail::integrator_kernel_discrepancies(0, 1), InvalidArgument);
+  EXPECT_THROW(test_support::integrator_kernel_discrepancies(0, 1), InvalidArgument);
 }
 
 INSTANTIATE_TEST_SUITE_P(FixedAndRunTimeLengths, IntegratorKernels,

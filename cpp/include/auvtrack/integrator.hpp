@@ -1,6 +1,6 @@
 #pragma once
-/// @file ode.hpp
-/// The one wrapper around SUNDIALS CVODE. No other file includes a SUNDIALS header.
+/// @file integrator.hpp
+/// The one wrapper around SUNDIALS CVODE. No installed header includes a SUNDIALS header.
 ///
 /// RAII over the CVODE memory, context, vector and solvers; Adams-Moulton or BDF, both
 /// with Newton iteration on a dense direct solver (difference-quotient Jacobian).
@@ -83,18 +83,5 @@ class Integrator {
   SolverOptions options_;
   SolverStats accumulated_;
 };
-
-namespace detail {
-/// Test support for the Integrator's private numerics (ode.cpp): on random data of length
-/// n (seeded), the largest relative difference of each replaced vector kernel ("linear_sum",
-/// "wrms_norm", "linear_combination", ...) and of the small direct solver
-/// ("linear_solve", on I - gamma J with random J) from SUNDIALS' own serial and dense
-/// implementations, and of the Newton matrix's copy and scale-add-identity
-/// ("matrix_copy_scale_add_identity"), each a few rounding errors; and failure counts
-/// that must be 0: "vectors_without_kernels" and "matrices_without_kernels" (objects,
-/// clones included, not carrying the replacements) and "singular_matrix" (setup on a
-/// singular matrix not failing recoverably at its column).
-std::map<std::string, double> integrator_kernel_discrepancies(int n, unsigned seed);
-}  // namespace detail
 
 }  // namespace auvtrack

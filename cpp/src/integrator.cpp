@@ -1,0 +1,277 @@
+// The single CVODE wrapper: the only code of the project that calls CVODE. Its private
+// numerics (fixed-length vector kernels, the small direct solver) are in
+// vector_kernels.cpp and dense_solver.cpp.
+#include <auvtrack/errors.hpp>
+#include <auvtrack/integrator.hpp>
+
+#include "dense_solver.hpp"
+#include "vector_kernels.hpp"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_types.h>
+#include <sundials/sundials_version.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <exception>
+#include <algorithm>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#if SUNDIALS_VERSION_MAJOR < 6
+#error "auvtrack needs SUNDIALS 6 or newer"
+#endif
+
+namespace auvtrack {
+
+Method parse_method(const std::string& name) {
+  if (name == "adams") return Method::Adams;
+  if (name == "bdf") return Method::BDF;
+  throw InvalidArgument("method", "must be \"adams\" or \"bdf\" (got \"" + name + "\")");
+}
+
+std::string to_string(Method m) { return m == Method::Adams ? "adams" : "bdf"; }
+
+void SolverOptions::validate() const {
+  detail::require_positive("rtol", rtol);
+  detail::require_positive("atol", atol);
+  if (max_steps <= 0) throw InvalidArgument("max_steps", "must be > 0");
+  detail::require_non_negative("max_step", max_step);
+}
+
+std::map<std::string, double> SolverStats::as_map() const {
+  return {{"steps", double(steps)},
+          {"rhs_evaluations", double(rhs_evaluations)},
+          {"error_test_failures", double(error_test_failures)},
+          {"nonlinear_iterations", double(nonlinear_iterations)},
+          {"nonlinear_failures", double(nonlinear_failures)},
+          {"jacobian_evaluations", double(jacobian_evaluations)},
+          {"linear_solver_setups", double(linear_solver_setups)},
+          {"restarts", double(restarts)},
+          {"last_step", last_step}};
+}
+
+struct Integrator::Impl {
+  Rhs rhs;
+  SUNContext ctx = nullptr;
+  void* mem = nullptr;
+  N_Vector y = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  bool initialized = false;
+  double tstop = kNoStopTime;  // the stop time active in CVODE
+  bool failed = false;         // the last advance failed: CVODE's state is past t_
+  std::exception_ptr pending;  // exception thrown by the right-hand side
+  std::unique_ptr<InfeasibleReference> infeasible;  // last one seen during this advance
+  std::string last_message;    // last message of CVODE's error handler
+  std::vector<double> last;    // state at the integrator's current output time
+
+  ~Impl() {
+    if (mem) CVodeFree(&mem);
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+
+  static int trampoline(sunrealtype t, N_Vector y, N_Vector ydot, void* user_data) {
+    auto* self = static_cast<Impl*>(user_data);
+    const double* yp = N_VGetArrayPointer(y);
+    double* dp = N_VGetArrayPointer(ydot);
+    const auto n = N_VGetLength(y);
+    try {
+      self->rhs(double(t), yp, dp);
+    } catch (const InfeasibleReference& e) {
+      if (e.cause() == InfeasibleReference::Cause::Reference) {
+        self->pending = std::current_exception();
+        return -1;
+      }
+      // The path itself stops being feasible at some time (independent of the state):
+      // recoverable, so CVODE retries with smaller steps and closes in on that time, where
+      // advance() reports it (else the time would be that of the first evaluation past it,
+      // up to one large step later).
+      self->infeasible = std::make_unique<InfeasibleReference>(e);
+      return 1;
+    } catch (...) {
+      // Never let a C++ exception cross CVODE's C frames: remember it, fail unrecoverably.
+      self->pending = std::current_exception();
+      return -1;
+    }
+    for (decltype(N_VGetLength(y)) i = 0; i < n; ++i)
+      if (!std::isfinite(dp[i])) return 1;  // recoverable: CVODE retries with a smaller step
+    return 0;
+  }
+
+#if SUNDIALS_VERSION_MAJOR >= 7
+  static void on_error(int, const char* func, const char*, const char* msg, SUNErrCode,
+                       void* data, SUNContext) {
+    auto* self = static_cast<Impl*>(data);
+    self->last_message = std::string(func ? func : "") + ": " + (msg ? msg : "");
+  }
+#else
+  static void on_error(int, const char* module, const char* function, char* msg, void* data) {
+    auto* self = static_cast<Impl*>(data);
+    self->last_message =
+        std::string(module ? module : "") + "::" + (function ? function : "") + ": " +
+        (msg ? msg : "");
+  }
+#endif
+};
+
+namespace {
+/// CVODE's name of a return flag. CVodeGetReturnFlagName returns a malloc'ed string that
+/// the caller owns.
+std::string flag_name_of(int flag) {
+  char* name = CVodeGetReturnFlagName(flag);
+  std::string out = name ? name : "CV_UNKNOWN";
+  std::free(name);
+  return out;
+}
+
+void check(int flag, const char* what, double t) {
+  if (flag < 0) throw SolverError(flag, flag_name_of(flag), t, std::string("in ") + what);
+}
+}  // namespace
+
+Integrator::Integrator(int size, Rhs rhs, const SolverOptions& options)
+    : impl_(std::make_unique<Impl>()), n_(size), options_(options) {
+  if (size <= 0) throw InvalidArgument("size", "must be > 0");
+  if (!rhs) throw InvalidArgument("rhs", "must be callable");
+  options.validate();
+  impl_->rhs = std::move(rhs);
+#if SUNDIALS_VERSION_MAJOR >= 7
+  if (SUNContext_Create(SUN_COMM_NULL, &impl_->ctx) != 0) throw Error("SUNContext_Create failed");
+  SUNContext_ClearErrHandlers(impl_->ctx);
+  SUNContext_PushErrHandler(impl_->ctx, &Impl::on_error, impl_.get());
+#else
+  if (SUNContext_Create(nullptr, &impl_->ctx) != 0) throw Error("SUNContext_Create failed");
+#endif
+  impl_->y = N_VNew_Serial(size, impl_->ctx);
+  if (!impl_->y) throw Error("N_VNew_Serial failed");
+  detail::install_vector_kernels(impl_->y, size);  // CVODE's vectors are clones of y
+  N_VConst(0.0, impl_->y);
+  impl_->mem = CVodeCreate(options.method == Method::Adams ? CV_ADAMS : CV_BDF, impl_->ctx);
+  if (!impl_->mem) throw Error("CVodeCreate failed");
+#if SUNDIALS_VERSION_MAJOR < 7
+  CVodeSetErrHandlerFn(impl_->mem, &Impl::on_error, impl_.get());
+#endif
+}
+
+Integrator::~Integrator() = default;
+
+void Integrator::reset(double t0, const double* y0) {
+  detail::require_finite("t0", t0);
+  for (int i = 0; i < n_; ++i)
+    if (!std::isfinite(y0[i])) throw InvalidArgument("initial state", "must be finite");
+  double* yp = N_VGetArrayPointer(impl_->y);
+  for (int i = 0; i < n_; ++i) yp[i] = y0[i];
+  impl_->last.assign(y0, y0 + n_);
+  impl_->failed = false;
+  // After a (re)start the stop time is set again by the next advance (NaN equals nothing):
+  // one left from before may lie behind the new start time.
+  impl_->tstop = std::numeric_limits<double>::quiet_NaN();
+  void* mem = impl_->mem;
+  if (!impl_->initialized) {
+    check(CVodeInit(mem, &Impl::trampoline, t0, impl_->y), "CVodeInit", t0);
+    check(CVodeSStolerances(mem, options_.rtol, options_.atol), "CVodeSStolerances", t0);
+    check(CVodeSetUserData(mem, impl_.get()), "CVodeSetUserData", t0);
+    check(CVodeSetMaxNumSteps(mem, options_.max_steps), "CVodeSetMaxNumSteps", t0);
+    if (options_.max_step > 0)
+      check(CVodeSetMaxStep(mem, options_.max_step), "CVodeSetMaxStep", t0);
+    // Newton iteration with a dense direct solver (difference-quotient Jacobian) for both
+    // methods. The closed loop is mildly stiff (gain poles at |lambda| = sqrt(K_P) = 5 /s,
+    // forces of kN in the transient): with fixed-point iteration Adams is held to steps of
+    // ~0.05 s by corrector divergence; with Newton it takes ~4.6x fewer steps at the same
+    // local error control (benchmarks/, docs/performance.md).
+    impl_->A = SUNDenseMatrix(n_, n_, impl_->ctx);
+    if (impl_->A) detail::install_matrix_kernels(impl_->A, n_);
+    impl_->LS = detail::new_small_solver(n_, impl_->ctx);
+    if (!impl_->A || !impl_->LS) throw Error("dense linear solver creation failed");
+    check(CVodeSetLinearSolver(mem, impl_->LS, impl_->A), "CVodeSetLinearSolver", t0);
+    impl_->initialized = true;
+  } else {
+    accumulated_ = stats();
+    accumulated_.restarts += 1;
+    check(CVodeReInit(mem, t0, impl_->y), "CVodeReInit", t0);
+  }
+  t_ = t0;
+}
+
+void Integrator::advance(double tout, double* yout, double stop_time) {
+  if (!impl_->initialized) throw Error("Integrator::advance called before reset");
+  detail::require_finite("t", tout);
+  if (tout < t_) throw InvalidArgument("t", "must be >= the current time " + detail::exact(t_));
+  if (tout == t_) {  // nothing to integrate: the last output (or y0 after a reset)
+    for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i];
+    return;
+  }
+  if (impl_->failed) {
+    // After a failure CVODE's internal time may lie beyond t_ (an exception thrown from the
+    // right-hand side mid-step): continue from the last good output instead.
+    const std::vector<double> y_last = impl_->last;
+    reset(t_, y_last.data());
+  }
+  if (!(stop_time >= tout))
+    throw InvalidArgument("stop_time", "must be >= the output time " + detail::exact(tout));
+  if (stop_time != impl_->tstop) {
+    // A stop time stays active after CVODE returns at it (SUNDIALS 6.4) and across
+    // CVodeReInit, so the active value is tracked and replaced when it changes; an
+    // infinite stop time never binds (6.4 has no CVodeClearStopTime).
+    check(CVodeSetStopTime(impl_->mem, stop_time), "CVodeSetStopTime", t_);
+    impl_->tstop = stop_time;
+  }
+  sunrealtype tret = t_;
+  impl_->pending = nullptr;
+  impl_->infeasible.reset();
+  impl_->last_message.clear();
+  const int flag = CVode(impl_->mem, tout, impl_->y, &tret, CV_NORMAL);
+  if (impl_->pending) {
+    auto e = impl_->pending;
+    impl_->pending = nullptr;
+    impl_->failed = true;
+    std::rethrow_exception(e);
+  }
+  if (flag < 0) {
+    impl_->failed = true;
+    sunrealtype tcur = tret;
+    CVodeGetCurrentTime(impl_->mem, &tcur);
+    // CVODE could not get past a time beyond which the reference is infeasible: that is
+    // the error, at the last time it reached (the infeasibility lies within one failed
+    // step of it).
+    if (impl_->infeasible)
+      throw InfeasibleReference(std::max(double(tcur), t_), impl_->infeasible->reason(),
+                                impl_->infeasible->cause());
+    throw SolverError(flag, flag_name_of(flag), double(tcur), impl_->last_message);
+  }
+  t_ = tout;
+  const double* yp = N_VGetArrayPointer(impl_->y);
+  for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = yp[i];
+}
+
+SolverStats Integrator::stats() const {
+  SolverStats s = accumulated_;
+  if (!impl_->initialized) return s;
+  long v = 0;
+  void* mem = impl_->mem;
+  if (CVodeGetNumSteps(mem, &v) == CV_SUCCESS) s.steps += v;
+  if (CVodeGetNumRhsEvals(mem, &v) == CV_SUCCESS) s.rhs_evaluations += v;
+  if (CVodeGetNumErrTestFails(mem, &v) == CV_SUCCESS) s.error_test_failures += v;
+  if (CVodeGetNumNonlinSolvIters(mem, &v) == CV_SUCCESS) s.nonlinear_iterations += v;
+  if (CVodeGetNumNonlinSolvConvFails(mem, &v) == CV_SUCCESS) s.nonlinear_failures += v;
+  sunrealtype h = 0;
+  if (CVodeGetLastStep(mem, &h) == CV_SUCCESS && h != 0) s.last_step = double(h);
+  if (impl_->LS) {
+    long fe_ls = 0;
+    if (CVodeGetNumLinRhsEvals(mem, &fe_ls) == CV_SUCCESS) s.rhs_evaluations += fe_ls;
+    if (CVodeGetNumJacEvals(mem, &v) == CV_SUCCESS) s.jacobian_evaluations += v;
+    if (CVodeGetNumLinSolvSetups(mem, &v) == CV_SUCCESS) s.linear_solver_setups += v;
+  }
+  return s;
+}
+
+}  // namespace auvtrack
