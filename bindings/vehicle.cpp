@@ -208,7 +208,10 @@ N_ext [N m]). Immutable.)doc")
             Trajectory traj;
             {
               py::gil_scoped_release release;
-              traj = v.simulate(s0, grid, fu, fr, dist, rtol, atol);
+              SolverOptions options;
+              options.rtol = rtol;
+              options.atol = atol;
+              traj = simulate_open_loop(v.params(), s0, grid, fu, fr, dist, options);
             }
             const auto n = static_cast<py::ssize_t>(traj.states.size());
             py::array_t<double> states({n, py::ssize_t{6}});

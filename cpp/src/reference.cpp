@@ -1,5 +1,6 @@
 #include <auvtrack/errors.hpp>
 #include <auvtrack/reference.hpp>
+#include <auvtrack/simulator.hpp>  // time_grid
 
 #include <cmath>
 #include <sstream>
@@ -44,26 +45,6 @@ Formulation parse_formulation(const std::string& name) {
 }
 
 std::string to_string(Formulation f) { return f == Formulation::Sideslip ? "sideslip" : "paper"; }
-
-std::vector<double> time_grid(double t0, double t_end, double dt) {
-  detail::require_finite("t0", t0);
-  detail::require_finite("t_end", t_end);
-  detail::require_positive("dt", dt);
-  if (!(t_end > t0)) throw InvalidArgument("t_end", "must be > t0 = " + num(t0) + " (got " + num(t_end) + ")");
-  if (dt > t_end - t0)
-    throw InvalidArgument("dt", "must be <= t_end - t0 = " + num(t_end - t0) + " (got " + num(dt) + ")");
-  const double span = t_end - t0;
-  const auto n = static_cast<long>(std::floor(span / dt * (1.0 + 1e-12)));
-  std::vector<double> grid;
-  grid.reserve(static_cast<std::size_t>(n) + 2);
-  for (long i = 0; i <= n; ++i) grid.push_back(t0 + static_cast<double>(i) * dt);
-  // t_end is always the last point: replace a point within rounding of it, else append.
-  if (std::abs(grid.back() - t_end) <= 1e-9 * dt)
-    grid.back() = t_end;
-  else
-    grid.push_back(t_end);
-  return grid;
-}
 
 ReferenceModel::ReferenceModel(const VehicleParams& params, PathPtr path, Formulation formulation)
     : vehicle_(params), path_(std::move(path)), formulation_(formulation) {

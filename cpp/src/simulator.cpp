@@ -1,9 +1,43 @@
 #include <auvtrack/errors.hpp>
 #include <auvtrack/simulator.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <string>
 
 namespace auvtrack {
+
+// ---------------------------------------------------------------- time grid
+
+namespace {
+std::string number(double x) {
+  std::ostringstream os;
+  os.precision(12);
+  os << x;
+  return os.str();
+}
+}  // namespace
+
+std::vector<double> time_grid(double t0, double t_end, double dt) {
+  detail::require_finite("t0", t0);
+  detail::require_finite("t_end", t_end);
+  detail::require_positive("dt", dt);
+  if (!(t_end > t0)) throw InvalidArgument("t_end", "must be > t0 = " + number(t0) + " (got " + number(t_end) + ")");
+  if (dt > t_end - t0)
+    throw InvalidArgument("dt", "must be <= t_end - t0 = " + number(t_end - t0) + " (got " + number(dt) + ")");
+  const double span = t_end - t0;
+  const auto n = static_cast<long>(std::floor(span / dt * (1.0 + 1e-12)));
+  std::vector<double> grid;
+  grid.reserve(static_cast<std::size_t>(n) + 2);
+  for (long i = 0; i <= n; ++i) grid.push_back(t0 + static_cast<double>(i) * dt);
+  // t_end is always the last point: replace a point within rounding of it, else append.
+  if (std::abs(grid.back() - t_end) <= 1e-9 * dt)
+    grid.back() = t_end;
+  else
+    grid.push_back(t_end);
+  return grid;
+}
 
 // ---------------------------------------------------------------- InitialCondition
 
@@ -171,34 +205,58 @@ void throw_if_reference_infeasible(const ReferenceModel& ref, double t0,
   }
   ref.evaluate(t1, z);
 }
+
+/// The stop time t_stop [s] of a stepper at time `now`, validated.
+double checked_stop_time(double t_stop, double now) {
+  detail::require_finite("stop_time", t_stop);
+  if (t_stop < now)
+    throw InvalidArgument("stop_time", "must be >= the current time " + detail::exact(now));
+  return t_stop;
+}
+
+/// The reference part of a stepper's state: the ReferenceState at `offset` of y.
+struct ReferencePart {
+  const ReferenceModel* model = nullptr;  ///< null: no reference (PlantStepper)
+  int offset = 0;
+};
+
+/// The one step of every stepper: integrate from the committed (time, y) to t, never
+/// evaluating the right-hand side past stop_time, and commit t and the new state only
+/// once CVODE has accepted it and the reference part (if any) has passed
+/// ReferenceModel::check_solution. A SolverError raised while the reference alone
+/// becomes infeasible is reported as that InfeasibleReference, with its time: approaching
+/// an infeasible reference (u_R -> 0: r_R, r_R' and the forces grow without bound) the
+/// integration can stall before the reference state reaches the infeasible set. On any
+/// exception time and state stay as they were.
+template <int N>
+void advance_and_commit(Integrator& integrator, double t, double stop_time, double& time,
+                        Eigen::Matrix<double, N, 1>& y, const ReferencePart& reference) {
+  if (t > stop_time)
+    throw InvalidArgument("t", "must be <= the stop time " + detail::exact(stop_time) +
+                                   " (got " + detail::exact(t) + ")");
+  Eigen::Matrix<double, N, 1> next;
+  try {
+    integrator.advance(t, next.data(), stop_time);
+  } catch (const SolverError& e) {
+    if (reference.model)
+      throw_if_reference_infeasible(*reference.model, time,
+                                    y.template segment<2>(reference.offset), e.time(),
+                                    integrator.options());
+    throw;
+  }
+  if (reference.model)
+    reference.model->check_solution(t, next.template segment<2>(reference.offset));
+  y = next;
+  time = t;
+}
 }  // namespace
 
 void ClosedLoopStepper::set_stop_time(double t_stop) {
-  detail::require_finite("stop_time", t_stop);
-  if (t_stop < t_)
-    throw InvalidArgument("stop_time", "must be >= the current time " + detail::exact(t_));
-  stop_time_ = t_stop;
+  stop_time_ = checked_stop_time(t_stop, t_);
 }
 
 void ClosedLoopStepper::advance_to(double t) {
-  if (t > stop_time_)
-    throw InvalidArgument("t", "must be <= the stop time " + detail::exact(stop_time_) +
-                                   " (got " + detail::exact(t) + ")");
-  Vector y;  // committed to y_ and t_ only once accepted and checked
-  try {
-    integrator_->advance(t, y.data(), stop_time_);
-  } catch (const SolverError& e) {
-    // Approaching an infeasible reference (u_R -> 0: r_R, r_R' and the forces grow without
-    // bound) the closed loop can stall before its reference state reaches the infeasible
-    // set. If the reference alone becomes infeasible by the time CVODE gave up, that is the
-    // error to report (InfeasibleReference with its time), not the solver's.
-    throw_if_reference_infeasible(reference_, t_, y_.tail<2>(), e.time(),
-                                  integrator_->options());
-    throw;
-  }
-  reference_.check_solution(t, y.tail<2>());
-  y_ = y;
-  t_ = t;
+  advance_and_commit(*integrator_, t, stop_time_, t_, y_, ReferencePart{&reference_, 6});
 }
 
 void ClosedLoopStepper::set_disturbance(const Vector3& d) {
@@ -263,9 +321,9 @@ PlantStepper::PlantStepper(const VehicleParams& params, const State& initial_sta
   if (!initial_state.allFinite()) throw InvalidArgument("initial_state", "must be finite");
   integrator_ = std::make_unique<Integrator>(
       6,
-      [this](double, const double* y, double* ydot) {
+      [this](double t, const double* y, double* ydot) {
         Eigen::Map<State> out(ydot);
-        out = vehicle_.derivatives(Eigen::Map<const State>(y), forces_, disturbance_);
+        out = vehicle_.derivatives(Eigen::Map<const State>(y), forces_at(t), disturbance_at(t));
       },
       options);
   integrator_->reset(t_, state_.data());
@@ -278,10 +336,28 @@ void PlantStepper::set_inputs(const Forces& f, const Vector3& d) {
   detail::require_finite("F_u", f.F_u);
   detail::require_finite("F_r", f.F_r);
   if (!d.allFinite()) throw InvalidArgument("disturbance", "must be finite");
-  if (f.F_u == forces_.F_u && f.F_r == forces_.F_r && d == disturbance_) return;
+  const bool held = !force_function_ && !disturbance_function_;
+  if (held && f.F_u == forces_.F_u && f.F_r == forces_.F_r && d == disturbance_) return;
   forces_ = f;
   disturbance_ = d;
+  force_function_ = nullptr;
+  disturbance_function_ = nullptr;
   dirty_ = true;
+}
+
+void PlantStepper::set_input_functions(ForceFunction forces, DisturbanceFunction disturbance) {
+  if (!forces) throw InvalidArgument("forces", "must be callable");
+  force_function_ = std::move(forces);
+  disturbance_function_ = std::move(disturbance);
+  dirty_ = true;
+}
+
+Forces PlantStepper::forces_at(double t) const {
+  return force_function_ ? force_function_(t) : forces_;
+}
+
+Vector3 PlantStepper::disturbance_at(double t) const {
+  return disturbance_function_ ? disturbance_function_(t) : disturbance_;
 }
 
 void PlantStepper::advance_to(double t, bool stop_exactly) {
@@ -289,8 +365,8 @@ void PlantStepper::advance_to(double t, bool stop_exactly) {
     integrator_->reset(t_, state_.data());
     dirty_ = false;
   }
-  integrator_->advance(t, state_.data(), stop_exactly);
-  t_ = t;
+  advance_and_commit(*integrator_, t, stop_exactly ? t : Integrator::kNoStopTime, t_, state_,
+                     ReferencePart{});
 }
 
 void PlantStepper::set_state(const State& s) {
@@ -299,7 +375,9 @@ void PlantStepper::set_state(const State& s) {
   dirty_ = true;
 }
 
-State PlantStepper::derivatives() const { return vehicle_.derivatives(state_, forces_, disturbance_); }
+State PlantStepper::derivatives() const {
+  return vehicle_.derivatives(state_, forces_at(t_), disturbance_at(t_));
+}
 
 PlantStepper::Snapshot PlantStepper::save() const { return Snapshot{t_, state_, forces_, disturbance_}; }
 
@@ -315,6 +393,59 @@ void PlantStepper::restore(const Snapshot& s) {
 }
 
 SolverStats PlantStepper::stats() const { return integrator_->stats(); }
+
+// ---------------------------------------------------------------- open loop
+
+Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
+                              const std::vector<double>& t, const std::vector<double>& F_u,
+                              const std::vector<double>& F_r,
+                              const DisturbanceFunction& disturbance,
+                              const SolverOptions& options) {
+  params.validate();
+  if (t.empty()) throw InvalidArgument("t", "must hold at least one time");
+  if (F_u.size() != t.size())
+    throw InvalidArgument("F_u", "must have one value per time in t (" +
+                                     std::to_string(t.size()) + "), got " +
+                                     std::to_string(F_u.size()));
+  if (F_r.size() != t.size())
+    throw InvalidArgument("F_r", "must have one value per time in t (" +
+                                     std::to_string(t.size()) + "), got " +
+                                     std::to_string(F_r.size()));
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    detail::require_finite("t", t[i]);
+    detail::require_finite("F_u", F_u[i]);
+    detail::require_finite("F_r", F_r[i]);
+    if (i > 0 && !(t[i] > t[i - 1]))
+      throw InvalidArgument("t", "must be strictly increasing");
+  }
+  for (int i = 0; i < 6; ++i) detail::require_finite("initial_state", initial_state[i]);
+
+  options.validate();
+  Trajectory out;
+  out.t = t;
+  out.states.reserve(t.size());
+  out.states.push_back(initial_state);
+  if (t.size() < 2) return out;
+  PlantStepper plant(params, initial_state, t[0], options);
+  // Inputs are linear between grid points: the force function interpolates them on the
+  // interval k being integrated, and CVODE is stopped exactly at every grid point.
+  std::size_t k = 0;
+  plant.set_input_functions(
+      [&](double tt) {
+        const std::size_t j = std::min(k, t.size() - 2);
+        const double w = (tt - t[j]) / (t[j + 1] - t[j]);
+        return Forces{F_u[j] + w * (F_u[j + 1] - F_u[j]), F_r[j] + w * (F_r[j + 1] - F_r[j])};
+      },
+      disturbance);
+  for (k = 0; k + 1 < t.size(); ++k) {
+    plant.advance_to(t[k + 1], /*stop_exactly=*/true);
+    out.states.push_back(plant.state());
+  }
+  const SolverStats st = plant.stats();
+  out.steps = st.steps;
+  out.rhs_evaluations = st.rhs_evaluations;
+  return out;
+}
 
 // ---------------------------------------------------------------- TrackerStepper
 
@@ -337,12 +468,10 @@ TrackerStepper::TrackerStepper(PathPtr path, ControllerPtr controller, const Sim
 TrackerStepper::~TrackerStepper() = default;
 
 void TrackerStepper::advance_to(double t) {
-  ReferenceState z;  // committed only once accepted and checked
-  integrator_->advance(t, z.data());
-  reference_.check_solution(t, z);
-  z_ = z;
-  t_ = t;
+  advance_and_commit(*integrator_, t, stop_time_, t_, z_, ReferencePart{&reference_, 0});
 }
+
+void TrackerStepper::set_stop_time(double t_stop) { stop_time_ = checked_stop_time(t_stop, t_); }
 
 ReferencePoint TrackerStepper::reference() const { return reference_.evaluate(t_, z_); }
 

@@ -1,5 +1,4 @@
 #include <auvtrack/errors.hpp>
-#include <auvtrack/integrator.hpp>
 #include <auvtrack/vehicle.hpp>
 
 #include <cmath>
@@ -89,63 +88,6 @@ Forces Vehicle::inverse_dynamics(double u, double v, double r, double u_dot,
                                  double r_dot) const {
   return Forces{p_.m11 * u_dot - p_.m22 * v * r + p_.Xu * u + p_.Xuu * u * std::abs(u),
                 p_.m33 * r_dot - (p_.m11 - p_.m22) * u * v + p_.Nr * r + p_.Nrr * r * std::abs(r)};
-}
-
-Trajectory Vehicle::simulate(const State& initial_state, const std::vector<double>& t,
-                             const std::vector<double>& F_u, const std::vector<double>& F_r,
-                             const DisturbanceFunction& disturbance, double rtol,
-                             double atol) const {
-  if (t.empty()) throw InvalidArgument("t", "must hold at least one time");
-  if (F_u.size() != t.size())
-    throw InvalidArgument("F_u", "must have one value per time in t (" +
-                                     std::to_string(t.size()) + "), got " +
-                                     std::to_string(F_u.size()));
-  if (F_r.size() != t.size())
-    throw InvalidArgument("F_r", "must have one value per time in t (" +
-                                     std::to_string(t.size()) + "), got " +
-                                     std::to_string(F_r.size()));
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    detail::require_finite("t", t[i]);
-    detail::require_finite("F_u", F_u[i]);
-    detail::require_finite("F_r", F_r[i]);
-    if (i > 0 && !(t[i] > t[i - 1]))
-      throw InvalidArgument("t", "must be strictly increasing");
-  }
-  for (int i = 0; i < 6; ++i) detail::require_finite("initial_state", initial_state[i]);
-
-  SolverOptions options;
-  options.rtol = rtol;
-  options.atol = atol;
-  options.validate();
-  // Inputs are linear between grid points: the right-hand side interpolates them on the
-  // interval being integrated, and CVODE is stopped exactly at every grid point.
-  std::size_t k = 0;
-  auto rhs = [&](double tt, const double* y, double* ydot) {
-    const std::size_t j = std::min(k, t.size() - 2);
-    const double w = (tt - t[j]) / (t[j + 1] - t[j]);
-    const Forces f{F_u[j] + w * (F_u[j + 1] - F_u[j]), F_r[j] + w * (F_r[j + 1] - F_r[j])};
-    const Vector3 d = disturbance ? disturbance(tt) : Vector3::Zero();
-    Eigen::Map<const State> s(y);
-    Eigen::Map<State> out(ydot);
-        out = derivatives(s, f, d);
-  };
-  Trajectory out;
-  out.t = t;
-  out.states.reserve(t.size());
-  out.states.push_back(initial_state);
-  if (t.size() > 1) {
-    Integrator integrator(6, rhs, options);
-    integrator.reset(t[0], initial_state.data());
-    State s;
-    for (k = 0; k + 1 < t.size(); ++k) {
-      integrator.advance(t[k + 1], s.data(), /*stop_exactly=*/true);
-      out.states.push_back(s);
-    }
-    const SolverStats st = integrator.stats();
-    out.steps = st.steps;
-    out.rhs_evaluations = st.rhs_evaluations;
-  }
-  return out;
 }
 
 }  // namespace auvtrack

@@ -45,7 +45,10 @@ class Tracker final : public fmi2::Model {
  public:
   Tracker(const Values& v, const Experiment& ex, Interface)
       : writer_(v.info(), false, true, true, true),
-        stepper_(make_path(v), make_controller(v, vehicle_params(v)), simulation_setup(v, ex)) {}
+        stepper_(make_path(v), make_controller(v, vehicle_params(v)), simulation_setup(v, ex)) {
+    // As AUVClosedLoop: never integrate the reference past the experiment's stopTime.
+    if (ex.stop_time_defined) stepper_.set_stop_time(ex.stop_time);
+  }
 
   double time() const override { return stepper_.time(); }
   void update(Values& v) const override { writer_.write(stepper_.respond(read_state(v)), v); }

@@ -34,23 +34,6 @@ PathPtr slowing_line(double a) {
       "slowing line");
 }
 
-/// Straight line with speed 0.2 exp(-t / tau): v_P' = -v_P / tau. For tau < m22 / Yv
-/// (2.65 s) the sway damping cannot hold the side-slip: gamma' ~ (Yv - m22/tau) tan(gamma)
-/// / (m11 - m22) > 0 grows, u_R = v_P cos(gamma) reaches zero in finite time.
-PathPtr decaying_line(double tau) {
-  return std::make_shared<FunctionPath>(
-      [tau](double t) {
-        PathDerivatives d = PathDerivatives::Zero();
-        const double e = std::exp(-t / tau);
-        d(0, 0) = 0.2 * tau * (1 - e);
-        d(0, 1) = 0.2 * e;
-        d(0, 2) = -0.2 * e / tau;
-        d(0, 3) = 0.2 * e / (tau * tau);
-        return d;
-      },
-      "decaying line");
-}
-
 struct PathBoom : std::logic_error {
   using std::logic_error::logic_error;
 };
@@ -149,22 +132,24 @@ TEST(BadInput, ReferenceAndControllersNeedM11BelowM22) {
   }
 }
 
-TEST(BadInput, VehicleSimulateArguments) {
-  const Vehicle veh(kPaper);
+TEST(BadInput, OpenLoopSimulateArguments) {
+  SolverOptions zero_rtol, negative_atol;
+  zero_rtol.rtol = 0.0;
+  negative_atol.atol = -1.0;
   const std::vector<double> t = {0, 1, 2}, f = {0, 0, 0};
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), {}, {}, {}); }, "t"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), t, {0, 0}, f); }, "F_u"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), t, f, {0}); }, "F_r"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), {0, 2, 1}, f, f); }, "t"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), {0, 1, 1}, f, f); }, "t"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), {0, kNaN, 2}, f, f); }, "t"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), t, {0, kInf, 0}, f); }, "F_u"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), t, f, {kNaN, 0, 0}); }, "F_r"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {}, {}, {}); }, "t"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, {0, 0}, f); }, "F_u"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, {0}); }, "F_r"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, 2, 1}, f, f); }, "t"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, 1, 1}, f, f); }, "t"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, kNaN, 2}, f, f); }, "t"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, {0, kInf, 0}, f); }, "F_u"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, {kNaN, 0, 0}); }, "F_r"));
   State bad = State::Zero();
   bad[4] = kNaN;
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(bad, t, f, f); }, "initial_state"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), t, f, f, nullptr, 0.0); }, "rtol"));
-  EXPECT_TRUE(throws_invalid([&] { veh.simulate(State::Zero(), t, f, f, nullptr, 1e-8, -1.0); },
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, bad, t, f, f); }, "initial_state"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, f, nullptr, zero_rtol); }, "rtol"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, f, nullptr, negative_atol); },
                              "atol"));
 }
 

@@ -50,6 +50,23 @@ inline bool contains(const std::string& haystack, const std::string& needle) {
   return haystack.find(needle) != std::string::npos;
 }
 
+/// Straight line with speed 0.2 exp(-t / tau): v_P' = -v_P / tau. For tau < m22 / Yv
+/// (2.65 s) the sway damping cannot hold the side-slip: gamma' ~ (Yv - m22/tau) tan(gamma)
+/// / (m11 - m22) > 0 grows, u_R = v_P cos(gamma) reaches zero in finite time.
+inline auvtrack::PathPtr decaying_line(double tau) {
+  return std::make_shared<auvtrack::FunctionPath>(
+      [tau](double t) {
+        auvtrack::PathDerivatives d = auvtrack::PathDerivatives::Zero();
+        const double e = std::exp(-t / tau);
+        d(0, 0) = 0.2 * tau * (1 - e);
+        d(0, 1) = 0.2 * e;
+        d(0, 2) = -0.2 * e / tau;
+        d(0, 3) = 0.2 * e / (tau * tau);
+        return d;
+      },
+      "decaying line");
+}
+
 /// Runs f, expects InvalidArgument whose parameter() and message both name `param`.
 template <class F>
 ::testing::AssertionResult throws_invalid(F&& f, const std::string& param) {

@@ -213,13 +213,13 @@ TEST(PlantStepper, DerivativesInputsRestartsAndSnapshots) {
   EXPECT_EQ(p.time(), 7.0);
   p.advance_to(8.0);
   EXPECT_GT((p.state() - unforced).cwiseAbs().maxCoeff(), 1e-3);  // the inputs came back
-  // Held inputs equal Vehicle::simulate with constant inputs, to the solver tolerance.
+  // Held inputs equal simulate_open_loop with constant inputs, to the solver tolerance.
   PlantStepper q(kPaper, s0, 0.0);
   q.set_inputs(f, d);
   const std::vector<double> t = {0.0, 1.0, 2.0, 3.0};
   const Trajectory tr =
-      Vehicle(kPaper).simulate(s0, t, std::vector<double>(4, f.F_u),
-                               std::vector<double>(4, f.F_r), [d](double) { return d; });
+      simulate_open_loop(kPaper, s0, t, std::vector<double>(4, f.F_u),
+                         std::vector<double>(4, f.F_r), [d](double) { return d; });
   for (std::size_t i = 1; i < t.size(); ++i) {
     q.advance_to(t[i], /*stop_exactly=*/true);
     EXPECT_LT((q.state() - tr.states[i]).cwiseAbs().maxCoeff(), 1e-6) << t[i];
@@ -329,4 +329,87 @@ TEST(TrackerStepper, AFailedAdvanceLeavesTimeAndStateTogether) {
   EXPECT_EQ(st.save().t, last_good);
   EXPECT_EQ(st.save().z, twin.save().z);  // the twin stopped at last_good, same steps
   EXPECT_EQ(st.reference().u, v);         // on the branch, as the premise says
+}
+
+TEST(TrackerStepper, StopTimeKeepsThePathUnevaluatedBeyondIt) {
+  // The circle, recording the latest time at which it was evaluated. CV_NORMAL steps past
+  // each output time and interpolates, so without a stop time the reference ODE evaluates
+  // the path beyond the last output (its smooth solution takes steps of many seconds);
+  // with one it never does.
+  auto latest = std::make_shared<double>(-1.0);
+  const auto path = std::make_shared<FunctionPath>([latest](double t) {
+    *latest = std::max(*latest, t);
+    return Circle().evaluate(t);
+  });
+  const double t_stop = 20.0;
+  TrackerStepper free_run(path, look_ahead());
+  for (int k = 1; k <= 40; ++k) free_run.advance_to(0.5 * k);
+  ASSERT_GT(*latest, t_stop);  // the premise: without a stop time CVODE steps past it
+
+  *latest = -1.0;
+  TrackerStepper st(path, look_ahead());
+  st.set_stop_time(t_stop);
+  for (int k = 1; k <= 40; ++k) {
+    st.advance_to(0.5 * k);
+    EXPECT_LE(*latest, t_stop) << "t = " << 0.5 * k;
+  }
+  EXPECT_EQ(st.time(), t_stop);
+  // The same reference as without the stop time, to the solver tolerance.
+  EXPECT_LT((st.save().z - free_run.save().z).cwiseAbs().maxCoeff(), kRerunTol);
+  // Past the stop time is an error that changes nothing; a stop time behind the current
+  // time is rejected.
+  EXPECT_TRUE(throws_invalid([&] { st.advance_to(t_stop + 0.1); }, "t"));
+  EXPECT_EQ(st.time(), t_stop);
+  EXPECT_TRUE(throws_invalid([&] { st.set_stop_time(t_stop - 1.0); }, "stop_time"));
+  EXPECT_TRUE(throws_invalid([&] { st.set_stop_time(std::nan("")); }, "stop_time"));
+  st.set_stop_time(30.0);
+  st.advance_to(30.0);
+  EXPECT_EQ(st.time(), 30.0);
+}
+
+TEST(TrackerStepper, InfeasibleReferenceIsReportedWithItsTime) {
+  // decaying_line(1) from gamma0 = 0.1: u_R = v_P cos(gamma) reaches zero at about 0.742 s
+  // (both formulations; measured with the reference generator). The tracker reports it as
+  // InfeasibleReference with that time, as the closed loop does, and keeps the last
+  // accepted time and state.
+  for (Formulation f : {Formulation::Sideslip, Formulation::Paper}) {
+    SimulationSetup setup;
+    setup.formulation = f;
+    setup.reference_start.gamma0 = 0.1;
+    TrackerStepper st(decaying_line(1.0), look_ahead(), setup);
+    st.set_stop_time(5.0);
+    double last_good = 0.0;
+    bool failed = false;
+    for (int k = 1; k <= 500 && !failed; ++k) {
+      try {
+        st.advance_to(0.01 * k);
+        last_good = 0.01 * k;
+      } catch (const InfeasibleReference& e) {
+        EXPECT_GT(e.time(), 0.6) << to_string(f);
+        EXPECT_LT(e.time(), 0.8) << to_string(f);
+        EXPECT_TRUE(contains(e.what(), "reached zero")) << e.what();
+        failed = true;
+      }
+    }
+    EXPECT_TRUE(failed) << to_string(f);
+    EXPECT_EQ(st.time(), last_good);
+    EXPECT_GT(last_good, 0.5);
+  }
+}
+
+TEST(Steppers, ASolverFailureWithAFeasibleReferenceStaysASolverError) {
+  // Too little work allowed (max_steps = 1) on the feasible circle: the reference check
+  // finds nothing infeasible, so the solver's own error is reported by every stepper.
+  SimulationSetup setup;
+  setup.solver.max_steps = 1;
+  TrackerStepper tr(circle(), look_ahead(), setup);
+  EXPECT_THROW(tr.advance_to(300.0), SolverError);
+  EXPECT_EQ(tr.time(), 0.0);
+  ClosedLoopStepper cl(kPaper, circle(), look_ahead(), paper_start(), setup);
+  EXPECT_THROW(cl.advance_to(300.0), SolverError);
+  EXPECT_EQ(cl.time(), 0.0);
+  PlantStepper pl(kPaper, State::Zero(), 0.0, setup.solver);
+  pl.set_inputs(Forces{170.0, 10.0});
+  EXPECT_THROW(pl.advance_to(300.0), SolverError);
+  EXPECT_EQ(pl.time(), 0.0);
 }

@@ -1,10 +1,19 @@
-// The vehicle model (vehicle.hpp, SPEC section 2): parameters, equations of motion against
-// values computed by hand, inverse dynamics, the open-loop simulation against closed-form
-// solutions.
+// The vehicle model (vehicle.hpp, docs/theory.md#vehicle-model): parameters, equations of
+// motion against values computed by hand, inverse dynamics, the open-loop simulation
+// (simulate_open_loop of simulator.hpp) against closed-form solutions.
 #include "test_helpers.hpp"
 
 using namespace auvtrack;
 using namespace auvtrack_test;
+
+namespace {
+SolverOptions tolerances(double rtol, double atol) {
+  SolverOptions o;
+  o.rtol = rtol;
+  o.atol = atol;
+  return o;
+}
+}  // namespace
 
 TEST(VehicleParams, PaperTableAndRigidBodyForm) {
   const VehicleParams p = VehicleParams::paper();
@@ -118,7 +127,7 @@ TEST(Vehicle, SimulateConstantSurgeForceMatchesClosedForm) {
     Fu.push_back(170.0);
     Fr.push_back(0.0);
   }
-  const Trajectory tr = veh.simulate(State::Zero(), t, Fu, Fr, nullptr, 1e-10, 1e-12);
+  const Trajectory tr = simulate_open_loop(veh.params(), State::Zero(), t, Fu, Fr, nullptr, tolerances(1e-10, 1e-12));
   ASSERT_EQ(tr.states.size(), t.size());
   EXPECT_EQ(tr.t, t);
   EXPECT_GT(tr.steps, 0);
@@ -149,7 +158,7 @@ TEST(Vehicle, SimulateInterpolatesInputsLinearlyOnTheGrid) {
   const std::vector<double> t = {0.0, 0.3, 1.0, 1.1, 2.5, 4.0, 4.2, 7.0};
   std::vector<double> Fu(t.size(), 0.0), Fr;
   for (double ti : t) Fr.push_back(c * ti);
-  const Trajectory tr = veh.simulate(State::Zero(), t, Fu, Fr, nullptr, 1e-10, 1e-12);
+  const Trajectory tr = simulate_open_loop(veh.params(), State::Zero(), t, Fu, Fr, nullptr, tolerances(1e-10, 1e-12));
   for (std::size_t i = 0; i < t.size(); ++i) {
     const double e = std::exp(-t[i] / tau);
     const double r = c / 50.0 * (t[i] - tau * (1 - e));
@@ -161,7 +170,7 @@ TEST(Vehicle, SimulateInterpolatesInputsLinearlyOnTheGrid) {
   // A step in the input between two grid points is a ramp over that interval: the
   // result differs from holding the first value, which proves the interpolation is used.
   const std::vector<double> t2 = {0.0, 1.0, 2.0};
-  const Trajectory ramp = veh.simulate(State::Zero(), t2, {0, 0, 0}, {0, 10, 10});
+  const Trajectory ramp = simulate_open_loop(veh.params(), State::Zero(), t2, {0, 0, 0}, {0, 10, 10});
   // Over [0, 1] F_r = 10 t: r(1) = (10/50)[1 - tau (1 - e^{-1/tau})].
   EXPECT_NEAR(ramp.states[1][5], 0.2 * (1 - tau * (1 - std::exp(-1 / tau))), 1e-7);
 }
@@ -171,8 +180,8 @@ TEST(Vehicle, SimulateWithDisturbanceFunction) {
   const Vehicle veh(VehicleParams::paper());
   const std::vector<double> t = {0.0, 1.0, 2.0, 5.0};
   const std::vector<double> zero(t.size(), 0.0), f170(t.size(), 170.0);
-  const Trajectory a = veh.simulate(State::Zero(), t, f170, zero);
-  const Trajectory b = veh.simulate(State::Zero(), t, zero, zero,
+  const Trajectory a = simulate_open_loop(veh.params(), State::Zero(), t, f170, zero);
+  const Trajectory b = simulate_open_loop(veh.params(), State::Zero(), t, zero, zero,
                                     [](double) { return Vector3(170.0, 0.0, 0.0); });
   for (std::size_t i = 0; i < t.size(); ++i)
     for (int j = 0; j < 6; ++j) EXPECT_NEAR(a.states[i][j], b.states[i][j], 1e-7);

@@ -127,8 +127,8 @@ class ReferenceGenerator {
   double t0() const noexcept { return t0_; }
   /// The reference at t >= t0; the path is not evaluated beyond t.
   ReferencePoint at(double t);
-  /// Points at t0, t0 + dt, ..., t_end (t_end itself last); the path is not evaluated
-  /// beyond t_end.
+  /// Points at t0, t0 + dt, ..., t_end (t_end itself last: time_grid() of simulator.hpp);
+  /// the path is not evaluated beyond t_end.
   std::vector<ReferencePoint> sample(double t_end, double dt);
   /// The same points handed to `sink` in time order instead of stored (an exception
   /// thrown by the sink ends the run).
@@ -142,8 +142,5 @@ class ReferenceGenerator {
   ReferenceState z0_;
   std::unique_ptr<Integrator> integrator_;
 };
-
-/// The output grid t0, t0 + dt, ..., t_end (t_end itself the last point); validates.
-std::vector<double> time_grid(double t0, double t_end, double dt);
 
 }  // namespace auvtrack

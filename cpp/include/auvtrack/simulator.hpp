@@ -1,6 +1,7 @@
 #pragma once
 /// @file simulator.hpp
-/// Closed-loop simulation (SPEC section 7) and the steppers every front end uses.
+/// Closed-loop and open-loop simulation, the output grid, and the steppers every front end
+/// uses (docs/theory.md#simulation).
 ///
 /// The closed loop is one ODE over y = (x, y, psi, u, v, r, z1, beta) with z1 = gamma
 /// ("sideslip") or u_R ("paper"); at each right-hand-side evaluation the reference point
@@ -8,9 +9,14 @@
 /// plant (its own parameters) gives the state derivative. The state lives in the
 /// steppers; models, paths and controllers are immutable and shared.
 ///
-/// simulate() is a ClosedLoopStepper advanced over the output grid. The FMUs use
-/// ClosedLoopStepper (AUVClosedLoop), PlantStepper (AUVPlant) and TrackerStepper
-/// (AUVTracker), so the same settings give the same numbers everywhere.
+/// simulate() is a ClosedLoopStepper advanced over the output grid, simulate_open_loop()
+/// a PlantStepper. The FMUs use ClosedLoopStepper (AUVClosedLoop), PlantStepper (AUVPlant)
+/// and TrackerStepper (AUVTracker), so the same settings give the same numbers everywhere.
+/// All three steppers advance the same way: integrate (CV_NORMAL, interpolated output,
+/// CVODE never evaluating past the stop time), check the accepted reference solution
+/// (ReferenceModel::check_solution), and only then commit time and state; a solver
+/// failure while the reference alone becomes infeasible is reported as that
+/// InfeasibleReference, with its time.
 
 #include <auvtrack/controller.hpp>
 #include <auvtrack/integrator.hpp>
@@ -25,7 +31,7 @@
 
 namespace auvtrack {
 
-/// How the vehicle starts (SPEC section 7): exactly one form.
+/// How the vehicle starts: exactly one form (docs/theory.md#simulation).
 struct InitialCondition {
   enum class Kind { OnReference, PoseError, FullError, AbsoluteState };
   enum class Velocity { Rest, Reference, Given };
@@ -71,6 +77,31 @@ struct SimulationResult {
   std::vector<Sample> samples;
   SolverStats stats;
 };
+
+/// The output grid t0, t0 + dt, ..., t_end [s]: t_end itself is the last point, also when
+/// t_end - t0 is not a multiple of dt (a grid point within 1e-9 dt of t_end is replaced by
+/// it). Throws InvalidArgument unless t0, t_end are finite, dt > 0, t_end > t0 and
+/// dt <= t_end - t0.
+std::vector<double> time_grid(double t0, double t_end, double dt);
+
+/// Sampled open-loop trajectory (simulate_open_loop).
+struct Trajectory {
+  std::vector<double> t;      ///< the grid [s]
+  std::vector<State> states;  ///< (x, y, psi, u, v, r) at every grid point
+  long steps = 0;             ///< CVODE steps
+  long rhs_evaluations = 0;   ///< right-hand-side evaluations
+};
+
+/// Open loop: the vehicle `params` from initial_state on the grid t [s] (strictly
+/// increasing), with surge force F_u [N] and yaw torque F_r [N m] given at the grid points
+/// and linear in between, and an optional body-frame disturbance function (X_ext [N],
+/// Y_ext [N], N_ext [N m]). A PlantStepper stopped exactly at every grid point (the inputs
+/// have kinks there). Returns the state at every grid point.
+Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
+                              const std::vector<double>& t, const std::vector<double>& F_u,
+                              const std::vector<double>& F_r,
+                              const DisturbanceFunction& disturbance = nullptr,
+                              const SolverOptions& options = {});
 
 /// Disturbance: constant (held; a change reinitializes the solver) or a function of t.
 class Disturbance {
@@ -165,7 +196,10 @@ SolverStats simulate(const SampleSink& sink, const VehicleParams& plant, PathPtr
                      const InitialCondition& initial = InitialCondition::on_reference(),
                      const SimulationSetup& setup = {}, const Disturbance& disturbance = {});
 
-/// The vehicle alone with held inputs (AUVPlant, Vehicle::simulate).
+/// (F_u [N], F_r [N m]) as a function of time (PlantStepper's time-varying inputs).
+using ForceFunction = std::function<Forces(double t)>;
+
+/// The vehicle alone with held or time-varying inputs (AUVPlant, simulate_open_loop).
 class PlantStepper {
  public:
   struct Snapshot {
@@ -183,24 +217,36 @@ class PlantStepper {
 
   /// Hold (F_u, F_r) and the disturbance from now on; reinitializes only on a change.
   void set_inputs(const Forces& f, const Vector3& disturbance = Vector3::Zero());
+  /// Inputs as functions of time from now on (reinitializes): the forces, and the
+  /// disturbance unless it is null (then the held one). set_inputs() holds values again.
+  void set_input_functions(ForceFunction forces, DisturbanceFunction disturbance = nullptr);
+  /// Integrate to t >= time(); CVODE is stopped exactly at t when `stop_exactly` (where the
+  /// inputs have a kink), else it steps past t and interpolates.
   void advance_to(double t, bool stop_exactly = false);
   double time() const noexcept { return t_; }
   const State& state() const noexcept { return state_; }
   /// Replace the state at the current time (reinitializes).
   void set_state(const State& s);
+  /// ds/dt at the current time and state with the current inputs.
   State derivatives() const;
+  /// A snapshot holds the held inputs; input functions are kept across restore().
   Snapshot save() const;
   void restore(const Snapshot& s);
   SolverStats stats() const;
   const Vehicle& vehicle() const noexcept { return vehicle_; }
 
  private:
+  Forces forces_at(double t) const;
+  Vector3 disturbance_at(double t) const;
+
   Vehicle vehicle_;
   std::unique_ptr<Integrator> integrator_;
   double t_ = 0;
   State state_ = State::Zero();
   Forces forces_{};
   Vector3 disturbance_ = Vector3::Zero();
+  ForceFunction force_function_;
+  DisturbanceFunction disturbance_function_;
   bool dirty_ = true;
 };
 
@@ -218,7 +264,11 @@ class TrackerStepper {
   TrackerStepper(const TrackerStepper&) = delete;
   TrackerStepper& operator=(const TrackerStepper&) = delete;
 
+  /// Integrate the reference to t >= time() (no later than the stop time).
   void advance_to(double t);
+  /// Never integrate (nor evaluate the path) beyond t_stop [s]; advance_to() past it is an
+  /// error. The AUVTracker FMU sets it to the experiment's stop time.
+  void set_stop_time(double t_stop);
   double time() const noexcept { return t_; }
   ReferencePoint reference() const;
   /// Controller output, reference and errors for the measured state at the current time.
@@ -232,6 +282,7 @@ class TrackerStepper {
   ReferenceModel reference_;
   std::unique_ptr<Integrator> integrator_;
   double t_ = 0;
+  double stop_time_ = Integrator::kNoStopTime;
   ReferenceState z_ = ReferenceState::Zero();
 };
 

@@ -21,7 +21,6 @@
 
 #include <functional>
 #include <string>
-#include <vector>
 
 namespace auvtrack {
 
@@ -64,18 +63,11 @@ struct VehicleParams {
   std::string repr() const;
 };
 
-/// Sampled open-loop trajectory (Vehicle::simulate).
-struct Trajectory {
-  std::vector<double> t;
-  std::vector<State> states;
-  long steps = 0;
-  long rhs_evaluations = 0;
-};
-
 /// Constant or time-varying body-frame disturbance (X_ext, Y_ext, N_ext).
 using DisturbanceFunction = std::function<Vector3(double t)>;
 
-/// The vehicle: an immutable description of the dynamics.
+/// The vehicle: an immutable description of the dynamics (the equations only; open-loop
+/// simulation is simulate_open_loop() of simulator.hpp).
 class Vehicle {
  public:
   explicit Vehicle(const VehicleParams& params);  ///< validates
@@ -91,13 +83,6 @@ class Vehicle {
   double sway_acceleration(double u, double v, double r) const;
   /// Inverse dynamics of the actuated rows: the forces that give (u', r') at (u, v, r).
   Forces inverse_dynamics(double u, double v, double r, double u_dot, double r_dot) const;
-
-  /// Open loop: inputs piecewise linear on the grid `t`, CVODE stopped at the grid
-  /// points (the inputs have kinks there). Returns the state at every grid point.
-  Trajectory simulate(const State& initial_state, const std::vector<double>& t,
-                      const std::vector<double>& F_u, const std::vector<double>& F_r,
-                      const DisturbanceFunction& disturbance = nullptr, double rtol = 1e-8,
-                      double atol = 1e-10) const;
 
  private:
   VehicleParams p_;
