@@ -210,7 +210,7 @@ void bind_reference(py::module_& m) {
           [](PyReferenceGenerator& g, double t_end, double dt) {
             // The streaming ReferenceGenerator::sample(), written straight into the rows of
             // one numpy block, with Ctrl-C checks.
-            const std::size_t n = time_grid(g.generator().t0(), t_end, dt).size();
+            const std::size_t n = time_grid_size(g.generator().t0(), t_end, dt);
             SignalBlock block(reference_fields().size(), static_cast<py::ssize_t>(n), "sample");
             g.locked("ReferenceGenerator.sample", [&](ReferenceGenerator& gen) {
               gen.sample(t_end, dt, [&block](const ReferencePoint& p) {

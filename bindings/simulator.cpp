@@ -198,15 +198,22 @@ class PyStepper {
 
 using Snapshot = ClosedLoopStepper::Snapshot;
 
-py::tuple snapshot_state(const Snapshot& s) {
-  return py::make_tuple(s.t, to_numpy(s.y), to_numpy(s.disturbance));
+py::object formulation_name(const Snapshot& s) {
+  return s.formulation ? py::object(py::str(to_string(*s.formulation))) : py::object(py::none());
 }
 
-Snapshot make_snapshot(double t, const py::object& y, const py::object& disturbance) {
+py::tuple snapshot_state(const Snapshot& s) {
+  return py::make_tuple(s.t, to_numpy(s.y), to_numpy(s.disturbance), formulation_name(s));
+}
+
+Snapshot make_snapshot(double t, const py::object& y, const py::object& disturbance,
+                       const std::optional<std::string>& formulation) {
   Snapshot s;
+  detail::require_finite("t", t);
   s.t = t;
   s.y = to_fixed<ClosedLoopStepper::kSize>(y, "y", "(x, y, psi, u, v, r, z1, beta)");
   s.disturbance = to_fixed<3>(disturbance, "disturbance", "(X_ext, Y_ext, N_ext)");
+  if (formulation) s.formulation = parse_formulation(*formulation);
   return s;
 }
 
@@ -275,7 +282,7 @@ void bind_simulator(py::module_& m) {
         const Disturbance dist = to_disturbance(disturbance, "disturbance");
         const PathPtr p = as_path(path);
         const ControllerPtr c = as_controller(controller);
-        ResultColumns columns(static_cast<py::ssize_t>(time_grid(setup.t0, t_end, dt).size()));
+        ResultColumns columns(static_cast<py::ssize_t>(time_grid_size(setup.t0, t_end, dt)));
         SolverStats stats;
         {
           py::gil_scoped_release release;
@@ -294,7 +301,11 @@ void bind_simulator(py::module_& m) {
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
                        "v, r, z1, beta) (z1 = gamma [rad] or u_R [m/s]) and the held "
                        "disturbance (X_ext, Y_ext, N_ext). Picklable.")
-      .def(py::init(&make_snapshot), "t"_a, "y"_a, "disturbance"_a)
+      .def(py::init(&make_snapshot), "t"_a, "y"_a, "disturbance"_a,
+           "formulation"_a = py::none())
+      .def_property_readonly("formulation", &formulation_name,
+                             "\"sideslip\" or \"paper\": the formulation of the stepper that "
+                             "saved it (restore() rejects the other), or None (unknown)")
       .def_readonly("t", &Snapshot::t, "time [s]")
       .def_property_readonly(
           "y", [](const Snapshot& s) { return to_numpy(s.y); },
@@ -309,19 +320,24 @@ void bind_simulator(py::module_& m) {
              os << "StepperSnapshot(t=" << s.t << ", y=[";
              for (int i = 0; i < ClosedLoopStepper::kSize; ++i) os << (i ? ", " : "") << s.y[i];
              os << "], disturbance=[" << s.disturbance[0] << ", " << s.disturbance[1] << ", "
-                << s.disturbance[2] << "])";
+                << s.disturbance[2] << "], formulation="
+                << (s.formulation ? "'" + to_string(*s.formulation) + "'" : std::string("None"))
+                << ")";
              return os.str();
            })
       .def(
           "__eq__",
           [](const Snapshot& a, const Snapshot& b) {
-            return a.t == b.t && a.y == b.y && a.disturbance == b.disturbance;
+            return a.t == b.t && a.y == b.y && a.disturbance == b.disturbance &&
+                   a.formulation == b.formulation;
           },
           py::is_operator())
       .def(py::pickle(&snapshot_state, [](const py::tuple& state) {
-        const StateTuple t(state, 3, "StepperSnapshot");
+        const StateTuple t(state, 4, "StepperSnapshot");
+        std::optional<std::string> formulation;
+        if (!t[3].is_none()) formulation = t.text(3, "formulation");
         return make_snapshot(t.number(0, "t"), py::reinterpret_borrow<py::object>(t[1]),
-                             py::reinterpret_borrow<py::object>(t[2]));
+                             py::reinterpret_borrow<py::object>(t[2]), formulation);
       }));
 
   py::class_<PyStepper>(m, "Stepper", kStepperDoc)
