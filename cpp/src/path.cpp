@@ -168,7 +168,9 @@ PathKinematics PathKinematics::from(const PathDerivatives& d, double t) {
        << " give non-finite kinematics (v_P, v_P', v_P'', omega, omega'): the entries of its "
           "derivative table are too large (products of two must not overflow) or its speed "
           "too small";
-    throw InvalidArgument("path", os.str());
+    // NonFiniteValue: inside a right-hand side CVODE retries with a smaller step and ends
+    // with a SolverError if it cannot get past.
+    throw NonFiniteValue("path", os.str());
   }
   return k;
 }

@@ -71,14 +71,22 @@ void require_finite_motion(const double* nu_or_state, std::size_t n, const char*
 }
 }  // namespace
 
+namespace {
+/// The body equations (u', v', r'), unchecked: accelerations() and derivatives() check.
+Vector3 body_accelerations(const VehicleParams& p_, const Vector3& nu, const Forces& f,
+                           const Vector3& d) {
+  const double u = nu[0], v = nu[1], r = nu[2];
+  return Vector3((p_.m22 * v * r - p_.Xu * u - p_.Xuu * u * std::abs(u) + f.F_u + d[0]) / p_.m11,
+                 (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v) + d[1]) / p_.m22,
+                 ((p_.m11 - p_.m22) * u * v - p_.Nr * r - p_.Nrr * r * std::abs(r) + f.F_r +
+                  d[2]) /
+                     p_.m33);
+}
+}  // namespace
+
 Vector3 Vehicle::accelerations(const Vector3& nu, const Forces& f,
                                const Vector3& d) const {
-  const double u = nu[0], v = nu[1], r = nu[2];
-  const Vector3 a((p_.m22 * v * r - p_.Xu * u - p_.Xuu * u * std::abs(u) + f.F_u + d[0]) / p_.m11,
-                  (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v) + d[1]) / p_.m22,
-                  ((p_.m11 - p_.m22) * u * v - p_.Nr * r - p_.Nrr * r * std::abs(r) + f.F_r +
-                   d[2]) /
-                      p_.m33);
+  const Vector3 a = body_accelerations(p_, nu, f, d);
   // One check of the result on the fast path; the arguments are named only when it fails.
   if (!a.allFinite()) {
     require_finite_motion(nu.data(), 3, "nu", f, d);
@@ -94,7 +102,7 @@ State Vehicle::derivatives(const State& s, const Forces& f, const Vector3& d) co
   ds[0] = u * c - v * sn;
   ds[1] = u * sn + v * c;
   ds[2] = r;
-  ds.tail<3>() = accelerations(s.tail<3>(), f, d);
+  ds.tail<3>() = body_accelerations(p_, s.tail<3>(), f, d);
   // x and y do not enter ds/dt: checked explicitly; the rest through the result.
   if (!(std::isfinite(s[0]) && std::isfinite(s[1]) && ds.allFinite())) {
     require_finite_motion(s.data(), 6, "state", f, d);

@@ -589,3 +589,101 @@ TEST(SolverFailure, ExceptionInTheRightHandSideKeepsItsType) {
                         InitialCondition::on_reference(), SimulationSetup{}, boom),
                PathBoom);
 }
+
+// ---------------------------------------------------------------- non-finite arguments
+// The pure functions of the C++ API: a NaN or infinite argument is an InvalidArgument
+// naming it; finite arguments whose result overflows name the function; precision lost in
+// t is named as such.
+
+TEST(NonFinite, PathsEvaluateNameTheTime) {
+  EXPECT_TRUE(throws_invalid([] { Circle().evaluate(kNaN); }, "t"));
+  EXPECT_TRUE(throws_invalid([] { FigureEight().evaluate(kInf); }, "t"));
+  EXPECT_TRUE(throws_invalid([] { StraightLine().evaluate(-kInf); }, "t"));
+  EXPECT_TRUE(throws_invalid([] { Circle(10.0, 1e3).evaluate(1e7); }, "theta"));
+  EXPECT_TRUE(throws_invalid([] { Circle(1e308); }, "radius"));
+  EXPECT_TRUE(throws_invalid([] { FigureEight(1.0, 1e60); }, "amplitude"));
+  EXPECT_TRUE(throws_invalid([] { StraightLine(Vector2::Zero(), 0.0, 1e300); }, "speed"));
+  EXPECT_TRUE(throws_invalid([] { Circle(10.0, 0.01, Vector2::Zero(), 1e300); }, "phase"));
+}
+
+TEST(NonFinite, VehicleFunctionsNameTheArgument) {
+  const Vehicle v(kPaper);
+  const State s = State::Zero();
+  EXPECT_TRUE(throws_invalid([&] { v.derivatives(s, Forces{kNaN, 0.0}); }, "F_u"));
+  EXPECT_TRUE(throws_invalid([&] { v.derivatives(s, Forces{0.0, kInf}); }, "F_r"));
+  State bad = s;
+  bad[0] = kNaN;  // x does not enter ds/dt, and is still rejected
+  EXPECT_TRUE(throws_invalid([&] { v.derivatives(bad, Forces{}); }, "state"));
+  EXPECT_TRUE(throws_invalid([&] { v.derivatives(s, Forces{}, Vector3(0, kNaN, 0)); },
+                             "disturbance"));
+  EXPECT_TRUE(throws_invalid([&] { v.accelerations(Vector3(kInf, 0, 0), Forces{}); }, "nu"));
+  EXPECT_TRUE(throws_invalid([&] { v.inverse_dynamics(0, 0, kNaN, 0, 0); }, "r"));
+  EXPECT_TRUE(throws_invalid([&] { v.inverse_dynamics(0, 0, 0, 0, kInf); }, "r_dot"));
+  EXPECT_TRUE(throws_invalid([&] { v.sway_acceleration(kNaN, 0, 0); }, "u"));
+  // Finite arguments, overflowing result: named by the function.
+  EXPECT_TRUE(throws_invalid([&] { v.inverse_dynamics(1e300, 0, 0, 0, 0); },
+                             "Vehicle.inverse_dynamics"));
+  EXPECT_TRUE(throws_invalid([&] { v.derivatives(s, Forces{1e308, 0.0}, Vector3(1e308, 0, 0)); },
+                             "Vehicle.derivatives"));
+}
+
+TEST(NonFinite, ControllersAndErrorsNameTheArgument) {
+  ReferenceGenerator g(kPaper, std::make_shared<Circle>());
+  const ReferencePoint ref = g.at(0.0);
+  State s;
+  s << 1, 11, 0.5, 0, 0, 0;
+  const auto c = look_ahead();
+  const PaperInverseDynamicsController paper(kPaper, Vector3(25, 25, 25), Vector3(5, 5, 5));
+  State bad = s;
+  bad[5] = kNaN;
+  EXPECT_TRUE(throws_invalid([&] { c->forces(bad, ref); }, "state"));
+  EXPECT_TRUE(throws_invalid([&] { paper.forces(bad, ref); }, "state"));
+  ReferencePoint bad_ref = ref;
+  bad_ref.x_ddot = kInf;
+  EXPECT_TRUE(throws_invalid([&] { c->forces(s, bad_ref); }, "ref_point.x_ddot"));
+  bad_ref = ref;
+  bad_ref.psi = kNaN;
+  EXPECT_TRUE(throws_invalid([&] { tracking_errors(s, bad_ref); }, "ref_point.psi"));
+  EXPECT_TRUE(throws_invalid([&] { wrap_angle(kInf); }, "angle"));
+  // Extreme but finite gains / look-ahead: the overflow is an error, not inf forces.
+  const InverseDynamicsController huge(kPaper, Vector2(1e308, 1e308), Vector2(1e308, 1e308));
+  EXPECT_TRUE(throws_invalid([&] { huge.forces(s, ref); }, "InverseDynamicsController.forces"));
+  const InverseDynamicsController tiny(kPaper, Vector2(25, 25), Vector2(5, 5), 1e-308);
+  EXPECT_TRUE(throws_invalid([&] { tiny.forces(s, ref); }, "InverseDynamicsController.forces"));
+}
+
+TEST(NonFinite, ReferenceAndGridsDiagnoseLostPrecision) {
+  ReferenceGenerator eight(kPaper, std::make_shared<FigureEight>());
+  EXPECT_TRUE(throws_invalid([&] { eight.at(kNaN); }, "t"));
+  try {
+    eight.at(1e15);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.parameter(), "t");
+    EXPECT_NE(std::string(e.what()).find("precision"), std::string::npos) << e.what();
+  }
+  ReferenceGenerator line(kPaper, std::make_shared<StraightLine>());
+  EXPECT_TRUE(throws_invalid([&] { line.at(1e300); }, "t"));
+  EXPECT_TRUE(throws_invalid([] { time_grid(0.0, 1e19, 1.0); }, "t_end"));
+  EXPECT_TRUE(throws_invalid([] { time_grid(0.0, 1e7, 1e-6); }, "t_end, dt"));
+  EXPECT_EQ(time_grid_size(0.0, 1.0, 0.3), time_grid(0.0, 1.0, 0.3).size());
+  EXPECT_EQ(time_grid_size(0.0, 1.0, 0.25), 5u);
+}
+
+TEST(NonFinite, RestoreRejectsTheOtherFormulation) {
+  SimulationSetup paper_setup;
+  paper_setup.formulation = Formulation::Paper;
+  ClosedLoopStepper paper(kPaper, std::make_shared<Circle>(), look_ahead(),
+                          InitialCondition::on_reference(), paper_setup);
+  paper.advance_to(1.0);
+  ClosedLoopStepper sideslip(kPaper, std::make_shared<Circle>(), look_ahead());
+  EXPECT_TRUE(throws_invalid([&] { sideslip.restore(paper.save()); }, "snapshot"));
+  ClosedLoopStepper::Snapshot hand = sideslip.save();
+  hand.formulation.reset();
+  hand.y[6] = 2.0;  // |gamma| >= pi/2
+  EXPECT_TRUE(throws_invalid([&] { sideslip.restore(hand); }, "snapshot.y"));
+  hand.y[6] = kNaN;
+  EXPECT_TRUE(throws_invalid([&] { sideslip.restore(hand); }, "snapshot.y"));
+  sideslip.restore(sideslip.save());  // its own snapshot is accepted
+  EXPECT_EQ(sideslip.time(), 0.0);
+}
