@@ -305,7 +305,7 @@ void bind_simulator(py::module_& m) {
            "formulation"_a = py::none())
       .def_property_readonly("formulation", &formulation_name,
                              "\"sideslip\" or \"paper\": the formulation of the stepper that "
-                             "saved it (restore() rejects the other), or None (unknown)")
+                             "saved it (restore() rejects the other), or None (unknown); not compared by ==")
       .def_readonly("t", &Snapshot::t, "time [s]")
       .def_property_readonly(
           "y", [](const Snapshot& s) { return to_numpy(s.y); },
@@ -328,8 +328,8 @@ void bind_simulator(py::module_& m) {
       .def(
           "__eq__",
           [](const Snapshot& a, const Snapshot& b) {
-            return a.t == b.t && a.y == b.y && a.disturbance == b.disturbance &&
-                   a.formulation == b.formulation;
+            // The formulation is provenance (checked by restore), not part of the value.
+            return a.t == b.t && a.y == b.y && a.disturbance == b.disturbance;
           },
           py::is_operator())
       .def(py::pickle(&snapshot_state, [](const py::tuple& state) {
