@@ -1,8 +1,10 @@
 #include <auvtrack/errors.hpp>
 #include <auvtrack/reference.hpp>
+#include <auvtrack/simulator.hpp>  // time_grid
 
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 
 namespace auvtrack {
 
@@ -44,26 +46,6 @@ Formulation parse_formulation(const std::string& name) {
 }
 
 std::string to_string(Formulation f) { return f == Formulation::Sideslip ? "sideslip" : "paper"; }
-
-std::vector<double> time_grid(double t0, double t_end, double dt) {
-  detail::require_finite("t0", t0);
-  detail::require_finite("t_end", t_end);
-  detail::require_positive("dt", dt);
-  if (!(t_end > t0)) throw InvalidArgument("t_end", "must be > t0 = " + num(t0) + " (got " + num(t_end) + ")");
-  if (dt > t_end - t0)
-    throw InvalidArgument("dt", "must be <= t_end - t0 = " + num(t_end - t0) + " (got " + num(dt) + ")");
-  const double span = t_end - t0;
-  const auto n = static_cast<long>(std::floor(span / dt * (1.0 + 1e-12)));
-  std::vector<double> grid;
-  grid.reserve(static_cast<std::size_t>(n) + 2);
-  for (long i = 0; i <= n; ++i) grid.push_back(t0 + static_cast<double>(i) * dt);
-  // t_end is always the last point: replace a point within rounding of it, else append.
-  if (std::abs(grid.back() - t_end) <= 1e-9 * dt)
-    grid.back() = t_end;
-  else
-    grid.push_back(t_end);
-  return grid;
-}
 
 ReferenceModel::ReferenceModel(const VehicleParams& params, PathPtr path, Formulation formulation)
     : vehicle_(params), path_(std::move(path)), formulation_(formulation) {
@@ -165,7 +147,7 @@ double ReferenceModel::quasi_steady_gamma(double t) const {
 }
 
 ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& start) const {
-  detail::require_finite("t0", t0);
+  detail::require_time("t0", t0);
   if (start.gamma0 && start.u_R0)
     throw InvalidArgument("gamma0, u_R0", "give at most one of gamma0 and u_R0");
   const PathDerivatives D = path_->evaluate(t0);
@@ -274,7 +256,7 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   p.u_dot = k.v_P_dot * cg - k.v_P * sg * gd;
   p.v_dot = k.v_P_dot * sg + k.v_P * cg * gd;
   p.r_dot = k.omega_dot - gdd;
-  const Forces f = vehicle_.inverse_dynamics(p.u, p.v, p.r, p.u_dot, p.r_dot);
+  const Forces f = vehicle_.raw_inverse_dynamics(p.u, p.v, p.r, p.u_dot, p.r_dot);
   p.F_u = f.F_u;
   p.F_r = f.F_r;
   if (rate) {
@@ -304,13 +286,19 @@ ReferenceGenerator::~ReferenceGenerator() = default;
 ReferencePoint ReferenceGenerator::at(double t) { return at(t, t); }
 
 ReferencePoint ReferenceGenerator::at(double t, double stop_time) {
-  detail::require_finite("t", t);
+  detail::require_time("t", t);
   if (t < t0_) throw InvalidArgument("t", "must be >= t0 = " + num(t0_) + " (got " + num(t) + ")");
   if (t < integrator_->time()) integrator_->reset(t0_, z0_.data());
   ReferenceState z;
   integrator_->advance(t, z.data(), stop_time);
   model_.check_solution(t, z);
-  return model_.evaluate(t, z);
+  const ReferencePoint p = model_.evaluate(t, z);
+  // Every field is a double (checked below): the point is finite or an error, never a result.
+  static_assert(std::is_standard_layout_v<ReferencePoint> &&
+                sizeof(ReferencePoint) % sizeof(double) == 0);
+  detail::require_finite_result("ReferenceGenerator.at", &p.t,
+                                sizeof(ReferencePoint) / sizeof(double));
+  return p;
 }
 
 void ReferenceGenerator::sample(double t_end, double dt,
@@ -322,7 +310,7 @@ void ReferenceGenerator::sample(double t_end, double dt,
 
 std::vector<ReferencePoint> ReferenceGenerator::sample(double t_end, double dt) {
   std::vector<ReferencePoint> out;
-  out.reserve(time_grid(t0_, t_end, dt).size());
+  out.reserve(time_grid_size(t0_, t_end, dt));
   sample(t_end, dt, [&out](const ReferencePoint& p) { out.push_back(p); });
   return out;
 }

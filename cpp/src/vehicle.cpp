@@ -1,5 +1,4 @@
 #include <auvtrack/errors.hpp>
-#include <auvtrack/ode.hpp>
 #include <auvtrack/vehicle.hpp>
 
 #include <cmath>
@@ -61,13 +60,39 @@ std::string VehicleParams::repr() const {
 
 Vehicle::Vehicle(const VehicleParams& params) : p_(params) { p_.validate(); }
 
-Vector3 Vehicle::accelerations(const Vector3& nu, const Forces& f,
-                               const Vector3& d) const {
+namespace {
+/// Non-finite arguments of the vehicle's pure functions, named; nothing when all are finite.
+void require_finite_motion(const double* nu_or_state, std::size_t n, const char* name,
+                           const Forces& f, const Vector3& d) {
+  detail::require_finite(name, nu_or_state, n);
+  detail::require_finite("F_u", f.F_u);
+  detail::require_finite("F_r", f.F_r);
+  detail::require_finite("disturbance", d.data(), 3);
+}
+}  // namespace
+
+namespace {
+/// The body equations (u', v', r'), unchecked: accelerations() and derivatives() check.
+Vector3 body_accelerations(const VehicleParams& p_, const Vector3& nu, const Forces& f,
+                           const Vector3& d) {
   const double u = nu[0], v = nu[1], r = nu[2];
   return Vector3((p_.m22 * v * r - p_.Xu * u - p_.Xuu * u * std::abs(u) + f.F_u + d[0]) / p_.m11,
                  (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v) + d[1]) / p_.m22,
-                 ((p_.m11 - p_.m22) * u * v - p_.Nr * r - p_.Nrr * r * std::abs(r) + f.F_r + d[2]) /
+                 ((p_.m11 - p_.m22) * u * v - p_.Nr * r - p_.Nrr * r * std::abs(r) + f.F_r +
+                  d[2]) /
                      p_.m33);
+}
+}  // namespace
+
+Vector3 Vehicle::accelerations(const Vector3& nu, const Forces& f,
+                               const Vector3& d) const {
+  const Vector3 a = body_accelerations(p_, nu, f, d);
+  // One check of the result on the fast path; the arguments are named only when it fails.
+  if (!a.allFinite()) {
+    require_finite_motion(nu.data(), 3, "nu", f, d);
+    detail::throw_non_finite_result("Vehicle.accelerations");
+  }
+  return a;
 }
 
 State Vehicle::derivatives(const State& s, const Forces& f, const Vector3& d) const {
@@ -77,75 +102,48 @@ State Vehicle::derivatives(const State& s, const Forces& f, const Vector3& d) co
   ds[0] = u * c - v * sn;
   ds[1] = u * sn + v * c;
   ds[2] = r;
-  ds.tail<3>() = accelerations(s.tail<3>(), f, d);
+  ds.tail<3>() = body_accelerations(p_, s.tail<3>(), f, d);
+  // x and y do not enter ds/dt: checked explicitly; the rest through the result.
+  if (!(std::isfinite(s[0]) && std::isfinite(s[1]) && ds.allFinite())) {
+    require_finite_motion(s.data(), 6, "state", f, d);
+    detail::throw_non_finite_result("Vehicle.derivatives");
+  }
   return ds;
 }
 
-double Vehicle::sway_acceleration(double u, double v, double r) const {
+double Vehicle::raw_sway_acceleration(double u, double v, double r) const {
   return (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v)) / p_.m22;
 }
 
-Forces Vehicle::inverse_dynamics(double u, double v, double r, double u_dot,
-                                 double r_dot) const {
+double Vehicle::sway_acceleration(double u, double v, double r) const {
+  const double a = raw_sway_acceleration(u, v, r);
+  if (!std::isfinite(a)) {
+    detail::require_finite("u", u);
+    detail::require_finite("v", v);
+    detail::require_finite("r", r);
+    detail::throw_non_finite_result("Vehicle.sway_acceleration");
+  }
+  return a;
+}
+
+Forces Vehicle::raw_inverse_dynamics(double u, double v, double r, double u_dot,
+                                     double r_dot) const {
   return Forces{p_.m11 * u_dot - p_.m22 * v * r + p_.Xu * u + p_.Xuu * u * std::abs(u),
                 p_.m33 * r_dot - (p_.m11 - p_.m22) * u * v + p_.Nr * r + p_.Nrr * r * std::abs(r)};
 }
 
-Trajectory Vehicle::simulate(const State& initial_state, const std::vector<double>& t,
-                             const std::vector<double>& F_u, const std::vector<double>& F_r,
-                             const DisturbanceFunction& disturbance, double rtol,
-                             double atol) const {
-  if (t.empty()) throw InvalidArgument("t", "must hold at least one time");
-  if (F_u.size() != t.size())
-    throw InvalidArgument("F_u", "must have one value per time in t (" +
-                                     std::to_string(t.size()) + "), got " +
-                                     std::to_string(F_u.size()));
-  if (F_r.size() != t.size())
-    throw InvalidArgument("F_r", "must have one value per time in t (" +
-                                     std::to_string(t.size()) + "), got " +
-                                     std::to_string(F_r.size()));
-  for (std::size_t i = 0; i < t.size(); ++i) {
-    detail::require_finite("t", t[i]);
-    detail::require_finite("F_u", F_u[i]);
-    detail::require_finite("F_r", F_r[i]);
-    if (i > 0 && !(t[i] > t[i - 1]))
-      throw InvalidArgument("t", "must be strictly increasing");
+Forces Vehicle::inverse_dynamics(double u, double v, double r, double u_dot,
+                                 double r_dot) const {
+  const Forces f = raw_inverse_dynamics(u, v, r, u_dot, r_dot);
+  if (!(std::isfinite(f.F_u) && std::isfinite(f.F_r))) {
+    detail::require_finite("u", u);
+    detail::require_finite("v", v);
+    detail::require_finite("r", r);
+    detail::require_finite("u_dot", u_dot);
+    detail::require_finite("r_dot", r_dot);
+    detail::throw_non_finite_result("Vehicle.inverse_dynamics");
   }
-  for (int i = 0; i < 6; ++i) detail::require_finite("initial_state", initial_state[i]);
-
-  SolverOptions options;
-  options.rtol = rtol;
-  options.atol = atol;
-  options.validate();
-  // Inputs are linear between grid points: the right-hand side interpolates them on the
-  // interval being integrated, and CVODE is stopped exactly at every grid point.
-  std::size_t k = 0;
-  auto rhs = [&](double tt, const double* y, double* ydot) {
-    const std::size_t j = std::min(k, t.size() - 2);
-    const double w = (tt - t[j]) / (t[j + 1] - t[j]);
-    const Forces f{F_u[j] + w * (F_u[j + 1] - F_u[j]), F_r[j] + w * (F_r[j + 1] - F_r[j])};
-    const Vector3 d = disturbance ? disturbance(tt) : Vector3::Zero();
-    Eigen::Map<const State> s(y);
-    Eigen::Map<State> out(ydot);
-        out = derivatives(s, f, d);
-  };
-  Trajectory out;
-  out.t = t;
-  out.states.reserve(t.size());
-  out.states.push_back(initial_state);
-  if (t.size() > 1) {
-    Integrator integrator(6, rhs, options);
-    integrator.reset(t[0], initial_state.data());
-    State s;
-    for (k = 0; k + 1 < t.size(); ++k) {
-      integrator.advance(t[k + 1], s.data(), /*stop_exactly=*/true);
-      out.states.push_back(s);
-    }
-    const SolverStats st = integrator.stats();
-    out.steps = st.steps;
-    out.rhs_evaluations = st.rhs_evaluations;
-  }
-  return out;
+  return f;
 }
 
 }  // namespace auvtrack

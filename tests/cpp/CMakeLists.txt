@@ -14,7 +14,7 @@ target_compile_options(auvtrack_test_support PRIVATE -Wall -Wextra)
 
 set(AUVTRACK_CPP_TESTS
   test_checked_values
-  test_ode
+  test_integrator
   test_vehicle
   test_path
   test_reference
@@ -35,3 +35,10 @@ foreach(name IN LISTS AUVTRACK_CPP_TESTS)
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
                        PROPERTIES TIMEOUT 120)
 endforeach()
+
+# The kernel self-check compares the Integrator's private numerics with SUNDIALS' own
+# implementations: it needs the private headers of cpp/src and SUNDIALS, and is linked
+# into this test only (never into the library).
+target_sources(test_integrator PRIVATE kernel_check.cpp)
+target_include_directories(test_integrator PRIVATE "${PROJECT_SOURCE_DIR}/cpp/src")
+target_link_libraries(test_integrator PRIVATE auvtrack_sundials)
