@@ -1,6 +1,20 @@
 cmake_minimum_required(VERSION 3.18)
+
+# The version lives in pyproject.toml only: read it from there (under scikit-build-core,
+# which reads the same file, SKBUILD_PROJECT_VERSION must agree).
+file(STRINGS "${CMAKE_CURRENT_SOURCE_DIR}/pyproject.toml" _auv_version_line
+     REGEX "^version *= *\"[0-9]+\\.[0-9]+\\.[0-9]+\"")
+if(NOT _auv_version_line MATCHES "\"([0-9]+\\.[0-9]+\\.[0-9]+)\"")
+  message(FATAL_ERROR "auvtrack: no version = \"X.Y.Z\" line in pyproject.toml")
+endif()
+set(_auv_version "${CMAKE_MATCH_1}")
+if(DEFINED SKBUILD_PROJECT_VERSION AND NOT SKBUILD_PROJECT_VERSION VERSION_EQUAL _auv_version)
+  message(FATAL_ERROR "auvtrack: pyproject.toml says ${_auv_version}, scikit-build-core "
+                      "${SKBUILD_PROJECT_VERSION}")
+endif()
+
 # C is enabled because SUNDIALS 7 built with MPI calls find_dependency(MPI) for C.
-project(auvtrack VERSION 0.1.0 LANGUAGES C CXX)
+project(auvtrack VERSION ${_auv_version} LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

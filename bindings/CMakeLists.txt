@@ -25,6 +25,7 @@ pybind11_add_module(_core MODULE
   reference.cpp
   controller.cpp
   simulator.cpp
+  scenario.cpp
 )
 target_link_libraries(_core PRIVATE auvtrack::auvtrack)
 target_compile_options(_core PRIVATE -Wall -Wextra)

@@ -35,6 +35,7 @@ void bind_path(py::module_& m);
 void bind_reference(py::module_& m);
 void bind_controller(py::module_& m);
 void bind_simulator(py::module_& m);
+void bind_scenario(py::module_& m);
 
 /// A Python callable owned by C++ objects (std::function closures share it through a
 /// shared_ptr). Calls re-take the GIL; the last owner drops the Python reference with
@@ -107,15 +108,11 @@ std::string optional_repr(const std::optional<double>& v);
 /// Solver counters as a Python dict (counts as int, last_step [s] as float).
 py::dict stats_dict(const SolverStats& stats);
 
-/// The name, unit and meaning of one ReferencePoint field (reference.cpp owns the table;
-/// ReferencePoint properties, ReferenceGenerator.sample() and simulate() all use it).
-struct ReferenceField {
-  const char* name;
-  double ReferencePoint::*member;
-  const char* unit;
-  const char* doc;
-};
-const std::vector<ReferenceField>& reference_fields();
+/// The name, unit and meaning of one ReferencePoint field: the signal table of
+/// signals.hpp (ReferencePoint properties, ReferenceGenerator.sample() and simulate() all
+/// use it).
+using ReferenceField = ReferenceSignal;
+inline const std::vector<ReferenceField>& reference_fields() { return reference_signals(); }
 /// Ctrl-C in long loops that run with the GIL released: every kInterruptCheckInterval
 /// output points, check_interrupt() takes the GIL for a moment and runs Python's signal
 /// handlers; a KeyboardInterrupt (or any exception a handler raises) is thrown as

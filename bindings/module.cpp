@@ -121,4 +121,5 @@ PYBIND11_MODULE(_core, m) {
   ap::bind_reference(m);
   ap::bind_controller(m);
   ap::bind_simulator(m);
+  ap::bind_scenario(m);
 }

@@ -7,36 +7,6 @@
 
 namespace auvtrack::python {
 
-const std::vector<ReferenceField>& reference_fields() {
-  using P = ReferencePoint;
-  static const std::vector<ReferenceField> fields = {
-      {"t", &P::t, "s", "time"},
-      {"x", &P::x, "m", "path position x_R"},
-      {"y", &P::y, "m", "path position y_R"},
-      {"x_dot", &P::x_dot, "m/s", "path velocity x_R'"},
-      {"y_dot", &P::y_dot, "m/s", "path velocity y_R'"},
-      {"x_ddot", &P::x_ddot, "m/s^2", "path acceleration x_R''"},
-      {"y_ddot", &P::y_ddot, "m/s^2", "path acceleration y_R''"},
-      {"psi", &P::psi, "rad", "reference heading psi_R = beta - gamma (continuous)"},
-      {"u", &P::u, "m/s", "reference surge velocity u_R"},
-      {"v", &P::v, "m/s", "reference sway velocity v_R"},
-      {"r", &P::r, "rad/s", "reference yaw rate r_R = omega - gamma'"},
-      {"u_dot", &P::u_dot, "m/s^2", "u_R'"},
-      {"v_dot", &P::v_dot, "m/s^2", "v_R'"},
-      {"r_dot", &P::r_dot, "rad/s^2", "r_R'"},
-      {"gamma", &P::gamma, "rad", "side-slip angle gamma (body x axis to velocity)"},
-      {"gamma_dot", &P::gamma_dot, "rad/s", "gamma'"},
-      {"beta", &P::beta, "rad", "path direction beta (continuous)"},
-      {"v_P", &P::v_P, "m/s", "path speed v_P"},
-      {"v_P_dot", &P::v_P_dot, "m/s^2", "v_P'"},
-      {"omega", &P::omega, "rad/s", "path turn rate omega = beta'"},
-      {"omega_dot", &P::omega_dot, "rad/s^2", "omega'"},
-      {"F_u", &P::F_u, "N", "open-loop surge force F_uR"},
-      {"F_r", &P::F_r, "N m", "open-loop yaw torque F_rR"},
-  };
-  return fields;
-}
-
 namespace {
 
 py::tuple point_tuple(const ReferencePoint& p) {
@@ -135,14 +105,17 @@ void bind_reference(py::module_& m) {
   std::size_t i = 0;
   for (const ReferenceField& f : reference_fields()) {
     auto member = f.member;
-    const std::string doc = std::string(f.doc) + " [" + f.unit + "]";
+    const std::string doc = std::string(f.description) + " [" + f.unit + "]";
     point.def_property_readonly(
         f.name, [member](const ReferencePoint& p) { return p.*member; }, doc.c_str());
     names[i++] = f.name;
     units[f.name] = f.unit;
   }
+  py::dict descriptions;
+  for (const ReferenceField& f : reference_fields()) descriptions[f.name] = f.description;
   m.attr("REFERENCE_SIGNALS") = names;
   m.attr("REFERENCE_UNITS") = units;
+  m.attr("REFERENCE_DESCRIPTIONS") = descriptions;
   point
       .def(
           "to_dict",

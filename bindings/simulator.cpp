@@ -86,45 +86,10 @@ ControllerPtr as_controller(const std::shared_ptr<Controller>& c) {
 
 // ------------------------------------------------------------------ output signals
 
-struct SampleField {
-  const char* name;
-  const char* unit;
-  enum Part { Time, State, Forces, Errors, Disturbance } part;
-  int index;  // entry of the part (F_u = 0, F_r = 1)
-  double of(const Sample& s) const {
-    switch (part) {
-      case Time: return s.t;
-      case State: return s.state[index];
-      case Forces: return index == 0 ? s.forces.F_u : s.forces.F_r;
-      case Errors: return s.errors[index];
-      case Disturbance: return s.disturbance[index];
-    }
-    return 0.0;
-  }
-};
-
-// The closed-loop signals of a SimulationResult, in order (auvtrack.SIGNALS).
-const SampleField kSampleFields[] = {
-    {"t", "s", SampleField::Time, 0},
-    {"x", "m", SampleField::State, 0},
-    {"y", "m", SampleField::State, 1},
-    {"psi", "rad", SampleField::State, 2},
-    {"u", "m/s", SampleField::State, 3},
-    {"v", "m/s", SampleField::State, 4},
-    {"r", "rad/s", SampleField::State, 5},
-    {"F_u", "N", SampleField::Forces, 0},
-    {"F_r", "N m", SampleField::Forces, 1},
-    {"x_e", "m", SampleField::Errors, 0},
-    {"y_e", "m", SampleField::Errors, 1},
-    {"psi_e", "rad", SampleField::Errors, 2},
-    {"u_e", "m/s", SampleField::Errors, 3},
-    {"v_e", "m/s", SampleField::Errors, 4},
-    {"r_e", "rad/s", SampleField::Errors, 5},
-    {"X_ext", "N", SampleField::Disturbance, 0},
-    {"Y_ext", "N", SampleField::Disturbance, 1},
-    {"N_ext", "N m", SampleField::Disturbance, 2},
-};
-constexpr std::size_t kNumSampleFields = sizeof(kSampleFields) / sizeof(kSampleFields[0]);
+// The closed-loop signals of a SimulationResult, in order (auvtrack.SIGNALS): the signal
+// table of signals.hpp.
+const std::vector<SampleSignal>& kSampleFields = sample_signals();
+const std::size_t kNumSampleFields = kSampleFields.size();
 
 /// The numpy arrays of a SimulationResult, filled sample by sample while simulate() runs
 /// (no Sample vector is kept): the closed-loop signals in rows 0 .. kNumSampleFields - 1 of
@@ -245,14 +210,16 @@ solver, so a re-run reproduces the original to the solver tolerance).)doc";
 void bind_simulator(py::module_& m) {
   using namespace py::literals;
 
-  py::tuple names(std::size(kSampleFields));
-  py::dict units;
-  for (std::size_t i = 0; i < std::size(kSampleFields); ++i) {
+  py::tuple names(kNumSampleFields);
+  py::dict units, descriptions;
+  for (std::size_t i = 0; i < kNumSampleFields; ++i) {
     names[i] = kSampleFields[i].name;
     units[kSampleFields[i].name] = kSampleFields[i].unit;
+    descriptions[kSampleFields[i].name] = kSampleFields[i].description;
   }
   m.attr("SIGNALS") = names;
   m.attr("SIGNAL_UNITS") = units;
+  m.attr("SIGNAL_DESCRIPTIONS") = descriptions;
 
   m.def(
       "simulate",

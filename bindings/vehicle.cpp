@@ -93,6 +93,9 @@ Disturbance to_disturbance(const py::object& obj, const std::string& name) {
 
 void bind_vehicle(py::module_& m) {
   using namespace py::literals;
+  // The keyword defaults: the paper's vehicle (scenario.hpp).
+  const VehicleParams& kTable1 = paper_scenario().params;
+  const RigidBodyParams& kRigidBody = paper_scenario().rigid_body;
 
   py::class_<VehicleParams> params(m, "VehicleParams", kParamsDoc);
   params.def(py::init([](double m11, double m22, double m33, double Xu, double Xuu, double Yv,
@@ -103,8 +106,9 @@ void bind_vehicle(py::module_& m) {
                p.validate();
                return p;
              }),
-             py::kw_only(), "m11"_a = 215.0, "m22"_a = 265.0, "m33"_a = 80.0, "Xu"_a = 70.0,
-             "Xuu"_a = 100.0, "Yv"_a = 100.0, "Yvv"_a = 200.0, "Nr"_a = 50.0, "Nrr"_a = 100.0);
+             py::kw_only(), "m11"_a = kTable1.m11, "m22"_a = kTable1.m22, "m33"_a = kTable1.m33,
+             "Xu"_a = kTable1.Xu, "Xuu"_a = kTable1.Xuu, "Yv"_a = kTable1.Yv, "Yvv"_a = kTable1.Yvv,
+             "Nr"_a = kTable1.Nr, "Nrr"_a = kTable1.Nrr);
   for (const ParamField& f : kParamFields) {
     auto member = f.member;
     params.def_property_readonly(
@@ -122,9 +126,10 @@ void bind_vehicle(py::module_& m) {
             return VehicleParams::from_rigid_body(m_, Iz, X_udot, Y_vdot, N_rdot, Xu, Xuu, Yv,
                                                   Yvv, Nr, Nrr);
           },
-          py::kw_only(), "m"_a = 185.0, "Iz"_a = 50.0, "X_udot"_a = -30.0, "Y_vdot"_a = -80.0,
-          "N_rdot"_a = -30.0, "Xu"_a = 70.0, "Xuu"_a = 100.0, "Yv"_a = 100.0, "Yvv"_a = 200.0,
-          "Nr"_a = 50.0, "Nrr"_a = 100.0,
+          py::kw_only(), "m"_a = kRigidBody.m, "Iz"_a = kRigidBody.Iz, "X_udot"_a = kRigidBody.X_udot,
+          "Y_vdot"_a = kRigidBody.Y_vdot, "N_rdot"_a = kRigidBody.N_rdot, "Xu"_a = kTable1.Xu,
+          "Xuu"_a = kTable1.Xuu, "Yv"_a = kTable1.Yv, "Yvv"_a = kTable1.Yvv, "Nr"_a = kTable1.Nr,
+          "Nrr"_a = kTable1.Nrr,
           "Parameters from rigid-body mass m [kg], inertia Iz [kg m^2] and added-mass "
           "derivatives X_udot, Y_vdot [kg], N_rdot [kg m^2] (usually negative): m11 = m - "
           "X_udot, m22 = m - Y_vdot, m33 = Iz - N_rdot; drags as in VehicleParams. Defaults: "

@@ -12,6 +12,8 @@ add_library(auvtrack STATIC
   src/reference.cpp
   src/controller.cpp
   src/simulator.cpp
+  src/scenario.cpp
+  src/signals.cpp
 )
 add_library(auvtrack::auvtrack ALIAS auvtrack)
 target_include_directories(auvtrack PUBLIC

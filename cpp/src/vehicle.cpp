@@ -1,4 +1,5 @@
 #include <auvtrack/errors.hpp>
+#include <auvtrack/scenario.hpp>
 #include <auvtrack/vehicle.hpp>
 
 #include <cmath>
@@ -6,7 +7,7 @@
 
 namespace auvtrack {
 
-VehicleParams VehicleParams::paper() { return VehicleParams{}; }
+VehicleParams VehicleParams::paper() { return paper_scenario().params; }
 
 VehicleParams VehicleParams::from_rigid_body(double m, double Iz, double X_udot, double Y_vdot,
                                              double N_rdot, double Xu, double Xuu, double Yv,

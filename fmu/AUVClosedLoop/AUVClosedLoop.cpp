@@ -34,12 +34,7 @@ ModelInfo table() {
   m.add(real_parameter("v0", 0.0, "m/s", "Initial sway velocity"));
   m.add(real_parameter("r0", 0.0, "rad/s", "Initial yaw rate"));
   add_disturbance_inputs(m);
-  const auto words = std::array<const char*, 6>{
-      "Vehicle inertial x position", "Vehicle inertial y position",
-      "Vehicle heading (continuous, not wrapped)", "Vehicle surge velocity",
-      "Vehicle sway velocity", "Vehicle yaw rate"};
-  for (std::size_t i = 0; i < 6; ++i)
-    m.add(real_output(kStateNames[i], kStateUnits[i], words[i], {}));
+  add_state_outputs(m, "vehicle ", false);
   add_force_outputs(m, {});
   add_reference_outputs(m);
   add_error_outputs(m, false);

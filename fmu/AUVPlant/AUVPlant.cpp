@@ -34,12 +34,7 @@ ModelInfo table() {
   m.add(real_input("F_u", 0.0, "N", "Surge force"));
   m.add(real_input("F_r", 0.0, "N.m", "Yaw torque"));
   add_disturbance_inputs(m);
-  const auto state_words = std::array<const char*, 6>{
-      "Inertial x position", "Inertial y position",
-      "Heading psi (counter-clockwise from the x axis, continuous)", "Surge velocity",
-      "Sway velocity", "Yaw rate"};
-  for (std::size_t i = 0; i < 6; ++i)
-    m.add(real_output(kStateNames[i], kStateUnits[i], state_words[i], {kStateNames[i]}));
+  add_state_outputs(m, "", true);
   // The state derivatives (paper eq. 1-2) and what each one depends on.
   const std::array<std::vector<std::string>, 6> deps = {{{"psi", "u", "v"},
                                                          {"psi", "u", "v"},

@@ -4,6 +4,8 @@
 
 #include <auvtrack/errors.hpp>
 #include <auvtrack/reference.hpp>
+#include <auvtrack/scenario.hpp>
+#include <auvtrack/signals.hpp>
 #include <auvtrack/version.hpp>
 
 #include <cmath>
@@ -20,13 +22,34 @@ using fmi2::Variability;
 using fmi2::Variable;
 
 const std::array<const char*, 6> kStateNames = {"x", "y", "psi", "u", "v", "r"};
-const std::array<const char*, 6> kStateUnits = {"m", "m", "rad", "m/s", "m/s", "rad/s"};
+const std::array<const char*, 6> kStateUnits = [] {
+  std::array<const char*, 6> units{};
+  for (std::size_t i = 0; i < 6; ++i) units[i] = sample_signal(kStateNames[i]).unit;
+  return units;
+}();
+
+std::string fmi_unit(const std::string& unit) {
+  std::string out;
+  for (char c : unit) {
+    if (c == ' ') out += '.';      // "N m" -> "N.m"
+    else if (c != '^') out += c;   // "m/s^2" -> "m/s2"
+  }
+  return out;
+}
 
 namespace {
-const std::array<const char*, 6> kStateWords = {
-    "inertial x position", "inertial y position",
-    "heading psi (counter-clockwise from the x axis, continuous, not wrapped)",
-    "surge velocity u", "sway velocity v", "yaw rate r"};
+/// A table description as an FMU description: first letter upper case.
+std::string sentence(std::string text) {
+  if (!text.empty() && text[0] >= 'a' && text[0] <= 'z') text[0] = char(text[0] - 'a' + 'A');
+  return text;
+}
+
+/// An output taking its unit and description from the signal table.
+Variable table_output(const std::string& name, const char* unit, const char* description,
+                      std::vector<std::string> dependencies, const std::string& prefix = "") {
+  return real_output(name, fmi_unit(unit), sentence(prefix + description),
+                     std::move(dependencies));
+}
 }  // namespace
 
 std::array<std::string, 6> suffixed(const char* suffix) {
@@ -35,7 +58,7 @@ std::array<std::string, 6> suffixed(const char* suffix) {
   return out;
 }
 
-Vector3 paper_initial_error() { return Vector3(0.5, 1.0, 1.0); }
+Vector3 paper_initial_error() { return paper_scenario().initial_error; }
 
 State paper_initial_state() {
   const ReferenceModel reference(VehicleParams::paper(), std::make_shared<Circle>());
@@ -91,6 +114,8 @@ ModelInfo common_table(std::string name, std::string description, bool model_exc
   m.version = auvtrack::version;
   m.co_simulation = true;
   m.model_exchange = model_exchange;
+  m.default_experiment.step_size = paper_scenario().dt;
+  m.default_experiment.tolerance = paper_scenario().rtol;
   add_vehicle_parameters(m);
   add_solver_parameters(m);
   return m;
@@ -110,7 +135,7 @@ void add_vehicle_parameters(ModelInfo& info) {
 }
 
 void add_solver_parameters(ModelInfo& info) {
-  const SolverOptions o;
+  const PaperScenario& o = paper_scenario();
   info.add(real_parameter("rtol", o.rtol, "",
                           "CVODE relative tolerance (used unless fmi2SetupExperiment "
                           "defines a tolerance)"));
@@ -139,9 +164,10 @@ void add_path_parameters(ModelInfo& info) {
 void add_controller_parameters(ModelInfo& info) {
   info.add(integer_parameter("controller", 0,
                              "Controller: 0 look-ahead inverse dynamics, 1 paper-literal"));
-  info.add(real_parameter("kp", 25.0, "1/s2", "Proportional gain K_P (every axis)"));
-  info.add(real_parameter("kd", 5.0, "1/s", "Derivative gain K_D (every axis)"));
-  info.add(real_parameter("lookahead", 1.0, "m",
+  const PaperScenario& paper = paper_scenario();
+  info.add(real_parameter("kp", paper.kp[0], "1/s2", "Proportional gain K_P (every axis)"));
+  info.add(real_parameter("kd", paper.kd[0], "1/s", "Derivative gain K_D (every axis)"));
+  info.add(real_parameter("lookahead", paper.lookahead, "m",
                           "Look-ahead distance L (controller 0 only)"));
   info.add(real_parameter("F_u_max", 0.0, "N", "Surge force limit |F_u| (0 = unlimited)"));
   info.add(real_parameter("F_r_max", 0.0, "N.m", "Yaw torque limit |F_r| (0 = unlimited)"));
@@ -153,26 +179,38 @@ void add_disturbance_inputs(ModelInfo& info) {
   info.add(real_input("N_ext", 0.0, "N.m", "Body-frame disturbance torque, yaw"));
 }
 
+void add_state_outputs(ModelInfo& info, const std::string& prefix, bool depend_on_state) {
+  for (const char* name : kStateNames) {
+    const SampleSignal& s = sample_signal(name);
+    info.add(table_output(name, s.unit, s.description,
+                          depend_on_state ? std::vector<std::string>{name}
+                                          : std::vector<std::string>{},
+                          prefix));
+  }
+}
+
 void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependencies) {
-  info.add(real_output("F_u", "N", "Surge force commanded by the controller", dependencies));
-  info.add(real_output("F_r", "N.m", "Yaw torque commanded by the controller", dependencies));
+  for (const char* name : {"F_u", "F_r"}) {
+    const SampleSignal& s = sample_signal(name);
+    info.add(table_output(name, s.unit, s.description, dependencies));
+  }
 }
 
 void add_reference_outputs(ModelInfo& info) {
   const auto names = suffixed("_R");
-  for (std::size_t i = 0; i < 6; ++i)
-    info.add(real_output(names[i], kStateUnits[i], std::string("Reference ") + kStateWords[i],
-                         {}));
+  for (std::size_t i = 0; i < 6; ++i) {
+    const ReferenceSignal& s = reference_signal(kStateNames[i]);
+    info.add(table_output(names[i], s.unit, s.description, {}));
+  }
 }
 
 void add_error_outputs(ModelInfo& info, bool errors_depend_on_state) {
   const auto names = suffixed("_e");
   for (std::size_t i = 0; i < 6; ++i) {
-    std::string d = std::string("Tracking error ") + kStateNames[i] + " - " + kStateNames[i] +
-                    "_R" + (i == 2 ? " wrapped to (-pi, pi]" : "");
-    info.add(real_output(names[i], kStateUnits[i], d,
-                         errors_depend_on_state ? std::vector<std::string>{kStateNames[i]}
-                                                : std::vector<std::string>{}));
+    const SampleSignal& s = sample_signal(names[i]);
+    info.add(table_output(names[i], s.unit, s.description,
+                          errors_depend_on_state ? std::vector<std::string>{kStateNames[i]}
+                                                 : std::vector<std::string>{}));
   }
 }
 

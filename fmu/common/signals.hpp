@@ -1,6 +1,6 @@
 #pragma once
 /// @file signals.hpp
-/// The variable blocks the three auvtrack FMUs share (SPEC section 8, issue 3), each
+/// The variable blocks the three auvtrack FMUs share (docs/theory.md#fmus), each
 /// defined once: table rows (names, defaults, units, descriptions) and how their values
 /// become core objects (VehicleParams, Path, Controller, SolverOptions) or are filled from
 /// a core Sample. Defaults come from the core where it has them (VehicleParams::paper(),
@@ -24,9 +24,12 @@ using fmi2::Experiment;
 using fmi2::ModelInfo;
 using fmi2::Values;
 
-/// The six state signals in order: x, y, psi, u, v, r (and their units).
+/// The six state signals in order: x, y, psi, u, v, r, and their units in FMI form.
 extern const std::array<const char*, 6> kStateNames;
 extern const std::array<const char*, 6> kStateUnits;
+/// A unit of the signal table (signals.hpp) in the FMI unit syntax: "N m" -> "N.m",
+/// "m/s^2" -> "m/s2".
+std::string fmi_unit(const std::string& unit);
 /// "x_R" ... "r_R" and "x_e" ... "r_e".
 std::array<std::string, 6> suffixed(const char* suffix);
 
@@ -67,9 +70,12 @@ void add_path_parameters(ModelInfo& info);
 void add_controller_parameters(ModelInfo& info);
 /// X_ext, Y_ext, N_ext (body-frame disturbance inputs, default 0).
 void add_disturbance_inputs(ModelInfo& info);
-/// Outputs F_u, F_r; x_R ... r_R; x_e ... r_e. `dependencies` lists the direct
+/// Outputs x, y, psi, u, v, r (descriptions prefixed with `prefix`, e.g. "vehicle "; each
+/// depending on the continuous state of its name when `depend_on_state`);
+/// F_u, F_r; x_R ... r_R; x_e ... r_e: units and descriptions from the signal table. `dependencies` lists the direct
 /// dependencies of F_u, F_r; the errors x_e ... r_e depend on x ... r when
 /// `errors_depend_on_state`.
+void add_state_outputs(ModelInfo& info, const std::string& prefix, bool depend_on_state);
 void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);
 void add_reference_outputs(ModelInfo& info);
 void add_error_outputs(ModelInfo& info, bool errors_depend_on_state);

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any, Callable, Optional, Sequence, Tuple, Union
 
 from . import _core
@@ -81,20 +80,26 @@ class Scenario:
 
     @classmethod
     def paper(cls) -> "Scenario":
-        """The paper's section 6 (SPEC section 7): Table 1 vehicle, the circle of eq. 23
-        (radius 10 m, rate 0.01 rad/s), the look-ahead controller with K_P = 25, K_D = 5,
-        L = 1 m, the vehicle at rest with x_e = 0.5 m, y_e = 1 m, psi_e = 1 rad; one full
-        circle t_end = 2 pi / 0.01 = 628.3185 s, dt = 0.1 s."""
-        params = _core.VehicleParams.paper()
-        rate = 0.01
+        """The paper scenario (docs/paper.md#paper-scenario), built from the numbers the C++
+        core defines once (:func:`auvtrack._core.paper_scenario`): Table 1 vehicle, the
+        circle of radius 10 m at 0.01 rad/s, the look-ahead controller with K_P = 25,
+        K_D = 5, L = 1 m, the vehicle at rest with x_e = 0.5 m, y_e = 1 m, psi_e = 1 rad;
+        one full circle t_end = 2 pi / 0.01 = 628.3185 s, dt = 0.1 s, rtol = 1e-8,
+        atol = 1e-10."""
+        paper = _core.paper_scenario()
+        params = paper.params
         return cls(
             plant_params=params,
-            path=_core.Circle(radius=10.0, rate=rate),
-            controller=_core.InverseDynamicsController(params, kp=25.0, kd=5.0, lookahead=1.0),
-            t_end=2.0 * math.pi / rate,
-            dt=0.1,
-            initial_error=(0.5, 1.0, 1.0),
+            path=_core.Circle(radius=paper.radius, rate=paper.rate),
+            controller=_core.InverseDynamicsController(
+                params, kp=paper.kp, kd=paper.kd, lookahead=paper.lookahead
+            ),
+            t_end=paper.t_end,
+            dt=paper.dt,
+            initial_error=paper.initial_error,
             initial_velocity="rest",
+            rtol=paper.rtol,
+            atol=paper.atol,
         )
 
     def _kwargs(self) -> dict:

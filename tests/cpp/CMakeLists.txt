@@ -11,6 +11,7 @@ set(AUVTRACK_CPP_TESTS
   test_simulator
   test_steppers
   test_bad_input
+  test_scenario
 )
 
 foreach(name IN LISTS AUVTRACK_CPP_TESTS)

@@ -59,7 +59,7 @@ Vector2 predicted_point_error(const Sample& s, const Vector2& d, double kp, doub
 }
 
 /// The paper scenario with each controller, run once per test program.
-class PaperScenario : public ::testing::Test {
+class PaperScenarioRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     la_ = new SimulationResult(
@@ -75,12 +75,12 @@ class PaperScenario : public ::testing::Test {
   static SimulationResult* la_;
   static SimulationResult* pl_;
 };
-SimulationResult* PaperScenario::la_ = nullptr;
-SimulationResult* PaperScenario::pl_ = nullptr;
+SimulationResult* PaperScenarioRun::la_ = nullptr;
+SimulationResult* PaperScenarioRun::pl_ = nullptr;
 
 }  // namespace
 
-TEST_F(PaperScenario, GridAndInitialState) {
+TEST_F(PaperScenarioRun, GridAndInitialState) {
   const SimulationResult& r = *la_;
   ASSERT_EQ(r.samples.size(), 6285u);  // 0, 0.1, ..., 628.3, and t_end = 628.3185...
   EXPECT_EQ(r.samples.front().t, 0.0);
@@ -106,7 +106,7 @@ TEST_F(PaperScenario, GridAndInitialState) {
   EXPECT_GE(r.stats.rhs_evaluations, r.stats.steps);
 }
 
-TEST_F(PaperScenario, LookAheadEveryErrorBelow1e4AfterOneHundredSeconds) {
+TEST_F(PaperScenarioRun, LookAheadEveryErrorBelow1e4AfterOneHundredSeconds) {
   const char* names[] = {"x_e", "y_e", "psi_e", "u_e", "v_e", "r_e"};
   for (int i = 0; i < 6; ++i) {
     const double m = max_error_after(*la_, i, 100.0);
@@ -124,7 +124,7 @@ TEST_F(PaperScenario, LookAheadEveryErrorBelow1e4AfterOneHundredSeconds) {
   EXPECT_NEAR(s.forces.F_r, -0.499300724946, 1e-4);
 }
 
-TEST_F(PaperScenario, LookAheadInitialForcePeaks) {
+TEST_F(PaperScenarioRun, LookAheadInitialForcePeaks) {
   // SPEC section 7: peaks of about 8.4 kN and 2.0 kN m in the first second (they are at
   // t = 0, from the start at rest with 1.1 m, 1 rad error). Printed to two digits.
   double Fu = 0, Fr = 0;
@@ -137,7 +137,7 @@ TEST_F(PaperScenario, LookAheadInitialForcePeaks) {
   EXPECT_NEAR(Fr, 2.0e3, 0.05e3);
 }
 
-TEST_F(PaperScenario, PaperLiteralPositionErrorDoesNotConverge) {
+TEST_F(PaperScenarioRun, PaperLiteralPositionErrorDoesNotConverge) {
   // SPEC section 6: |(x_e, y_e)| = 1.46 m at 10 s and 1.67 m at 600 s, slowly growing,
   // psi_e -> 0. Printed to three digits: +-0.005 m is the rounding interval. (Measured:
   // 1.46306 m and 1.67057 m.) What happens: heading and yaw rate lock onto the reference

@@ -17,9 +17,14 @@ PUBLIC = [
 
 
 def test_version_matches_the_package():
+    import pathlib
+    import re
     from importlib.metadata import version
 
-    assert at.__version__ == version("auvtrack") == "0.1.0"
+    pyproject = pathlib.Path(__file__).resolve().parents[2] / "pyproject.toml"
+    declared = re.search(r'^version = "([^"]+)"', pyproject.read_text(), re.MULTILINE)
+    assert declared is not None
+    assert at.__version__ == version("auvtrack") == declared.group(1)
 
 
 @pytest.mark.parametrize("name", PUBLIC)

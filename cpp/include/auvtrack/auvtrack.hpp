@@ -6,6 +6,8 @@
 #include <auvtrack/integrator.hpp>
 #include <auvtrack/path.hpp>
 #include <auvtrack/reference.hpp>
+#include <auvtrack/scenario.hpp>
+#include <auvtrack/signals.hpp>
 #include <auvtrack/simulator.hpp>
 #include <auvtrack/vehicle.hpp>
 #include <auvtrack/version.hpp>

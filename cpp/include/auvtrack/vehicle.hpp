@@ -36,7 +36,8 @@ struct Forces {
 };
 
 /// Mass and drag coefficients of the model. Units: m11, m22 [kg]; m33 [kg m^2];
-/// Xu, Yv [kg/s]; Xuu, Yvv [kg/m]; Nr [kg m^2/s]; Nrr [kg m^2].
+/// Xu, Yv [kg/s]; Xuu, Yvv [kg/m]; Nr [kg m^2/s]; Nrr [kg m^2]. The defaults are the
+/// paper's Table 1 (the vehicle of paper_scenario(), scenario.hpp).
 struct VehicleParams {
   double m11 = 215.0;
   double m22 = 265.0;
@@ -48,7 +49,7 @@ struct VehicleParams {
   double Nr = 50.0;
   double Nrr = 100.0;
 
-  /// Table 1 of the paper (corrected names and units).
+  /// Table 1 of the paper (corrected names and units): paper_scenario().params.
   static VehicleParams paper();
   /// m11 = m - X_udot, m22 = m - Y_vdot, m33 = Iz - N_rdot.
   static VehicleParams from_rigid_body(double m, double Iz, double X_udot, double Y_vdot,
