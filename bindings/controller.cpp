@@ -64,7 +64,7 @@ std::shared_ptr<PaperInverseDynamicsController> make_paper(const VehicleParams& 
 void bind_controller(py::module_& m) {
   using namespace py::literals;
 
-  py::class_<Controller, std::shared_ptr<Controller>>(m, "Controller", R"doc(Base class of the tracking controllers (SPEC section 6).
+  py::class_<Controller, std::shared_ptr<Controller>>(m, "Controller", R"doc(Base class of the tracking controllers (docs/theory.md#controllers).
 
 A controller carries its own VehicleParams (they build its reference; the plant may
 differ) and maps (measured state, ReferencePoint) to (F_u [N], F_r [N m]). At zero
@@ -94,7 +94,7 @@ error it outputs the open-loop forces (F_uR, F_rR).)doc")
       .def("__repr__", &Controller::repr);
 
   py::class_<InverseDynamicsController, Controller, std::shared_ptr<InverseDynamicsController>>
-      look_ahead(m, "InverseDynamicsController", R"doc(Exact inverse dynamics of a look-ahead point (the default controller, SPEC section 6).
+      look_ahead(m, "InverseDynamicsController", R"doc(Exact inverse dynamics of a look-ahead point (the default controller, docs/theory.md#controllers).
 
 InverseDynamicsController(params, kp, kd, lookahead=1.0, F_u_max=None, F_r_max=None)
 
@@ -123,7 +123,7 @@ lookahead L [m] > 0. F_u_max [N], F_r_max [N m]: actuator limits > 0, None = unl
 
   py::class_<PaperInverseDynamicsController, Controller,
              std::shared_ptr<PaperInverseDynamicsController>>
-      paper(m, "PaperInverseDynamicsController", R"doc(The paper's 3-DOF inverse-dynamics law as printed (eq. 28-31; SPEC section 6).
+      paper(m, "PaperInverseDynamicsController", R"doc(The paper's 3-DOF inverse-dynamics law as printed (eq. 28-31; docs/theory.md#controllers).
 
 PaperInverseDynamicsController(params, kp, kd, F_u_max=None, F_r_max=None)
 

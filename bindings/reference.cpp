@@ -65,7 +65,7 @@ class PyReferenceGenerator {
   SolverOptions options_;
 };
 
-const char* kGeneratorDoc = R"doc(The reference generator (SPEC section 4): feasible heading, body velocities, accelerations and open-loop forces for a path.
+const char* kGeneratorDoc = R"doc(The reference generator (docs/theory.md#reference-generator): feasible heading, body velocities, accelerations and open-loop forces for a path.
 
 ReferenceGenerator(params, path, formulation="sideslip", gamma0=None, u_R0=None, t0=0.0,
                    *, rtol=1e-8, atol=1e-10, method="adams")

@@ -17,7 +17,7 @@ bool is_rest(const py::object& velocity) {
   return py::isinstance<py::str>(velocity) && velocity.cast<std::string>() == "rest";
 }
 
-/// SPEC section 7: nothing (on the reference), initial_error of 3 values with
+/// docs/theory.md#simulation: nothing (on the reference), initial_error of 3 values with
 /// initial_velocity "rest" | "reference" | (u, v, r), initial_error of 6 values, or
 /// initial_state; exactly one form.
 InitialCondition parse_initial_condition(const py::object& initial_error,
@@ -168,7 +168,7 @@ Snapshot make_snapshot(double t, const py::object& y, const py::object& disturba
   return s;
 }
 
-const char* kSimulateDoc = R"doc(Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (SPEC section 7).
+const char* kSimulateDoc = R"doc(Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (docs/theory.md#simulation).
 
 simulate(plant_params, path, controller, t_end, dt, initial_error=None,
          initial_velocity="rest", initial_state=None, disturbance=None, rtol=1e-8,

@@ -56,7 +56,7 @@ std::vector<double> input_arg(py::handle obj, const char* name, std::size_t n) {
   return std::vector<double>(a.data(), a.data() + n);
 }
 
-const char* kParamsDoc = R"doc(Mass and drag coefficients of the 3-DOF model (SPEC section 2).
+const char* kParamsDoc = R"doc(Mass and drag coefficients of the 3-DOF model (docs/theory.md#vehicle-model).
 
 VehicleParams(*, m11=215, m22=265, m33=80, Xu=70, Xuu=100, Yv=100, Yvv=200, Nr=50, Nrr=100)
 
@@ -116,7 +116,7 @@ void bind_vehicle(py::module_& m) {
   }
   params
       .def_static("paper", &VehicleParams::paper,
-                  "The paper's Table 1 (corrected names and units, SPEC section 2): m11 = 215 "
+                  "The paper's Table 1 (corrected names and units, docs/theory.md#vehicle-model): m11 = 215 "
                   "kg, m22 = 265 kg, m33 = 80 kg m^2, Xu = 70 kg/s, Xuu = 100 kg/m, Yv = 100 "
                   "kg/s, Yvv = 200 kg/m, Nr = 50 kg m^2/s, Nrr = 100 kg m^2.")
       .def_static(
@@ -167,7 +167,7 @@ void bind_vehicle(py::module_& m) {
                       [](const py::tuple& t) { return params_from_tuple(t); }));
   value_semantics<VehicleParams>(params, &params_tuple);
 
-  py::class_<Vehicle>(m, "Vehicle", R"doc(The planar 3-DOF underactuated AUV (SPEC section 2).
+  py::class_<Vehicle>(m, "Vehicle", R"doc(The planar 3-DOF underactuated AUV (docs/theory.md#vehicle-model).
 
 Vehicle(params)
 

@@ -1,4 +1,4 @@
-# FMI 2.0 FMUs: AUVClosedLoop, AUVPlant, AUVTracker (SPEC section 8, issue 3).
+# FMI 2.0 FMUs: AUVClosedLoop, AUVPlant, AUVTracker (docs/theory.md#fmus).
 #
 # Output: <build>/fmus/<Name>.fmu (modelDescription.xml, binaries/<platform>/<Name>.so,
 # documentation/index.html), <build>/fmus/<Name>_ref.csv (the DefaultExperiment run with
@@ -142,9 +142,12 @@ function(auvtrack_add_fmu name)
                              $<TARGET_OBJECTS:auvtrack_fmu_table>
                              $<TARGET_OBJECTS:auvtrack_fmi2>)
   target_link_libraries(${name} PRIVATE auvtrack::auvtrack)
+  # --gc-sections drops what nothing exported reaches, among it the std::random_device code
+  # that the static libstdc++ carries along with std::runtime_error (and with it glibc
+  # 2.36's arc4random).
   target_link_options(${name} PRIVATE -static-libstdc++ -static-libgcc
                       "-Wl,--version-script=${_version_script}" -Wl,--no-undefined
-                      -Wl,-z,defs)
+                      -Wl,-z,defs -Wl,--gc-sections)
   set_target_properties(${name} PROPERTIES PREFIX "" OUTPUT_NAME ${name}
                         LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/lib"
                         LINK_DEPENDS "${_version_script}")

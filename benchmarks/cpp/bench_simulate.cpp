@@ -27,20 +27,21 @@ double best_of(int repeats, const std::function<void()>& run) {
 int main(int argc, char** argv) {
   using namespace auvtrack;
   const int repeats = argc > 1 ? std::max(1, std::atoi(argv[1])) : 40;
-  const VehicleParams params = VehicleParams::paper();
-  const auto path = std::make_shared<Circle>(10.0, 0.01);
-  const auto controller = std::make_shared<InverseDynamicsController>(
-      params, Vector2(25.0, 25.0), Vector2(5.0, 5.0), /*lookahead=*/1.0);
-  const InitialCondition start = InitialCondition::from_pose_error(Vector3(0.5, 1.0, 1.0));
+  const PaperScenario& paper = paper_scenario();
+  const VehicleParams& params = paper.params;
+  const auto path = std::make_shared<Circle>(paper.radius, paper.rate);
+  const auto controller =
+      std::make_shared<InverseDynamicsController>(params, paper.kp, paper.kd, paper.lookahead);
+  const InitialCondition start = InitialCondition::from_pose_error(paper.initial_error);
   SolverStats grid_stats, single_stats;
   double checksum = 0.0;  // keeps the streamed samples observable
 
   const double stored = best_of(repeats, [&] {
-    grid_stats = simulate(params, path, controller, 600.0, 0.1, start).stats;
+    grid_stats = simulate(params, path, controller, 600.0, paper.dt, start).stats;
   });
   const double streamed = best_of(repeats, [&] {
     simulate([&](const Sample& s) { checksum += s.forces.F_u; }, params, path, controller,
-             600.0, 0.1, start);
+             600.0, paper.dt, start);
   });
   const double integration = best_of(repeats, [&] {
     single_stats = simulate([&](const Sample& s) { checksum += s.forces.F_u; }, params, path,

@@ -1,5 +1,6 @@
-// The paper's section 6 scenario from C++: a vehicle at rest, 0.5 m, 1 m and 1 rad off the
-// circle x = 10 sin(0.01 t), y = 10 cos(0.01 t), tracked by the look-ahead inverse-dynamics
+// The paper's section 6 scenario from C++ (docs/paper.md#paper-scenario), with the numbers
+// of paper_scenario(): a vehicle at rest, 0.5 m, 1 m and 1 rad off the circle
+// x = 10 sin(0.01 t), y = 10 cos(0.01 t), tracked by the look-ahead inverse-dynamics
 // controller (K_P = 25, K_D = 5, L = 1 m) over one full circle.
 #include <auvtrack/auvtrack.hpp>
 
@@ -9,16 +10,19 @@
 
 int main() {
   using namespace auvtrack;
-  const VehicleParams params = VehicleParams::paper();
-  const auto path = std::make_shared<Circle>(10.0, 0.01);
-  const auto controller = std::make_shared<InverseDynamicsController>(
-      params, Vector2(25.0, 25.0), Vector2(5.0, 5.0), /*lookahead=*/1.0);
-  const double t_end = 2.0 * M_PI / 0.01;  // one full circle [s]
+  const PaperScenario& paper = paper_scenario();
+  const VehicleParams& params = paper.params;
+  const auto path = std::make_shared<Circle>(paper.radius, paper.rate);
+  const auto controller =
+      std::make_shared<InverseDynamicsController>(params, paper.kp, paper.kd, paper.lookahead);
+  SimulationSetup setup;
+  setup.solver.rtol = paper.rtol;
+  setup.solver.atol = paper.atol;
 
   try {
     const SimulationResult result =
-        simulate(params, path, controller, t_end, /*dt=*/0.1,
-                 InitialCondition::from_pose_error(Vector3(0.5, 1.0, 1.0)));
+        simulate(params, path, controller, paper.t_end, paper.dt,
+                 InitialCondition::from_pose_error(paper.initial_error), setup);
     const Sample& last = result.samples.back();
     std::printf("auvtrack %s: paper scenario, %zu samples, %ld steps, %ld RHS evaluations\n",
                 version, result.samples.size(), result.stats.steps,
@@ -29,7 +33,7 @@ int main() {
     for (int i = 0; i < 6; ++i) std::printf("  %-12s % .3e\n", names[i], last.errors[i]);
     std::printf("forces: F_u = %.6f N (reference %.6f), F_r = %.6f N m (reference %.6f)\n",
                 last.forces.F_u, last.reference.F_u, last.forces.F_r, last.reference.F_r);
-    // Exit status tells CI whether the loop converged as SPEC section 6 says.
+    // Exit status tells CI whether the loop converged as docs/theory.md#controllers says.
     return last.errors.cwiseAbs().maxCoeff() < 1e-4 ? 0 : 1;
   } catch (const Error& e) {
     std::fprintf(stderr, "auvtrack error: %s\n", e.what());

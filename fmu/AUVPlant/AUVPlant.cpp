@@ -1,11 +1,11 @@
 /// @file AUVPlant.cpp
-/// AUVPlant (co-simulation and model exchange): the vehicle alone (SPEC section 2), for
+/// AUVPlant (co-simulation and model exchange): the vehicle alone (docs/theory.md#vehicle-model), for
 /// coupling with your own controller. Co-simulation is a thin adapter over
 /// auvtrack::PlantStepper; model exchange hands Vehicle::derivatives to the importer's
 /// integrator. Any positive masses and non-negative drags are valid (m11 == m22 too).
 ///
 ///   parameters  vehicle (Table 1), rtol/atol (co-simulation), initial state x0 ... r0
-///               (default: the paper scenario's, SPEC section 7)
+///               (default: the paper scenario's, docs/paper.md#paper-scenario)
 ///   inputs      F_u, F_r, X_ext, Y_ext, N_ext (held over a co-simulation step)
 ///   states      x, y, psi, u, v, r (outputs), derivatives der(x) ... der(r)
 ///   FMU state   co-simulation: PlantStepper::Snapshot; model exchange: (t, state)

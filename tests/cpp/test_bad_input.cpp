@@ -1,4 +1,4 @@
-// Bad input never crashes and never gives silent NaN (DEVELOPERS.md, issue 2): every bad
+// Bad input never crashes and never gives silent NaN: every bad
 // argument is an InvalidArgument naming the parameter; an infeasible reference is an
 // InfeasibleReference carrying the time; a CVODE failure is a SolverError with the flag
 // name and the time; an exception thrown inside the right-hand side reaches the caller
@@ -414,7 +414,7 @@ TEST(BadInput, SteppersRejectNonFiniteValues) {
 // ------------------------------------------------------------------ infeasible references
 
 TEST(Infeasible, PathSlowingToAStopNamesTheTime) {
-  // x' = 0.2 - 0.013 t reaches zero at t* = 15.385 s and reverses: infeasible (SPEC 3). The
+  // x' = 0.2 - 0.013 t reaches zero at t* = 15.385 s and reverses: infeasible (docs/theory.md#paths). The
   // generator notices at its first evaluation after t*; with max_step 0.5 s that is within
   // 0.5 s of t* (CVODE may not evaluate at t* itself).
   SolverOptions opt;

@@ -1,4 +1,4 @@
-// Controllers (controller.hpp, SPEC section 6): open-loop forces at zero error, each
+// Controllers (controller.hpp, docs/theory.md#controllers): open-loop forces at zero error, each
 // control law checked against its defining equation through the vehicle model, actuator
 // limits, angle wrapping and tracking errors.
 #include "test_helpers.hpp"
@@ -54,7 +54,7 @@ TEST(Controllers, OpenLoopForcesAtZeroError) {
     const State s = on_reference(p);
     for (const Controller* c : std::initializer_list<const Controller*>{&la, &la2, &pl, &pl2}) {
       const Forces f = c->forces(s, p);
-      // Exact inverse dynamics at zero error: only rounding (1e-9 relative, SPEC 6).
+      // Exact inverse dynamics at zero error: only rounding (1e-9 relative, docs/theory.md#controllers).
       EXPECT_TRUE(near_rel(f.F_u, p.F_u, 1e-9)) << c->repr() << " t=" << p.t;
       EXPECT_TRUE(near_rel(f.F_r, p.F_r, 1e-9)) << c->repr() << " t=" << p.t;
     }

@@ -1,4 +1,4 @@
-// Paths and path kinematics (path.hpp, SPEC section 3): closed forms, derivative tables
+// Paths and path kinematics (path.hpp, docs/theory.md#paths): closed forms, derivative tables
 // and PathKinematics against finite differences, directions of travel.
 #include "test_helpers.hpp"
 

@@ -1,4 +1,4 @@
-// The reference generator (reference.hpp, SPEC section 4): the checked values of the paper
+// The reference generator (reference.hpp, docs/theory.md#reference-generator): the checked values of the paper
 // circle, identities that tie every signal to the model, analytic derivatives against
 // finite differences, agreement of the two formulations and the paper formulation's
 // spurious branch.
@@ -20,7 +20,7 @@ SolverOptions tight() {
   return o;
 }
 
-// SPEC section 4, paper circle (given to 12 digits).
+// docs/theory.md#reference-generator, paper circle (given to 12 digits).
 constexpr double kGamma = 0.0214050877335;
 constexpr double kU = 0.0999770919856;
 constexpr double kV = 0.00214034532150;
@@ -248,7 +248,7 @@ void expect_formulations_agree(const ReferencePoint& p, const ReferencePoint& q,
 }  // namespace
 
 TEST(Reference, FormulationsAgreeOnTheCircleSteadyAndThroughTheTransient) {
-  // SPEC section 4: to 1e-8 on the circle, steady and from u_R(0) = 1e-3 (sideslip:
+  // docs/theory.md#reference-generator: to 1e-8 on the circle, steady and from u_R(0) = 1e-3 (sideslip:
   // gamma0 = acos(1e-3 / v_P)). Both integrated with rtol 1e-12, atol 1e-14 so that the
   // solver's error (the paper formulation amplifies du into dv = (u_R/v_R) du, a factor up
   // to ~50) stays well below 1e-8. The transient is fast (r starts at 240 rad/s, F_u at
@@ -287,7 +287,7 @@ TEST(Reference, FormulationsAgreeOnTheFigureEightAwayFromSignChanges) {
   // Figure-eight at phase 0.3 (omega(0) < 0): the curvature changes sign at
   // theta = k pi, i.e. t_k = (k pi - 0.3) / 0.01. The paper formulation switches sigma
   // there while the physical v_R crosses zero ~(m22 - m11)/Yv = 0.5 s later, so the two
-  // differ near t_k; outside [t_k, t_k + 10 s] they agree to 1e-6 (SPEC section 4).
+  // differ near t_k; outside [t_k, t_k + 10 s] they agree to 1e-6 (docs/theory.md#reference-generator).
   // Solver tolerance: just before each t_k, s = |v_R| -> 0 (5e-5 at 0.1 s before) and the
   // paper formulation's v_R = sigma sqrt(v_P^2 - u_R^2) amplifies an error du into
   // dv = (u_R / s) du (~4000x), and v_R' by the fast-mode rate (~2 /s) more. Comparing

@@ -1,4 +1,4 @@
-// Closed-loop simulation (simulator.hpp, SPEC sections 6-7): the paper scenario with both
+// Closed-loop simulation (simulator.hpp, docs/theory.md#controllers, docs/paper.md#paper-scenario): the paper scenario with both
 // controllers, starting on the reference, the figure-eight, model mismatch and constant
 // disturbances against the analytic steady offset, initial-condition forms, solver
 // settings.
@@ -21,7 +21,7 @@ std::shared_ptr<const PaperInverseDynamicsController> paper_literal() {
   return std::make_shared<PaperInverseDynamicsController>(kPaper, Vector3(25, 25, 25),
                                                           Vector3(5, 5, 5));
 }
-/// SPEC section 7: x_e = 0.5 m, y_e = 1 m, psi_e = 1 rad, at rest.
+/// docs/paper.md#paper-scenario: x_e = 0.5 m, y_e = 1 m, psi_e = 1 rad, at rest.
 InitialCondition paper_start() {
   return InitialCondition::from_pose_error(Vector3(0.5, 1.0, 1.0));
 }
@@ -86,7 +86,7 @@ TEST_F(PaperScenarioRun, GridAndInitialState) {
   EXPECT_EQ(r.samples.front().t, 0.0);
   EXPECT_EQ(r.samples.back().t, kHorizon);
   EXPECT_NEAR(r.samples[1234].t, 123.4, 1e-12);
-  // SPEC section 7: the state (0.5, 11, 0.9785949122665, 0, 0, 0).
+  // docs/paper.md#paper-scenario: the state (0.5, 11, 0.9785949122665, 0, 0, 0).
   const State s0 = r.samples.front().state;
   EXPECT_NEAR(s0[0], 0.5, 1e-15);
   EXPECT_NEAR(s0[1], 11.0, 1e-15);
@@ -125,7 +125,7 @@ TEST_F(PaperScenarioRun, LookAheadEveryErrorBelow1e4AfterOneHundredSeconds) {
 }
 
 TEST_F(PaperScenarioRun, LookAheadInitialForcePeaks) {
-  // SPEC section 7: peaks of about 8.4 kN and 2.0 kN m in the first second (they are at
+  // docs/paper.md#paper-scenario: peaks of about 8.4 kN and 2.0 kN m in the first second (they are at
   // t = 0, from the start at rest with 1.1 m, 1 rad error). Printed to two digits.
   double Fu = 0, Fr = 0;
   for (const Sample& s : la_->samples)
@@ -138,7 +138,7 @@ TEST_F(PaperScenarioRun, LookAheadInitialForcePeaks) {
 }
 
 TEST_F(PaperScenarioRun, PaperLiteralPositionErrorDoesNotConverge) {
-  // SPEC section 6: |(x_e, y_e)| = 1.46 m at 10 s and 1.67 m at 600 s, slowly growing,
+  // docs/theory.md#controllers: |(x_e, y_e)| = 1.46 m at 10 s and 1.67 m at 600 s, slowly growing,
   // psi_e -> 0. Printed to three digits: +-0.005 m is the rounding interval. (Measured:
   // 1.46306 m and 1.67057 m.) What happens: heading and yaw rate lock onto the reference
   // within seconds, and with psi_e = r_e = 0 the sway row (dropped, unactuated) leaves the
@@ -176,7 +176,7 @@ TEST_F(PaperScenarioRun, PaperLiteralPositionErrorDoesNotConverge) {
 }
 
 TEST(ClosedLoop, OnReferenceBothControllersGiveOpenLoopForcesAndStay) {
-  // SPEC section 6: exactly on the reference, the forces at t0 are (F_uR, F_rR) to 1e-9
+  // docs/theory.md#controllers: exactly on the reference, the forces at t0 are (F_uR, F_rR) to 1e-9
   // relative, and over 600 s the position error stays below 1e-6 m (look-ahead) and
   // 1e-5 m (paper-literal, no restoring force on the position: its drift is the
   // integrated solver error). Measured: ~1e-8 m (circle), 2e-8 / 3e-7 m (figure-eight).
@@ -395,7 +395,7 @@ TEST(ClosedLoop, NonZeroStartTime) {
   EXPECT_EQ(r.samples.front().t, 100.0);
   EXPECT_EQ(r.samples.back().t, 110.0);
   EXPECT_NEAR(r.samples.front().state[0], 10 * std::sin(1.0), 1e-14);
-  // On the reference: the SPEC's 1e-6 m bound (the solver may commit local errors up to
+  // On the reference: the 1e-6 m bound of docs/theory.md#simulation (the solver may commit local errors up to
   // rtol |y| = 1e-7 m on |y| ~ 10 m; measured 4e-7 m transient after t0 = 100 s, damped).
   for (const Sample& smp : r.samples) EXPECT_LT(position_error(smp), 1e-6) << smp.t;
 }

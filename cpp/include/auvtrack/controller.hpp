@@ -1,6 +1,6 @@
 #pragma once
 /// @file controller.hpp
-/// Tracking controllers (paper eq. 28-31; SPEC section 6).
+/// Tracking controllers (paper eq. 28-31; docs/theory.md#controllers).
 ///
 /// Each controller carries its own vehicle parameters (they build its reference; the plant
 /// may differ) and maps (measured state, reference point) to (F_u, F_r). Both give the

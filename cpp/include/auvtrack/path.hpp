@@ -1,6 +1,6 @@
 #pragma once
 /// @file path.hpp
-/// Reference paths (paper eq. 3-8; SPEC section 3).
+/// Reference paths (paper eq. 3-8; docs/theory.md#paths).
 ///
 /// A path gives (x_R(t), y_R(t)) and its time derivatives up to third order as a 2x4
 /// table D = [[x, x', x'', x'''], [y, y', y'', y''']]. From it, PathKinematics computes

@@ -1,6 +1,6 @@
 #pragma once
 /// @file reference.hpp
-/// The reference generator (paper eq. 10-21, corrected; SPEC section 4).
+/// The reference generator (paper eq. 10-21, corrected; docs/theory.md#reference-generator).
 ///
 /// The side-slip angle gamma (body x axis to velocity vector) makes the path feasible for
 /// the unactuated sway equation:
@@ -79,7 +79,7 @@ class ReferenceModel {
   const PathPtr& path() const noexcept { return path_; }
   Formulation formulation() const noexcept { return formulation_; }
 
-  /// Initial reference state at t0 (validates the start; see SPEC section 4).
+  /// Initial reference state at t0 (validates the start; see docs/theory.md#reference-generator).
   ReferenceState initial_state(double t0, const ReferenceStart& start = {}) const;
   /// Checks an accepted solution (t, z) of the reference ODE: throws InfeasibleReference
   /// if the paper formulation sits on its spurious branch u_R = v_P while omega != 0

@@ -1,6 +1,6 @@
 #pragma once
 /// @file vehicle.hpp
-/// The planar 3-DOF underactuated AUV (paper eq. 1-2, corrected; SPEC section 2).
+/// The planar 3-DOF underactuated AUV (paper eq. 1-2, corrected; docs/theory.md#vehicle-model).
 ///
 /// State s = (x, y, psi, u, v, r): inertial position [m], heading [rad] (counter-clockwise
 /// from the x axis), surge and sway velocity [m/s], yaw rate [rad/s]. Inputs: surge force
