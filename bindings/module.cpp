@@ -203,4 +203,5 @@ PYBIND11_MODULE(_core, m) {
   ap::bind_controller(m);
   ap::bind_simulator(m);
   ap::refuse_uninitialised(m);
+  ap::bind_scenario(m);
 }

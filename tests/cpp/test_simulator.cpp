@@ -77,7 +77,7 @@ Vector2 predicted_point_error(const Sample& s, const Vector2& d, double kp, doub
 }
 
 /// The paper scenario with each controller, run once per test program.
-class PaperScenario : public ::testing::Test {
+class PaperScenarioRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     la_ = new SimulationResult(
@@ -93,12 +93,12 @@ class PaperScenario : public ::testing::Test {
   static SimulationResult* la_;
   static SimulationResult* pl_;
 };
-SimulationResult* PaperScenario::la_ = nullptr;
-SimulationResult* PaperScenario::pl_ = nullptr;
+SimulationResult* PaperScenarioRun::la_ = nullptr;
+SimulationResult* PaperScenarioRun::pl_ = nullptr;
 
 }  // namespace
 
-TEST_F(PaperScenario, GridAndInitialState) {
+TEST_F(PaperScenarioRun, GridAndInitialState) {
   const SimulationResult& r = *la_;
   // 0, 0.1, ..., 628.3, and t_end = 628.3185...
   ASSERT_EQ(double(r.samples.size()), checked("paper_scenario", "n_samples"));
@@ -129,7 +129,7 @@ TEST_F(PaperScenario, GridAndInitialState) {
   EXPECT_GE(r.stats.rhs_evaluations, r.stats.steps);
 }
 
-TEST_F(PaperScenario, LookAheadEveryErrorBelow1e4AfterOneHundredSeconds) {
+TEST_F(PaperScenarioRun, LookAheadEveryErrorBelow1e4AfterOneHundredSeconds) {
   const char* names[] = {"x_e", "y_e", "psi_e", "u_e", "v_e", "r_e"};
   for (int i = 0; i < 6; ++i) {
     const double m = max_error_after(*la_, i, kSettleTime);
@@ -147,7 +147,7 @@ TEST_F(PaperScenario, LookAheadEveryErrorBelow1e4AfterOneHundredSeconds) {
   EXPECT_NEAR(s.forces.F_r, kFr, kForceTol);
 }
 
-TEST_F(PaperScenario, LookAheadInitialForcePeaks) {
+TEST_F(PaperScenarioRun, LookAheadInitialForcePeaks) {
   // docs/paper.md#paper-scenario: peaks of about 8.4 kN and 2.0 kN m in the first second
   // (they are at t = 0, from the start at rest with 1.1 m, 1 rad error). Quoted to two
   // digits.
@@ -163,7 +163,7 @@ TEST_F(PaperScenario, LookAheadInitialForcePeaks) {
               checked("paper_scenario", "peak_F_r_abs_tol"));
 }
 
-TEST_F(PaperScenario, PaperLiteralPositionErrorDoesNotConverge) {
+TEST_F(PaperScenarioRun, PaperLiteralPositionErrorDoesNotConverge) {
   // docs/theory.md#controllers: |(x_e, y_e)| = 1.46 m at 10 s and 1.67 m at 600 s, slowly
   // growing,
   // psi_e -> 0. Printed to three digits: +-0.005 m is the rounding interval. (Measured:

@@ -373,7 +373,7 @@ def group_callbacks():
         box = {}
 
         def disturbance(t):
-            box["s"].time  # re-enters the stepper that calls it
+            _ = box["s"].time  # re-enters the stepper that calls it
             return (0.0, 0.0, 0.0)
 
         box["s"] = at.Stepper(P, CIRCLE, LOOK_AHEAD, disturbance=disturbance)

@@ -45,4 +45,5 @@ def test_api_group(group):
                     f"{cases[-1] if cases else '?'}\n{proc.stderr[-3000:]}")
     failures = [json.loads(line[5:]) for line in lines if line.startswith("FAIL ")]
     assert not failures, "\n".join(f"{f['target']}: {f['message']}" for f in failures)
-    assert len(cases) >= (5 if group == "callbacks" else 50), f"group {group} ran only {len(cases)} cases"
+    minimum = 5 if group == "callbacks" else 50
+    assert len(cases) >= minimum, f"group {group} ran only {len(cases)} cases"
