@@ -91,11 +91,15 @@ class Scenario:
             set_(self, "initial_velocity", _floats(self.initial_velocity, "initial_velocity"))
         if self.disturbance is not None and not callable(self.disturbance):
             set_(self, "disturbance", _floats(self.disturbance, "disturbance"))
-        for name, expected in (("plant_params", _core.VehicleParams), ("path", _core.Path),
-                               ("controller", _core.Controller)):
+        for name, expected in (
+            ("plant_params", _core.VehicleParams),
+            ("path", _core.Path),
+            ("controller", _core.Controller),
+        ):
             if not isinstance(getattr(self, name), expected):
-                raise ValueError(f"{name} must be a {expected.__name__}, got "
-                                 f"{getattr(self, name)!r}")
+                raise ValueError(
+                    f"{name} must be a {expected.__name__}, got {getattr(self, name)!r}"
+                )
         # Every argument but the horizon is checked by building the closed loop once.
         self.stepper()
 
