@@ -8,6 +8,7 @@
 #include <auvtrack/signals.hpp>
 #include <auvtrack/version.hpp>
 
+#include <cctype>
 #include <cmath>
 #include <map>
 #include <memory>
@@ -218,7 +219,32 @@ void add_error_outputs(ModelInfo& info, bool errors_depend_on_state) {
 
 namespace {
 
-/// Rename a core parameter name in an InvalidArgument to the FMU variable name.
+bool is_word_char(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
+
+/// `text` with every whole-word core name of `names` that maps to one FMU variable
+/// replaced by that variable's name ("|rate|" -> "|path_rate|").
+std::string with_fmu_names(const std::string& text,
+                           const std::map<std::string, std::string>& names) {
+  std::string out;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    if (is_word_char(text[i]) && (i == 0 || !is_word_char(text[i - 1]))) {
+      std::size_t j = i;
+      while (j < text.size() && is_word_char(text[j])) ++j;
+      const std::string word = text.substr(i, j - i);
+      const auto it = names.find(word);
+      const bool single = it != names.end() && it->second.find(',') == std::string::npos;
+      out += single ? it->second : word;
+      i = j;
+    } else {
+      out += text[i++];
+    }
+  }
+  return out;
+}
+
+/// Rename the core parameter names in an InvalidArgument (its parameter and every mention
+/// in its constraint) to the FMU variable names.
 [[noreturn]] void rethrow_renamed(const Values& v, const InvalidArgument& e,
                                   const std::map<std::string, std::string>& names) {
   const std::string core = e.parameter();
@@ -227,7 +253,8 @@ namespace {
   if (fmu == core || v.info().has(core)) throw e;
   const std::string what = e.what();
   const std::string prefix = core + ": ";
-  throw InvalidArgument(fmu, what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what);
+  const std::string constraint = what.rfind(prefix, 0) == 0 ? what.substr(prefix.size()) : what;
+  throw InvalidArgument(fmu, with_fmu_names(constraint, names));
 }
 
 }  // namespace

@@ -100,6 +100,23 @@ std::string set_away_from_defaults(const Values& values) {
   return out.empty() ? "all at their defaults" : "set away from their defaults: " + out;
 }
 
+/// Whether `message` starts with the name of one of the table's variables ("kp: ...").
+bool names_a_variable(const std::string& message, const ModelInfo& info) {
+  const auto colon = message.find(':');
+  if (colon == std::string::npos) return false;
+  const std::string head = message.substr(0, colon);
+  for (unsigned i = 0; i < info.size(); ++i)
+    if (info.at(i).name == head) return true;
+  return false;
+}
+
+/// `message` followed by the values set away from their defaults, unless it lists them.
+std::string with_values_set(const std::string& message, const Values& values) {
+  const std::string context = set_away_from_defaults(values);
+  if (message.find(context) != std::string::npos) return message;
+  return message + " (" + context + ")";
+}
+
 /// Throws auvtrack::Error unless `value` (calculated variable `name`) is finite.
 void require_finite_result(const std::string& name, double value, double t,
                            const Values& values) {
@@ -268,18 +285,22 @@ fmi2Status Instance::exit_initialization_mode() {
   model_.reset();
   try {
     model_ = create_model();
-  } catch (const InvalidArgument&) {
-    throw;  // names the parameter already
+    parameters_changed_ = false;
+    outputs_stale_ = true;
+    mode_ = kind_ == Interface::CoSimulation ? kStepComplete : kEventMode;
+    // Finite parameters can still overflow (kp = 1e308): the initial outputs tell.
+    refresh_outputs();
+  } catch (const InvalidArgument& e) {
+    // The FMU layer's own checks name the FMU variable ("x_e0: must be finite"); a check
+    // of the core names the core's argument (a path's "rate", a controller's overflow):
+    // then say which FMU values were set, so the message leads to the FMU variable.
+    if (names_a_variable(e.what(), info())) throw;
+    throw auvtrack::Error(with_values_set(e.what(), values_));
   } catch (const auvtrack::Error& e) {
-    // The reference is infeasible or the solver failed from the start: say which values
-    // made it so.
-    throw auvtrack::Error(std::string(e.what()) + " (" + set_away_from_defaults(values_) + ")");
+    // The reference is infeasible, the solver failed from the start or an output
+    // overflowed: say which values made it so.
+    throw auvtrack::Error(with_values_set(e.what(), values_));
   }
-  parameters_changed_ = false;
-  outputs_stale_ = true;
-  mode_ = kind_ == Interface::CoSimulation ? kStepComplete : kEventMode;
-  // Finite parameters can still overflow (kp = 1e308): the initial outputs tell.
-  refresh_outputs();
   return fmi2OK;
 }
 

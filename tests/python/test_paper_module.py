@@ -12,7 +12,7 @@ import auvtrack as at
 import auvtrack.paper as paper
 from auvtrack import tables
 
-from helpers import CHECKED, PAPER_T_END
+from helpers import PAPER_CIRCLE, PAPER_T_END
 
 
 def test_scenarios_are_the_paper_scenario_with_both_controllers(paper_scenario, params):
@@ -44,11 +44,12 @@ def test_numbers_are_the_library_values():
     rows = _rows(paper.numbers())
     assert rows["open-loop surge force F_uR (eq. 20)"].paper == "8.004"
     # the checked values of the paper circle, to the solver tolerance of the steady root
-    for quantity, name in (("open-loop surge force F_uR (eq. 20)", "F_u"),
-                           ("open-loop yaw torque F_rR (eq. 21)", "F_r"),
+    for quantity, name in (("open-loop surge force F_uR (eq. 20)", "F_uR"),
+                           ("open-loop yaw torque F_rR (eq. 21)", "F_rR"),
                            ("path speed v_P (eq. 3 on eq. 23)", "v_P"),
-                           ("v_R", "v"), ("r_R", "r")):
-        assert rows[quantity].value == pytest.approx(CHECKED[name], rel=1e-9), quantity
+                           ("v_R", "v_R"), ("r_R", "r_R")):
+        assert rows[quantity].value == pytest.approx(PAPER_CIRCLE[name],
+                                                     rel=PAPER_CIRCLE["rel_tol"]), quantity
     assert rows["gain K_P"].value == 25.0 and rows["gain K_D"].value == 5.0
     assert rows["initial error psi_e"].value == 1.0
     assert rows["time for the full circle (section 6)"].value == pytest.approx(PAPER_T_END)

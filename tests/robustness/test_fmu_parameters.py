@@ -94,7 +94,11 @@ def test_overflowing_gains_are_reported_not_returned():
         inst = Fmu(name)
         assert inst.initialize(dict(kp=1e308, kd=1e308)) == FMI2_ERROR
         message = inst.last_message()
-        assert message.startswith("fmi2ExitInitializationMode: F_"), message
+        # the FMU's output check ("F_u evaluated to -inf") or the core's overflow check of
+        # the controller's forces, whichever sees it first; both name the FMU values set
+        assert message.startswith(("fmi2ExitInitializationMode: F_",
+                                   "fmi2ExitInitializationMode: InverseDynamicsController.forces:"
+                                   )), message
         assert "kp = 1e+308" in message and "kd = 1e+308" in message, message
         # nothing non-finite is handed out afterwards either
         status, _ = inst.get_all()
