@@ -98,9 +98,8 @@ def machine():
 
 
 def bench_closed_loop(args):
-    params = at.VehicleParams.paper()
-    path = at.Circle(radius=10.0, rate=0.01)
-    ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0, lookahead=1.0)
+    paper = at.Scenario.paper()  # the library's paper scenario: vehicle, circle, controller
+    params, path, ctrl = paper.plant_params, paper.path, paper.controller
     tol = dict(rtol=args.rtol, atol=args.atol)
 
     def run_at(method):
