@@ -24,8 +24,8 @@
 #include <memory>
 #include <mutex>
 #include <optional>
-#include <thread>
 #include <string>
+#include <thread>
 #include <vector>
 
 namespace auvtrack::python {
@@ -77,8 +77,7 @@ Eigen::VectorXd to_vector(py::handle obj, const std::string& name, Eigen::Index 
                           const char* entries);
 
 template <int N>
-Eigen::Matrix<double, N, 1> to_fixed(py::handle obj, const std::string& name,
-                                     const char* entries) {
+Eigen::Matrix<double, N, 1> to_fixed(py::handle obj, const std::string& name, const char* entries) {
   return to_vector(obj, name, N, entries);
 }
 

@@ -37,16 +37,18 @@ py::tuple look_ahead_state(const InverseDynamicsController& c) {
 }
 
 py::tuple paper_state(const PaperInverseDynamicsController& c) {
-  return py::make_tuple(c.params(), vector_tuple(c.kp()), vector_tuple(c.kd()),
-                        c.limits().F_u_max, c.limits().F_r_max);
+  return py::make_tuple(c.params(), vector_tuple(c.kp()), vector_tuple(c.kd()), c.limits().F_u_max,
+                        c.limits().F_r_max);
 }
 
-std::shared_ptr<InverseDynamicsController> make_look_ahead(
-    const VehicleParams& params, py::handle kp, py::handle kd, double lookahead,
-    std::optional<double> F_u_max, std::optional<double> F_r_max) {
-  return std::make_shared<InverseDynamicsController>(
-      params, gains_arg<2>(kp, "kp", "(x, y)"), gains_arg<2>(kd, "kd", "(x, y)"), lookahead,
-      limits_arg(F_u_max, F_r_max));
+std::shared_ptr<InverseDynamicsController> make_look_ahead(const VehicleParams& params,
+                                                           py::handle kp, py::handle kd,
+                                                           double lookahead,
+                                                           std::optional<double> F_u_max,
+                                                           std::optional<double> F_r_max) {
+  return std::make_shared<InverseDynamicsController>(params, gains_arg<2>(kp, "kp", "(x, y)"),
+                                                     gains_arg<2>(kd, "kd", "(x, y)"), lookahead,
+                                                     limits_arg(F_u_max, F_r_max));
 }
 
 std::shared_ptr<PaperInverseDynamicsController> make_paper(const VehicleParams& params,
@@ -58,13 +60,13 @@ std::shared_ptr<PaperInverseDynamicsController> make_paper(const VehicleParams& 
       limits_arg(F_u_max, F_r_max));
 }
 
-
 }  // namespace
 
 void bind_controller(py::module_& m) {
   using namespace py::literals;
 
-  py::class_<Controller, std::shared_ptr<Controller>>(m, "Controller", R"doc(Base class of the tracking controllers (docs/theory.md#controllers).
+  py::class_<Controller, std::shared_ptr<Controller>>(
+      m, "Controller", R"doc(Base class of the tracking controllers (docs/theory.md#controllers).
 
 A controller carries its own VehicleParams (they build its reference; the plant may
 differ) and maps (measured state, ReferencePoint) to (F_u [N], F_r [N m]). At zero
@@ -94,7 +96,9 @@ error it outputs the open-loop forces (F_uR, F_rR).)doc")
       .def("__repr__", &Controller::repr);
 
   py::class_<InverseDynamicsController, Controller, std::shared_ptr<InverseDynamicsController>>
-      look_ahead(m, "InverseDynamicsController", R"doc(Exact inverse dynamics of a look-ahead point (the default controller, docs/theory.md#controllers).
+      look_ahead(
+          m, "InverseDynamicsController",
+          R"doc(Exact inverse dynamics of a look-ahead point (the default controller, docs/theory.md#controllers).
 
 InverseDynamicsController(params, kp, kd, lookahead=1.0, F_u_max=None, F_r_max=None)
 
@@ -124,7 +128,9 @@ lookahead L [m] > 0. F_u_max [N], F_r_max [N m]: actuator limits > 0, None = unl
 
   py::class_<PaperInverseDynamicsController, Controller,
              std::shared_ptr<PaperInverseDynamicsController>>
-      paper(m, "PaperInverseDynamicsController", R"doc(The paper's 3-DOF inverse-dynamics law as printed (eq. 28-31; docs/theory.md#controllers).
+      paper(
+          m, "PaperInverseDynamicsController",
+          R"doc(The paper's 3-DOF inverse-dynamics law as printed (eq. 28-31; docs/theory.md#controllers).
 
 PaperInverseDynamicsController(params, kp, kd, F_u_max=None, F_r_max=None)
 

@@ -14,8 +14,7 @@ namespace auvtrack::python {
 namespace {
 
 py::object new_exception(const char* qualified_name, const char* doc, py::dict attrs) {
-  PyObject* type = PyErr_NewExceptionWithDoc(qualified_name, doc, PyExc_RuntimeError,
-                                             attrs.ptr());
+  PyObject* type = PyErr_NewExceptionWithDoc(qualified_name, doc, PyExc_RuntimeError, attrs.ptr());
   if (!type) throw py::error_already_set();
   return py::reinterpret_steal<py::object>(type);
 }
@@ -46,13 +45,12 @@ const py::object& solver_error_type() {
         attrs["time"] = py::none();
         attrs["flag"] = py::none();
         attrs["flag_name"] = py::none();
-        return new_exception(
-            "auvtrack.SolverError",
-            "CVODE failed.\n\n"
-            "Attributes:\n    time: the time [s] of the failure.\n"
-            "    flag: the CVODE return flag (int).\n"
-            "    flag_name: its name, e.g. 'CV_TOO_MUCH_WORK'.",
-            attrs);
+        return new_exception("auvtrack.SolverError",
+                             "CVODE failed.\n\n"
+                             "Attributes:\n    time: the time [s] of the failure.\n"
+                             "    flag: the CVODE return flag (int).\n"
+                             "    flag_name: its name, e.g. 'CV_TOO_MUCH_WORK'.",
+                             attrs);
       })
       .get_stored();
 }

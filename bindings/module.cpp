@@ -59,9 +59,10 @@ Eigen::VectorXd to_vector(py::handle obj, const std::string& name, Eigen::Index 
   Eigen::VectorXd v(n);
   for (Eigen::Index i = 0; i < n; ++i) v[i] = a.at(i);
   if (!v.allFinite())
-    throw InvalidArgument(name, "must be finite, got " + py::repr(py::cast(std::vector<double>(
-                                                               v.data(), v.data() + n)))
-                                                         .cast<std::string>());
+    throw InvalidArgument(
+        name,
+        "must be finite, got " +
+            py::repr(py::cast(std::vector<double>(v.data(), v.data() + n))).cast<std::string>());
   return v;
 }
 
@@ -163,8 +164,10 @@ std::string StateTuple::text(std::size_t i, const char* name) const {
 GuardedMutex::Lock GuardedMutex::lock(const char* object, const char* call) {
   const std::thread::id me = std::this_thread::get_id();
   if (owner_.load() == me)
-    throw Error(std::string(call) + " was called re-entrantly, from a Python callback (path, "
-                "disturbance) running inside " + owner_call_ + " of the same " + object +
+    throw Error(std::string(call) +
+                " was called re-entrantly, from a Python callback (path, "
+                "disturbance) running inside " +
+                owner_call_ + " of the same " + object +
                 ": a callback must not use the object that is calling it");
   if (!mutex_.try_lock()) {
     // Another thread holds it: wait without the GIL, interruptible by Ctrl-C.

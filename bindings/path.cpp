@@ -53,7 +53,6 @@ Eigen::Vector2d point_arg(py::handle obj, const char* name) {
 
 py::tuple point_tuple(const Eigen::Vector2d& p) { return py::make_tuple(p[0], p[1]); }
 
-
 }  // namespace
 
 void bind_path(py::module_& m) {
@@ -62,13 +61,16 @@ void bind_path(py::module_& m) {
       "The derivative table at time t [s]: a (2, 4) array [[x, x', x'', x'''], [y, y', y'', "
       "y''']] in m, m/s, m/s^2, m/s^3.";
 
-  py::class_<Path, std::shared_ptr<Path>>(m, "Path", R"doc(A smooth (C^3) planar reference path (x_R(t), y_R(t)); base class.
+  py::class_<Path, std::shared_ptr<Path>>(
+      m, "Path", R"doc(A smooth (C^3) planar reference path (x_R(t), y_R(t)); base class.
 
 Built-in: Circle, FigureEight, StraightLine; user paths: CustomPath(fn).)doc")
       .def("evaluate", &Path::evaluate, "t"_a, evaluate_doc)
       .def("__repr__", &Path::repr);
 
-  py::class_<Circle, Path, std::shared_ptr<Circle>> circle(m, "Circle", R"doc(Circle x = cx + R sin(theta), y = cy + R cos(theta), theta = rate t + phase.
+  py::class_<Circle, Path, std::shared_ptr<Circle>> circle(
+      m, "Circle",
+      R"doc(Circle x = cx + R sin(theta), y = cy + R cos(theta), theta = rate t + phase.
 
 Circle(radius=10, rate=0.01, center=(0, 0), phase=0)
 
@@ -96,7 +98,9 @@ v_P = R |rate| and the turn rate omega = -rate.)doc");
   }));
   value_semantics<Circle>(circle, circle_state);
 
-  py::class_<FigureEight, Path, std::shared_ptr<FigureEight>> eight(m, "FigureEight", R"doc(Figure eight x = cx + A sin(theta), y = cy + A sin(theta) cos(theta), theta = rate t + phase.
+  py::class_<FigureEight, Path, std::shared_ptr<FigureEight>> eight(
+      m, "FigureEight",
+      R"doc(Figure eight x = cx + A sin(theta), y = cy + A sin(theta) cos(theta), theta = rate t + phase.
 
 FigureEight(amplitude=20, rate=0.01, center=(0, 0), phase=0)
 
@@ -125,7 +129,8 @@ phase [rad]. The curvature changes sign (omega = 0 at theta = 0, pi, ...).)doc")
   }));
   value_semantics<FigureEight>(eight, eight_state);
 
-  py::class_<StraightLine, Path, std::shared_ptr<StraightLine>> line(m, "StraightLine", R"doc(Straight line (x, y) = start + speed t (cos(heading), sin(heading)).
+  py::class_<StraightLine, Path, std::shared_ptr<StraightLine>> line(
+      m, "StraightLine", R"doc(Straight line (x, y) = start + speed t (cos(heading), sin(heading)).
 
 StraightLine(start=(0, 0), heading=0, speed=0.2)
 
@@ -149,7 +154,8 @@ start [m]; heading [rad] (counter-clockwise from the x axis); speed [m/s] > 0.)d
   }));
   value_semantics<StraightLine>(line, line_state);
 
-  py::class_<CustomPath, Path, std::shared_ptr<CustomPath>>(m, "CustomPath", R"doc(A path given by a Python callable.
+  py::class_<CustomPath, Path, std::shared_ptr<CustomPath>>(m, "CustomPath",
+                                                            R"doc(A path given by a Python callable.
 
 CustomPath(fn)
 
@@ -162,8 +168,8 @@ held (simulations release it otherwise). Picklable when fn is (a module-level fu
       .def_property_readonly("fn", &CustomPath::fn, "The callable fn(t).")
       .def(py::pickle([](const CustomPath& p) { return py::make_tuple(p.fn()); },
                       [](const py::tuple& state) {
-                        return std::make_shared<CustomPath>(
-                            py::reinterpret_borrow<py::object>(StateTuple(state, 1, "CustomPath")[0]));
+                        return std::make_shared<CustomPath>(py::reinterpret_borrow<py::object>(
+                            StateTuple(state, 1, "CustomPath")[0]));
                       }));
 }
 

@@ -71,7 +71,8 @@ class PyReferenceGenerator {
   SolverOptions options_;
 };
 
-const char* kGeneratorDoc = R"doc(The reference generator (docs/theory.md#reference-generator): feasible heading, body velocities, accelerations and open-loop forces for a path.
+const char* kGeneratorDoc =
+    R"doc(The reference generator (docs/theory.md#reference-generator): feasible heading, body velocities, accelerations and open-loop forces for a path.
 
 ReferenceGenerator(params, path, formulation="sideslip", gamma0=None, u_R0=None, t0=0.0,
                    *, rtol=1e-8, atol=1e-10, method="adams")
@@ -105,7 +106,8 @@ void bind_reference(py::module_& m) {
                                    "All reference signals at one time (SI units; angles in "
                                    "rad, continuous). ReferencePoint(**fields) builds one by "
                                    "hand (missing fields are 0).");
-  point.def(py::init([](const py::kwargs& kwargs) { return checked_point(point_from_kwargs(kwargs)); }));
+  point.def(
+      py::init([](const py::kwargs& kwargs) { return checked_point(point_from_kwargs(kwargs)); }));
   py::tuple names(reference_fields().size());
   py::dict units;
   std::size_t i = 0;
@@ -170,12 +172,13 @@ void bind_reference(py::module_& m) {
                                                            solver_options(rtol, atol, method));
            }),
            "params"_a, "path"_a, "formulation"_a = "sideslip", "gamma0"_a = py::none(),
-           "u_R0"_a = py::none(), "t0"_a = 0.0, py::kw_only(), "rtol"_a = 1e-8,
-           "atol"_a = 1e-10, "method"_a = "adams")
+           "u_R0"_a = py::none(), "t0"_a = 0.0, py::kw_only(), "rtol"_a = 1e-8, "atol"_a = 1e-10,
+           "method"_a = "adams")
       .def(
           "at",
           [](PyReferenceGenerator& g, double t) {
-            return g.locked("ReferenceGenerator.at", [t](ReferenceGenerator& gen) { return gen.at(t); });
+            return g.locked("ReferenceGenerator.at",
+                            [t](ReferenceGenerator& gen) { return gen.at(t); });
           },
           "t"_a, "The ReferencePoint at time t [s] >= t0 (GIL released).")
       .def(
@@ -205,7 +208,9 @@ void bind_reference(py::module_& m) {
       .def_property_readonly("path", &PyReferenceGenerator::path, "The Path.")
       .def_property_readonly(
           "formulation",
-          [](const PyReferenceGenerator& g) { return to_string(g.generator().model().formulation()); },
+          [](const PyReferenceGenerator& g) {
+            return to_string(g.generator().model().formulation());
+          },
           "\"sideslip\" or \"paper\".")
       .def_property_readonly(
           "t0", [](const PyReferenceGenerator& g) { return g.generator().t0(); }, "start time [s]")
@@ -229,12 +234,12 @@ void bind_reference(py::module_& m) {
              const ReferenceGenerator& gen = g.generator();
              std::ostringstream os;
              os.precision(17);
-             os << "ReferenceGenerator(" << gen.model().params().repr() << ", "
-                << g.path()->repr() << ", formulation='" << to_string(gen.model().formulation())
+             os << "ReferenceGenerator(" << gen.model().params().repr() << ", " << g.path()->repr()
+                << ", formulation='" << to_string(gen.model().formulation())
                 << "', gamma0=" << optional_repr(g.start().gamma0)
                 << ", u_R0=" << optional_repr(g.start().u_R0) << ", t0=" << gen.t0()
-                << ", rtol=" << g.options().rtol << ", atol=" << g.options().atol
-                << ", method='" << to_string(g.options().method) << "')";
+                << ", rtol=" << g.options().rtol << ", atol=" << g.options().atol << ", method='"
+                << to_string(g.options().method) << "')";
              return os.str();
            })
       .def(py::pickle(

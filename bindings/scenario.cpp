@@ -7,15 +7,16 @@ namespace auvtrack::python {
 
 void bind_scenario(py::module_& m) {
   using S = PaperScenario;
-  py::class_<S>(m, "PaperScenario", R"doc(Every number of the paper scenario (docs/paper.md#paper-scenario).
+  py::class_<S>(m, "PaperScenario",
+                R"doc(Every number of the paper scenario (docs/paper.md#paper-scenario).
 
 Read-only: params (VehicleParams, Table 1), rigid_body (the same vehicle as a dict
 {m [kg], Iz [kg m^2], X_udot [kg], Y_vdot [kg], N_rdot [kg m^2]}), radius [m] and
 rate [rad/s] of the circle, kp [1/s^2] and kd [1/s] (x, y), lookahead L [m],
 initial_error (x_e [m], y_e [m], psi_e [rad]) with the vehicle at rest, t_end [s],
 dt [s], rtol, atol. Get it with paper_scenario().)doc")
-      .def_property_readonly("params", [](const S& s) { return s.params; },
-                             "VehicleParams of Table 1")
+      .def_property_readonly(
+          "params", [](const S& s) { return s.params; }, "VehicleParams of Table 1")
       .def_property_readonly(
           "rigid_body",
           [](const S& s) {
@@ -48,8 +49,8 @@ dt [s], rtol, atol. Get it with paper_scenario().)doc")
       .def_readonly("rtol", &S::rtol, "CVODE relative tolerance")
       .def_readonly("atol", &S::atol, "CVODE absolute tolerance")
       .def("__repr__", [](const S& s) {
-        return "PaperScenario(radius=" + optional_repr(s.radius) + ", rate=" +
-               optional_repr(s.rate) + ", t_end=" + optional_repr(s.t_end) +
+        return "PaperScenario(radius=" + optional_repr(s.radius) +
+               ", rate=" + optional_repr(s.rate) + ", t_end=" + optional_repr(s.t_end) +
                ", dt=" + optional_repr(s.dt) + ")";
       });
   m.def(

@@ -42,7 +42,8 @@ InitialCondition parse_initial_condition(const py::object& initial_error,
   if (errors.ndim() != 1 || (errors.shape(0) != 3 && errors.shape(0) != 6))
     throw InvalidArgument("initial_error",
                           "must hold 3 values (x_e, y_e, psi_e) or 6 values (x_e, y_e, psi_e, "
-                          "u_e, v_e, r_e), got shape " + shape_string(errors));
+                          "u_e, v_e, r_e), got shape " +
+                              shape_string(errors));
   if (errors.shape(0) == 6) {
     if (!is_rest(initial_velocity))
       throw InvalidArgument("initial_velocity",
@@ -61,13 +62,12 @@ InitialCondition parse_initial_condition(const py::object& initial_error,
   }
   return InitialCondition::from_pose_error(
       pose, InitialCondition::Velocity::Given,
-      to_fixed<3>(initial_velocity, "initial_velocity",
-                  "(u, v, r) or \"rest\" / \"reference\""));
+      to_fixed<3>(initial_velocity, "initial_velocity", "(u, v, r) or \"rest\" / \"reference\""));
 }
 
-SimulationSetup make_setup(double t0, const std::string& formulation,
-                           std::optional<double> gamma0, std::optional<double> u_R0,
-                           double rtol, double atol, const std::string& method) {
+SimulationSetup make_setup(double t0, const std::string& formulation, std::optional<double> gamma0,
+                           std::optional<double> u_R0, double rtol, double atol,
+                           const std::string& method) {
   detail::require_finite("t0", t0);
   SimulationSetup setup;
   setup.t0 = t0;
@@ -182,7 +182,8 @@ Snapshot make_snapshot(double t, const py::object& y, const py::object& disturba
   return s;
 }
 
-const char* kSimulateDoc = R"doc(Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (docs/theory.md#simulation).
+const char* kSimulateDoc =
+    R"doc(Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (docs/theory.md#simulation).
 
 simulate(plant_params, path, controller, t_end, dt, initial_error=None,
          initial_velocity="rest", initial_state=None, disturbance=None, rtol=1e-8,
@@ -207,7 +208,8 @@ The GIL is released while the C++ core runs; Ctrl-C (KeyboardInterrupt) is honou
 every 2000 output points. Raises ValueError (bad argument),
 auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";
 
-const char* kStepperDoc = R"doc(The closed loop of simulate() advanced piecewise (simulate() is a Stepper advanced over its grid).
+const char* kStepperDoc =
+    R"doc(The closed loop of simulate() advanced piecewise (simulate() is a Stepper advanced over its grid).
 
 Stepper(plant_params, path, controller, initial_error=None, initial_velocity="rest",
         initial_state=None, disturbance=None, rtol=1e-8, atol=1e-10, method="adams",
@@ -240,8 +242,8 @@ void bind_simulator(py::module_& m) {
       [](const VehicleParams& plant, std::shared_ptr<Path> path,
          std::shared_ptr<Controller> controller, double t_end, double dt,
          const py::object& initial_error, const py::object& initial_velocity,
-         const py::object& initial_state, const py::object& disturbance, double rtol,
-         double atol, const std::string& method, const std::string& formulation, double t0,
+         const py::object& initial_state, const py::object& disturbance, double rtol, double atol,
+         const std::string& method, const std::string& formulation, double t0,
          std::optional<double> gamma0, std::optional<double> u_R0) {
         const InitialCondition ic =
             parse_initial_condition(initial_error, initial_velocity, initial_state);
@@ -253,26 +255,25 @@ void bind_simulator(py::module_& m) {
         SolverStats stats;
         {
           py::gil_scoped_release release;
-          stats = simulate([&columns](const Sample& s) { columns.write(s); }, plant, p, c,
-                           t_end, dt, ic, setup, dist);
+          stats = simulate([&columns](const Sample& s) { columns.write(s); }, plant, p, c, t_end,
+                           dt, ic, setup, dist);
         }
         return columns.result(stats);
       },
-      "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a,
-      "initial_error"_a = py::none(), "initial_velocity"_a = "rest",
-      "initial_state"_a = py::none(), "disturbance"_a = py::none(), "rtol"_a = 1e-8,
-      "atol"_a = 1e-10, "method"_a = "adams", "formulation"_a = "sideslip", py::kw_only(),
-      "t0"_a = 0.0, "gamma0"_a = py::none(), "u_R0"_a = py::none(), kSimulateDoc);
+      "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a, "initial_error"_a = py::none(),
+      "initial_velocity"_a = "rest", "initial_state"_a = py::none(), "disturbance"_a = py::none(),
+      "rtol"_a = 1e-8, "atol"_a = 1e-10, "method"_a = "adams", "formulation"_a = "sideslip",
+      py::kw_only(), "t0"_a = 0.0, "gamma0"_a = py::none(), "u_R0"_a = py::none(), kSimulateDoc);
 
   py::class_<Snapshot>(m, "StepperSnapshot",
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
                        "v, r, z1, beta) (z1 = gamma [rad] or u_R [m/s]) and the held "
                        "disturbance (X_ext, Y_ext, N_ext). Picklable.")
-      .def(py::init(&make_snapshot), "t"_a, "y"_a, "disturbance"_a,
-           "formulation"_a = py::none())
-      .def_property_readonly("formulation", &formulation_name,
-                             "\"sideslip\" or \"paper\": the formulation of the stepper that "
-                             "saved it (restore() rejects the other), or None (unknown); not compared by ==")
+      .def(py::init(&make_snapshot), "t"_a, "y"_a, "disturbance"_a, "formulation"_a = py::none())
+      .def_property_readonly(
+          "formulation", &formulation_name,
+          "\"sideslip\" or \"paper\": the formulation of the stepper that "
+          "saved it (restore() rejects the other), or None (unknown); not compared by ==")
       .def_readonly("t", &Snapshot::t, "time [s]")
       .def_property_readonly(
           "y", [](const Snapshot& s) { return to_numpy(s.y); },
@@ -326,9 +327,9 @@ void bind_simulator(py::module_& m) {
            }),
            "plant_params"_a, "path"_a, "controller"_a, "initial_error"_a = py::none(),
            "initial_velocity"_a = "rest", "initial_state"_a = py::none(),
-           "disturbance"_a = py::none(), "rtol"_a = 1e-8, "atol"_a = 1e-10,
-           "method"_a = "adams", "formulation"_a = "sideslip", py::kw_only(), "t0"_a = 0.0,
-           "gamma0"_a = py::none(), "u_R0"_a = py::none(), "stop_time"_a = py::none())
+           "disturbance"_a = py::none(), "rtol"_a = 1e-8, "atol"_a = 1e-10, "method"_a = "adams",
+           "formulation"_a = "sideslip", py::kw_only(), "t0"_a = 0.0, "gamma0"_a = py::none(),
+           "u_R0"_a = py::none(), "stop_time"_a = py::none())
       .def(
           "set_stop_time",
           [](PyStepper& s, double t) {
@@ -345,44 +346,53 @@ void bind_simulator(py::module_& m) {
           },
           "t"_a, "Integrate to time t [s] >= time (GIL released).")
       .def_property_readonly(
-          "time", [](PyStepper& s) { return s.locked("Stepper.time", [](ClosedLoopStepper& st) { return st.time(); }); },
+          "time",
+          [](PyStepper& s) {
+            return s.locked("Stepper.time", [](ClosedLoopStepper& st) { return st.time(); });
+          },
           "current time [s]")
       .def_property_readonly(
           "state",
           [](PyStepper& s) {
-            return to_numpy(s.locked("Stepper.state", [](ClosedLoopStepper& st) { return st.state(); }));
+            return to_numpy(
+                s.locked("Stepper.state", [](ClosedLoopStepper& st) { return st.state(); }));
           },
           "vehicle state (x, y, psi, u, v, r) [m, m, rad, m/s, m/s, rad/s], shape (6,)")
       .def_property_readonly(
           "forces",
           [](PyStepper& s) {
-            const Forces f = s.locked("Stepper.forces", [](ClosedLoopStepper& st) { return st.forces(); });
+            const Forces f =
+                s.locked("Stepper.forces", [](ClosedLoopStepper& st) { return st.forces(); });
             return py::make_tuple(f.F_u, f.F_r);
           },
           "controller output (F_u [N], F_r [N m]) at the current time")
       .def_property_readonly(
           "reference",
           [](PyStepper& s) {
-            return s.locked("Stepper.reference", [](ClosedLoopStepper& st) { return st.sample().reference; });
+            return s.locked("Stepper.reference",
+                            [](ClosedLoopStepper& st) { return st.sample().reference; });
           },
           "the ReferencePoint at the current time")
       .def_property_readonly(
           "errors",
           [](PyStepper& s) {
-            return to_numpy(s.locked("Stepper.errors", [](ClosedLoopStepper& st) { return st.sample().errors; }));
+            return to_numpy(s.locked("Stepper.errors",
+                                     [](ClosedLoopStepper& st) { return st.sample().errors; }));
           },
           "tracking errors (x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped, shape (6,)")
       .def_property_readonly(
           "disturbance",
           [](PyStepper& s) {
-            return to_numpy(
-                s.locked("Stepper.disturbance", [](ClosedLoopStepper& st) { return st.sample().disturbance; }));
+            return to_numpy(s.locked("Stepper.disturbance", [](ClosedLoopStepper& st) {
+              return st.sample().disturbance;
+            }));
           },
           "disturbance (X_ext [N], Y_ext [N], N_ext [N m]) at the current time, shape (3,)")
       .def_property_readonly(
           "stats",
           [](PyStepper& s) {
-            return stats_dict(s.locked("Stepper.stats", [](ClosedLoopStepper& st) { return st.stats(); }));
+            return stats_dict(
+                s.locked("Stepper.stats", [](ClosedLoopStepper& st) { return st.stats(); }));
           },
           "solver counters (steps, rhs_evaluations, ..., restarts) so far")
       .def(
@@ -393,22 +403,27 @@ void bind_simulator(py::module_& m) {
                 throw InvalidArgument("set_disturbance",
                                       "takes (X, Y, N) numbers or a single callable of t");
               DisturbanceFunction fn = disturbance_function(X, "disturbance");
-              s.locked("Stepper.set_disturbance", [&fn](ClosedLoopStepper& st) { st.set_disturbance(std::move(fn)); });
+              s.locked("Stepper.set_disturbance",
+                       [&fn](ClosedLoopStepper& st) { st.set_disturbance(std::move(fn)); });
               return;
             }
             if (Y.is_none() || N.is_none())
               throw InvalidArgument("set_disturbance",
                                     "takes (X, Y, N) numbers or a single callable of t");
-            const Vector3 d = to_fixed<3>(py::make_tuple(X, Y, N), "disturbance",
-                                          "(X [N], Y [N], N [N m])");
-            s.locked("Stepper.set_disturbance", [&d](ClosedLoopStepper& st) { st.set_disturbance(d); });
+            const Vector3 d =
+                to_fixed<3>(py::make_tuple(X, Y, N), "disturbance", "(X [N], Y [N], N [N m])");
+            s.locked("Stepper.set_disturbance",
+                     [&d](ClosedLoopStepper& st) { st.set_disturbance(d); });
           },
           "X"_a, "Y"_a = py::none(), "N"_a = py::none(),
           "Hold the disturbance (X_ext [N], Y_ext [N], N_ext [N m]) from now on (the solver "
           "is reinitialized only if it changes), or pass one callable of t [s] returning "
           "those three.")
       .def(
-          "save", [](PyStepper& s) { return s.locked("Stepper.save", [](ClosedLoopStepper& st) { return st.save(); }); },
+          "save",
+          [](PyStepper& s) {
+            return s.locked("Stepper.save", [](ClosedLoopStepper& st) { return st.save(); });
+          },
           "A StepperSnapshot of the current time, state and held disturbance.")
       .def(
           "restore",
@@ -418,7 +433,8 @@ void bind_simulator(py::module_& m) {
           "snapshot"_a,
           "Continue from a StepperSnapshot (reinitializes the solver; a callable "
           "disturbance is kept).")
-      .def("__reduce_ex__", [](const PyStepper&, const py::object&) -> py::object { refuse_copy(); })
+      .def("__reduce_ex__",
+           [](const PyStepper&, const py::object&) -> py::object { refuse_copy(); })
       .def("__copy__", [](const PyStepper&) -> py::object { refuse_copy(); })
       .def("__deepcopy__", [](const PyStepper&, const py::object&) -> py::object { refuse_copy(); })
       .def_property_readonly("plant_params", &PyStepper::plant_params, "the plant's VehicleParams")
@@ -431,7 +447,8 @@ void bind_simulator(py::module_& m) {
         std::ostringstream os;
         os.precision(17);
         const SimulationSetup& setup = s.setup();
-        const double t = s.locked("Stepper.__repr__", [](ClosedLoopStepper& st) { return st.time(); });
+        const double t =
+            s.locked("Stepper.__repr__", [](ClosedLoopStepper& st) { return st.time(); });
         os << "Stepper(" << s.plant_params().repr() << ", " << s.path()->repr() << ", "
            << s.controller()->repr() << ", formulation='" << to_string(setup.formulation)
            << "', t0=" << setup.t0 << ", gamma0=" << optional_repr(setup.reference_start.gamma0)

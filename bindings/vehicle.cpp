@@ -9,7 +9,7 @@ namespace {
 
 struct ParamField {
   const char* name;
-  double VehicleParams::*member;
+  double VehicleParams::* member;
   const char* doc;
 };
 
@@ -55,7 +55,8 @@ std::vector<double> input_arg(py::handle obj, const char* name, std::size_t n) {
   return std::vector<double>(a.data(), a.data() + n);
 }
 
-const char* kParamsDoc = R"doc(Mass and drag coefficients of the 3-DOF model (docs/theory.md#vehicle-model).
+const char* kParamsDoc =
+    R"doc(Mass and drag coefficients of the 3-DOF model (docs/theory.md#vehicle-model).
 
 VehicleParams(*, m11=215, m22=265, m33=80, Xu=70, Xuu=100, Yv=100, Yvv=200, Nr=50, Nrr=100)
 
@@ -115,20 +116,21 @@ void bind_vehicle(py::module_& m) {
   }
   params
       .def_static("paper", &VehicleParams::paper,
-                  "The paper's Table 1 (corrected names and units, docs/theory.md#vehicle-model): m11 = 215 "
+                  "The paper's Table 1 (corrected names and units, docs/theory.md#vehicle-model): "
+                  "m11 = 215 "
                   "kg, m22 = 265 kg, m33 = 80 kg m^2, Xu = 70 kg/s, Xuu = 100 kg/m, Yv = 100 "
                   "kg/s, Yvv = 200 kg/m, Nr = 50 kg m^2/s, Nrr = 100 kg m^2.")
       .def_static(
           "from_rigid_body",
           [](double m_, double Iz, double X_udot, double Y_vdot, double N_rdot, double Xu,
              double Xuu, double Yv, double Yvv, double Nr, double Nrr) {
-            return VehicleParams::from_rigid_body(m_, Iz, X_udot, Y_vdot, N_rdot, Xu, Xuu, Yv,
-                                                  Yvv, Nr, Nrr);
+            return VehicleParams::from_rigid_body(m_, Iz, X_udot, Y_vdot, N_rdot, Xu, Xuu, Yv, Yvv,
+                                                  Nr, Nrr);
           },
-          py::kw_only(), "m"_a = kRigidBody.m, "Iz"_a = kRigidBody.Iz, "X_udot"_a = kRigidBody.X_udot,
-          "Y_vdot"_a = kRigidBody.Y_vdot, "N_rdot"_a = kRigidBody.N_rdot, "Xu"_a = kTable1.Xu,
-          "Xuu"_a = kTable1.Xuu, "Yv"_a = kTable1.Yv, "Yvv"_a = kTable1.Yvv, "Nr"_a = kTable1.Nr,
-          "Nrr"_a = kTable1.Nrr,
+          py::kw_only(), "m"_a = kRigidBody.m, "Iz"_a = kRigidBody.Iz,
+          "X_udot"_a = kRigidBody.X_udot, "Y_vdot"_a = kRigidBody.Y_vdot,
+          "N_rdot"_a = kRigidBody.N_rdot, "Xu"_a = kTable1.Xu, "Xuu"_a = kTable1.Xuu,
+          "Yv"_a = kTable1.Yv, "Yvv"_a = kTable1.Yvv, "Nr"_a = kTable1.Nr, "Nrr"_a = kTable1.Nrr,
           "Parameters from rigid-body mass m [kg], inertia Iz [kg m^2] and added-mass "
           "derivatives X_udot, Y_vdot [kg], N_rdot [kg m^2] (usually negative): m11 = m - "
           "X_udot, m22 = m - Y_vdot, m33 = Iz - N_rdot; drags as in VehicleParams. Defaults: "
@@ -146,8 +148,9 @@ void bind_vehicle(py::module_& m) {
                   found = true;
                 }
               if (!found)
-                throw InvalidArgument(key, "is not a VehicleParams field (m11, m22, m33, Xu, "
-                                           "Xuu, Yv, Yvv, Nr, Nrr)");
+                throw InvalidArgument(key,
+                                      "is not a VehicleParams field (m11, m22, m33, Xu, "
+                                      "Xuu, Yv, Yvv, Nr, Nrr)");
             }
             q.validate();
             return q;
@@ -166,7 +169,8 @@ void bind_vehicle(py::module_& m) {
                       [](const py::tuple& t) { return params_from_tuple(t); }));
   value_semantics<VehicleParams>(params, &params_tuple);
 
-  py::class_<Vehicle>(m, "Vehicle", R"doc(The planar 3-DOF underactuated AUV (docs/theory.md#vehicle-model).
+  py::class_<Vehicle>(m, "Vehicle",
+                      R"doc(The planar 3-DOF underactuated AUV (docs/theory.md#vehicle-model).
 
 Vehicle(params)
 
@@ -227,8 +231,8 @@ N_ext [N m]). Immutable.)doc")
             stats["rhs_evaluations"] = traj.rhs_evaluations;
             return result_class("Trajectory")(to_numpy(traj.t), states, stats);
           },
-          "initial_state"_a, "t"_a, "F_u"_a, "F_r"_a, "disturbance"_a = py::none(),
-          py::kw_only(), "rtol"_a = 1e-8, "atol"_a = 1e-10,
+          "initial_state"_a, "t"_a, "F_u"_a, "F_r"_a, "disturbance"_a = py::none(), py::kw_only(),
+          "rtol"_a = 1e-8, "atol"_a = 1e-10,
           R"doc(Open-loop simulation from initial_state (x, y, psi, u, v, r) on the grid t [s].
 
 F_u [N] and F_r [N m] are numbers (held) or one value per grid point (piecewise linear
@@ -237,8 +241,7 @@ N_ext) [N, N, N m], or a callable of t returning those three. Returns an
 auvtrack.Trajectory (t, x, y, psi, u, v, r, state of shape (N, 6), stats). The GIL
 is released while CVODE runs.)doc")
       .def(
-          "__eq__",
-          [](const Vehicle& a, const Vehicle& b) { return a.params() == b.params(); },
+          "__eq__", [](const Vehicle& a, const Vehicle& b) { return a.params() == b.params(); },
           py::is_operator())
       .def("__repr__", [](const Vehicle& v) { return "Vehicle(" + v.params().repr() + ")"; })
       .def(py::pickle([](const Vehicle& v) { return py::make_tuple(v.params()); },

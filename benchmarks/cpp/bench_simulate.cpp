@@ -18,7 +18,8 @@ double best_of(int repeats, const std::function<void()>& run) {
   for (int i = 0; i < repeats; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     run();
-    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    best = std::min(best,
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   return best;
 }
@@ -40,8 +41,8 @@ int main(int argc, char** argv) {
     grid_stats = simulate(params, path, controller, 600.0, paper.dt, start).stats;
   });
   const double streamed = best_of(repeats, [&] {
-    simulate([&](const Sample& s) { checksum += s.forces.F_u; }, params, path, controller,
-             600.0, paper.dt, start);
+    simulate([&](const Sample& s) { checksum += s.forces.F_u; }, params, path, controller, 600.0,
+             paper.dt, start);
   });
   const double integration = best_of(repeats, [&] {
     single_stats = simulate([&](const Sample& s) { checksum += s.forces.F_u; }, params, path,

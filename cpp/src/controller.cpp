@@ -35,9 +35,15 @@ std::string limits_repr(const ActuatorLimits& l) {
   std::ostringstream os;
   os.precision(17);
   os << ", F_u_max=";
-  if (l.F_u_max) os << *l.F_u_max; else os << "None";
+  if (l.F_u_max)
+    os << *l.F_u_max;
+  else
+    os << "None";
   os << ", F_r_max=";
-  if (l.F_r_max) os << *l.F_r_max; else os << "None";
+  if (l.F_r_max)
+    os << *l.F_r_max;
+  else
+    os << "None";
   return os.str();
 }
 }  // namespace
@@ -53,14 +59,14 @@ double wrap(double a) {
 /// The reference fields a controller or tracking_errors() reads, named for messages.
 struct RefField {
   const char* name;
-  double ReferencePoint::*member;
+  double ReferencePoint::* member;
 };
 constexpr RefField kRefFields[] = {
-    {"ref_point.x", &ReferencePoint::x},         {"ref_point.y", &ReferencePoint::y},
-    {"ref_point.x_dot", &ReferencePoint::x_dot}, {"ref_point.y_dot", &ReferencePoint::y_dot},
+    {"ref_point.x", &ReferencePoint::x},           {"ref_point.y", &ReferencePoint::y},
+    {"ref_point.x_dot", &ReferencePoint::x_dot},   {"ref_point.y_dot", &ReferencePoint::y_dot},
     {"ref_point.x_ddot", &ReferencePoint::x_ddot}, {"ref_point.y_ddot", &ReferencePoint::y_ddot},
-    {"ref_point.psi", &ReferencePoint::psi},     {"ref_point.u", &ReferencePoint::u},
-    {"ref_point.v", &ReferencePoint::v},         {"ref_point.r", &ReferencePoint::r},
+    {"ref_point.psi", &ReferencePoint::psi},       {"ref_point.u", &ReferencePoint::u},
+    {"ref_point.v", &ReferencePoint::v},           {"ref_point.r", &ReferencePoint::r},
     {"ref_point.r_dot", &ReferencePoint::r_dot},
 };
 
@@ -86,8 +92,7 @@ double wrap_angle(double a) {
 
 State tracking_errors(const State& s, const ReferencePoint& ref) {
   State e;
-  e << s[0] - ref.x, s[1] - ref.y, wrap(s[2] - ref.psi), s[3] - ref.u, s[4] - ref.v,
-      s[5] - ref.r;
+  e << s[0] - ref.x, s[1] - ref.y, wrap(s[2] - ref.psi), s[3] - ref.u, s[4] - ref.v, s[5] - ref.r;
   if (!e.allFinite()) diagnose("tracking_errors", s, ref);
   return e;
 }
@@ -110,9 +115,8 @@ Controller::Controller(const VehicleParams& params, const ActuatorLimits& limits
   limits.validate();
 }
 
-InverseDynamicsController::InverseDynamicsController(const VehicleParams& params,
-                                                     const Vector2& kp, const Vector2& kd,
-                                                     double lookahead,
+InverseDynamicsController::InverseDynamicsController(const VehicleParams& params, const Vector2& kp,
+                                                     const Vector2& kd, double lookahead,
                                                      const ActuatorLimits& limits)
     : Controller(params, limits), kp_(kp), kd_(kd), L_(lookahead) {
   require_gains("kp", kp);
@@ -153,8 +157,7 @@ std::string InverseDynamicsController::repr() const {
 }
 
 PaperInverseDynamicsController::PaperInverseDynamicsController(const VehicleParams& params,
-                                                               const Vector3& kp,
-                                                               const Vector3& kd,
+                                                               const Vector3& kp, const Vector3& kd,
                                                                const ActuatorLimits& limits)
     : Controller(params, limits), kp_(kp), kd_(kd) {
   require_gains("kp", kp);

@@ -56,7 +56,8 @@ void throw_non_finite(const char* name, const double* values, std::size_t n) {
 void throw_non_finite_result(const char* function) {
   throw NonFiniteValue(function,
                        "the result is not finite although every argument is (overflow of "
-                       "double precision): the arguments or parameters are too extreme (too large, or a divisor such as a mass or the look-ahead distance too small)");
+                       "double precision): the arguments or parameters are too extreme (too large, "
+                       "or a divisor such as a mass or the look-ahead distance too small)");
 }
 
 void throw_unresolved(const char* name, double value, double limit, const char* unit) {

@@ -14,10 +14,10 @@
 #include <sundials/sundials_version.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <exception>
-#include <algorithm>
 #include <limits>
 #include <memory>
 #include <string>
@@ -68,8 +68,8 @@ struct Integrator::Impl {
   bool failed = false;         // the last advance failed: CVODE's state is past t_
   std::exception_ptr pending;  // exception thrown by the right-hand side
   std::unique_ptr<InfeasibleReference> infeasible;  // last one seen during this advance
-  std::string last_message;    // last message of CVODE's error handler
-  std::vector<double> last;    // state at the integrator's current output time
+  std::string last_message;                         // last message of CVODE's error handler
+  std::vector<double> last;                         // state at the integrator's current output time
 
   ~Impl() {
     if (mem) CVodeFree(&mem);
@@ -112,17 +112,16 @@ struct Integrator::Impl {
   }
 
 #if SUNDIALS_VERSION_MAJOR >= 7
-  static void on_error(int, const char* func, const char*, const char* msg, SUNErrCode,
-                       void* data, SUNContext) {
+  static void on_error(int, const char* func, const char*, const char* msg, SUNErrCode, void* data,
+                       SUNContext) {
     auto* self = static_cast<Impl*>(data);
     self->last_message = std::string(func ? func : "") + ": " + (msg ? msg : "");
   }
 #else
   static void on_error(int, const char* module, const char* function, char* msg, void* data) {
     auto* self = static_cast<Impl*>(data);
-    self->last_message =
-        std::string(module ? module : "") + "::" + (function ? function : "") + ": " +
-        (msg ? msg : "");
+    self->last_message = std::string(module ? module : "") + "::" + (function ? function : "") +
+                         ": " + (msg ? msg : "");
   }
 #endif
 };

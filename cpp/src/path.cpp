@@ -62,8 +62,8 @@ PathDerivatives Circle::evaluate(double t) const {
   const double th = path_angle(rate_, t, phase_), w = rate_, R = radius_;
   const double s = std::sin(th), c = std::cos(th);
   PathDerivatives d;
-  d << center_[0] + R * s, R * w * c, -R * w * w * s, -R * w * w * w * c,
-      center_[1] + R * c, -R * w * s, -R * w * w * c, R * w * w * w * s;
+  d << center_[0] + R * s, R * w * c, -R * w * w * s, -R * w * w * w * c, center_[1] + R * c,
+      -R * w * s, -R * w * w * c, R * w * w * w * s;
   detail::require_finite_result("Circle.evaluate", d.data(), 8);
   return d;
 }
@@ -76,8 +76,7 @@ std::string Circle::repr() const {
   return os.str();
 }
 
-FigureEight::FigureEight(double amplitude, double rate, const Eigen::Vector2d& center,
-                         double phase)
+FigureEight::FigureEight(double amplitude, double rate, const Eigen::Vector2d& center, double phase)
     : amplitude_(amplitude), rate_(rate), center_(center), phase_(phase) {
   detail::require_positive("amplitude", amplitude);
   require_nonzero_rate(rate);
@@ -92,8 +91,8 @@ PathDerivatives FigureEight::evaluate(double t) const {
   const double s = std::sin(th), c = std::cos(th);
   const double s2 = std::sin(2 * th), c2 = std::cos(2 * th);
   PathDerivatives d;
-  d << center_[0] + A * s, A * w * c, -A * w * w * s, -A * w * w * w * c,
-      center_[1] + 0.5 * A * s2, A * w * c2, -2 * A * w * w * s2, -4 * A * w * w * w * c2;
+  d << center_[0] + A * s, A * w * c, -A * w * w * s, -A * w * w * w * c, center_[1] + 0.5 * A * s2,
+      A * w * c2, -2 * A * w * w * s2, -4 * A * w * w * w * c2;
   detail::require_finite_result("FigureEight.evaluate", d.data(), 8);
   return d;
 }
@@ -101,8 +100,8 @@ PathDerivatives FigureEight::evaluate(double t) const {
 std::string FigureEight::repr() const {
   std::ostringstream os;
   os.precision(17);
-  os << "FigureEight(amplitude=" << amplitude_ << ", rate=" << rate_ << ", center="
-     << vec(center_) << ", phase=" << phase_ << ")";
+  os << "FigureEight(amplitude=" << amplitude_ << ", rate=" << rate_ << ", center=" << vec(center_)
+     << ", phase=" << phase_ << ")";
   return os.str();
 }
 
@@ -154,7 +153,8 @@ PathKinematics PathKinematics::from(const PathDerivatives& d, double t) {
   const double yd = d(1, 1), ydd = d(1, 2), yddd = d(1, 3);
   const double v2 = xd * xd + yd * yd;
   const double v = std::sqrt(v2);
-  if (!(v > 0.0)) throw InfeasibleReference(t, "the path speed v_P is zero", InfeasibleReference::Cause::Path);
+  if (!(v > 0.0))
+    throw InfeasibleReference(t, "the path speed v_P is zero", InfeasibleReference::Cause::Path);
   PathKinematics k;
   k.v_P = v;
   k.v_P_dot = (xd * xdd + yd * ydd) / v;

@@ -58,24 +58,24 @@ double ReferenceModel::gamma_rate(double t, double g, const PathKinematics& k,
   return gamma_rate(t, g, std::cos(g), std::sin(g), k, gamma_ddot);
 }
 
-double ReferenceModel::gamma_rate(double t, double g, double cg, double sg,
-                                  const PathKinematics& k, double* gamma_ddot) const {
+double ReferenceModel::gamma_rate(double t, double g, double cg, double sg, const PathKinematics& k,
+                                  double* gamma_ddot) const {
   const VehicleParams& p = vehicle_.params();
   if (!(cg > 0.0))
     throw InfeasibleReference(t, "u_R = v_P cos(gamma) reached zero (gamma = " + num(g) +
                                      " rad): the vehicle cannot move forward along the path");
   const double v = k.v_P, vd = k.v_P_dot, w = k.omega;
   const double dm = p.m11 - p.m22;
-  const double num_ = p.m11 * v * cg * w + p.m22 * vd * sg + p.Yv * v * sg +
-                      p.Yvv * v * v * sg * std::abs(sg);
+  const double num_ =
+      p.m11 * v * cg * w + p.m22 * vd * sg + p.Yv * v * sg + p.Yvv * v * v * sg * std::abs(sg);
   const double den = dm * v * cg;
   const double gd = num_ / den;
   if (gamma_ddot) {
     const double vdd = k.v_P_ddot, wd = k.omega_dot;
-    const double num_dot = p.m11 * (vd * cg * w - v * sg * gd * w + v * cg * wd) +
-                           p.m22 * (vdd * sg + vd * cg * gd) + p.Yv * (vd * sg + v * cg * gd) +
-                           p.Yvv * (2.0 * v * vd * sg * std::abs(sg) +
-                                    2.0 * v * v * std::abs(sg) * cg * gd);
+    const double num_dot =
+        p.m11 * (vd * cg * w - v * sg * gd * w + v * cg * wd) + p.m22 * (vdd * sg + vd * cg * gd) +
+        p.Yv * (vd * sg + v * cg * gd) +
+        p.Yvv * (2.0 * v * vd * sg * std::abs(sg) + 2.0 * v * v * std::abs(sg) * cg * gd);
     const double den_dot = dm * (vd * cg - v * sg * gd);
     *gamma_ddot = (num_dot - gd * den_dot) / den;
   }
@@ -116,22 +116,29 @@ double ReferenceModel::quasi_steady_gamma(double t) const {
   // f(g) = numerator of gamma'(g); f(+-pi/2) = +-C.
   auto f = [&](double g) {
     const double sg = std::sin(g);
-    return p.m11 * v * std::cos(g) * w + (p.m22 * vd + p.Yv * v) * sg + p.Yvv * v * v * sg * std::abs(sg);
+    return p.m11 * v * std::cos(g) * w + (p.m22 * vd + p.Yv * v) * sg +
+           p.Yvv * v * v * sg * std::abs(sg);
   };
   auto df = [&](double g) {
     const double sg = std::sin(g), cg = std::cos(g);
-    return -p.m11 * v * sg * w + (p.m22 * vd + p.Yv * v) * cg + 2.0 * p.Yvv * v * v * std::abs(sg) * cg;
+    return -p.m11 * v * sg * w + (p.m22 * vd + p.Yv * v) * cg +
+           2.0 * p.Yvv * v * v * std::abs(sg) * cg;
   };
   const double C = p.m22 * vd + p.Yv * v + p.Yvv * v * v;
   if (!(C > 0.0))
-    throw InfeasibleReference(t, "no quasi-steady side-slip angle on (-pi/2, pi/2): the path "
-                                 "decelerates too fast (v_P' = " + num(vd) + " m/s^2)");
+    throw InfeasibleReference(t,
+                              "no quasi-steady side-slip angle on (-pi/2, pi/2): the path "
+                              "decelerates too fast (v_P' = " +
+                                  num(vd) + " m/s^2)");
   double lo = -kPi / 2, hi = kPi / 2;  // f(lo) < 0 < f(hi)
   double g = 0.0;
   for (int it = 0; it < 200; ++it) {
     const double fg = f(g);
     if (fg == 0.0) break;
-    if (fg < 0.0) lo = g; else hi = g;
+    if (fg < 0.0)
+      lo = g;
+    else
+      hi = g;
     const double d = df(g);
     double next = (d != 0.0) ? g - fg / d : 0.5 * (lo + hi);
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
@@ -157,13 +164,14 @@ ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& st
   if (start.gamma0) {
     detail::require_finite("gamma0", *start.gamma0);
     if (!(std::abs(*start.gamma0) < kPi / 2))
-      throw InvalidArgument("gamma0", "must satisfy |gamma0| < pi/2 (u_R > 0), got " + num(*start.gamma0));
+      throw InvalidArgument("gamma0",
+                            "must satisfy |gamma0| < pi/2 (u_R > 0), got " + num(*start.gamma0));
   }
   if (start.u_R0) {
     detail::require_finite("u_R0", *start.u_R0);
     if (!(*start.u_R0 > 0.0 && *start.u_R0 <= v))
-      throw InvalidArgument("u_R0", "must satisfy 0 < u_R0 <= v_P(t0) = " + num(v) + " m/s, got " +
-                                        num(*start.u_R0));
+      throw InvalidArgument(
+          "u_R0", "must satisfy 0 < u_R0 <= v_P(t0) = " + num(v) + " m/s, got " + num(*start.u_R0));
   }
   if (formulation_ == Formulation::Sideslip) {
     double g;
@@ -198,13 +206,16 @@ void ReferenceModel::check_solution(double t, const ReferenceState& z) const {
   // not the solution: there ds/dt = m11 u_R |omega| / (m22 - m11) > 0, the true s leaves
   // zero at once. Near a curvature sign change the true u_R comes within ~6e-9 relative
   // (1.8e-9 m/s on the figure-eight) of v_P, below the default tolerance; a solution
-  // that lands on u_R >= v_P stays there (gamma = v_R = 0 from then on). Checked on accepted solutions only: trial states of
-  // the solver (Newton iterates, Jacobian perturbations) may cross u_R = v_P harmlessly.
+  // that lands on u_R >= v_P stays there (gamma = v_R = 0 from then on). Checked on accepted
+  // solutions only: trial states of the solver (Newton iterates, Jacobian perturbations) may cross
+  // u_R = v_P harmlessly.
   if (z[0] >= k.v_P && k.omega != 0.0)
-    throw InfeasibleReference(t, "the \"paper\" formulation is on its spurious branch u_R = "
-                                 "v_P (s = 0) while the path turns (omega = " + num(k.omega) +
-                                 " rad/s): it cannot leave it; use formulation=\"sideslip\" "
-                                 "(or a much tighter rtol)");
+    throw InfeasibleReference(t,
+                              "the \"paper\" formulation is on its spurious branch u_R = "
+                              "v_P (s = 0) while the path turns (omega = " +
+                                  num(k.omega) +
+                                  " rad/s): it cannot leave it; use formulation=\"sideslip\" "
+                                  "(or a much tighter rtol)");
 }
 
 ReferenceState ReferenceModel::derivatives(double t, const ReferenceState& z) const {

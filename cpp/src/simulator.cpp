@@ -31,17 +31,19 @@ GridShape grid_shape(double t0, double t_end, double dt) {
   detail::require_time("t0", t0);
   detail::require_time("t_end", t_end);
   detail::require_positive("dt", dt);
-  if (!(t_end > t0)) throw InvalidArgument("t_end", "must be > t0 = " + number(t0) + " (got " + number(t_end) + ")");
+  if (!(t_end > t0))
+    throw InvalidArgument("t_end", "must be > t0 = " + number(t0) + " (got " + number(t_end) + ")");
   if (dt > t_end - t0)
-    throw InvalidArgument("dt", "must be <= t_end - t0 = " + number(t_end - t0) + " (got " + number(dt) + ")");
+    throw InvalidArgument(
+        "dt", "must be <= t_end - t0 = " + number(t_end - t0) + " (got " + number(dt) + ")");
   const double span = t_end - t0;
   const double steps = std::floor(span / dt * (1.0 + 1e-12));  // >= 1, finite
   if (!(steps + 2.0 <= static_cast<double>(kMaxGridPoints)))
-    throw InvalidArgument("t_end, dt", "the grid t0, t0 + dt, ..., t_end would have about " +
-                                           number(steps + 1.0) + " points (t_end - t0 = " +
-                                           number(span) + " s, dt = " + number(dt) +
-                                           " s); at most " + std::to_string(kMaxGridPoints) +
-                                           " are allowed: use a larger dt");
+    throw InvalidArgument(
+        "t_end, dt", "the grid t0, t0 + dt, ..., t_end would have about " + number(steps + 1.0) +
+                         " points (t_end - t0 = " + number(span) + " s, dt = " + number(dt) +
+                         " s); at most " + std::to_string(kMaxGridPoints) +
+                         " are allowed: use a larger dt");
   const auto n = static_cast<std::size_t>(steps);
   const double last = t0 + static_cast<double>(n) * dt;
   return GridShape{n, !(std::abs(last - t_end) <= 1e-9 * dt)};
@@ -102,8 +104,7 @@ void InitialCondition::validate() const {
     case Kind::OnReference:
       return;
     case Kind::PoseError:
-      if (!values.head<3>().allFinite())
-        throw InvalidArgument("initial_error", "must be finite");
+      if (!values.head<3>().allFinite()) throw InvalidArgument("initial_error", "must be finite");
       if (velocity == Velocity::Given && !given_velocity.allFinite())
         throw InvalidArgument("initial_velocity", "must be finite");
       return;
@@ -212,9 +213,8 @@ Sample ClosedLoopStepper::sample() const { return sample_at(t_, y_); }
 namespace {
 /// Integrates the reference alone from (t0, z0) to t1; throws InfeasibleReference if it
 /// becomes infeasible on the way (any other failure of this check is ignored).
-void throw_if_reference_infeasible(const ReferenceModel& ref, double t0,
-                                   const ReferenceState& z0, double t1,
-                                   const SolverOptions& options) {
+void throw_if_reference_infeasible(const ReferenceModel& ref, double t0, const ReferenceState& z0,
+                                   double t1, const SolverOptions& options) {
   if (!(t1 > t0)) return;
   Integrator integ(
       2,
@@ -259,16 +259,15 @@ template <int N>
 void advance_and_commit(Integrator& integrator, double t, double stop_time, double& time,
                         Eigen::Matrix<double, N, 1>& y, const ReferencePart& reference) {
   if (t > stop_time)
-    throw InvalidArgument("t", "must be <= the stop time " + detail::exact(stop_time) +
-                                   " (got " + detail::exact(t) + ")");
+    throw InvalidArgument("t", "must be <= the stop time " + detail::exact(stop_time) + " (got " +
+                                   detail::exact(t) + ")");
   Eigen::Matrix<double, N, 1> next;
   try {
     integrator.advance(t, next.data(), stop_time);
   } catch (const SolverError& e) {
     if (reference.model)
-      throw_if_reference_infeasible(*reference.model, time,
-                                    y.template segment<2>(reference.offset), e.time(),
-                                    integrator.options());
+      throw_if_reference_infeasible(*reference.model, time, y.template segment<2>(reference.offset),
+                                    e.time(), integrator.options());
     throw;
   }
   if (reference.model)
@@ -278,9 +277,7 @@ void advance_and_commit(Integrator& integrator, double t, double stop_time, doub
 }
 }  // namespace
 
-void ClosedLoopStepper::set_stop_time(double t_stop) {
-  stop_time_ = checked_stop_time(t_stop, t_);
-}
+void ClosedLoopStepper::set_stop_time(double t_stop) { stop_time_ = checked_stop_time(t_stop, t_); }
 
 void ClosedLoopStepper::advance_to(double t) {
   advance_and_commit(*integrator_, t, stop_time_, t_, y_, ReferencePart{&reference_, 6});
@@ -312,8 +309,8 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
                                           "\" reference formulation; this stepper uses \"" +
                                           to_string(mine) + "\" (its z1 is another quantity)");
   if (mine == Formulation::Sideslip && !(std::abs(s.y[6]) < 0.5 * 3.14159265358979323846))
-    throw InvalidArgument("snapshot.y", "z1 = gamma must satisfy |gamma| < pi/2 (got " +
-                                            number(s.y[6]) + ")");
+    throw InvalidArgument("snapshot.y",
+                          "z1 = gamma must satisfy |gamma| < pi/2 (got " + number(s.y[6]) + ")");
   if (mine == Formulation::Paper && !(s.y[6] > 0.0))
     throw InvalidArgument("snapshot.y", "z1 = u_R must be > 0 (got " + number(s.y[6]) + ")");
   if (s.t > stop_time_)
@@ -348,9 +345,9 @@ SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPt
                           const SimulationSetup& setup, const Disturbance& disturbance) {
   SimulationResult result;
   result.samples.reserve(time_grid_size(setup.t0, t_end, dt));
-  result.stats = simulate([&result](const Sample& s) { result.samples.push_back(s); }, plant,
-                          std::move(path), std::move(controller), t_end, dt, initial, setup,
-                          disturbance);
+  result.stats =
+      simulate([&result](const Sample& s) { result.samples.push_back(s); }, plant, std::move(path),
+               std::move(controller), t_end, dt, initial, setup, disturbance);
   return result;
 }
 
@@ -421,7 +418,9 @@ State PlantStepper::derivatives() const {
   return vehicle_.derivatives(state_, forces_at(t_), disturbance_at(t_));
 }
 
-PlantStepper::Snapshot PlantStepper::save() const { return Snapshot{t_, state_, forces_, disturbance_}; }
+PlantStepper::Snapshot PlantStepper::save() const {
+  return Snapshot{t_, state_, forces_, disturbance_};
+}
 
 void PlantStepper::restore(const Snapshot& s) {
   detail::require_finite("snapshot.t", s.t);
@@ -446,19 +445,16 @@ Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_
   params.validate();
   if (t.empty()) throw InvalidArgument("t", "must hold at least one time");
   if (F_u.size() != t.size())
-    throw InvalidArgument("F_u", "must have one value per time in t (" +
-                                     std::to_string(t.size()) + "), got " +
-                                     std::to_string(F_u.size()));
+    throw InvalidArgument("F_u", "must have one value per time in t (" + std::to_string(t.size()) +
+                                     "), got " + std::to_string(F_u.size()));
   if (F_r.size() != t.size())
-    throw InvalidArgument("F_r", "must have one value per time in t (" +
-                                     std::to_string(t.size()) + "), got " +
-                                     std::to_string(F_r.size()));
+    throw InvalidArgument("F_r", "must have one value per time in t (" + std::to_string(t.size()) +
+                                     "), got " + std::to_string(F_r.size()));
   for (std::size_t i = 0; i < t.size(); ++i) {
     detail::require_time("t", t[i]);
     detail::require_finite("F_u", F_u[i]);
     detail::require_finite("F_r", F_r[i]);
-    if (i > 0 && !(t[i] > t[i - 1]))
-      throw InvalidArgument("t", "must be strictly increasing");
+    if (i > 0 && !(t[i] > t[i - 1])) throw InvalidArgument("t", "must be strictly increasing");
   }
   for (int i = 0; i < 6; ++i) detail::require_finite("initial_state", initial_state[i]);
 

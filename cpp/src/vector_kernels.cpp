@@ -91,9 +91,8 @@ inline sunrealtype reduce2(N_Vector x, N_Vector y, sunrealtype init, F f) {
 
 template <int N>
 sunrealtype dot(N_Vector x, N_Vector y) {
-  return reduce2<N>(x, y, 0.0, [](sunrealtype s, sunrealtype xi, sunrealtype yi) {
-    return s + xi * yi;
-  });
+  return reduce2<N>(x, y, 0.0,
+                    [](sunrealtype s, sunrealtype xi, sunrealtype yi) { return s + xi * yi; });
 }
 
 template <int N>
@@ -117,9 +116,8 @@ sunrealtype wrms_norm(N_Vector x, N_Vector w) {
 
 template <int N>
 sunrealtype min_value(N_Vector x) {
-  return reduce2<N>(x, x, data(x)[0], [](sunrealtype m, sunrealtype xi, sunrealtype) {
-    return std::min(m, xi);
-  });
+  return reduce2<N>(x, x, data(x)[0],
+                    [](sunrealtype m, sunrealtype xi, sunrealtype) { return std::min(m, xi); });
 }
 
 // z = sum_j c[j] X[j]; z may be X[0] (as in CVODE), not another X[j] (as in SUNDIALS'

@@ -25,10 +25,18 @@ namespace auvtrack::detail {
 template <class F>
 void with_length(int n, F&& f) {
   switch (n) {
-    case 2: f(std::integral_constant<int, 2>{}); break;
-    case 6: f(std::integral_constant<int, 6>{}); break;
-    case 8: f(std::integral_constant<int, 8>{}); break;
-    default: f(std::integral_constant<int, 0>{}); break;
+    case 2:
+      f(std::integral_constant<int, 2>{});
+      break;
+    case 6:
+      f(std::integral_constant<int, 6>{});
+      break;
+    case 8:
+      f(std::integral_constant<int, 8>{});
+      break;
+    default:
+      f(std::integral_constant<int, 0>{});
+      break;
   }
 }
 

@@ -46,8 +46,8 @@ void VehicleParams::validate_for_reference() const {
 }
 
 bool VehicleParams::operator==(const VehicleParams& o) const {
-  return m11 == o.m11 && m22 == o.m22 && m33 == o.m33 && Xu == o.Xu && Xuu == o.Xuu &&
-         Yv == o.Yv && Yvv == o.Yvv && Nr == o.Nr && Nrr == o.Nrr;
+  return m11 == o.m11 && m22 == o.m22 && m33 == o.m33 && Xu == o.Xu && Xuu == o.Xuu && Yv == o.Yv &&
+         Yvv == o.Yvv && Nr == o.Nr && Nrr == o.Nrr;
 }
 
 std::string VehicleParams::repr() const {
@@ -77,16 +77,14 @@ namespace {
 Vector3 body_accelerations(const VehicleParams& p_, const Vector3& nu, const Forces& f,
                            const Vector3& d) {
   const double u = nu[0], v = nu[1], r = nu[2];
-  return Vector3((p_.m22 * v * r - p_.Xu * u - p_.Xuu * u * std::abs(u) + f.F_u + d[0]) / p_.m11,
-                 (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v) + d[1]) / p_.m22,
-                 ((p_.m11 - p_.m22) * u * v - p_.Nr * r - p_.Nrr * r * std::abs(r) + f.F_r +
-                  d[2]) /
-                     p_.m33);
+  return Vector3(
+      (p_.m22 * v * r - p_.Xu * u - p_.Xuu * u * std::abs(u) + f.F_u + d[0]) / p_.m11,
+      (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v) + d[1]) / p_.m22,
+      ((p_.m11 - p_.m22) * u * v - p_.Nr * r - p_.Nrr * r * std::abs(r) + f.F_r + d[2]) / p_.m33);
 }
 }  // namespace
 
-Vector3 Vehicle::accelerations(const Vector3& nu, const Forces& f,
-                               const Vector3& d) const {
+Vector3 Vehicle::accelerations(const Vector3& nu, const Forces& f, const Vector3& d) const {
   const Vector3 a = body_accelerations(p_, nu, f, d);
   // One check of the result on the fast path; the arguments are named only when it fails.
   if (!a.allFinite()) {
@@ -133,8 +131,7 @@ Forces Vehicle::raw_inverse_dynamics(double u, double v, double r, double u_dot,
                 p_.m33 * r_dot - (p_.m11 - p_.m22) * u * v + p_.Nr * r + p_.Nrr * r * std::abs(r)};
 }
 
-Forces Vehicle::inverse_dynamics(double u, double v, double r, double u_dot,
-                                 double r_dot) const {
+Forces Vehicle::inverse_dynamics(double u, double v, double r, double u_dot, double r_dot) const {
   const Forces f = raw_inverse_dynamics(u, v, r, u_dot, r_dot);
   if (!(std::isfinite(f.F_u) && std::isfinite(f.F_r))) {
     detail::require_finite("u", u);

@@ -25,11 +25,10 @@ int main() {
                  InitialCondition::from_pose_error(paper.initial_error), setup);
     const Sample& last = result.samples.back();
     std::printf("auvtrack %s: paper scenario, %zu samples, %ld steps, %ld RHS evaluations\n",
-                version, result.samples.size(), result.stats.steps,
-                result.stats.rhs_evaluations);
+                version, result.samples.size(), result.stats.steps, result.stats.rhs_evaluations);
     std::printf("final errors at t = %.4f s:\n", last.t);
-    const char* names[] = {"x_e [m]", "y_e [m]", "psi_e [rad]", "u_e [m/s]", "v_e [m/s]",
-                           "r_e [rad/s]"};
+    const char* names[] = {"x_e [m]",   "y_e [m]",   "psi_e [rad]",
+                           "u_e [m/s]", "v_e [m/s]", "r_e [rad/s]"};
     for (int i = 0; i < 6; ++i) std::printf("  %-12s % .3e\n", names[i], last.errors[i]);
     std::printf("forces: F_u = %.6f N (reference %.6f), F_r = %.6f N m (reference %.6f)\n",
                 last.forces.F_u, last.reference.F_u, last.forces.F_r, last.reference.F_r);

@@ -12,7 +12,6 @@
 ///   FMU state   ClosedLoopStepper::Snapshot (t, 8 states, disturbance)
 #include "../common/signals.hpp"
 
-
 namespace {
 
 using namespace auvtrack;
@@ -20,10 +19,10 @@ using namespace auvtrack::fmu;
 using fmi2::Interface;
 
 ModelInfo table() {
-  ModelInfo m = common_table(
-      "AUVClosedLoop",
-      "Planar underactuated AUV tracking a reference path: reference generator, "
-      "inverse-dynamics controller and vehicle in closed loop");
+  ModelInfo m =
+      common_table("AUVClosedLoop",
+                   "Planar underactuated AUV tracking a reference path: reference generator, "
+                   "inverse-dynamics controller and vehicle in closed loop");
   add_path_parameters(m);
   add_controller_parameters(m);
   const Vector3 e0 = paper_initial_error();

@@ -1,6 +1,6 @@
 /// @file AUVPlant.cpp
-/// AUVPlant (co-simulation and model exchange): the vehicle alone (docs/theory.md#vehicle-model), for
-/// coupling with your own controller. Co-simulation is a thin adapter over
+/// AUVPlant (co-simulation and model exchange): the vehicle alone (docs/theory.md#vehicle-model),
+/// for coupling with your own controller. Co-simulation is a thin adapter over
 /// auvtrack::PlantStepper; model exchange hands Vehicle::derivatives to the importer's
 /// integrator. Any positive masses and non-negative drags are valid (m11 == m22 too).
 ///
@@ -20,17 +20,17 @@ using namespace auvtrack::fmu;
 using fmi2::Interface;
 
 ModelInfo table() {
-  ModelInfo m = common_table(
-      "AUVPlant",
-      "Planar 3-DOF underactuated AUV (surge force and yaw torque in, "
-      "position, heading and body velocities out)", true);
+  ModelInfo m = common_table("AUVPlant",
+                             "Planar 3-DOF underactuated AUV (surge force and yaw torque in, "
+                             "position, heading and body velocities out)",
+                             true);
   const State s0 = paper_initial_state();
   const auto words = std::array<const char*, 6>{
       "Initial inertial x position", "Initial inertial y position", "Initial heading",
-      "Initial surge velocity", "Initial sway velocity", "Initial yaw rate"};
+      "Initial surge velocity",      "Initial sway velocity",       "Initial yaw rate"};
   for (std::size_t i = 0; i < 6; ++i)
-    m.add(real_parameter(std::string(kStateNames[i]) + "0", s0[static_cast<int>(i)],
-                         kStateUnits[i], words[i]));
+    m.add(real_parameter(std::string(kStateNames[i]) + "0", s0[static_cast<int>(i)], kStateUnits[i],
+                         words[i]));
   m.add(real_input("F_u", 0.0, "N", "Surge force"));
   m.add(real_input("F_r", 0.0, "N.m", "Yaw torque"));
   add_disturbance_inputs(m);

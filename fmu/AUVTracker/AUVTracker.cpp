@@ -14,7 +14,6 @@
 ///   FMU state   TrackerStepper::Snapshot (t, reference state)
 #include "../common/signals.hpp"
 
-
 namespace {
 
 using namespace auvtrack;
@@ -22,17 +21,17 @@ using namespace auvtrack::fmu;
 using fmi2::Interface;
 
 ModelInfo table() {
-  ModelInfo m = common_table(
-      "AUVTracker",
-      "Trajectory-tracking controller for a planar underactuated AUV: reference "
-      "generator and inverse-dynamics controller, measured state in, forces out");
+  ModelInfo m =
+      common_table("AUVTracker",
+                   "Trajectory-tracking controller for a planar underactuated AUV: reference "
+                   "generator and inverse-dynamics controller, measured state in, forces out");
   add_path_parameters(m);
   add_controller_parameters(m);
   const State s0 = paper_initial_state();
-  const auto words = std::array<const char*, 6>{
-      "Measured inertial x position", "Measured inertial y position",
-      "Measured heading (continuous)", "Measured surge velocity", "Measured sway velocity",
-      "Measured yaw rate"};
+  const auto words =
+      std::array<const char*, 6>{"Measured inertial x position",  "Measured inertial y position",
+                                 "Measured heading (continuous)", "Measured surge velocity",
+                                 "Measured sway velocity",        "Measured yaw rate"};
   for (std::size_t i = 0; i < 6; ++i)
     m.add(real_input(kStateNames[i], s0[static_cast<int>(i)], kStateUnits[i], words[i]));
   add_force_outputs(m, {kStateNames.begin(), kStateNames.end()});

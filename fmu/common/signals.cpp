@@ -32,8 +32,10 @@ const std::array<const char*, 6> kStateUnits = [] {
 std::string fmi_unit(const std::string& unit) {
   std::string out;
   for (char c : unit) {
-    if (c == ' ') out += '.';      // "N m" -> "N.m"
-    else if (c != '^') out += c;   // "m/s^2" -> "m/s2"
+    if (c == ' ')
+      out += '.';  // "N m" -> "N.m"
+    else if (c != '^')
+      out += c;  // "m/s^2" -> "m/s2"
   }
   return out;
 }
@@ -48,8 +50,7 @@ std::string sentence(std::string text) {
 /// An output taking its unit and description from the signal table.
 Variable table_output(const std::string& name, const char* unit, const char* description,
                       std::vector<std::string> dependencies, const std::string& prefix = "") {
-  return real_output(name, fmi_unit(unit), sentence(prefix + description),
-                     std::move(dependencies));
+  return real_output(name, fmi_unit(unit), sentence(prefix + description), std::move(dependencies));
 }
 }  // namespace
 
@@ -73,8 +74,7 @@ Variable make(std::string name, Causality causality, Initial initial, std::optio
   Variable v;
   v.name = std::move(name);
   v.causality = causality;
-  v.variability =
-      causality == Causality::Parameter ? Variability::Fixed : Variability::Continuous;
+  v.variability = causality == Causality::Parameter ? Variability::Fixed : Variability::Continuous;
   v.initial = initial;
   v.start = start;
   v.unit = std::move(unit);
@@ -83,8 +83,7 @@ Variable make(std::string name, Causality causality, Initial initial, std::optio
 }
 }  // namespace
 
-Variable real_parameter(std::string name, double start, std::string unit,
-                        std::string description) {
+Variable real_parameter(std::string name, double start, std::string unit, std::string description) {
   return make(std::move(name), Causality::Parameter, Initial::Exact, start, std::move(unit),
               std::move(description));
 }
@@ -183,10 +182,9 @@ void add_disturbance_inputs(ModelInfo& info) {
 void add_state_outputs(ModelInfo& info, const std::string& prefix, bool depend_on_state) {
   for (const char* name : kStateNames) {
     const SampleSignal& s = sample_signal(name);
-    info.add(table_output(name, s.unit, s.description,
-                          depend_on_state ? std::vector<std::string>{name}
-                                          : std::vector<std::string>{},
-                          prefix));
+    info.add(table_output(
+        name, s.unit, s.description,
+        depend_on_state ? std::vector<std::string>{name} : std::vector<std::string>{}, prefix));
   }
 }
 
@@ -294,10 +292,9 @@ SimulationSetup simulation_setup(const Values& v, const Experiment& ex) {
 PathPtr make_path(const Values& v) {
   const Eigen::Vector2d origin(v.real("path_x0"), v.real("path_y0"));
   const std::map<std::string, std::string> names = {
-      {"radius", "path_radius"},       {"rate", "path_rate"},
-      {"amplitude", "path_amplitude"}, {"phase", "path_phase"},
-      {"speed", "path_speed"},         {"heading", "path_heading"},
-      {"center", "path_x0, path_y0"},  {"start", "path_x0, path_y0"}};
+      {"radius", "path_radius"},      {"rate", "path_rate"},        {"amplitude", "path_amplitude"},
+      {"phase", "path_phase"},        {"speed", "path_speed"},      {"heading", "path_heading"},
+      {"center", "path_x0, path_y0"}, {"start", "path_x0, path_y0"}};
   const int type = v.integer("path_type");
   try {
     switch (type) {
@@ -305,14 +302,15 @@ PathPtr make_path(const Values& v) {
         return std::make_shared<Circle>(v.real("path_radius"), v.real("path_rate"), origin,
                                         v.real("path_phase"));
       case 1:
-        return std::make_shared<StraightLine>(origin, v.real("path_heading"),
-                                              v.real("path_speed"));
+        return std::make_shared<StraightLine>(origin, v.real("path_heading"), v.real("path_speed"));
       case 2:
-        return std::make_shared<FigureEight>(v.real("path_amplitude"), v.real("path_rate"),
-                                             origin, v.real("path_phase"));
+        return std::make_shared<FigureEight>(v.real("path_amplitude"), v.real("path_rate"), origin,
+                                             v.real("path_phase"));
       default:
-        throw InvalidArgument("path_type", "must be 0 (circle), 1 (straight line) or 2 "
-                                           "(figure-eight), got " + std::to_string(type));
+        throw InvalidArgument("path_type",
+                              "must be 0 (circle), 1 (straight line) or 2 "
+                              "(figure-eight), got " +
+                                  std::to_string(type));
     }
   } catch (const InvalidArgument& e) {
     rethrow_renamed(v, e, names);
@@ -325,8 +323,8 @@ ControllerPtr make_controller(const Values& v, const VehicleParams& params) {
     const double f = v.real(name);
     if (f == 0.0) continue;
     if (!(std::isfinite(f) && f > 0.0))
-      throw InvalidArgument(name, "must be > 0, or 0 for unlimited (got " +
-                                      fmi2::format_real(f) + ")");
+      throw InvalidArgument(name,
+                            "must be > 0, or 0 for unlimited (got " + fmi2::format_real(f) + ")");
     (name[2] == 'u' ? limits.F_u_max : limits.F_r_max) = f;
   }
   const double kp = v.real("kp"), kd = v.real("kd");
@@ -339,8 +337,10 @@ ControllerPtr make_controller(const Values& v, const VehicleParams& params) {
       return std::make_shared<PaperInverseDynamicsController>(params, Vector3::Constant(kp),
                                                               Vector3::Constant(kd), limits);
     default:
-      throw InvalidArgument("controller", "must be 0 (look-ahead inverse dynamics) or 1 "
-                                          "(paper-literal), got " + std::to_string(type));
+      throw InvalidArgument("controller",
+                            "must be 0 (look-ahead inverse dynamics) or 1 "
+                            "(paper-literal), got " +
+                                std::to_string(type));
   }
 }
 

@@ -45,8 +45,7 @@ ModelInfo common_table(std::string name, std::string description, bool model_exc
 /// The Definition of an FMU whose Model class is built as M(values, experiment, kind).
 template <class M>
 fmi2::Definition definition(ModelInfo info) {
-  return {std::move(info),
-          [](const Values& v, const Experiment& ex, fmi2::Interface kind) {
+  return {std::move(info), [](const Values& v, const Experiment& ex, fmi2::Interface kind) {
             return std::unique_ptr<fmi2::Model>(std::make_unique<M>(v, ex, kind));
           }};
 }
@@ -72,8 +71,8 @@ void add_controller_parameters(ModelInfo& info);
 void add_disturbance_inputs(ModelInfo& info);
 /// Outputs x, y, psi, u, v, r (descriptions prefixed with `prefix`, e.g. "vehicle "; each
 /// depending on the continuous state of its name when `depend_on_state`);
-/// F_u, F_r; x_R ... r_R; x_e ... r_e: units and descriptions from the signal table. `dependencies` lists the direct
-/// dependencies of F_u, F_r; the errors x_e ... r_e depend on x ... r when
+/// F_u, F_r; x_R ... r_R; x_e ... r_e: units and descriptions from the signal table. `dependencies`
+/// lists the direct dependencies of F_u, F_r; the errors x_e ... r_e depend on x ... r when
 /// `errors_depend_on_state`.
 void add_state_outputs(ModelInfo& info, const std::string& prefix, bool depend_on_state);
 void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);

@@ -38,11 +38,20 @@ std::string xml_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -86,10 +95,10 @@ std::string model_description(const ModelInfo& info) {
   o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
     << "<!-- Generated at build time from the variable table in fmu/" << info.model_name
     << "/ by fmu/fmi2/describe.cpp. Do not edit. -->\n"
-    << "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"" << info.model_name
-    << "\" guid=\"" << info.guid() << "\" description=\"" << xml_escape(info.description)
-    << "\" author=\"auvtrack\" version=\"" << info.version
-    << "\" generationTool=\"auvtrack " << auvtrack::version
+    << "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"" << info.model_name << "\" guid=\""
+    << info.guid() << "\" description=\"" << xml_escape(info.description)
+    << "\" author=\"auvtrack\" version=\"" << info.version << "\" generationTool=\"auvtrack "
+    << auvtrack::version
     << " (fmu/fmi2/describe)\" variableNamingConvention=\"flat\" numberOfEventIndicators=\"0\">\n";
   const char* common =
       " canBeInstantiatedOnlyOncePerProcess=\"false\" canNotUseMemoryManagementFunctions=\"true\""
@@ -196,8 +205,7 @@ std::string variables_html(const ModelInfo& info) {
     o << "<tr><td><code>" << xml_escape(v.name) << "</code></td><td>" << vr << "</td><td>"
       << to_string(v.causality) << "</td><td>" << to_string(v.variability) << "</td><td>"
       << to_string(v.type) << "</td><td>" << start_or_dash(v) << "</td><td>"
-      << xml_escape(unit_or_dash(v)) << "</td><td>" << xml_escape(v.description)
-      << "</td></tr>\n";
+      << xml_escape(unit_or_dash(v)) << "</td><td>" << xml_escape(v.description) << "</td></tr>\n";
   }
   o << "</table>\n";
   return o.str();
@@ -242,20 +250,24 @@ std::string documentation(const ModelInfo& info, const std::string& description,
   const auto& ex = info.default_experiment;
   std::string interfaces;
   if (info.co_simulation) interfaces += "co-simulation";
-  if (info.model_exchange) interfaces += std::string(interfaces.empty() ? "" : " and ") +
-                                         "model exchange";
+  if (info.model_exchange)
+    interfaces += std::string(interfaces.empty() ? "" : " and ") + "model exchange";
   std::string deps;
   if (runtime_dependencies.empty()) {
-    deps = "<p>None beyond the C library: <code>libc</code> and <code>libm</code> (SUNDIALS, "
-           "libstdc++ and libgcc are linked statically). Only the <code>fmi2*</code> "
-           "functions are exported.</p>\n";
+    deps =
+        "<p>None beyond the C library: <code>libc</code> and <code>libm</code> (SUNDIALS, "
+        "libstdc++ and libgcc are linked statically). Only the <code>fmi2*</code> "
+        "functions are exported.</p>\n";
   } else {
-    deps = "<p>This binary was built against an MPI-enabled SUNDIALS (linked statically), "
-           "whose core references MPI: besides <code>libc</code> and <code>libm</code> it "
-           "needs at run time:</p>\n<ul>\n";
-    for (const auto& d : runtime_dependencies) deps += "<li><code>" + xml_escape(d) + "</code></li>\n";
-    deps += "</ul>\n<p>Install the MPI runtime (Debian: <code>libopenmpi3t64</code> or the "
-            "package providing these libraries) on machines that load the FMU.</p>\n";
+    deps =
+        "<p>This binary was built against an MPI-enabled SUNDIALS (linked statically), "
+        "whose core references MPI: besides <code>libc</code> and <code>libm</code> it "
+        "needs at run time:</p>\n<ul>\n";
+    for (const auto& d : runtime_dependencies)
+      deps += "<li><code>" + xml_escape(d) + "</code></li>\n";
+    deps +=
+        "</ul>\n<p>Install the MPI runtime (Debian: <code>libopenmpi3t64</code> or the "
+        "package providing these libraries) on machines that load the FMU.</p>\n";
   }
   std::string body = description;
   body = replace_all(body, "@MODEL_NAME@", info.model_name);
@@ -271,14 +283,15 @@ std::string documentation(const ModelInfo& info, const std::string& description,
     << "/description.html and the variable table. -->\n"
     << "<h1>" << info.model_name << "</h1>\n<p><em>" << xml_escape(info.description)
     << "</em></p>\n<p>FMI 2.0 " << interfaces << " FMU, auvtrack " << info.version
-    << ", GUID <code>" << info.guid() << "</code>. Default experiment " << format_real(ex.start_time)
-    << "&ndash;" << format_real(ex.stop_time) << " s, step " << format_real(ex.step_size)
-    << " s, tolerance " << format_real(ex.tolerance) << ".</p>\n"
+    << ", GUID <code>" << info.guid() << "</code>. Default experiment "
+    << format_real(ex.start_time) << "&ndash;" << format_real(ex.stop_time) << " s, step "
+    << format_real(ex.step_size) << " s, tolerance " << format_real(ex.tolerance) << ".</p>\n"
     << body << "\n<h2>Variables</h2>\n"
     << "<p>Value references are the table positions. Parameters are checked when "
        "initialization ends (<code>fmi2ExitInitializationMode</code>): a bad value gives "
        "<code>fmi2Error</code> with a message naming the parameter and the constraint.</p>\n"
-    << variables_html(info) << "<h2>Runtime dependencies</h2>\n" << deps
+    << variables_html(info) << "<h2>Runtime dependencies</h2>\n"
+    << deps
     << "<h2>Logging</h2>\n<p>Log categories (<code>fmi2SetDebugLogging</code>):</p>\n<ul>\n";
   for (const auto& c : ModelInfo::log_categories())
     o << "<li><code>" << c.name << "</code>: " << xml_escape(c.description) << "</li>\n";

@@ -14,18 +14,16 @@ using namespace auvtrack::fmi2;
 namespace {
 
 // Call masks (FMI 2.0: ME state table 3.2.3, CS state table 4.2.4).
-constexpr unsigned kAny = kInstantiated | kInitializationMode | kEventMode |
-                          kContinuousTimeMode | kStepComplete | kStepFailed | kStepCanceled |
-                          kTerminated | kError;
-constexpr unsigned kGet = kInitializationMode | kEventMode | kContinuousTimeMode |
+constexpr unsigned kAny = kInstantiated | kInitializationMode | kEventMode | kContinuousTimeMode |
                           kStepComplete | kStepFailed | kStepCanceled | kTerminated | kError;
-constexpr unsigned kSetReal = kInstantiated | kInitializationMode | kEventMode |
-                              kContinuousTimeMode | kStepComplete;
-constexpr unsigned kSetDiscrete = kInstantiated | kInitializationMode | kEventMode |
-                                  kStepComplete;
+constexpr unsigned kGet = kInitializationMode | kEventMode | kContinuousTimeMode | kStepComplete |
+                          kStepFailed | kStepCanceled | kTerminated | kError;
+constexpr unsigned kSetReal =
+    kInstantiated | kInitializationMode | kEventMode | kContinuousTimeMode | kStepComplete;
+constexpr unsigned kSetDiscrete = kInstantiated | kInitializationMode | kEventMode | kStepComplete;
 constexpr unsigned kTerminate = kEventMode | kContinuousTimeMode | kStepComplete | kStepFailed;
-constexpr unsigned kMEStates = kInitializationMode | kEventMode | kContinuousTimeMode |
-                               kTerminated | kError;
+constexpr unsigned kMEStates =
+    kInitializationMode | kEventMode | kContinuousTimeMode | kTerminated | kError;
 constexpr unsigned kStatus = kStepComplete | kStepFailed | kStepCanceled | kTerminated;
 
 /// Run `body` on the instance behind `c` (NULL or foreign components give fmi2Error).
@@ -146,13 +144,11 @@ void fmi2FreeInstance(fmi2Component c) {
   delete i;
 }
 
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined,
-                               fmi2Real tolerance, fmi2Real startTime,
-                               fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
+                               fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
   return call(c, "fmi2SetupExperiment", kInstantiated, [&] {
-    return Instance::from(c)->setup_experiment(toleranceDefined != fmi2False, tolerance,
-                                               startTime, stopTimeDefined != fmi2False,
-                                               stopTime);
+    return Instance::from(c)->setup_experiment(toleranceDefined != fmi2False, tolerance, startTime,
+                                               stopTimeDefined != fmi2False, stopTime);
   });
 }
 
@@ -230,8 +226,7 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
-  return call(c, "fmi2FreeFMUstate", kAny,
-              [&] { return Instance::from(c)->free_state(FMUstate); });
+  return call(c, "fmi2FreeFMUstate", kAny, [&] { return Instance::from(c)->free_state(FMUstate); });
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t* size) {
@@ -239,14 +234,14 @@ fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, si
               [&] { return Instance::from(c)->serialized_size(FMUstate, size); });
 }
 
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate,
-                                 fmi2Byte serializedState[], size_t size) {
+fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
+                                 size_t size) {
   return call(c, "fmi2SerializeFMUstate", kAny,
               [&] { return Instance::from(c)->serialize(FMUstate, serializedState, size); });
 }
 
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[],
-                                   size_t size, fmi2FMUstate* FMUstate) {
+fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
+                                   fmi2FMUstate* FMUstate) {
   return call(c, "fmi2DeSerializeFMUstate", kAny,
               [&] { return Instance::from(c)->deserialize(serializedState, size, FMUstate); });
 }
@@ -320,17 +315,15 @@ fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal
 
 // ------------------------------------------------------------------ co-simulation
 
-fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                       size_t nvr, const fmi2Integer order[],
-                                       const fmi2Real value[]) {
+fmi2Status fmi2SetRealInputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                       const fmi2Integer order[], const fmi2Real value[]) {
   (void)vr, (void)nvr, (void)order, (void)value;
   return unsupported(c, "fmi2SetRealInputDerivatives",
                      "inputs are held constant over a step (canInterpolateInputs=\"false\")");
 }
 
-fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[],
-                                        size_t nvr, const fmi2Integer order[],
-                                        fmi2Real value[]) {
+fmi2Status fmi2GetRealOutputDerivatives(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
+                                        const fmi2Integer order[], fmi2Real value[]) {
   (void)vr, (void)nvr, (void)order, (void)value;
   return unsupported(c, "fmi2GetRealOutputDerivatives",
                      "the FMU declares maxOutputDerivativeOrder=\"0\"");

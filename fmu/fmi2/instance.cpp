@@ -13,16 +13,26 @@ namespace auvtrack::fmi2 {
 
 const char* mode_name(unsigned mode) {
   switch (mode) {
-    case kInstantiated: return "Instantiated";
-    case kInitializationMode: return "InitializationMode";
-    case kEventMode: return "EventMode";
-    case kContinuousTimeMode: return "ContinuousTimeMode";
-    case kStepComplete: return "StepComplete";
-    case kStepFailed: return "StepFailed";
-    case kStepCanceled: return "StepCanceled";
-    case kTerminated: return "Terminated";
-    case kError: return "Error";
-    case kFatal: return "Fatal";
+    case kInstantiated:
+      return "Instantiated";
+    case kInitializationMode:
+      return "InitializationMode";
+    case kEventMode:
+      return "EventMode";
+    case kContinuousTimeMode:
+      return "ContinuousTimeMode";
+    case kStepComplete:
+      return "StepComplete";
+    case kStepFailed:
+      return "StepFailed";
+    case kStepCanceled:
+      return "StepCanceled";
+    case kTerminated:
+      return "Terminated";
+    case kError:
+      return "Error";
+    case kFatal:
+      return "Fatal";
   }
   return "?";
 }
@@ -57,8 +67,10 @@ std::vector<double> read_state_bytes(const fmi2Byte bytes[], std::size_t size,
                                      const std::string& guid, const std::string& function) {
   if (!bytes) throw Refused(function + ": serializedState is NULL");
   if (size < kSerialHead)
-    throw Refused(function + ": " + std::to_string(size) + " bytes are too short for a "
-                  "serialized auvtrack FMU state (at least " + std::to_string(kSerialHead) + ")");
+    throw Refused(function + ": " + std::to_string(size) +
+                  " bytes are too short for a "
+                  "serialized auvtrack FMU state (at least " +
+                  std::to_string(kSerialHead) + ")");
   if (std::memcmp(bytes, kSerialMagic, sizeof kSerialMagic) != 0)
     throw Refused(function + ": not a serialized auvtrack FMU state (wrong magic)");
   if (std::memcmp(bytes + sizeof kSerialMagic, guid_field(guid).data(), kGuidBytes) != 0)
@@ -68,9 +80,8 @@ std::vector<double> read_state_bytes(const fmi2Byte bytes[], std::size_t size,
   const std::size_t payload = size - kSerialHead;
   if (count > kMaxStateNumbers || payload % sizeof(double) != 0 ||
       count != payload / sizeof(double))
-    throw Refused(function + ": the state declares " + std::to_string(count) +
-                  " numbers, its " + std::to_string(size) + " bytes hold " +
-                  std::to_string(payload / sizeof(double)) +
+    throw Refused(function + ": the state declares " + std::to_string(count) + " numbers, its " +
+                  std::to_string(size) + " bytes hold " + std::to_string(payload / sizeof(double)) +
                   (payload % sizeof(double) ? " and a partial one" : "") + " (at most " +
                   std::to_string(kMaxStateNumbers) + " allowed)");
   std::vector<double> numbers(static_cast<std::size_t>(count));
@@ -118,19 +129,22 @@ std::string with_values_set(const std::string& message, const Values& values) {
 }
 
 /// Throws auvtrack::Error unless `value` (calculated variable `name`) is finite.
-void require_finite_result(const std::string& name, double value, double t,
-                           const Values& values) {
+void require_finite_result(const std::string& name, double value, double t, const Values& values) {
   if (!std::isfinite(value))
     throw auvtrack::Error(name + " evaluated to " + number(value) + " at t = " + number(t) +
                           " s: the parameters or inputs are too extreme for finite "
-                          "arithmetic (" + set_away_from_defaults(values) + ")");
+                          "arithmetic (" +
+                          set_away_from_defaults(values) + ")");
 }
 
 }  // namespace
 
 Instance::Instance(const Definition& definition, Interface kind, std::string name,
                    const fmi2CallbackFunctions* callbacks, bool logging_on)
-    : def_(definition), kind_(kind), name_(std::move(name)), guid_(definition.info.guid()),
+    : def_(definition),
+      kind_(kind),
+      name_(std::move(name)),
+      guid_(definition.info.guid()),
       values_(definition.info) {
   if (callbacks) callbacks_ = *callbacks;
   if (logging_on)
@@ -156,8 +170,7 @@ void Instance::log(fmi2Status status, const char* category, const std::string& m
     text += ch;
     if (ch == '%') text += '%';
   }
-  callbacks_.logger(callbacks_.componentEnvironment, name_.c_str(), status, category,
-                    text.c_str());
+  callbacks_.logger(callbacks_.componentEnvironment, name_.c_str(), status, category, text.c_str());
 }
 
 void Instance::require(Interface kind, const char* function) const {
@@ -168,8 +181,7 @@ void Instance::require(Interface kind, const char* function) const {
                     (kind_ == Interface::CoSimulation ? "co-simulation" : "model exchange"));
 }
 
-const Variable& Instance::variable(fmi2ValueReference vr, Type type,
-                                   const char* function) const {
+const Variable& Instance::variable(fmi2ValueReference vr, Type type, const char* function) const {
   if (vr >= info().size())
     throw CallError(std::string(function) + ": unknown value reference " + std::to_string(vr));
   const Variable& v = info().at(vr);
@@ -194,8 +206,7 @@ std::unique_ptr<Model> Instance::create_model() {
   debug("logSolver", [&] {
     std::ostringstream o;
     o << "model built at t = " << number(model->time()) << " (tolerance "
-      << (experiment_.tolerance_defined ? "from fmi2SetupExperiment "
-                                        : "from the rtol parameter ")
+      << (experiment_.tolerance_defined ? "from fmi2SetupExperiment " : "from the rtol parameter ")
       << number(experiment_.tolerance_defined ? experiment_.tolerance
                                               : (info().has("rtol") ? values_.real("rtol") : 0))
       << ")";
@@ -262,9 +273,8 @@ fmi2Status Instance::set_debug_logging(bool on, std::size_t n, const fmi2String 
   return fmi2OK;
 }
 
-fmi2Status Instance::setup_experiment(bool tolerance_defined, double tolerance,
-                                      double start_time, bool stop_time_defined,
-                                      double stop_time) {
+fmi2Status Instance::setup_experiment(bool tolerance_defined, double tolerance, double start_time,
+                                      bool stop_time_defined, double stop_time) {
   const Experiment experiment{start_time, tolerance_defined, tolerance, stop_time_defined,
                               stop_time};
   const std::string problem = experiment_problem(experiment);
@@ -348,8 +358,9 @@ void check_settable(const Variable& v, unsigned mode, double value, const char* 
     case Causality::Parameter:
       if (v.variability == Variability::Fixed && mode != kInstantiated &&
           mode != kInitializationMode)
-        throw CallError(where + " is a fixed parameter: set it before fmi2ExitInitializationMode"
-                                " (or call fmi2Reset)");
+        throw CallError(where +
+                        " is a fixed parameter: set it before fmi2ExitInitializationMode"
+                        " (or call fmi2Reset)");
       break;
     case Causality::Input:
       if (!std::isfinite(value))
@@ -368,8 +379,7 @@ fmi2Status Instance::set_values(Type type, const char* function, const fmi2Value
   if (n == 0) return fmi2OK;
   if (!vr || !value) throw CallError(std::string(function) + ": NULL argument");
   for (std::size_t i = 0; i < n; ++i)  // all or nothing
-    check_settable(variable(vr[i], type, function), mode_, static_cast<double>(value[i]),
-                   function);
+    check_settable(variable(vr[i], type, function), mode_, static_cast<double>(value[i]), function);
   for (std::size_t i = 0; i < n; ++i) {
     if (info().at(vr[i]).causality == Causality::Parameter) parameters_changed_ = true;
     values_[vr[i]] = static_cast<double>(value[i]);
@@ -391,14 +401,10 @@ fmi2Status Instance::set_integer(const fmi2ValueReference vr[], std::size_t n,
 // ---------------------------------------------------------------- FMU state
 
 std::vector<double> Instance::save_numbers() const {
-  std::vector<double> n = {kFormatVersion,
-                           static_cast<double>(mode_),
-                           experiment_.start_time,
-                           experiment_.tolerance_defined ? 1.0 : 0.0,
-                           experiment_.tolerance,
-                           experiment_.stop_time_defined ? 1.0 : 0.0,
-                           experiment_.stop_time,
-                           static_cast<double>(values_.size())};
+  std::vector<double> n = {kFormatVersion,         static_cast<double>(mode_),
+                           experiment_.start_time, experiment_.tolerance_defined ? 1.0 : 0.0,
+                           experiment_.tolerance,  experiment_.stop_time_defined ? 1.0 : 0.0,
+                           experiment_.stop_time,  static_cast<double>(values_.size())};
   n.insert(n.end(), values_.data().begin(), values_.data().end());
   // In initialization mode the model is provisional: it is rebuilt from the values.
   const bool with_model = model_ && mode_ != kInitializationMode;
@@ -414,10 +420,10 @@ std::vector<double> Instance::save_numbers() const {
 namespace {
 /// The modes an instance of interface `kind` can be in when it saves its state.
 bool mode_of(Interface kind, double m, unsigned& mode) {
-  static constexpr unsigned cs[] = {kInstantiated, kInitializationMode, kStepComplete,
-                                    kStepFailed,   kStepCanceled,       kTerminated, kError};
-  static constexpr unsigned me[] = {kInstantiated, kInitializationMode, kEventMode,
-                                    kContinuousTimeMode, kTerminated,   kError};
+  static constexpr unsigned cs[] = {kInstantiated, kInitializationMode, kStepComplete, kStepFailed,
+                                    kStepCanceled, kTerminated,         kError};
+  static constexpr unsigned me[] = {kInstantiated,       kInitializationMode, kEventMode,
+                                    kContinuousTimeMode, kTerminated,         kError};
   const auto pick = [&](const auto& modes) {
     for (unsigned x : modes)
       if (m == static_cast<double>(x)) return mode = x, true;  // exact: no cast of m
@@ -427,8 +433,7 @@ bool mode_of(Interface kind, double m, unsigned& mode) {
 }
 }  // namespace
 
-Instance::Decoded Instance::decode_state(const std::vector<double>& n,
-                                         const char* function) const {
+Instance::Decoded Instance::decode_state(const std::vector<double>& n, const char* function) const {
   const std::string invalid = std::string(function) + ": the FMU state is invalid: ";
   const auto refuse = [&](const std::string& why) { return Refused(invalid + why); };
   // Layout: version, mode, experiment (5), count, values (count), with_model,
@@ -448,13 +453,11 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n,
   };
   for (std::size_t i = 2; i < 7; ++i)  // also the values of undefined ones
     if (!std::isfinite(n[i])) throw refuse("the experiment's numbers must be finite");
-  d.experiment = {n[2], flag(n[3], "toleranceDefined"), n[4], flag(n[5], "stopTimeDefined"),
-                  n[6]};
+  d.experiment = {n[2], flag(n[3], "toleranceDefined"), n[4], flag(n[5], "stopTimeDefined"), n[6]};
   if (const auto problem = experiment_problem(d.experiment); !problem.empty())
     throw refuse(problem);
   if (n[7] != static_cast<double>(count))
-    throw refuse("it holds " + number(n[7]) + " variables, the FMU has " +
-                 std::to_string(count));
+    throw refuse("it holds " + number(n[7]) + " variables, the FMU has " + std::to_string(count));
   for (unsigned i = 0; i < count; ++i) {
     const Variable& v = info().at(i);
     const double x = n[head + i];
@@ -485,7 +488,7 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n,
     if (!std::isfinite(x)) throw refuse("the model's numbers must be finite");
   try {
     d.model = build_model(d.values, d.experiment);  // checks the parameters
-    d.model->restore(model_numbers);                 // checks the model's numbers
+    d.model->restore(model_numbers);                // checks the model's numbers
   } catch (const auvtrack::Error& e) {
     throw refuse(e.what());
   }
@@ -532,8 +535,9 @@ fmi2Status Instance::set_state(fmi2FMUstate state) {
   parameters_changed_ = true;
   outputs_stale_ = true;
   mode_ = d.mode;
-  debug("logSolver", [&] { return "FMU state restored at t = " +
-                                  (model_ ? number(model_->time()) : std::string("-")); });
+  debug("logSolver", [&] {
+    return "FMU state restored at t = " + (model_ ? number(model_->time()) : std::string("-"));
+  });
   return fmi2OK;
 }
 
@@ -557,8 +561,8 @@ fmi2Status Instance::serialize(fmi2FMUstate state, fmi2Byte bytes[], std::size_t
   std::size_t need = 0;
   serialized_size(state, &need);
   if (!bytes || size < need)
-    throw CallError("fmi2SerializeFMUstate: buffer of " + std::to_string(size) +
-                    " bytes, need " + std::to_string(need));
+    throw CallError("fmi2SerializeFMUstate: buffer of " + std::to_string(size) + " bytes, need " +
+                    std::to_string(need));
   const auto& s = saved(state, "fmi2SerializeFMUstate");
   char* p = bytes;
   std::memcpy(p, kSerialMagic, sizeof kSerialMagic);
@@ -572,8 +576,7 @@ fmi2Status Instance::serialize(fmi2FMUstate state, fmi2Byte bytes[], std::size_t
   return fmi2OK;
 }
 
-fmi2Status Instance::deserialize(const fmi2Byte bytes[], std::size_t size,
-                                 fmi2FMUstate* state) {
+fmi2Status Instance::deserialize(const fmi2Byte bytes[], std::size_t size, fmi2FMUstate* state) {
   if (!state) throw Refused("fmi2DeSerializeFMUstate: FMUstate is NULL");
   auto s = std::make_unique<SavedState>();
   s->numbers = read_state_bytes(bytes, size, guid_, "fmi2DeSerializeFMUstate");
@@ -669,8 +672,7 @@ fmi2Status Instance::get_continuous_states(fmi2Real x[], std::size_t n) {
 }
 
 fmi2Status Instance::get_nominals(fmi2Real x[], std::size_t n) {
-  check_count(n, info().number_of_continuous_states(), "fmi2GetNominalsOfContinuousStates",
-              "nx =");
+  check_count(n, info().number_of_continuous_states(), "fmi2GetNominalsOfContinuousStates", "nx =");
   if (n && !x) throw CallError("fmi2GetNominalsOfContinuousStates: x_nominal is NULL");
   const auto states = info().states();
   for (std::size_t i = 0; i < n; ++i) x[i] = info().at(states[i]).nominal.value_or(1.0);
@@ -681,9 +683,10 @@ fmi2Status Instance::get_nominals(fmi2Real x[], std::size_t n) {
 
 fmi2Status Instance::do_step(double current, double h) {
   if (!std::isfinite(current) || !std::isfinite(h) || !(h > 0))
-    throw CallError("fmi2DoStep: currentCommunicationPoint must be finite and "
-                    "communicationStepSize finite and > 0 (got " + number(current) + ", " +
-                    number(h) + ")");
+    throw CallError(
+        "fmi2DoStep: currentCommunicationPoint must be finite and "
+        "communicationStepSize finite and > 0 (got " +
+        number(current) + ", " + number(h) + ")");
   Model& m = model_for_read();
   const double t = m.time();
   if (std::abs(current - t) > 1e-9 * std::max(1.0, std::abs(t)))

@@ -2,9 +2,9 @@
 /// The variable table: lookup, consistency checks, the deterministic GUID, units.
 #include "model.hpp"
 
-#include <cstdint>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <set>
@@ -17,30 +17,42 @@ const char* to_string(Type t) { return t == Type::Real ? "Real" : "Integer"; }
 
 const char* to_string(Causality c) {
   switch (c) {
-    case Causality::Parameter: return "parameter";
-    case Causality::Input: return "input";
-    case Causality::Output: return "output";
-    case Causality::Local: return "local";
+    case Causality::Parameter:
+      return "parameter";
+    case Causality::Input:
+      return "input";
+    case Causality::Output:
+      return "output";
+    case Causality::Local:
+      return "local";
   }
   return "?";
 }
 
 const char* to_string(Variability v) {
   switch (v) {
-    case Variability::Fixed: return "fixed";
-    case Variability::Tunable: return "tunable";
-    case Variability::Discrete: return "discrete";
-    case Variability::Continuous: return "continuous";
+    case Variability::Fixed:
+      return "fixed";
+    case Variability::Tunable:
+      return "tunable";
+    case Variability::Discrete:
+      return "discrete";
+    case Variability::Continuous:
+      return "continuous";
   }
   return "?";
 }
 
 const char* to_string(Initial i) {
   switch (i) {
-    case Initial::None: return "";
-    case Initial::Exact: return "exact";
-    case Initial::Approx: return "approx";
-    case Initial::Calculated: return "calculated";
+    case Initial::None:
+      return "";
+    case Initial::Exact:
+      return "exact";
+    case Initial::Approx:
+      return "approx";
+    case Initial::Calculated:
+      return "calculated";
   }
   return "?";
 }
@@ -130,9 +142,8 @@ std::string ModelInfo::canonical_text() const {
   std::ostringstream o;
   o << "fmi2|" << model_name << '|' << version << '|' << co_simulation << model_exchange << '|'
     << format_real(default_experiment.start_time) << '|'
-    << format_real(default_experiment.stop_time) << '|'
-    << format_real(default_experiment.step_size) << '|'
-    << format_real(default_experiment.tolerance) << '\n';
+    << format_real(default_experiment.stop_time) << '|' << format_real(default_experiment.step_size)
+    << '|' << format_real(default_experiment.tolerance) << '\n';
   for (unsigned i = 0; i < variables_.size(); ++i) {
     const auto& v = variables_[i];
     o << i << '|' << v.name << '|' << to_string(v.type) << '|' << to_string(v.causality) << '|'
@@ -163,8 +174,7 @@ std::string ModelInfo::guid() const {
   char buf[48];
   using ull = unsigned long long;
   std::snprintf(buf, sizeof buf, "{%08llx-%04llx-%04llx-%04llx-%012llx}", ull(a >> 32),
-                ull((a >> 16) & 0xffff), ull(a & 0xffff), ull(b >> 48),
-                ull(b & 0xffffffffffffULL));
+                ull((a >> 16) & 0xffff), ull(a & 0xffff), ull(b >> 48), ull(b & 0xffffffffffffULL));
   return buf;
 }
 
@@ -213,9 +223,7 @@ Values::Values(const ModelInfo& info) : info_(&info), v_(info.size(), 0.0) {
     if (info.at(i).start) v_[i] = *info.at(i).start;
 }
 
-int Values::integer(const std::string& name) const {
-  return static_cast<int>(v_[info_->vr(name)]);
-}
+int Values::integer(const std::string& name) const { return static_cast<int>(v_[info_->vr(name)]); }
 
 namespace {
 [[noreturn]] void unsupported(const char* what) {

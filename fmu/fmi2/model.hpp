@@ -82,9 +82,9 @@ struct LogCategory {
 /// The whole table of one FMU.
 class ModelInfo {
  public:
-  std::string model_name;        ///< also the modelIdentifier (the .so name)
-  std::string description;       ///< one line (modelDescription description attribute)
-  std::string version;           ///< model version (the auvtrack version)
+  std::string model_name;   ///< also the modelIdentifier (the .so name)
+  std::string description;  ///< one line (modelDescription description attribute)
+  std::string version;      ///< model version (the auvtrack version)
   bool co_simulation = true;
   bool model_exchange = false;
   DefaultExperiment default_experiment{};
@@ -173,8 +173,7 @@ class Model {
 
 /// Builds the model from the parameter and input values at the experiment's start time.
 using Factory = std::function<std::unique_ptr<Model>(const Values& values,
-                                                     const Experiment& experiment,
-                                                     Interface kind)>;
+                                                     const Experiment& experiment, Interface kind)>;
 
 struct Definition {
   ModelInfo info;

@@ -114,8 +114,7 @@ double CheckedValues::number(const std::string& table, const std::string& key) c
   return v.numbers.front();
 }
 
-std::vector<double> CheckedValues::numbers(const std::string& table,
-                                           const std::string& key) const {
+std::vector<double> CheckedValues::numbers(const std::string& table, const std::string& key) const {
   const Value& v = find(table, key);
   if (!v.is_array)
     throw std::runtime_error(source_ + ": [" + table + "] " + key + " is a number, not an array");

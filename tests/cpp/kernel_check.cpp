@@ -119,9 +119,8 @@ std::map<std::string, double> integrator_kernel_discrepancies(int n, unsigned se
   for (double a : {1.0, -1.0, 0.75}) {
     for (double b : {1.0, -1.0, -0.3}) {
       for (int z : {4, 0, 1})  // a separate result, z == x, z == y
-        vector_op("linear_sum", {z}, [&](VectorSet& s) {
-          N_VLinearSum(a, s.v[0], b, s.v[1], s.v[z]);
-        });
+        vector_op("linear_sum", {z},
+                  [&](VectorSet& s) { N_VLinearSum(a, s.v[0], b, s.v[1], s.v[z]); });
     }
   }
   vector_op("const", {4}, [](VectorSet& s) { N_VConst(0.37, s.v[4]); });
@@ -270,6 +269,5 @@ std::map<std::string, double> integrator_kernel_discrepancies(int n, unsigned se
   out["linear_solve"] = worst;
   return out;
 }
-
 
 }  // namespace auvtrack::test_support

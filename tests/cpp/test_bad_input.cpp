@@ -67,9 +67,9 @@ TEST(BadInput, VehicleParamsMassesMustBePositiveAndFinite) {
   for (const char* name : {"m11", "m22", "m33"}) {
     for (double bad : {0.0, -1.0, kNaN, kInf, -kInf}) {
       VehicleParams p = kPaper;
-      double VehicleParams::*field = std::string(name) == "m11"   ? &VehicleParams::m11
-                                     : std::string(name) == "m22" ? &VehicleParams::m22
-                                                                  : &VehicleParams::m33;
+      double VehicleParams::* field = std::string(name) == "m11"   ? &VehicleParams::m11
+                                      : std::string(name) == "m22" ? &VehicleParams::m22
+                                                                   : &VehicleParams::m33;
       p.*field = bad;
       EXPECT_TRUE(throws_invalid([&] { p.validate(); }, name)) << name << " = " << bad;
       EXPECT_TRUE(throws_invalid([&] { Vehicle v(p); }, name)) << name << " = " << bad;
@@ -79,8 +79,8 @@ TEST(BadInput, VehicleParamsMassesMustBePositiveAndFinite) {
 
 TEST(BadInput, VehicleParamsDragsMustBeNonNegativeAndFinite) {
   const std::pair<const char*, double VehicleParams::*> drags[] = {
-      {"Xu", &VehicleParams::Xu}, {"Xuu", &VehicleParams::Xuu}, {"Yv", &VehicleParams::Yv},
-      {"Yvv", &VehicleParams::Yvv}, {"Nr", &VehicleParams::Nr}, {"Nrr", &VehicleParams::Nrr}};
+      {"Xu", &VehicleParams::Xu},   {"Xuu", &VehicleParams::Xuu}, {"Yv", &VehicleParams::Yv},
+      {"Yvv", &VehicleParams::Yvv}, {"Nr", &VehicleParams::Nr},   {"Nrr", &VehicleParams::Nrr}};
   for (const auto& [name, field] : drags) {
     for (double bad : {-1e-9, -5.0, kNaN, kInf}) {
       VehicleParams p = kPaper;
@@ -123,8 +123,7 @@ TEST(BadInput, ReferenceAndControllersNeedM11BelowM22) {
       EXPECT_TRUE(throws_invalid(
           [&] { InverseDynamicsController c(p, Vector2(25, 25), Vector2(5, 5)); }, name));
       EXPECT_TRUE(throws_invalid(
-          [&] { PaperInverseDynamicsController c(p, Vector3(1, 1, 1), Vector3(1, 1, 1)); },
-          name));
+          [&] { PaperInverseDynamicsController c(p, Vector3(1, 1, 1), Vector3(1, 1, 1)); }, name));
     }
     // ... while such a plant under a valid controller simulates fine.
     EXPECT_NO_THROW(simulate(p, circle(), look_ahead(), 10.0, 1.0));
@@ -137,19 +136,26 @@ TEST(BadInput, OpenLoopSimulateArguments) {
   negative_atol.atol = -1.0;
   const std::vector<double> t = {0, 1, 2}, f = {0, 0, 0};
   EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {}, {}, {}); }, "t"));
-  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, {0, 0}, f); }, "F_u"));
+  EXPECT_TRUE(
+      throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, {0, 0}, f); }, "F_u"));
   EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, {0}); }, "F_r"));
-  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, 2, 1}, f, f); }, "t"));
-  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, 1, 1}, f, f); }, "t"));
-  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, kNaN, 2}, f, f); }, "t"));
-  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, {0, kInf, 0}, f); }, "F_u"));
-  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, {kNaN, 0, 0}); }, "F_r"));
+  EXPECT_TRUE(
+      throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, 2, 1}, f, f); }, "t"));
+  EXPECT_TRUE(
+      throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, 1, 1}, f, f); }, "t"));
+  EXPECT_TRUE(
+      throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), {0, kNaN, 2}, f, f); }, "t"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, {0, kInf, 0}, f); },
+                             "F_u"));
+  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, {kNaN, 0, 0}); },
+                             "F_r"));
   State bad = State::Zero();
   bad[4] = kNaN;
   EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, bad, t, f, f); }, "initial_state"));
-  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, f, nullptr, zero_rtol); }, "rtol"));
-  EXPECT_TRUE(throws_invalid([&] { simulate_open_loop(kPaper, State::Zero(), t, f, f, nullptr, negative_atol); },
-                             "atol"));
+  EXPECT_TRUE(throws_invalid(
+      [&] { simulate_open_loop(kPaper, State::Zero(), t, f, f, nullptr, zero_rtol); }, "rtol"));
+  EXPECT_TRUE(throws_invalid(
+      [&] { simulate_open_loop(kPaper, State::Zero(), t, f, f, nullptr, negative_atol); }, "atol"));
 }
 
 // ------------------------------------------------------------------ paths
@@ -158,8 +164,7 @@ TEST(BadInput, PathParameters) {
   for (double bad : {0.0, -1.0, kNaN, kInf}) {
     EXPECT_TRUE(throws_invalid([&] { Circle c(bad); }, "radius")) << bad;
     EXPECT_TRUE(throws_invalid([&] { FigureEight f(bad); }, "amplitude")) << bad;
-    EXPECT_TRUE(throws_invalid([&] { StraightLine s(Eigen::Vector2d::Zero(), 0.0, bad); },
-                               "speed"))
+    EXPECT_TRUE(throws_invalid([&] { StraightLine s(Eigen::Vector2d::Zero(), 0.0, bad); }, "speed"))
         << bad;
   }
   for (double bad : {0.0, kNaN, kInf, -kInf}) {  // zero rate: the path stands still
@@ -167,17 +172,15 @@ TEST(BadInput, PathParameters) {
     EXPECT_TRUE(throws_invalid([&] { FigureEight f(20.0, bad); }, "rate")) << bad;
   }
   for (double bad : {kNaN, kInf}) {
-    EXPECT_TRUE(throws_invalid([&] { Circle c(10.0, 0.01, Eigen::Vector2d(bad, 0.0)); },
-                               "center"));
-    EXPECT_TRUE(throws_invalid([&] { FigureEight f(20.0, 0.01, Eigen::Vector2d(0.0, bad)); },
-                               "center"));
-    EXPECT_TRUE(throws_invalid([&] { Circle c(10.0, 0.01, Eigen::Vector2d::Zero(), bad); },
-                               "phase"));
-    EXPECT_TRUE(throws_invalid(
-        [&] { FigureEight f(20.0, 0.01, Eigen::Vector2d::Zero(), bad); }, "phase"));
+    EXPECT_TRUE(throws_invalid([&] { Circle c(10.0, 0.01, Eigen::Vector2d(bad, 0.0)); }, "center"));
+    EXPECT_TRUE(
+        throws_invalid([&] { FigureEight f(20.0, 0.01, Eigen::Vector2d(0.0, bad)); }, "center"));
+    EXPECT_TRUE(
+        throws_invalid([&] { Circle c(10.0, 0.01, Eigen::Vector2d::Zero(), bad); }, "phase"));
+    EXPECT_TRUE(
+        throws_invalid([&] { FigureEight f(20.0, 0.01, Eigen::Vector2d::Zero(), bad); }, "phase"));
     EXPECT_TRUE(throws_invalid([&] { StraightLine s(Eigen::Vector2d(bad, 0.0)); }, "start"));
-    EXPECT_TRUE(throws_invalid([&] { StraightLine s(Eigen::Vector2d::Zero(), bad); },
-                               "heading"));
+    EXPECT_TRUE(throws_invalid([&] { StraightLine s(Eigen::Vector2d::Zero(), bad); }, "heading"));
   }
   // A negative rate is valid and reverses the direction (tested in test_path / _reference).
   EXPECT_NO_THROW(Circle(10.0, -0.01));
@@ -213,20 +216,29 @@ TEST(BadInput, ReferenceStartArguments) {
   EXPECT_TRUE(throws_invalid([] { ReferenceModel m(kPaper, nullptr); }, "path"));
   const ReferenceStart both{0.01, 0.05};
   for (const char* name : {"gamma0", "u_R0"}) {
-    EXPECT_TRUE(throws_invalid([&] { ReferenceGenerator g(kPaper, circle(), Formulation::Sideslip, both); }, name));
-    EXPECT_TRUE(throws_invalid([&] { ReferenceGenerator g(kPaper, circle(), Formulation::Paper, both); }, name));
+    EXPECT_TRUE(throws_invalid(
+        [&] { ReferenceGenerator g(kPaper, circle(), Formulation::Sideslip, both); }, name));
+    EXPECT_TRUE(throws_invalid(
+        [&] { ReferenceGenerator g(kPaper, circle(), Formulation::Paper, both); }, name));
   }
   for (double g0 : {kNaN, kInf, M_PI / 2, -2.0})
     EXPECT_TRUE(throws_invalid(
-        [&] { ReferenceGenerator g(kPaper, circle(), Formulation::Sideslip, ReferenceStart{g0, std::nullopt}); },
+        [&] {
+          ReferenceGenerator g(kPaper, circle(), Formulation::Sideslip,
+                               ReferenceStart{g0, std::nullopt});
+        },
         "gamma0"))
         << g0;
   for (double u0 : {kNaN, 0.0, -0.01, 0.2 /* > v_P = 0.1 */})
     EXPECT_TRUE(throws_invalid(
-        [&] { ReferenceGenerator g(kPaper, circle(), Formulation::Paper, ReferenceStart{std::nullopt, u0}); },
+        [&] {
+          ReferenceGenerator g(kPaper, circle(), Formulation::Paper,
+                               ReferenceStart{std::nullopt, u0});
+        },
         "u_R0"))
         << u0;
-  EXPECT_TRUE(throws_invalid([] { ReferenceGenerator g(kPaper, circle(), Formulation::Sideslip, {}, kNaN); }, "t0"));
+  EXPECT_TRUE(throws_invalid(
+      [] { ReferenceGenerator g(kPaper, circle(), Formulation::Sideslip, {}, kNaN); }, "t0"));
 }
 
 TEST(BadInput, PaperFormulationStartedWithSZero) {
@@ -267,23 +279,26 @@ TEST(BadInput, SolverOptions) {
   for (const auto& [name, opt] : bad) {
     EXPECT_TRUE(throws_invalid([&] { opt.validate(); }, name));
     EXPECT_TRUE(throws_invalid(
-        [&] { ReferenceGenerator g(kPaper, circle(), Formulation::Sideslip, {}, 0.0, opt); }, name));
+        [&] { ReferenceGenerator g(kPaper, circle(), Formulation::Sideslip, {}, 0.0, opt); },
+        name));
     SimulationSetup setup;
     setup.solver = opt;
-    EXPECT_TRUE(throws_invalid([&] {
-      simulate(kPaper, circle(), look_ahead(), 10.0, 1.0, InitialCondition::on_reference(), setup);
-    }, name));
+    EXPECT_TRUE(throws_invalid(
+        [&] {
+          simulate(kPaper, circle(), look_ahead(), 10.0, 1.0, InitialCondition::on_reference(),
+                   setup);
+        },
+        name));
     EXPECT_TRUE(throws_invalid([&] { PlantStepper p(kPaper, State::Zero(), 0.0, opt); }, name));
   }
 }
 
 TEST(BadInput, TimeGridAndHorizon) {
   for (double bad : {0.0, -1.0, kNaN, kInf}) {
-    EXPECT_TRUE(throws_invalid([&] { simulate(kPaper, circle(), look_ahead(), bad, 0.1); },
-                               "t_end"))
+    EXPECT_TRUE(
+        throws_invalid([&] { simulate(kPaper, circle(), look_ahead(), bad, 0.1); }, "t_end"))
         << bad;
-    EXPECT_TRUE(throws_invalid([&] { simulate(kPaper, circle(), look_ahead(), 10.0, bad); },
-                               "dt"))
+    EXPECT_TRUE(throws_invalid([&] { simulate(kPaper, circle(), look_ahead(), 10.0, bad); }, "dt"))
         << bad;
     ReferenceGenerator g(kPaper, circle());
     EXPECT_TRUE(throws_invalid([&] { g.sample(10.0, bad); }, "dt")) << bad;
@@ -294,13 +309,17 @@ TEST(BadInput, TimeGridAndHorizon) {
   // t_end <= t0
   SimulationSetup late;
   late.t0 = 10.0;
-  EXPECT_TRUE(throws_invalid([&] {
-    simulate(kPaper, circle(), look_ahead(), 5.0, 0.1, InitialCondition::on_reference(), late);
-  }, "t_end"));
+  EXPECT_TRUE(throws_invalid(
+      [&] {
+        simulate(kPaper, circle(), look_ahead(), 5.0, 0.1, InitialCondition::on_reference(), late);
+      },
+      "t_end"));
   late.t0 = kNaN;
-  EXPECT_TRUE(throws_invalid([&] {
-    simulate(kPaper, circle(), look_ahead(), 5.0, 0.1, InitialCondition::on_reference(), late);
-  }, "t0"));
+  EXPECT_TRUE(throws_invalid(
+      [&] {
+        simulate(kPaper, circle(), look_ahead(), 5.0, 0.1, InitialCondition::on_reference(), late);
+      },
+      "t0"));
 }
 
 // ------------------------------------------------------------------ controllers
@@ -310,8 +329,10 @@ TEST(BadInput, ControllerGainsLookaheadAndLimits) {
     for (int axis = 0; axis < 2; ++axis) {
       Vector2 g(25, 25);
       g[axis] = bad;
-      EXPECT_TRUE(throws_invalid([&] { InverseDynamicsController c(kPaper, g, Vector2(5, 5)); }, "kp"));
-      EXPECT_TRUE(throws_invalid([&] { InverseDynamicsController c(kPaper, Vector2(25, 25), g); }, "kd"));
+      EXPECT_TRUE(
+          throws_invalid([&] { InverseDynamicsController c(kPaper, g, Vector2(5, 5)); }, "kp"));
+      EXPECT_TRUE(
+          throws_invalid([&] { InverseDynamicsController c(kPaper, Vector2(25, 25), g); }, "kd"));
     }
     for (int axis = 0; axis < 3; ++axis) {
       Vector3 g(25, 25, 25);
@@ -364,13 +385,14 @@ TEST(BadInput, InitialConditionsAndDisturbances) {
   EXPECT_TRUE(throws_invalid([] { Disturbance d(Vector3(0, kNaN, 0)); }, "disturbance"));
   EXPECT_TRUE(throws_invalid([] { Disturbance d(DisturbanceFunction{}); }, "disturbance"));
   // A disturbance function that turns non-finite mid-run: named, not NaN.
-  const Disturbance bad_fn(DisturbanceFunction([](double t) {
-    return Vector3(t > 3.0 ? kNaN : 0.0, 0.0, 0.0);
-  }));
-  EXPECT_TRUE(throws_invalid([&] {
-    simulate(kPaper, circle(), look_ahead(), 10.0, 1.0, InitialCondition::on_reference(),
-             SimulationSetup{}, bad_fn);
-  }, "disturbance"));
+  const Disturbance bad_fn(
+      DisturbanceFunction([](double t) { return Vector3(t > 3.0 ? kNaN : 0.0, 0.0, 0.0); }));
+  EXPECT_TRUE(throws_invalid(
+      [&] {
+        simulate(kPaper, circle(), look_ahead(), 10.0, 1.0, InitialCondition::on_reference(),
+                 SimulationSetup{}, bad_fn);
+      },
+      "disturbance"));
 }
 
 TEST(BadInput, SteppersRejectNonFiniteValues) {
@@ -381,8 +403,8 @@ TEST(BadInput, SteppersRejectNonFiniteValues) {
   PlantStepper p(kPaper, State::Zero());
   EXPECT_TRUE(throws_invalid([&] { p.set_inputs(Forces{kNaN, 0}); }, "F_u"));
   EXPECT_TRUE(throws_invalid([&] { p.set_inputs(Forces{0, kInf}); }, "F_r"));
-  EXPECT_TRUE(throws_invalid([&] { p.set_inputs(Forces{0, 0}, Vector3(0, 0, kNaN)); },
-                             "disturbance"));
+  EXPECT_TRUE(
+      throws_invalid([&] { p.set_inputs(Forces{0, 0}, Vector3(0, 0, kNaN)); }, "disturbance"));
   EXPECT_TRUE(throws_invalid([&] { p.set_state(bad); }, "state"));
   PlantStepper::Snapshot ps = p.save();
   ps.state = bad;
@@ -439,8 +461,8 @@ TEST(Infeasible, PathSlowingToAStopNamesTheTime) {
   SimulationSetup setup;
   setup.solver.max_step = 0.5;
   try {
-    simulate(kPaper, slowing_line(0.013), look_ahead(), 30.0, 0.1,
-             InitialCondition::on_reference(), setup);
+    simulate(kPaper, slowing_line(0.013), look_ahead(), 30.0, 0.1, InitialCondition::on_reference(),
+             setup);
     FAIL() << "expected InfeasibleReference";
   } catch (const InfeasibleReference& e) {
     EXPECT_GE(e.time(), t_star - 1e-9);
@@ -523,8 +545,7 @@ TEST(SolverFailure, TooMuchWorkNamesFlagAndTime) {
   SimulationSetup setup;
   setup.solver.max_steps = 1;
   try {
-    simulate(kPaper, circle(), look_ahead(), 600.0, 600.0, InitialCondition::on_reference(),
-             setup);
+    simulate(kPaper, circle(), look_ahead(), 600.0, 600.0, InitialCondition::on_reference(), setup);
     FAIL() << "expected SolverError";
   } catch (const SolverError& e) {
     EXPECT_EQ(e.flag_name(), "CV_TOO_MUCH_WORK");
@@ -571,8 +592,8 @@ TEST(SolverFailure, ExceptionInTheRightHandSideKeepsItsType) {
   EXPECT_THROW(simulate(kPaper, throwing_circle(7.0), look_ahead(), 20.0, 0.1), PathBoom);
   SimulationSetup setup;
   setup.solver.max_step = 0.5;
-  ClosedLoopStepper st(kPaper, throwing_circle(7.0), look_ahead(),
-                       InitialCondition::on_reference(), setup);
+  ClosedLoopStepper st(kPaper, throwing_circle(7.0), look_ahead(), InitialCondition::on_reference(),
+                       setup);
   st.advance_to(6.0);
   const State at6 = st.state();
   EXPECT_THROW(st.advance_to(20.0), PathBoom);
@@ -584,8 +605,8 @@ TEST(SolverFailure, ExceptionInTheRightHandSideKeepsItsType) {
     if (t > 2.0) throw PathBoom("disturbance data ends");
     return Vector3::Zero();
   }));
-  EXPECT_THROW(simulate(kPaper, circle(), look_ahead(), 10.0, 0.1,
-                        InitialCondition::on_reference(), SimulationSetup{}, boom),
+  EXPECT_THROW(simulate(kPaper, circle(), look_ahead(), 10.0, 0.1, InitialCondition::on_reference(),
+                        SimulationSetup{}, boom),
                PathBoom);
 }
 
@@ -613,15 +634,15 @@ TEST(NonFinite, VehicleFunctionsNameTheArgument) {
   State bad = s;
   bad[0] = kNaN;  // x does not enter ds/dt, and is still rejected
   EXPECT_TRUE(throws_invalid([&] { v.derivatives(bad, Forces{}); }, "state"));
-  EXPECT_TRUE(throws_invalid([&] { v.derivatives(s, Forces{}, Vector3(0, kNaN, 0)); },
-                             "disturbance"));
+  EXPECT_TRUE(
+      throws_invalid([&] { v.derivatives(s, Forces{}, Vector3(0, kNaN, 0)); }, "disturbance"));
   EXPECT_TRUE(throws_invalid([&] { v.accelerations(Vector3(kInf, 0, 0), Forces{}); }, "nu"));
   EXPECT_TRUE(throws_invalid([&] { v.inverse_dynamics(0, 0, kNaN, 0, 0); }, "r"));
   EXPECT_TRUE(throws_invalid([&] { v.inverse_dynamics(0, 0, 0, 0, kInf); }, "r_dot"));
   EXPECT_TRUE(throws_invalid([&] { v.sway_acceleration(kNaN, 0, 0); }, "u"));
   // Finite arguments, overflowing result: named by the function.
-  EXPECT_TRUE(throws_invalid([&] { v.inverse_dynamics(1e300, 0, 0, 0, 0); },
-                             "Vehicle.inverse_dynamics"));
+  EXPECT_TRUE(
+      throws_invalid([&] { v.inverse_dynamics(1e300, 0, 0, 0, 0); }, "Vehicle.inverse_dynamics"));
   EXPECT_TRUE(throws_invalid([&] { v.derivatives(s, Forces{1e308, 0.0}, Vector3(1e308, 0, 0)); },
                              "Vehicle.derivatives"));
 }

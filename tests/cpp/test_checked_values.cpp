@@ -42,8 +42,7 @@ TEST(CheckedValues, ReadsNumbersArraysAndComments) {
   EXPECT_EQ(v.number("first", "b"), -1500.0);
   EXPECT_EQ(v.number("first", "c"), 42.0);
   EXPECT_EQ(v.number("first", "d"), 1e-9);
-  EXPECT_EQ(v.numbers("first", "e"),
-            (std::vector<double>{1.5, -2.0, 3.25e-4, 0.0, 0.0, 0.0}));
+  EXPECT_EQ(v.numbers("first", "e"), (std::vector<double>{1.5, -2.0, 3.25e-4, 0.0, 0.0, 0.0}));
   EXPECT_EQ(v.numbers("second", "a"), std::vector<double>{2.5});
 }
 
@@ -91,9 +90,10 @@ TEST(CheckedValues, TheDataFileParses) {
   EXPECT_EQ(auvtrack_test::checked_vector("paper_scenario", "initial_error").size(), 3u);
   EXPECT_EQ(auvtrack_test::checked_vector("paper_scenario", "initial_state").size(), 6u);
   EXPECT_EQ(auvtrack_test::checked("paper_scenario", "t_end"), 2 * M_PI / 0.01);
-  const std::pair<const char*, const char*> some[] = {
-      {"paper_literal", "position_error_abs_tol"}, {"on_reference", "horizon"},
-      {"formulations", "circle_rel_tol"}, {"paper_printed", "F_rR"}};
+  const std::pair<const char*, const char*> some[] = {{"paper_literal", "position_error_abs_tol"},
+                                                      {"on_reference", "horizon"},
+                                                      {"formulations", "circle_rel_tol"},
+                                                      {"paper_printed", "F_rR"}};
   for (const auto& [table, key] : some)
     EXPECT_NO_THROW(auvtrack_test::checked(table, key)) << table << " " << key;
 }

@@ -90,14 +90,11 @@ TEST(Controllers, LookAheadPointObeysTheCommandedAcceleration) {
       const Vector2 p_dot = rot(psi) * Vector2(u, v + L * r);
       const Vector2 p_ddot =
           rot(psi) * Vector2(acc[0] - r * (v + L * r), acc[1] + L * acc[2] + r * u);
-      const Vector2 pR =
-          Vector2(ref.x, ref.y) + L * Vector2(std::cos(ref.psi), std::sin(ref.psi));
+      const Vector2 pR = Vector2(ref.x, ref.y) + L * Vector2(std::cos(ref.psi), std::sin(ref.psi));
       const Vector2 pR_dot = rot(ref.psi) * Vector2(ref.u, ref.v + L * ref.r);
-      const Vector2 pR_ddot =
-          rot(ref.psi) * Vector2(ref.u_dot - ref.r * (ref.v + L * ref.r),
-                                 ref.v_dot + L * ref.r_dot + ref.r * ref.u);
-      const Vector2 a =
-          pR_ddot + kd.cwiseProduct(pR_dot - p_dot) + kp.cwiseProduct(pR - p);
+      const Vector2 pR_ddot = rot(ref.psi) * Vector2(ref.u_dot - ref.r * (ref.v + L * ref.r),
+                                                     ref.v_dot + L * ref.r_dot + ref.r * ref.u);
+      const Vector2 a = pR_ddot + kd.cwiseProduct(pR_dot - p_dot) + kp.cwiseProduct(pR - p);
       // a is O(10..100) m/s^2 for these errors; rounding only (and the reference's own
       // consistency, exact to rounding): 1e-10 absolute.
       EXPECT_NEAR(p_ddot[0], a[0], 1e-10 * (1 + a.norm())) << "t=" << ref.t;
@@ -165,8 +162,8 @@ TEST(Controllers, ActuatorLimitsClipSymmetrically) {
   const ReferencePoint ref = gen.at(0.0);
   // The paper scenario's start asks for ~8.4 kN and ~2 kN m: clipped.
   const std::vector<double> start = checked_vector("paper_scenario", "initial_state");
-  const State s = state(start.at(0), start.at(1), start.at(2), start.at(3), start.at(4),
-                        start.at(5));
+  const State s =
+      state(start.at(0), start.at(1), start.at(2), start.at(3), start.at(4), start.at(5));
   const Forces raw = c.unlimited_forces(s, ref);
   const Forces f = c.forces(s, ref);
   ASSERT_GT(std::abs(raw.F_u), 100.0);

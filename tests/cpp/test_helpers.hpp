@@ -78,15 +78,15 @@ template <class F>
              << "InvalidArgument names parameter '" << e.parameter() << "', expected '" << param
              << "' (message: " << e.what() << ")";
     if (!contains(e.what(), param))
-      return ::testing::AssertionFailure() << "message does not name '" << param
-                                           << "': " << e.what();
+      return ::testing::AssertionFailure()
+             << "message does not name '" << param << "': " << e.what();
     return ::testing::AssertionSuccess();
   } catch (const std::exception& e) {
     return ::testing::AssertionFailure()
            << "expected InvalidArgument(" << param << "), got another exception: " << e.what();
   }
-  return ::testing::AssertionFailure() << "expected InvalidArgument(" << param
-                                       << "), nothing thrown";
+  return ::testing::AssertionFailure()
+         << "expected InvalidArgument(" << param << "), nothing thrown";
 }
 
 /// State from six numbers.

@@ -51,8 +51,8 @@ GridRun run_on_grid(Method method, double rtol, double atol) {
     const double t = 0.05 * k;
     integ.advance(t, y);
     EXPECT_EQ(integ.time(), t);
-    out.worst = std::max({out.worst, std::abs(y[0] - std::exp(-t)),
-                          std::abs(y[1] - std::sin(t)), std::abs(y[2] - std::cos(t))});
+    out.worst = std::max({out.worst, std::abs(y[0] - std::exp(-t)), std::abs(y[1] - std::sin(t)),
+                          std::abs(y[2] - std::cos(t))});
   }
   out.stats = integ.stats();
   return out;
@@ -71,9 +71,9 @@ TEST_P(IntegratorMethods, MatchesExactSolutionOnGridWithoutRestarts) {
   EXPECT_LT(tight.worst, 1e-2 * loose.worst);
   EXPECT_GT(tight.stats.steps, loose.stats.steps);
   const SolverStats& st = tight.stats;
-  EXPECT_EQ(st.restarts, 0);          // 200 outputs, no reinitialization
+  EXPECT_EQ(st.restarts, 0);  // 200 outputs, no reinitialization
   EXPECT_GT(st.steps, 0);
-  EXPECT_LT(st.steps, 200 * 20);      // interpolated output: not a fresh start per point
+  EXPECT_LT(st.steps, 200 * 20);  // interpolated output: not a fresh start per point
   EXPECT_GE(st.rhs_evaluations, st.steps);
   const auto m = st.as_map();
   EXPECT_EQ(m.at("steps"), double(st.steps));
@@ -87,8 +87,8 @@ INSTANTIATE_TEST_SUITE_P(AdamsAndBdf, IntegratorMethods,
 // ---------------------------------------------------------------- private numerics
 //
 // The Integrator replaces SUNDIALS' serial vector kernels and dense LU with fixed-length
-// loops and a small inverse-based direct solver (cpp/src/vector_kernels.cpp, dense_solver.cpp). Sizes 2, 6 and 8 take the
-// fixed-length versions, all others the run-time-length ones.
+// loops and a small inverse-based direct solver (cpp/src/vector_kernels.cpp, dense_solver.cpp).
+// Sizes 2, 6 and 8 take the fixed-length versions, all others the run-time-length ones.
 
 class IntegratorKernels : public ::testing::TestWithParam<int> {};
 
@@ -104,13 +104,30 @@ TEST_P(IntegratorKernels, AgreeWithSundialsSerialAndDenseImplementations) {
   const double eps = std::numeric_limits<double>::epsilon();
   for (unsigned seed : {1u, 2u, 3u}) {
     const std::map<std::string, double> d = test_support::integrator_kernel_discrepancies(n, seed);
-    for (const char* name :
-         {"linear_sum", "const", "prod", "div", "scale", "abs", "inv", "add_const", "dot",
-          "max_norm", "wrms_norm", "weighted_square_sum", "min", "linear_combination",
-          "scale_add_multi", "scale_vector_array", "linear_sum_vector_array",
-          "const_vector_array", "wrms_norm_vector_array", "linear_solve",
-          "vectors_without_kernels", "singular_matrix", "matrix_copy_scale_add_identity",
-          "matrices_without_kernels"})
+    for (const char* name : {"linear_sum",
+                             "const",
+                             "prod",
+                             "div",
+                             "scale",
+                             "abs",
+                             "inv",
+                             "add_const",
+                             "dot",
+                             "max_norm",
+                             "wrms_norm",
+                             "weighted_square_sum",
+                             "min",
+                             "linear_combination",
+                             "scale_add_multi",
+                             "scale_vector_array",
+                             "linear_sum_vector_array",
+                             "const_vector_array",
+                             "wrms_norm_vector_array",
+                             "linear_solve",
+                             "vectors_without_kernels",
+                             "singular_matrix",
+                             "matrix_copy_scale_add_identity",
+                             "matrices_without_kernels"})
       ASSERT_EQ(d.count(name), 1u) << name;
     for (const auto& [name, value] : d) {
       const double tol = name == "linear_solve" ? 1e-13 : 16.0 * n * eps;
@@ -135,7 +152,8 @@ struct StiffLinear {
     const double rates[] = {25.0, 0.2, 60.0, 1.0, 5.0, 40.0, 0.5, 12.0, 3.0};
     for (int i = 0; i < n; ++i) d[i] = -rates[i % 9];
     for (int i = 0; i < n; ++i)
-      for (int j = 0; j < n; ++j) S(i, j) = (i == j ? 1.0 : 0.0) + 0.4 * (((i * 7 + j * 3) % 5) < 2 ? 1.0 : -1.0);
+      for (int j = 0; j < n; ++j)
+        S(i, j) = (i == j ? 1.0 : 0.0) + 0.4 * (((i * 7 + j * 3) % 5) < 2 ? 1.0 : -1.0);
     S_inv = S.inverse();
     A = S * d.asDiagonal() * S_inv;
   }
@@ -178,10 +196,9 @@ TEST_P(IntegratorStiffSizes, DenseStiffLinearSystemMatchesExactSolution) {
   EXPECT_GT(integ.stats().jacobian_evaluations, 0);
 }
 
-INSTANTIATE_TEST_SUITE_P(
-    Sizes, IntegratorStiffSizes,
-    ::testing::Combine(::testing::Values(1, 2, 5, 6, 8, 9),
-                       ::testing::Values(Method::Adams, Method::BDF)));
+INSTANTIATE_TEST_SUITE_P(Sizes, IntegratorStiffSizes,
+                         ::testing::Combine(::testing::Values(1, 2, 5, 6, 8, 9),
+                                            ::testing::Values(Method::Adams, Method::BDF)));
 
 TEST(Integrator, ResetCountsRestartsAndAccumulatesStatistics) {
   Integrator integ(3, linear_rhs, SolverOptions{});
@@ -269,8 +286,8 @@ TEST(Integrator, BackwardsAndNonFiniteTimesAreRejected) {
   EXPECT_TRUE(throws_invalid([&] { integ.advance(std::nan(""), y); }, "t"));
   const double bad[3] = {1.0, std::nan(""), 0.0};
   EXPECT_THROW(integ.reset(1.0, bad), InvalidArgument);
-  EXPECT_TRUE(throws_invalid([&] { integ.reset(std::numeric_limits<double>::infinity(), y0); },
-                             "t0"));
+  EXPECT_TRUE(
+      throws_invalid([&] { integ.reset(std::numeric_limits<double>::infinity(), y0); }, "t0"));
 }
 
 TEST(Integrator, TooMuchWorkIsSolverErrorWithFlagNameAndTime) {
@@ -286,7 +303,7 @@ TEST(Integrator, TooMuchWorkIsSolverErrorWithFlagNameAndTime) {
   } catch (const SolverError& e) {
     EXPECT_EQ(e.flag_name(), "CV_TOO_MUCH_WORK");
     EXPECT_LT(e.flag(), 0);
-    EXPECT_GT(e.time(), 0.0);     // one step was taken
+    EXPECT_GT(e.time(), 0.0);  // one step was taken
     EXPECT_LT(e.time(), 100.0);
     EXPECT_TRUE(contains(e.what(), "CV_TOO_MUCH_WORK")) << e.what();
     EXPECT_TRUE(contains(e.what(), "t = ")) << e.what();
@@ -295,9 +312,9 @@ TEST(Integrator, TooMuchWorkIsSolverErrorWithFlagNameAndTime) {
 
 TEST(Integrator, NonFiniteRightHandSideIsSolverError) {
   // Finite until t = 1, NaN afterwards: CVODE cannot continue past t = 1.
-  Integrator integ(1, [](double t, const double* y, double* yd) {
-    yd[0] = t < 1.0 ? -y[0] : std::nan("");
-  }, SolverOptions{});
+  Integrator integ(
+      1, [](double t, const double* y, double* yd) { yd[0] = t < 1.0 ? -y[0] : std::nan(""); },
+      SolverOptions{});
   const double y0[1] = {1.0};
   double y[1];
   integ.reset(0.0, y0);
@@ -313,10 +330,13 @@ TEST(Integrator, NonFiniteRightHandSideIsSolverError) {
 }
 
 TEST(Integrator, ExceptionInRightHandSidePropagatesWithItsType) {
-  Integrator integ(1, [](double t, const double* y, double* yd) {
-    if (t > 2.0) throw MyRhsError("boom at t > 2");
-    yd[0] = -y[0];
-  }, SolverOptions{});
+  Integrator integ(
+      1,
+      [](double t, const double* y, double* yd) {
+        if (t > 2.0) throw MyRhsError("boom at t > 2");
+        yd[0] = -y[0];
+      },
+      SolverOptions{});
   const double y0[1] = {1.0};
   double y[1];
   integ.reset(0.0, y0);
@@ -349,9 +369,9 @@ TEST(Integrator, ContinuesFromTheLastOutputAfterASolverError) {
 }
 
 TEST(Integrator, LibraryExceptionInRightHandSideKeepsItsType) {
-  Integrator integ(1, [](double t, const double*, double*) {
-    throw InfeasibleReference(t, "test");
-  }, SolverOptions{});
+  Integrator integ(
+      1, [](double t, const double*, double*) { throw InfeasibleReference(t, "test"); },
+      SolverOptions{});
   const double y0[1] = {1.0};
   double y[1];
   integ.reset(0.0, y0);

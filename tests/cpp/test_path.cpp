@@ -136,8 +136,8 @@ TEST(PathKinematics, KnownValues) {
   const PathKinematics k1 = PathKinematics::from(f.evaluate(th / 0.01), th / 0.01);
   const double v2 = 0.04 * (std::pow(std::cos(th), 2) + std::pow(std::cos(2 * th), 2));
   EXPECT_NEAR(k1.v_P, std::sqrt(v2), 1e-15);
-  EXPECT_NEAR(k1.omega,
-              -400 * 1e-6 * std::sin(th) * (2 * std::pow(std::cos(th), 2) + 1) / v2, 1e-15);
+  EXPECT_NEAR(k1.omega, -400 * 1e-6 * std::sin(th) * (2 * std::pow(std::cos(th), 2) + 1) / v2,
+              1e-15);
 
   const PathKinematics ks = PathKinematics::from(StraightLine().evaluate(3.0), 3.0);
   EXPECT_NEAR(ks.v_P, 0.2, 1e-16);
@@ -199,20 +199,24 @@ TEST(PathKinematics, ZeroSpeedIsInfeasibleWithTheTime) {
 }
 
 TEST(FunctionPath, ReturnsTheFunctionsTableAndChecksIt) {
-  const FunctionPath p([](double t) {
-    PathDerivatives d = PathDerivatives::Zero();
-    d(0, 0) = t;
-    d(0, 1) = 1.0;
-    return d;
-  }, "unit line");
+  const FunctionPath p(
+      [](double t) {
+        PathDerivatives d = PathDerivatives::Zero();
+        d(0, 0) = t;
+        d(0, 1) = 1.0;
+        return d;
+      },
+      "unit line");
   EXPECT_EQ(p.evaluate(2.5)(0, 0), 2.5);
   EXPECT_EQ(p.repr(), "unit line");
-  const FunctionPath bad([](double t) {
-    PathDerivatives d = PathDerivatives::Zero();
-    d(0, 1) = 1.0;
-    if (t > 1.0) d(1, 2) = std::nan("");
-    return d;
-  }, "badpath");
+  const FunctionPath bad(
+      [](double t) {
+        PathDerivatives d = PathDerivatives::Zero();
+        d(0, 1) = 1.0;
+        if (t > 1.0) d(1, 2) = std::nan("");
+        return d;
+      },
+      "badpath");
   EXPECT_NO_THROW(bad.evaluate(0.5));
   EXPECT_THROW(bad.evaluate(2.0), InvalidArgument);
 }

@@ -192,8 +192,8 @@ TEST(Reference, AnalyticDerivativesMatchFiniteDifferencesOnTheFigureEight) {
 
   struct Pair {
     const char* name;
-    double ReferencePoint::*f;
-    double ReferencePoint::*df;
+    double ReferencePoint::* f;
+    double ReferencePoint::* df;
   };
   const Pair pairs[] = {
       {"x -> x_dot", &ReferencePoint::x, &ReferencePoint::x_dot},
@@ -241,8 +241,8 @@ struct Scales {
   }
 };
 
-void expect_formulations_agree(const ReferencePoint& p, const ReferencePoint& q,
-                               const Scales& sc, double tol) {
+void expect_formulations_agree(const ReferencePoint& p, const ReferencePoint& q, const Scales& sc,
+                               double tol) {
   // u, v, gamma, psi are O(0.1) m/s or rad: absolute; the rest relative to their scale.
   EXPECT_NEAR(p.u, q.u, tol) << "t = " << p.t;
   EXPECT_NEAR(p.v, q.v, tol) << "t = " << p.t;
@@ -260,8 +260,8 @@ TEST(Reference, FormulationsAgreeOnTheCircleSteadyAndThroughTheTransient) {
   // docs/theory.md#reference-generator: to 1e-8 on the circle, steady and from
   // u_R(0) = 1e-3 (sideslip: gamma0 = acos(1e-3 / v_P)). Both integrated with rtol 1e-12,
   // atol 1e-14 so that the solver's error (the paper formulation amplifies du into
-  // dv = (u_R/v_R) du, a factor up to ~50) stays well below 1e-8. The transient is fast (r starts at 240 rad/s, F_u at
-  // ~5 kN): sampled every 1 ms for the first 0.1 s.
+  // dv = (u_R/v_R) du, a factor up to ~50) stays well below 1e-8. The transient is fast (r starts
+  // at 240 rad/s, F_u at ~5 kN): sampled every 1 ms for the first 0.1 s.
   for (const ReferenceStart start :
        {ReferenceStart{}, ReferenceStart{std::nullopt, kURTransient}}) {
     ReferenceGenerator a(kPaper, circle(), Formulation::Sideslip, start, 0.0, tight());
@@ -404,30 +404,31 @@ TEST(Reference, PaperFormulationCannotStartOnTheSpuriousBranch) {
   }
   // Any start with u_R0 = v_P(t0), e.g. on the circle.
   const double vP = PathKinematics::from(circle()->evaluate(0.0), 0.0).v_P;
-  EXPECT_THROW(ReferenceGenerator(kPaper, circle(), Formulation::Paper,
-                                  ReferenceStart{std::nullopt, vP}),
-               InvalidArgument);
-  EXPECT_THROW(ReferenceGenerator(kPaper, circle(), Formulation::Paper, ReferenceStart{0.0, std::nullopt}),
-               InvalidArgument);
+  EXPECT_THROW(
+      ReferenceGenerator(kPaper, circle(), Formulation::Paper, ReferenceStart{std::nullopt, vP}),
+      InvalidArgument);
+  EXPECT_THROW(
+      ReferenceGenerator(kPaper, circle(), Formulation::Paper, ReferenceStart{0.0, std::nullopt}),
+      InvalidArgument);
   // The sideslip formulation starts there without complaint.
   ReferenceGenerator ok(kPaper, figure_eight(0.0));
   const ReferencePoint p = ok.at(0.0);
   EXPECT_EQ(p.gamma, 0.0);
   EXPECT_EQ(p.omega, 0.0);
-  ReferenceGenerator ok2(kPaper, circle(), Formulation::Sideslip,
-                         ReferenceStart{std::nullopt, vP});
+  ReferenceGenerator ok2(kPaper, circle(), Formulation::Sideslip, ReferenceStart{std::nullopt, vP});
   EXPECT_EQ(ok2.at(0.0).gamma, 0.0);
 }
 
 TEST(Reference, GivenGammaZeroConvergesToTheSteadyCircle) {
   // gamma0 = 0.1 (not the steady root): the fast mode (time constant ~0.5 s at these
   // numbers) decays, and after 60 s the reference is the steady circle to 1e-9.
-  ReferenceGenerator gen(kPaper, circle(), Formulation::Sideslip, ReferenceStart{0.1, std::nullopt}, 0.0,
-                         tight());
+  ReferenceGenerator gen(kPaper, circle(), Formulation::Sideslip, ReferenceStart{0.1, std::nullopt},
+                         0.0, tight());
   EXPECT_EQ(gen.at(0.0).gamma, 0.1);
   EXPECT_TRUE(near_rel(gen.at(0.0).u, 0.1 * std::cos(0.1), 1e-15));
   EXPECT_TRUE(near_rel(gen.at(60.0).gamma, kGamma, kRel));
-  ReferenceGenerator pap(kPaper, circle(), Formulation::Paper, ReferenceStart{0.1, std::nullopt}, 0.0, tight());
+  ReferenceGenerator pap(kPaper, circle(), Formulation::Paper, ReferenceStart{0.1, std::nullopt},
+                         0.0, tight());
   EXPECT_TRUE(near_rel(pap.at(0.0).u, 0.1 * std::cos(0.1), 1e-15));
   // The paper formulation integrates u_R, and gamma = atan2(v_R, u_R) amplifies its error:
   // d(gamma) = d(u_R) / v_R. With rtol 1e-12 on u_R ~ 0.1 m/s, |d u_R| ~ 1e-13 m/s, so

@@ -47,10 +47,9 @@ TEST(PaperScenarioNumbers, AreThePapers) {
 }
 
 TEST(SignalTable, ClosedLoopSignalsInOrderWithUnits) {
-  const std::vector<std::string> expected = {"t",   "x",   "y",     "psi", "u",   "v",
-                                             "r",   "F_u", "F_r",   "x_e", "y_e", "psi_e",
-                                             "u_e", "v_e", "r_e",   "X_ext", "Y_ext",
-                                             "N_ext"};
+  const std::vector<std::string> expected = {"t",   "x",   "y",   "psi",   "u",     "v",
+                                             "r",   "F_u", "F_r", "x_e",   "y_e",   "psi_e",
+                                             "u_e", "v_e", "r_e", "X_ext", "Y_ext", "N_ext"};
   const auto& table = sample_signals();
   ASSERT_EQ(table.size(), expected.size());
   for (std::size_t i = 0; i < table.size(); ++i) {

@@ -238,8 +238,7 @@ TEST(ClosedLoop, OnReferenceBothControllersGiveOpenLoopForcesAndStay) {
 
 TEST(ClosedLoop, LookAheadConvergesOnTheFigureEight) {
   const SimulationResult r =
-      simulate(kPaper, std::make_shared<FigureEight>(), look_ahead(), kHorizon, kDt,
-               paper_start());
+      simulate(kPaper, std::make_shared<FigureEight>(), look_ahead(), kHorizon, kDt, paper_start());
   for (int i = 0; i < 6; ++i) EXPECT_LT(max_error_after(r, i, kSettleTime), kSettleBound) << i;
   const Sample& s = sample_at(r, kForceTime);
   EXPECT_NEAR(s.forces.F_u, s.reference.F_u, kForceTol);
@@ -287,8 +286,8 @@ TEST(ClosedLoop, ModelMismatchStaysBoundedWithThePredictedSteadyOffset) {
     EXPECT_GT(position_error(s), 2e-6);  // 100x the matched loop's solver floor
   }
   // Mismatch on the figure-eight (v' != 0 there): bounded, errors of order 1e-4 reported.
-  const SimulationResult f = simulate(plant, std::make_shared<FigureEight>(), look_ahead(),
-                                      kHorizon, 0.1, paper_start());
+  const SimulationResult f =
+      simulate(plant, std::make_shared<FigureEight>(), look_ahead(), kHorizon, 0.1, paper_start());
   double fmax = 0;
   for (const Sample& s : f.samples) {
     ASSERT_TRUE(s.state.allFinite()) << s.t;
@@ -307,8 +306,8 @@ TEST(ClosedLoop, ConstantDisturbanceGivesTheAnalyticSteadyOffset) {
   // predicted_point_error(): |e_p| ~ |d| / K_P = 0.064 / 25 = 2.6e-3 m. X > 0 pushes the
   // point ahead (eta_x > 0).
   const Vector3 dist(10.0, 5.0, 2.0);
-  const SimulationResult r = simulate(kPaper, circle(), look_ahead(), kHorizon, 0.1,
-                                      paper_start(), SimulationSetup{}, Disturbance(dist));
+  const SimulationResult r = simulate(kPaper, circle(), look_ahead(), kHorizon, 0.1, paper_start(),
+                                      SimulationSetup{}, Disturbance(dist));
   const Vector2 d(dist[0] / kPaper.m11, dist[1] / kPaper.m22 + 1.0 * dist[2] / kPaper.m33);
   for (double t : {300.0, 600.0}) {
     const Sample& s = sample_at(r, t);
@@ -330,20 +329,19 @@ TEST(ClosedLoop, ConstantDisturbanceGivesTheAnalyticSteadyOffset) {
 
 TEST(ClosedLoop, FunctionDisturbanceEqualsConstant) {
   const Vector3 dist(10.0, 5.0, 2.0);
-  const SimulationResult a = simulate(kPaper, circle(), look_ahead(), 100.0, 1.0,
-                                      paper_start(), SimulationSetup{}, Disturbance(dist));
+  const SimulationResult a = simulate(kPaper, circle(), look_ahead(), 100.0, 1.0, paper_start(),
+                                      SimulationSetup{}, Disturbance(dist));
   const SimulationResult b =
       simulate(kPaper, circle(), look_ahead(), 100.0, 1.0, paper_start(), SimulationSetup{},
                Disturbance(DisturbanceFunction([dist](double) { return dist; })));
   for (std::size_t i = 0; i < a.samples.size(); ++i)
     for (int j = 0; j < 6; ++j) EXPECT_EQ(a.samples[i].state[j], b.samples[i].state[j]);
   // A time-varying one acts: a surge push during [10, 20] s only.
-  const SimulationResult c = simulate(
-      kPaper, circle(), look_ahead(), 100.0, 1.0, InitialCondition::on_reference(),
-      SimulationSetup{},
-      Disturbance(DisturbanceFunction([](double t) {
-        return Vector3(t >= 10 && t <= 20 ? 50.0 : 0.0, 0.0, 0.0);
-      })));
+  const SimulationResult c =
+      simulate(kPaper, circle(), look_ahead(), 100.0, 1.0, InitialCondition::on_reference(),
+               SimulationSetup{}, Disturbance(DisturbanceFunction([](double t) {
+                 return Vector3(t >= 10 && t <= 20 ? 50.0 : 0.0, 0.0, 0.0);
+               })));
   EXPECT_LT(position_error(sample_at(c, 9.0)), 1e-6);
   EXPECT_GT(position_error(sample_at(c, 15.0)), 1e-3);
   EXPECT_EQ(sample_at(c, 15.0).disturbance[0], 50.0);
@@ -358,8 +356,7 @@ TEST(ClosedLoop, InitialConditionForms) {
   const State rest = InitialCondition::from_pose_error(paper_pose_error()).resolve(ref);
   EXPECT_TRUE(rest.isApprox(paper_state(), 1e-12));
   const State refvel =
-      InitialCondition::from_pose_error(paper_pose_error(),
-                                        InitialCondition::Velocity::Reference)
+      InitialCondition::from_pose_error(paper_pose_error(), InitialCondition::Velocity::Reference)
           .resolve(ref);
   EXPECT_EQ(refvel.tail<3>(), on.tail<3>());
   EXPECT_EQ(refvel.head<3>(), rest.head<3>());
@@ -368,16 +365,15 @@ TEST(ClosedLoop, InitialConditionForms) {
                           .resolve(ref);
   EXPECT_EQ(given, state(on[0], on[1], on[2], 1, 2, 3));
   // Six errors, with the velocity errors of a vehicle at rest, is the rest start.
-  const State six = InitialCondition::from_errors(state(0.5, 1.0, 1.0, -ref.u, -ref.v, -ref.r))
-                        .resolve(ref);
+  const State six =
+      InitialCondition::from_errors(state(0.5, 1.0, 1.0, -ref.u, -ref.v, -ref.r)).resolve(ref);
   EXPECT_LT((six - rest).cwiseAbs().maxCoeff(), 1e-15);
   const State abs = state(1, 2, 3, 4, 5, 6);
   EXPECT_EQ(InitialCondition::from_state(abs).resolve(ref), abs);
   // The forms give the same simulation.
   const SimulationResult a = simulate(kPaper, circle(), look_ahead(), 20.0, 1.0, paper_start());
-  const SimulationResult b =
-      simulate(kPaper, circle(), look_ahead(), 20.0, 1.0,
-               InitialCondition::from_state(paper_state()));
+  const SimulationResult b = simulate(kPaper, circle(), look_ahead(), 20.0, 1.0,
+                                      InitialCondition::from_state(paper_state()));
   for (std::size_t i = 0; i < a.samples.size(); ++i)
     EXPECT_LT((a.samples[i].state - b.samples[i].state).cwiseAbs().maxCoeff(), 1e-8);
 }
@@ -425,8 +421,8 @@ TEST(ClosedLoop, ActuatorLimitsAreHonouredInTheLoop) {
 TEST(ClosedLoop, NonZeroStartTime) {
   SimulationSetup setup;
   setup.t0 = 100.0;
-  const SimulationResult r = simulate(kPaper, circle(), look_ahead(), 110.0, 0.5,
-                                      InitialCondition::on_reference(), setup);
+  const SimulationResult r =
+      simulate(kPaper, circle(), look_ahead(), 110.0, 0.5, InitialCondition::on_reference(), setup);
   ASSERT_EQ(r.samples.size(), 21u);
   EXPECT_EQ(r.samples.front().t, 100.0);
   EXPECT_EQ(r.samples.back().t, 110.0);

@@ -12,8 +12,7 @@ namespace {
 const VehicleParams kPaper = VehicleParams::paper();
 
 std::shared_ptr<const InverseDynamicsController> look_ahead() {
-  return std::make_shared<InverseDynamicsController>(kPaper, Vector2(25, 25), Vector2(5, 5),
-                                                     1.0);
+  return std::make_shared<InverseDynamicsController>(kPaper, Vector2(25, 25), Vector2(5, 5), 1.0);
 }
 /// The paper scenario's start (docs/paper.md#paper-scenario): at rest, 0.5 m, 1 m, 1 rad off.
 InitialCondition paper_start() {

@@ -58,8 +58,8 @@ TEST(Vehicle, DerivativesMatchHandComputedValues) {
   //   m22 v' = -215*1*0.2 - 100*0.5 - 200*0.5*0.5 - 4 = -147      -> v' = -147/265
   //   m33 r' = (215-265)*1*0.5 - 50*0.2 - 100*0.2*0.2 + 10 + 2 = -27 -> r' = -27/80
   //   x' = cos 0.5 - 0.5 sin 0.5, y' = sin 0.5 + 0.5 cos 0.5, psi' = 0.2
-  const State ds = veh.derivatives(state(1, 2, 0.5, 1.0, 0.5, 0.2), Forces{200, 10},
-                                   Vector3(3, -4, 2));
+  const State ds =
+      veh.derivatives(state(1, 2, 0.5, 1.0, 0.5, 0.2), Forces{200, 10}, Vector3(3, -4, 2));
   EXPECT_NEAR(ds[0], 0.6378697925882713, 1e-15);
   EXPECT_NEAR(ds[1], 0.9182168195493894, 1e-15);
   EXPECT_DOUBLE_EQ(ds[2], 0.2);
@@ -98,7 +98,7 @@ TEST(Vehicle, InverseDynamicsIsTheInverseOfAccelerations) {
         VehicleParams{300, 120, 45, 0, 0, 0, 0, 0, 0}}) {
     const Vehicle veh(p);
     for (const Vector3& nu : {Vector3(0.1, 0.002, -0.01), Vector3(-1.2, 0.4, 0.7),
-                             Vector3(0.0, 0.0, 0.0), Vector3(2.0, -0.3, -0.4)}) {
+                              Vector3(0.0, 0.0, 0.0), Vector3(2.0, -0.3, -0.4)}) {
       const double u_dot = 0.37, r_dot = -0.11;
       const Forces f = veh.inverse_dynamics(nu[0], nu[1], nu[2], u_dot, r_dot);
       const Vector3 acc = veh.accelerations(nu, f);
@@ -127,7 +127,8 @@ TEST(Vehicle, SimulateConstantSurgeForceMatchesClosedForm) {
     Fu.push_back(170.0);
     Fr.push_back(0.0);
   }
-  const Trajectory tr = simulate_open_loop(veh.params(), State::Zero(), t, Fu, Fr, nullptr, tolerances(1e-10, 1e-12));
+  const Trajectory tr =
+      simulate_open_loop(veh.params(), State::Zero(), t, Fu, Fr, nullptr, tolerances(1e-10, 1e-12));
   ASSERT_EQ(tr.states.size(), t.size());
   EXPECT_EQ(tr.t, t);
   EXPECT_GT(tr.steps, 0);
@@ -158,7 +159,8 @@ TEST(Vehicle, SimulateInterpolatesInputsLinearlyOnTheGrid) {
   const std::vector<double> t = {0.0, 0.3, 1.0, 1.1, 2.5, 4.0, 4.2, 7.0};
   std::vector<double> Fu(t.size(), 0.0), Fr;
   for (double ti : t) Fr.push_back(c * ti);
-  const Trajectory tr = simulate_open_loop(veh.params(), State::Zero(), t, Fu, Fr, nullptr, tolerances(1e-10, 1e-12));
+  const Trajectory tr =
+      simulate_open_loop(veh.params(), State::Zero(), t, Fu, Fr, nullptr, tolerances(1e-10, 1e-12));
   for (std::size_t i = 0; i < t.size(); ++i) {
     const double e = std::exp(-t[i] / tau);
     const double r = c / 50.0 * (t[i] - tau * (1 - e));
@@ -170,7 +172,8 @@ TEST(Vehicle, SimulateInterpolatesInputsLinearlyOnTheGrid) {
   // A step in the input between two grid points is a ramp over that interval: the
   // result differs from holding the first value, which proves the interpolation is used.
   const std::vector<double> t2 = {0.0, 1.0, 2.0};
-  const Trajectory ramp = simulate_open_loop(veh.params(), State::Zero(), t2, {0, 0, 0}, {0, 10, 10});
+  const Trajectory ramp =
+      simulate_open_loop(veh.params(), State::Zero(), t2, {0, 0, 0}, {0, 10, 10});
   // Over [0, 1] F_r = 10 t: r(1) = (10/50)[1 - tau (1 - e^{-1/tau})].
   EXPECT_NEAR(ramp.states[1][5], 0.2 * (1 - tau * (1 - std::exp(-1 / tau))), 1e-7);
 }
@@ -182,7 +185,7 @@ TEST(Vehicle, SimulateWithDisturbanceFunction) {
   const std::vector<double> zero(t.size(), 0.0), f170(t.size(), 170.0);
   const Trajectory a = simulate_open_loop(veh.params(), State::Zero(), t, f170, zero);
   const Trajectory b = simulate_open_loop(veh.params(), State::Zero(), t, zero, zero,
-                                    [](double) { return Vector3(170.0, 0.0, 0.0); });
+                                          [](double) { return Vector3(170.0, 0.0, 0.0); });
   for (std::size_t i = 0; i < t.size(); ++i)
     for (int j = 0; j < 6; ++j) EXPECT_NEAR(a.states[i][j], b.states[i][j], 1e-7);
 }

@@ -87,8 +87,8 @@ class InverseDynamicsController final : public Controller {
 class PaperInverseDynamicsController final : public Controller {
  public:
   /// kp [1/s^2], kd [1/s] > 0 per axis (x, y, psi). Requires m11 < m22.
-  PaperInverseDynamicsController(const VehicleParams& params, const Vector3& kp,
-                                 const Vector3& kd, const ActuatorLimits& limits = {});
+  PaperInverseDynamicsController(const VehicleParams& params, const Vector3& kp, const Vector3& kd,
+                                 const ActuatorLimits& limits = {});
   Forces unlimited_forces(const State& s, const ReferencePoint& ref) const override;
   std::string repr() const override;
   const Vector3& kp() const noexcept { return kp_; }

@@ -24,8 +24,8 @@ Method parse_method(const std::string& name);
 std::string to_string(Method m);
 
 struct SolverOptions {
-  double rtol = 1e-8;  ///< relative tolerance, > 0
-  double atol = 1e-10; ///< absolute tolerance, > 0
+  double rtol = 1e-8;   ///< relative tolerance, > 0
+  double atol = 1e-10;  ///< absolute tolerance, > 0
   Method method = Method::Adams;
   long max_steps = 100000;  ///< internal steps allowed between two outputs
   double max_step = 0.0;    ///< largest internal step [s]; 0 = unlimited
@@ -39,8 +39,8 @@ struct SolverStats {
   long error_test_failures = 0;
   long nonlinear_iterations = 0;
   long nonlinear_failures = 0;
-  long jacobian_evaluations = 0;   ///< difference-quotient Jacobians (8 RHS calls each for 8 states)
-  long linear_solver_setups = 0;   ///< factorizations of I - gamma J
+  long jacobian_evaluations = 0;  ///< difference-quotient Jacobians (8 RHS calls each for 8 states)
+  long linear_solver_setups = 0;  ///< factorizations of I - gamma J
   long restarts = 0;
   double last_step = 0.0;
   std::map<std::string, double> as_map() const;

@@ -60,8 +60,7 @@ class FigureEight final : public Path {
  public:
   /// amplitude [m] > 0, rate [rad/s] != 0, center [m], phase [rad].
   explicit FigureEight(double amplitude = 20.0, double rate = 0.01,
-                       const Eigen::Vector2d& center = Eigen::Vector2d::Zero(),
-                       double phase = 0.0);
+                       const Eigen::Vector2d& center = Eigen::Vector2d::Zero(), double phase = 0.0);
   PathDerivatives evaluate(double t) const override;
   std::string repr() const override;
   double amplitude() const { return amplitude_; }

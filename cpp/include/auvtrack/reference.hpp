@@ -88,8 +88,7 @@ class ReferenceModel {
   /// d/dt of the reference state. Throws InfeasibleReference.
   ReferenceState derivatives(double t, const ReferenceState& z) const;
   /// All reference signals at (t, z); optionally also d/dt of the reference state.
-  ReferencePoint evaluate(double t, const ReferenceState& z,
-                          ReferenceState* rate = nullptr) const;
+  ReferencePoint evaluate(double t, const ReferenceState& z, ReferenceState* rate = nullptr) const;
 
   /// Side-slip rate gamma' and (if gamma_ddot is given) its derivative gamma'' for a
   /// given gamma; both formulations use it. Throws InfeasibleReference when cos(gamma) <= 0.

@@ -25,11 +25,16 @@ struct SampleSignal {
   /// The signal's value in s.
   double of(const Sample& s) const noexcept {
     switch (part) {
-      case Part::Time: return s.t;
-      case Part::State: return s.state[index];
-      case Part::Forces: return index == 0 ? s.forces.F_u : s.forces.F_r;
-      case Part::Errors: return s.errors[index];
-      case Part::Disturbance: return s.disturbance[index];
+      case Part::Time:
+        return s.t;
+      case Part::State:
+        return s.state[index];
+      case Part::Forces:
+        return index == 0 ? s.forces.F_u : s.forces.F_r;
+      case Part::Errors:
+        return s.errors[index];
+      case Part::Disturbance:
+        return s.disturbance[index];
     }
     return 0.0;
   }
@@ -40,7 +45,7 @@ struct ReferenceSignal {
   const char* name;         ///< the field name, e.g. "gamma"
   const char* unit;         ///< SI unit
   const char* description;  ///< one line, lower case
-  double ReferencePoint::*member;
+  double ReferencePoint::* member;
 };
 
 /// The closed-loop signals in order: t; the state x, y, psi, u, v, r; the forces F_u, F_r;

@@ -37,8 +37,8 @@ struct InitialCondition {
   enum class Velocity { Rest, Reference, Given };
 
   Kind kind = Kind::OnReference;
-  State values = State::Zero();     ///< errors (3 or 6 used) or the absolute state
-  Velocity velocity = Velocity::Rest;  ///< for PoseError
+  State values = State::Zero();              ///< errors (3 or 6 used) or the absolute state
+  Velocity velocity = Velocity::Rest;        ///< for PoseError
   Vector3 given_velocity = Vector3::Zero();  ///< (u, v, r) for Velocity::Given
 
   static InitialCondition on_reference();
@@ -197,8 +197,7 @@ class ClosedLoopStepper {
 SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
                           double t_end, double dt,
                           const InitialCondition& initial = InitialCondition::on_reference(),
-                          const SimulationSetup& setup = {},
-                          const Disturbance& disturbance = {});
+                          const SimulationSetup& setup = {}, const Disturbance& disturbance = {});
 
 /// Receives the samples of a streaming simulate(), in time order.
 using SampleSink = std::function<void(const Sample&)>;

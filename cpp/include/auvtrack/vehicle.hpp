@@ -53,8 +53,8 @@ struct VehicleParams {
   static VehicleParams paper();
   /// m11 = m - X_udot, m22 = m - Y_vdot, m33 = Iz - N_rdot.
   static VehicleParams from_rigid_body(double m, double Iz, double X_udot, double Y_vdot,
-                                       double N_rdot, double Xu, double Xuu, double Yv,
-                                       double Yvv, double Nr, double Nrr);
+                                       double N_rdot, double Xu, double Xuu, double Yv, double Yvv,
+                                       double Nr, double Nrr);
   /// Throws InvalidArgument unless masses are finite and > 0, drags finite and >= 0.
   void validate() const;
   /// Additionally requires m11 < m22 (the reference generator and the controllers).
