@@ -37,6 +37,8 @@ from typing import Any, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
+from ._output import output_file
+
 __all__ = [
     "NAMES",
     "directory",
@@ -47,6 +49,7 @@ __all__ = [
     "Check",
     "CheckReport",
     "check",
+    "CHECK_MAX_STEPS",
 ]
 
 #: The FMUs the build produces (fmu/CMakeLists.txt).
@@ -87,7 +90,8 @@ def path(name: str) -> pathlib.Path:
 def export(name: str, destination: Union[str, os.PathLike] = ".") -> pathlib.Path:
     """Copy the FMU ``name`` into the folder ``destination`` (created if needed).
 
-    Returns the path of the copy, ``destination/<name>.fmu``.
+    Returns the path of the copy, ``destination/<name>.fmu``. The copy is written to a
+    temporary name and renamed into place when complete (never a truncated FMU).
     """
     source = path(name)
     target_dir = pathlib.Path(destination)
@@ -95,7 +99,8 @@ def export(name: str, destination: Union[str, os.PathLike] = ".") -> pathlib.Pat
         raise ValueError(f"destination: must be a directory, {target_dir} is a file")
     target_dir.mkdir(parents=True, exist_ok=True)
     target = target_dir / source.name
-    shutil.copyfile(source, target)
+    with open(source, "rb") as src, output_file(target, "wb") as dst:
+        shutil.copyfileobj(src, dst)
     return target
 
 
@@ -144,6 +149,10 @@ class CheckReport:
         return "\n".join([*(str(c) for c in self.checks), f"{self.filename.name}: {verdict}"])
 
 
+#: The longest simulation :func:`check` runs, in output steps (about a minute).
+CHECK_MAX_STEPS = 1_000_000
+
+
 def _resolve(name_or_filename: Union[str, os.PathLike[str]]) -> pathlib.Path:
     filename = os.fspath(name_or_filename)
     if os.path.isfile(filename):
@@ -169,7 +178,8 @@ def check(
     passes when it reaches ``stop_time`` with more than one output row, all finite.
 
     Raises ValueError for a file that does not exist (and is no shipped FMU's name) or a
-    ``stop_time`` that is not a positive number, FileNotFoundError for a shipped FMU this
+    ``stop_time`` that is not a positive number or needs more than
+    :data:`CHECK_MAX_STEPS` steps, FileNotFoundError for a shipped FMU this
     package was built without, and ImportError when fmpy is not installed.
     """
     stop_time = float(stop_time)
@@ -210,6 +220,13 @@ def check(
     step = 0.1
     if md.defaultExperiment is not None and md.defaultExperiment.stepSize:
         step = float(md.defaultExperiment.stepSize)
+    if not (math.isfinite(step) and step > 0.0):
+        raise ValueError(f"{filename.name}: its default step size is not a positive number")
+    if stop_time / step > CHECK_MAX_STEPS:
+        raise ValueError(
+            f"stop_time: at most {CHECK_MAX_STEPS:g} steps of {step:g} s "
+            f"(stop_time <= {CHECK_MAX_STEPS * step:g} s; got {stop_time:g})"
+        )
     for fmi_type in interfaces:
         checks.append(_simulate(fmu_file, fmi_type, stop_time, step, start_values or {}))
     return CheckReport(filename, tuple(checks))

@@ -27,6 +27,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence
 import numpy as np
 
 from . import _core
+from ._output import output_file
 from .result import SimulationResult
 from .scenario import Scenario
 from .tables import prefixed, result_columns, unit, write_csv
@@ -454,8 +455,8 @@ def write_report(
             seen.setdefault(base, unit(base))
         out.append(_md_table(("signal", "unit"), [(f"`{k}`", v or "-") for k, v in seen.items()]))
         out.append("")
-    text = "\n".join(out)
-    with open(path, "w", encoding="utf-8") as fh:
+    text = "\n".join(out) + "\n"
+    with output_file(path, "w", encoding="utf-8") as fh:
         fh.write(text)
     return text
 
@@ -508,11 +509,19 @@ def write(directory: os.PathLike[str] | str = DEFAULT_DIRECTORY, dpi: int = 120)
     runs on the scenario's grid, columns ``lookahead.<name>`` and ``paper.<name>``) and
     :data:`REPORT_NAME` (the paper's numbers against auvtrack's, the convergence figures,
     the figures embedded). Needs matplotlib. Raises OSError when a file cannot be written
-    and the simulation errors of :meth:`Scenario.run`."""
+    and the simulation errors of :meth:`Scenario.run`.
+
+    Every file is written to a temporary name and renamed into place when complete, and
+    :data:`REPORT_NAME` is removed first and written last: a run that fails or is
+    interrupted leaves only complete files and no report, so a report in ``directory``
+    means that every file beside it is from the run that wrote the report."""
     from . import plot
 
     directory = os.fspath(directory)
     os.makedirs(directory, exist_ok=True)
+    report_path = os.path.join(directory, REPORT_NAME)
+    if os.path.lexists(report_path) and not os.path.isdir(report_path):
+        os.unlink(report_path)
     runs_ = scenarios()
     results = {key: s.run() for key, s in runs_.items()}
     labelled = {LABELS[key]: res for key, res in results.items()}
@@ -525,7 +534,6 @@ def write(directory: os.PathLike[str] | str = DEFAULT_DIRECTORY, dpi: int = 120)
         columns.update(prefixed(key, result_columns(res)))
     csv_path = os.path.join(directory, CSV_NAME)
     write_csv(csv_path, columns)
-    report_path = os.path.join(directory, REPORT_NAME)
     write_report(
         report_path,
         labelled,

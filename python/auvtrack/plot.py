@@ -32,6 +32,7 @@ if (
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from ._output import output_file  # noqa: E402
 from .result import UNITS  # noqa: E402
 
 __all__ = [
@@ -419,10 +420,19 @@ def plot(results: Any, kind: str = "overview", **kwargs: Any) -> Figure:
 
 
 def save(fig: Figure, path: os.PathLike[str] | str, dpi: int = 120) -> str:
-    """Write the figure (format from the file name, e.g. PNG) and close it."""
+    """Write the figure (format from the file name, e.g. PNG; a name without extension
+    gets matplotlib's default format and its extension, as ``Figure.savefig`` does) and
+    close it; returns the path written. The file is written to a temporary name and
+    renamed into place when complete: an error or an interrupt leaves the old file (or
+    none), never a truncated one."""
     path = os.fspath(path)
+    fmt = os.path.splitext(path)[1][1:].lower()
+    if not fmt:
+        fmt = matplotlib.rcParams["savefig.format"]
+        path = f"{path.rstrip('.')}.{fmt}"
     try:
-        fig.savefig(path, dpi=dpi)
+        with output_file(path, "wb") as fh:
+            fig.savefig(fh, dpi=dpi, format=fmt)
     finally:
         plt.close(fig)
     return path

@@ -25,6 +25,7 @@ from typing import Any, Dict, Iterable, Optional, TextIO, Tuple, Union
 import numpy as np
 
 from . import result as _result
+from ._output import output_file
 
 __all__ = [
     "REFERENCE_COLUMN_SIGNALS",
@@ -98,7 +99,9 @@ PathOrFile = Union[str, "os.PathLike[str]", TextIO]
 
 def write_csv(target: PathOrFile, columns: Mapping[str, Iterable[float]]) -> None:
     """Write named columns of equal length as CSV with a header row. Numbers are written
-    with 17 significant digits, so reading them back gives the same doubles."""
+    with 17 significant digits, so reading them back gives the same doubles. A file is
+    written to a temporary name and renamed into place when complete: an error or an
+    interrupt leaves the old file (or none), never a truncated one."""
     names = list(columns)
     if not names:
         raise ValueError("columns: at least one column is required")
@@ -118,7 +121,7 @@ def write_csv(target: PathOrFile, columns: Mapping[str, Iterable[float]]) -> Non
     if hasattr(target, "write"):
         _write(target)  # type: ignore[arg-type]
     else:
-        with open(target, "w", newline="", encoding="utf-8") as fh:  # type: ignore[arg-type]
+        with output_file(target, "w", newline="", encoding="utf-8") as fh:  # type: ignore[arg-type]
             _write(fh)
 
 

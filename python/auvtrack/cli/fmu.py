@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import argparse
 import os
-from typing import Any, Dict
+from typing import Any
 
-from .common import CommandError, Parser, UsageError, add_command, os_error
+from .common import CommandError, Parser, add_command, os_error
+from .values import POSITIVE, assignments, file_name
 
 DESCRIPTION = """\
 examples:
@@ -39,16 +40,22 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         "copy an FMU into a directory",
         "examples:\n  auvtrack fmu export AUVClosedLoop -o fmus\n  auvtrack fmu export AUVPlant",
     )
-    q.add_argument("name", metavar="NAME", help="FMU name (see 'auvtrack fmu list')")
-    q.add_argument("-o", "--output", default=".", metavar="DIR", help="target directory")
+    q.add_argument(
+        "name", type=file_name, metavar="NAME", help="FMU name (see 'auvtrack fmu list')"
+    )
+    q.add_argument(
+        "-o", "--output", type=file_name, default=".", metavar="DIR", help="target directory"
+    )
     q.set_defaults(func=run_export)
     q = add_command(
         fsub, "check", "validate an FMU with fmpy and co-simulate it briefly", CHECK_DESCRIPTION
     )
-    q.add_argument("file", metavar="FILE", help=".fmu file, or the name of a shipped FMU")
+    q.add_argument(
+        "file", type=file_name, metavar="FILE", help=".fmu file, or the name of a shipped FMU"
+    )
     q.add_argument(
         "--stop-time",
-        type=float,
+        type=POSITIVE,
         default=10.0,
         metavar="S",
         help="length of the test simulation [s]",
@@ -94,23 +101,10 @@ def run_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def _start_values(items: Any) -> Dict[str, float]:
-    start_values: Dict[str, float] = {}
-    for item in items or ():
-        name, sep, text = item.partition("=")
-        try:
-            if not sep or not name.strip():
-                raise ValueError
-            start_values[name.strip()] = float(text)
-        except ValueError:
-            raise UsageError(f"--set expects NAME=NUMBER (got {item!r})") from None
-    return start_values
-
-
 def run_check(args: argparse.Namespace) -> int:
     """Run ``auvtrack fmu check``: print :func:`auvtrack.fmu.check`'s report."""
     fmu = _fmu_module()
-    start_values = _start_values(args.set)
+    start_values = assignments(args.set, "--set")
     try:
         report = fmu.check(args.file, stop_time=args.stop_time, start_values=start_values)
     except ImportError as exc:

@@ -12,11 +12,12 @@ from __future__ import annotations
 import argparse
 import functools
 import math
-from typing import Any, Dict, Optional, Sequence, Tuple
+from typing import Any, Dict, Sequence, Tuple
 
 from .. import _core
 from ..scenario import Scenario
 from .common import UsageError
+from .values import FINITE, POSITIVE, BadValue, assignments, file_name, shown
 
 #: Vehicle parameter names accepted by --param and the [vehicle]/[plant] TOML tables.
 PARAM_NAMES = ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")
@@ -55,48 +56,51 @@ def add_path_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("path (docs/theory.md#paths; theta = rate t + phase)")
     g.add_argument("--path", choices=tuple(PATHS), default="circle", help="path family")
     g.add_argument(
-        "--radius", type=float, metavar="M", help=f"circle radius [m] (default {_g(circle.radius)})"
+        "--radius",
+        type=POSITIVE,
+        metavar="M",
+        help=f"circle radius [m] (default {_g(circle.radius)})",
     )
     g.add_argument(
         "--amplitude",
-        type=float,
+        type=POSITIVE,
         metavar="M",
         help=f"figure-eight amplitude [m] (default {_g(eight.amplitude)})",
     )
     g.add_argument(
         "--rate",
-        type=float,
+        type=FINITE,
         metavar="RAD_S",
         help=f"circle/figure-eight rate [rad/s] (default {_g(circle.rate)}; negative reverses)",
     )
     g.add_argument(
         "--phase",
-        type=float,
+        type=FINITE,
         metavar="RAD",
         help=f"circle/figure-eight phase [rad] (default {_g(circle.phase)})",
     )
     g.add_argument(
         "--center",
-        type=float,
+        type=FINITE,
         nargs=2,
         metavar=("X", "Y"),
         help=f"circle/figure-eight center [m] (default {_g(circle.center)})",
     )
     g.add_argument(
         "--start",
-        type=float,
+        type=FINITE,
         nargs=2,
         metavar=("X", "Y"),
         help=f"line start point [m] (default {_g(line.start)})",
     )
     g.add_argument(
         "--heading",
-        type=float,
+        type=FINITE,
         metavar="RAD",
         help=f"line heading [rad] (default {_g(line.heading)})",
     )
     g.add_argument(
-        "--speed", type=float, metavar="M_S", help=f"line speed [m/s] (default {_g(line.speed)})"
+        "--speed", type=POSITIVE, metavar="M_S", help=f"line speed [m/s] (default {_g(line.speed)})"
     )
 
 
@@ -129,6 +133,7 @@ def add_vehicle_options(p: argparse.ArgumentParser, plant: bool) -> None:
     g = p.add_argument_group("vehicle (docs/theory.md#vehicle-model; default: the paper's Table 1)")
     g.add_argument(
         "--params",
+        type=file_name,
         metavar="FILE.toml",
         help="TOML file with a [vehicle] table"
         + (" and an optional [plant] table" if plant else ""),
@@ -148,7 +153,11 @@ def add_vehicle_options(p: argparse.ArgumentParser, plant: bool) -> None:
         )
 
 
-def _load_toml(filename: str) -> Dict[str, Any]:
+#: The largest --params file read [bytes] (a vehicle description is a few hundred).
+PARAMS_FILE_LIMIT = 1 << 20
+
+
+def _toml_module() -> Any:
     try:
         import tomllib  # Python 3.11+
     except ModuleNotFoundError:  # pragma: no cover - depends on the Python version
@@ -158,51 +167,68 @@ def _load_toml(filename: str) -> Dict[str, Any]:
             raise UsageError(
                 "--params needs Python 3.11+ (tomllib) or the 'tomli' package (pip install tomli)"
             ) from None
-    try:
-        with open(filename, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise UsageError(f"--params: no such file: {filename}") from None
-    except OSError as exc:
-        raise UsageError(f"--params: cannot read {filename}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise UsageError(f"--params {filename}: invalid TOML: {exc}") from None
-    unknown = sorted(set(data) - {"vehicle", "plant"})
-    if unknown:
-        raise UsageError(
-            f"--params {filename}: unknown table(s) {', '.join(unknown)} "
-            "(allowed: [vehicle], [plant])"
-        )
-    return data
+    return tomllib
 
 
 def _check_settings(settings: Dict[str, Any], where: str) -> Dict[str, float]:
+    """Vehicle parameter name -> finite float; UsageError naming ``where`` and the key."""
     out: Dict[str, float] = {}
     allowed = PARAM_NAMES + RIGID_BODY_NAMES
     for key, value in settings.items():
         if key not in allowed:
             raise UsageError(
-                f"{where}: unknown vehicle parameter {key!r} (allowed: {', '.join(allowed)})"
+                f"{where}: unknown vehicle parameter {shown(key)} (allowed: {', '.join(allowed)})"
             )
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise UsageError(f"{where}: {key} must be a number (got {value!r})")
-        out[key] = float(value)
+        try:
+            out[key] = FINITE.check(value)
+        except BadValue as exc:
+            raise UsageError(f"{where} {key}: {exc}") from None
     return out
 
 
-def _parse_assignments(items: Optional[Sequence[str]], option: str) -> Dict[str, float]:
-    """``NAME=NUMBER`` vehicle parameters as a dict; UsageError naming ``option``."""
-    out: Dict[str, float] = {}
-    for item in items or ():
-        name, sep, text = item.partition("=")
-        name = name.strip()
-        if not sep or not name:
-            raise UsageError(f"{option} expects NAME=VALUE (got {item!r})")
-        try:
-            out[name] = float(text)
-        except ValueError:
-            raise UsageError(f"{option} {name}: {text!r} is not a number") from None
-    return _check_settings(out, option)
+def read_params_file(filename: str) -> Dict[str, Dict[str, float]]:
+    """The ``[vehicle]`` and ``[plant]`` tables of the --params TOML file ``filename``
+    (each parameter name -> a finite float; a missing table is empty). Every problem is a
+    :class:`UsageError` naming the file (and the table and key): a file that is missing,
+    a directory, unreadable, larger than :data:`PARAMS_FILE_LIMIT`, not UTF-8 or not
+    TOML; an unknown table or key; a value that is not a finite number (a string, a bool,
+    an array, a table, nan, inf, an integer beyond the double range)."""
+    tomllib = _toml_module()
+    where = f"--params {filename}"
+    try:
+        with open(filename, "rb") as fh:
+            raw = fh.read(PARAMS_FILE_LIMIT + 1)
+    except FileNotFoundError:
+        raise UsageError(f"--params: no such file: {filename}") from None
+    except IsADirectoryError:
+        raise UsageError(f"{where}: is a directory, not a TOML file") from None
+    except OSError as exc:
+        raise UsageError(f"{where}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > PARAMS_FILE_LIMIT:
+        raise UsageError(f"{where}: larger than {PARAMS_FILE_LIMIT} bytes, not a vehicle file")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UsageError(
+            f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})"
+        ) from None
+    try:
+        data = tomllib.loads(text)
+    except (ValueError, RecursionError) as exc:  # TOMLDecodeError; an int beyond 4300 digits
+        raise UsageError(f"{where}: invalid TOML: {exc}") from None
+    unknown = sorted(set(data) - {"vehicle", "plant"})
+    if unknown:
+        raise UsageError(
+            f"{where}: unknown table(s) {', '.join(shown(k) for k in unknown)} "
+            "(allowed: [vehicle], [plant])"
+        )
+    tables: Dict[str, Dict[str, float]] = {}
+    for table in ("vehicle", "plant"):
+        section = data.get(table, {})
+        if not isinstance(section, dict):
+            raise UsageError(f"{where}: [{table}] must be a table (got {shown(section)})")
+        tables[table] = _check_settings(section, f"{where} [{table}]")
+    return tables
 
 
 def _paper_rigid_body() -> Dict[str, float]:
@@ -240,14 +266,14 @@ def params_from_args(args: argparse.Namespace) -> Tuple[Any, Any]:
     vehicle: Dict[str, float] = {}
     plant: Dict[str, float] = {}
     if getattr(args, "params", None):
-        data = _load_toml(args.params)
-        for table, target in (("vehicle", vehicle), ("plant", plant)):
-            section = data.get(table, {})
-            if not isinstance(section, dict):
-                raise UsageError(f"--params {args.params}: [{table}] must be a table")
-            target.update(_check_settings(section, f"--params {args.params} [{table}]"))
-    vehicle.update(_parse_assignments(getattr(args, "param", None), "--param"))
-    plant.update(_parse_assignments(getattr(args, "plant_param", None), "--plant-param"))
+        tables = read_params_file(args.params)
+        vehicle.update(tables["vehicle"])
+        plant.update(tables["plant"])
+    for option, dest, target in (
+        ("--param", "param", vehicle),
+        ("--plant-param", "plant_param", plant),
+    ):
+        target.update(_check_settings(assignments(getattr(args, dest, None), option), option))
     params = vehicle_params(vehicle)
     if not plant:
         return params, params
@@ -275,7 +301,7 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--kp",
-        type=float,
+        type=POSITIVE,
         nargs="+",
         default=[ctrl.kp[0]],
         metavar="KP",
@@ -284,7 +310,7 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--kd",
-        type=float,
+        type=POSITIVE,
         nargs="+",
         default=[ctrl.kd[0]],
         metavar="KD",
@@ -292,21 +318,21 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--lookahead",
-        type=float,
+        type=POSITIVE,
         metavar="L",
         help=f"look-ahead distance L [m] (lookahead controller; default {_g(ctrl.lookahead)})",
     )
     g.add_argument(
         "--F-u-max",
         dest="F_u_max",
-        type=float,
+        type=POSITIVE,
         metavar="N",
         help="surge force limit |F_u| <= N [N] (default unlimited)",
     )
     g.add_argument(
         "--F-r-max",
         dest="F_r_max",
-        type=float,
+        type=POSITIVE,
         metavar="NM",
         help="yaw torque limit |F_r| <= NM [N m] (default unlimited)",
     )
@@ -349,14 +375,14 @@ def add_reference_options(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--gamma0",
-        type=float,
+        type=FINITE,
         metavar="RAD",
         help="initial side-slip angle (default: quasi-steady root)",
     )
     g.add_argument(
         "--u-R0",
         dest="u_R0",
-        type=float,
+        type=POSITIVE,
         metavar="M_S",
         help="initial reference surge velocity (e.g. the paper's 1e-3)",
     )
@@ -379,17 +405,19 @@ def add_time_options(g: Any) -> None:
     """--t-end and --dt."""
     g.add_argument(
         "--t-end",
-        type=float,
+        type=POSITIVE,
         metavar="S",
         help="end time [s] (default one period of the path; 100 s for a line)",
     )
-    g.add_argument("--dt", type=float, default=paper().dt, metavar="S", help="output interval [s]")
+    g.add_argument(
+        "--dt", type=POSITIVE, default=paper().dt, metavar="S", help="output interval [s]"
+    )
 
 
 def add_tolerance_options(g: Any) -> None:
     """--rtol and --atol."""
-    g.add_argument("--rtol", type=float, default=paper().rtol, help="relative tolerance")
-    g.add_argument("--atol", type=float, default=paper().atol, help="absolute tolerance")
+    g.add_argument("--rtol", type=POSITIVE, default=paper().rtol, help="relative tolerance")
+    g.add_argument("--atol", type=POSITIVE, default=paper().atol, help="absolute tolerance")
 
 
 def t_end(args: argparse.Namespace, path: Any) -> float:

@@ -8,6 +8,7 @@ from typing import Any
 
 from . import options
 from .common import CommandError, add_command, os_error
+from .values import file_name
 
 
 def _description() -> str:
@@ -34,7 +35,13 @@ def add_parser(sub: Any) -> None:
     )
     from .. import paper
 
-    p.add_argument("--out", default=paper.DEFAULT_DIRECTORY, metavar="DIR", help="output directory")
+    p.add_argument(
+        "--out",
+        type=file_name,
+        default=paper.DEFAULT_DIRECTORY,
+        metavar="DIR",
+        help="output directory",
+    )
     p.set_defaults(func=run)
 
 

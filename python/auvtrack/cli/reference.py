@@ -8,6 +8,7 @@ from typing import Any
 from .. import _core
 from . import options
 from .common import add_command, write_csv
+from .values import file_name
 
 DESCRIPTION = """\
 Samples the reference generator (the controller's model of the vehicle: --param /
@@ -30,7 +31,7 @@ def add_parser(sub: Any) -> None:
     g = p.add_argument_group("sampling")
     options.add_time_options(g)
     options.add_tolerance_options(g)
-    g.add_argument("--out", metavar="FILE.csv", help="output file (default stdout)")
+    g.add_argument("--out", type=file_name, metavar="FILE.csv", help="output file (default stdout)")
     p.set_defaults(func=run)
 
 

@@ -8,6 +8,7 @@ from typing import Any, Dict, Optional
 from ..scenario import Scenario
 from . import options
 from .common import CommandError, UsageError, add_command, os_error, write_csv
+from .values import FINITE, BadValue, file_name, shown
 
 
 def _description() -> str:
@@ -44,7 +45,7 @@ def add_parser(sub: Any) -> None:
     options.add_time_options(g)
     g.add_argument(
         "--initial-error",
-        type=float,
+        type=FINITE,
         nargs="+",
         metavar="E",
         help="X_E Y_E PSI_E [m m rad] (velocities from --initial-velocity), "
@@ -58,14 +59,14 @@ def add_parser(sub: Any) -> None:
     )
     g.add_argument(
         "--initial-state",
-        type=float,
+        type=FINITE,
         nargs=6,
         metavar=("X", "Y", "PSI", "U", "V", "R"),
         help="absolute initial state instead of --initial-error",
     )
     g.add_argument(
         "--disturbance",
-        type=float,
+        type=FINITE,
         nargs=3,
         metavar=("X", "Y", "N"),
         help="constant body-frame disturbance X_ext [N], Y_ext [N], N_ext [N m]",
@@ -76,8 +77,10 @@ def add_parser(sub: Any) -> None:
     options.add_tolerance_options(g)
     options.add_reference_options(p)
     g = p.add_argument_group("output")
-    g.add_argument("--out", metavar="FILE.csv", help="write every signal as CSV ('-': stdout)")
-    g.add_argument("--plot", metavar="FILE.png", help="write an overview figure")
+    g.add_argument(
+        "--out", type=file_name, metavar="FILE.csv", help="write every signal as CSV ('-': stdout)"
+    )
+    g.add_argument("--plot", type=file_name, metavar="FILE.png", help="write an overview figure")
     g.add_argument("-q", "--quiet", action="store_true", help="no summary on stdout")
     p.set_defaults(func=run)
 
@@ -99,11 +102,13 @@ def _initial_condition(args: argparse.Namespace) -> Dict[str, Any]:
             kwargs["initial_velocity"] = iv[0]
         elif len(iv) == 3:
             try:
-                kwargs["initial_velocity"] = tuple(float(v) for v in iv)
+                kwargs["initial_velocity"] = tuple(FINITE(v) for v in iv)
             except ValueError:
                 raise UsageError(
-                    f"--initial-velocity: {' '.join(iv)!r} are not 3 numbers"
+                    f"--initial-velocity: {shown(' '.join(iv))} are not 3 numbers"
                 ) from None
+            except BadValue as exc:
+                raise UsageError(f"--initial-velocity: {exc}") from None
         else:
             raise UsageError("--initial-velocity takes 'rest', 'reference' or three numbers U V R")
     return kwargs
