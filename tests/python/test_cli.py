@@ -134,13 +134,14 @@ def test_usage_errors_exit_2_with_one_line(args, fragments):
 
 
 @pytest.mark.parametrize("args, fragments", [
-    # values the library rejects (ValueError naming the parameter)
+    # values the option's type (non-finite, non-positive) or the library (ValueError)
+    # rejects, naming the option or the parameter
     (["simulate", "--rate", "0", "--t-end", "1"], ["rate"]),
     (["simulate", "--radius", "-1", "--t-end", "1"], ["radius"]),
     (["simulate", "--dt", "0"], ["dt"]),
     (["simulate", "--t-end", "1", "--dt", "2"], ["dt"]),
     (["simulate", "--kp", "-1", "--t-end", "1"], ["kp"]),
-    (["simulate", "--F-u-max", "0", "--t-end", "1"], ["F_u_max"]),
+    (["simulate", "--F-u-max", "0", "--t-end", "1"], ["--F-u-max", "> 0"]),
     (["simulate", "--param", "m11=300", "--t-end", "1"], ["m11", "m22"]),
     (["simulate", "--param", "Xu=-1", "--t-end", "1"], ["Xu"]),
     (["simulate", "--rtol", "nan", "--t-end", "1"], ["rtol"]),

@@ -5,10 +5,15 @@ from __future__ import annotations
 
 import argparse
 import os
+import re
 import sys
 from typing import Any, Dict, NoReturn
 
 PROG = "auvtrack"
+
+#: What argparse takes for a negative number (a value) rather than an option: ``-2``,
+#: ``-0.5``, ``-.5``, ``-1e-3``, ``-inf``, ``-nan`` (argparse itself knows only the first three).
+NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.I)
 
 
 class CommandError(Exception):
@@ -27,7 +32,28 @@ class UsageError(CommandError):
 
 
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors (status 2) instead of usage + error."""
+    """argparse with one-line errors (status 2) instead of usage + error, and negative
+    numbers in any notation (``-1e-3``, ``-inf``) taken as values, not as options."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = NEGATIVE_NUMBER
+
+    def parse_known_args(self, args: Any = None, namespace: Any = None) -> Any:
+        namespace, extras = super().parse_known_args(args, namespace)
+        for action in self._actions:
+            # argparse (before 3.13) drops a value "--" given as --opt=-- and stores [],
+            # unchecked by type and choices
+            if action.nargs is not None or not action.option_strings:
+                continue
+            value = getattr(namespace, action.dest, None)
+            if isinstance(action, argparse._AppendAction) and isinstance(value, list):
+                bad = any(isinstance(v, list) for v in value)
+            else:
+                bad = isinstance(action, argparse._StoreAction) and isinstance(value, list)
+            if bad:
+                self.error(f"argument {'/'.join(action.option_strings)}: expected one argument")
+        return namespace, extras
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")

@@ -15,9 +15,11 @@ examples:
   auvtrack reference --path circle --radius 20 --t-end 60 --dt 1 --out ref.csv
   auvtrack fmu list
 
-exit status: 0 success; 2 usage error or a value the library rejects (ValueError);
-1 runtime failure (InfeasibleReferenceError, SolverError, failed FMU check, unwritable
-file). Errors are one line on stderr. Guide: docs/cli.md.
+exit status: 0 success; 1 runtime failure (InfeasibleReferenceError, SolverError,
+failed FMU check, unwritable file, out of memory); 2 usage error or a value the library
+rejects (ValueError); 3 internal error (a bug; AUVTRACK_DEBUG=1 shows the traceback);
+130 interrupted. Errors are one line on stderr. Files are written to a temporary name and
+renamed into place when complete. Guide: docs/cli.md#errors-and-exit-status.
 """
 
 
