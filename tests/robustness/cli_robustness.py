@@ -8,8 +8,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import subprocess
-import sys
 import zlib
 from pathlib import Path
 from typing import List, Sequence, Tuple
@@ -33,11 +31,6 @@ def child_env() -> dict:
     for name in ("DISPLAY", "WAYLAND_DISPLAY", "MPLBACKEND", "AUVTRACK_DEBUG"):
         env.pop(name, None)
     return env
-
-
-def run_subprocess(argv: Sequence[str], timeout: float = 120.0, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "auvtrack", *map(str, argv)],
-                          capture_output=True, text=True, timeout=timeout, env=child_env(), **kw)
 
 
 def error_lines(stderr: str) -> List[str]:
