@@ -74,8 +74,6 @@ def _classify(exc: BaseException) -> Tuple[int, Optional[str]]:
         if code is None or isinstance(code, int):
             return int(code or 0), None
         return EXIT_USAGE, str(code)
-    if isinstance(exc, KeyboardInterrupt):
-        return EXIT_INTERRUPTED, "interrupted"
     if isinstance(exc, CommandError):
         return exc.status, str(exc)
     if isinstance(exc, BrokenPipeError):  # stdout closed early (e.g. '| head')
@@ -129,21 +127,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             guard.settle()
             error = exc
         guard.settle()
-        if error is not None:
-            status, message = _classify(error)
-            if debug and not isinstance(error, SystemExit):
-                traceback.print_exception(type(error), error, error.__traceback__)
-            if isinstance(error, BrokenPipeError):
-                _silence_stdout()
-            if message:
-                _report(
-                    f"{prog}: error: {message}"
-                    if status != EXIT_INTERRUPTED
-                    else f"{prog}: {message}"
-                )
-        if guard.interrupted and status != EXIT_INTERRUPTED:
+        if error is not None and debug and not isinstance(error, SystemExit):
+            traceback.print_exception(type(error), error, error.__traceback__)
+        if isinstance(error, BrokenPipeError):
+            _silence_stdout()
+        if guard.interrupted or isinstance(error, KeyboardInterrupt):
+            # whatever else went wrong after it, the command was interrupted
             status = EXIT_INTERRUPTED
             _report(f"{prog}: interrupted")
+        elif error is not None:
+            status, message = _classify(error)
+            if message:
+                _report(f"{prog}: error: {message}")
         return status
 
 
