@@ -235,3 +235,34 @@ def test_every_writer_uses_it(tmp_path, monkeypatch):
     assert _names(tmp_path) == []
     assert plot.save(plt.figure(), tmp_path / "g") == str(tmp_path / "g.png")
     assert _names(tmp_path) == ["g.png"]
+
+
+def test_a_warning_is_one_line(monkeypatch):
+    import warnings
+
+    def run_(args):
+        warnings.warn("overflow encountered\nin multiply", RuntimeWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setattr(reference_command, "run", run_)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        status, _, err = run(["reference"])
+    assert status == 0
+    assert err == ("auvtrack reference: warning: RuntimeWarning: overflow encountered | "
+                   "in multiply\n")
+
+
+def test_closed_stdout_is_quiet(tmp_path):
+    # 'auvtrack reference | head -1': a broken pipe ends the command without a traceback
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "auvtrack", "reference", "--t-end", "3000",
+                             "--dt", "0.01"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.readline()
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=120) == 1
+    assert err == "", err
