@@ -130,7 +130,7 @@ void check_interrupt();
 class SignalBlock {
  public:
   SignalBlock(std::size_t rows, py::ssize_t n, const char* producer)
-      : n_(n), producer_(producer), block_({static_cast<py::ssize_t>(rows), n}) {}
+      : n_(n), producer_(producer), block_(allocate(rows, n, producer)) {}
 
   /// The column of the next output point (0, 1, ..., n - 1).
   py::ssize_t next() {
@@ -161,6 +161,10 @@ class SignalBlock {
   }
 
  private:
+  /// The (rows x n) block, refused up front (InvalidArgument naming t_end and dt) when it
+  /// would not fit in the machine's physical memory: a result larger than the memory would
+  /// fail to allocate, or be paged out and killed half-way.
+  static py::array_t<double> allocate(std::size_t rows, py::ssize_t n, const char* producer);
   py::ssize_t n_;
   const char* producer_;
   py::array_t<double> block_;

@@ -3,6 +3,8 @@
 /// the helpers of common.hpp.
 #include "common.hpp"
 
+#include <unistd.h>
+
 #include <cmath>
 #include <sstream>
 
@@ -41,12 +43,17 @@ std::string shape_string(const py::array& a) {
 py::array_t<double, py::array::c_style | py::array::forcecast> as_float_array(
     py::handle obj, const std::string& name) {
   using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
+  // Python sees ValueError (InvalidArgument) naming the argument for any value that is no
+  // real number or array of them; complex values would lose their imaginary part.
+  const auto not_numeric = [&](const std::string& what) {
+    return InvalidArgument(name, "must be " + what + ", got " + py::repr(obj).cast<std::string>());
+  };
   if (obj.is_none() || py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj))
-    throw InvalidArgument(name, "must be numeric, got " + py::repr(obj).cast<std::string>());
+    throw not_numeric("numeric");
+  const py::array as_array = py::array::ensure(obj);
+  if (as_array && as_array.dtype().kind() == 'c') throw not_numeric("real (not complex)");
   Array a = Array::ensure(obj);  // clears the Python error on failure
-  if (!a)
-    throw InvalidArgument(name, "must be numeric (convertible to a float array), got " +
-                                    py::repr(obj).cast<std::string>());
+  if (!a) throw not_numeric("numeric (convertible to a float array)");
   return a;
 }
 
@@ -82,6 +89,24 @@ std::string optional_repr(const std::optional<double>& v) {
   os.precision(17);
   os << *v;
   return os.str();
+}
+
+py::array_t<double> SignalBlock::allocate(std::size_t rows, py::ssize_t n, const char* producer) {
+  const double bytes = static_cast<double>(rows) * static_cast<double>(n) * sizeof(double);
+  const long pages = sysconf(_SC_PHYS_PAGES);
+  const long page_size = sysconf(_SC_PAGE_SIZE);
+  if (pages > 0 && page_size > 0) {
+    const double memory = static_cast<double>(pages) * static_cast<double>(page_size);
+    if (bytes > memory) {
+      std::ostringstream os;
+      os.precision(3);
+      os << "the result of " << producer << " would take " << bytes / (1 << 30) << " GiB (" << rows
+         << " signals x " << n << " points x 8 bytes), more than this machine's "
+         << memory / (1 << 30) << " GiB of memory: use a larger dt or a shorter t_end";
+      throw InvalidArgument("t_end, dt", os.str());
+    }
+  }
+  return py::array_t<double>({static_cast<py::ssize_t>(rows), n});
 }
 
 void check_interrupt() {
