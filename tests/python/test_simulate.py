@@ -5,7 +5,9 @@ Tolerances follow from the solver settings rtol = 1e-8, atol = 1e-10 (defaults) 
 test says otherwise.
 """
 
+import gc
 import math
+import os
 import re
 
 import numpy as np
@@ -439,12 +441,18 @@ def test_ctrl_c_interrupts_a_long_simulate(params):
     full = 10 * (time.perf_counter() - t0)
     timer = threading.Timer(0.02, _thread.interrupt_main)
     t0 = time.perf_counter()
+    # No garbage collection during the call: a collection's callbacks (weakref, __del__)
+    # would swallow the KeyboardInterrupt ("Exception ignored in ...") before the C++
+    # loop's check sees it, which is Python's behaviour, not the loop's.
+    gc.disable()
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
             at.simulate(params, at.Circle(), ctrl, t_end=t_end, dt=dt)
     finally:
+        gc.enable()
         timer.cancel()
+        timer.join()  # no late interrupt can leak into the next test
     assert time.perf_counter() - t0 < 0.3 * full
     # the module is still usable afterwards
     assert len(at.simulate(params, at.Circle(), ctrl, t_end=1.0, dt=0.5)) == 3
@@ -464,11 +472,33 @@ def test_ctrl_c_interrupts_a_long_reference_sample(params):
     gen = at.ReferenceGenerator(params, at.FigureEight())
     timer = threading.Timer(0.02, _thread.interrupt_main)
     t0 = time.perf_counter()
+    gc.disable()  # as above: no collection may swallow the interrupt
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
             gen.sample(t_end, dt)
     finally:
+        gc.enable()
         timer.cancel()
+        timer.join()
     assert time.perf_counter() - t0 < 0.3 * full
     assert gen.at(1.0).t == 1.0  # the generator is still usable
+
+
+def test_a_result_larger_than_the_memory_is_refused_up_front(params):
+    """The output block is checked against the machine's physical memory (and the grid
+    against its point limit) before anything is allocated: a ValueError naming t_end and
+    dt, never a late MemoryError or an out-of-memory kill."""
+    memory = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    rows = len(at.SIGNALS) + len(at.REFERENCE_SIGNALS)  # the rows of the result block
+    points = min(1e8 - 10, 1.2 * memory / (8 * rows))
+    ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0)
+    with pytest.raises(ValueError, match="t_end, dt") as info:
+        at.simulate(params, at.Circle(), ctrl, t_end=points * 0.1, dt=0.1)
+    if 1.2 * memory / (8 * rows) < 1e8 - 10:
+        assert "GiB" in str(info.value) and "memory" in str(info.value)
+
+
+def test_complex_arrays_are_refused(params):
+    with pytest.raises(ValueError, match="state: must be real"):
+        at.Vehicle(params).derivatives(np.zeros(6) + 1j, 1.0, 1.0)
