@@ -5,39 +5,33 @@
 
 namespace auvtrack {
 
-namespace {
-std::string format_time(double t) {
-  std::ostringstream os;
-  os.precision(10);
-  os << t;
-  return os.str();
-}
-}  // namespace
-
 InvalidArgument::InvalidArgument(std::string parameter, const std::string& constraint)
     : Error(parameter + ": " + constraint), parameter_(std::move(parameter)) {}
 
 InfeasibleReference::InfeasibleReference(double time, const std::string& reason, Cause cause)
-    : Error("infeasible reference at t = " + format_time(time) + " s: " + reason),
+    : Error("infeasible reference at t = " + detail::format_number(time, 10) + " s: " + reason),
       time_(time),
       reason_(reason),
       cause_(cause) {}
 
 SolverError::SolverError(int flag, std::string flag_name, double time, const std::string& detail)
-    : Error("CVODE failed with " + flag_name + " (flag " + std::to_string(flag) + ") at t = " +
-            format_time(time) + " s" + (detail.empty() ? std::string() : ": " + detail)),
+    : Error("CVODE failed with " + flag_name + " (flag " + std::to_string(flag) +
+            ") at t = " + detail::format_number(time, 10) + " s" +
+            (detail.empty() ? std::string() : ": " + detail)),
       flag_(flag),
       flag_name_(std::move(flag_name)),
       time_(time) {}
 
 namespace detail {
 
-std::string exact(double x) {
+std::string format_number(double x, int digits) {
   std::ostringstream os;
-  os.precision(17);
+  os.precision(digits);
   os << x;
   return os.str();
 }
+
+std::string exact(double x) { return format_number(x, 17); }
 
 void throw_non_finite(const char* name, double value) {
   std::ostringstream os;

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <string>
 
 namespace auvtrack {
@@ -11,12 +10,7 @@ namespace auvtrack {
 // ---------------------------------------------------------------- time grid
 
 namespace {
-std::string number(double x) {
-  std::ostringstream os;
-  os.precision(12);
-  os << x;
-  return os.str();
-}
+std::string number(double x) { return detail::format_number(x); }
 }  // namespace
 
 namespace {

@@ -76,6 +76,8 @@ class SolverError : public Error {
 };
 
 namespace detail {
+/// x with `digits` significant digits (the one number formatter of every message).
+std::string format_number(double x, int digits = 12);
 /// x with all 17 significant digits (messages comparing nearby times).
 std::string exact(double x);
 /// The one validation path for numeric arguments and results. Each check is inline and
