@@ -111,16 +111,6 @@ std::string set_away_from_defaults(const Values& values) {
   return out.empty() ? "all at their defaults" : "set away from their defaults: " + out;
 }
 
-/// Whether `message` starts with the name of one of the table's variables ("kp: ...").
-bool names_a_variable(const std::string& message, const ModelInfo& info) {
-  const auto colon = message.find(':');
-  if (colon == std::string::npos) return false;
-  const std::string head = message.substr(0, colon);
-  for (unsigned i = 0; i < info.size(); ++i)
-    if (info.at(i).name == head) return true;
-  return false;
-}
-
 /// `message` followed by the values set away from their defaults, unless it lists them.
 std::string with_values_set(const std::string& message, const Values& values) {
   const std::string context = set_away_from_defaults(values);
@@ -304,7 +294,7 @@ fmi2Status Instance::exit_initialization_mode() {
     // The FMU layer's own checks name the FMU variable ("x_e0: must be finite"); a check
     // of the core names the core's argument (a path's "rate", a controller's overflow):
     // then say which FMU values were set, so the message leads to the FMU variable.
-    if (names_a_variable(e.what(), info())) throw;
+    if (info().has(e.parameter())) throw;
     throw auvtrack::Error(with_values_set(e.what(), values_));
   } catch (const auvtrack::Error& e) {
     // The reference is infeasible, the solver failed from the start or an output
