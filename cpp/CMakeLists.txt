@@ -14,6 +14,7 @@ add_library(auvtrack STATIC
   src/simulator.cpp
   src/scenario.cpp
   src/signals.cpp
+  src/current.cpp
 )
 add_library(auvtrack::auvtrack ALIAS auvtrack)
 target_include_directories(auvtrack PUBLIC

@@ -47,10 +47,29 @@ Formulation parse_formulation(const std::string& name) {
 
 std::string to_string(Formulation f) { return f == Formulation::Sideslip ? "sideslip" : "paper"; }
 
-ReferenceModel::ReferenceModel(const VehicleParams& params, PathPtr path, Formulation formulation)
-    : vehicle_(params), path_(std::move(path)), formulation_(formulation) {
+ReferenceModel::ReferenceModel(const VehicleParams& params, PathPtr path, Formulation formulation,
+                               CurrentPtr known_current)
+    : vehicle_(params),
+      path_(std::move(path)),
+      formulation_(formulation),
+      current_(std::move(known_current)) {
   params.validate_for_reference();
   if (!path_) throw InvalidArgument("path", "must not be null");
+}
+
+PathKinematics ReferenceModel::kinematics(double t, const PathDerivatives& D) const {
+  if (!current_) return PathKinematics::from(D, t);
+  // The path velocity over the water w = p_R' - V_k and its two derivatives, in the
+  // columns 1..3 of a derivative table (column 0, the position, is not used).
+  const CurrentDerivatives C = current_->derivatives(t);
+  PathDerivatives W = D;
+  W.rightCols<3>() -= C;
+  if (!(W(0, 1) * W(0, 1) + W(1, 1) * W(1, 1) > 0.0))
+    throw InfeasibleReference(t,
+                              "the path speed over the water |(x_R', y_R') - V_c| is zero: the "
+                              "known current is as fast as the path, along it",
+                              InfeasibleReference::Cause::Path);
+  return PathKinematics::from(W, t);
 }
 
 double ReferenceModel::gamma_rate(double t, double g, const PathKinematics& k,
@@ -279,8 +298,9 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
 
 ReferenceGenerator::ReferenceGenerator(const VehicleParams& params, PathPtr path,
                                        Formulation formulation, const ReferenceStart& start,
-                                       double t0, const SolverOptions& options)
-    : model_(params, std::move(path), formulation), t0_(t0) {
+                                       double t0, const SolverOptions& options,
+                                       CurrentPtr known_current)
+    : model_(params, std::move(path), formulation, std::move(known_current)), t0_(t0) {
   z0_ = model_.initial_state(t0, start);
   integrator_ = std::make_unique<Integrator>(
       2,

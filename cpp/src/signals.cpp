@@ -25,6 +25,10 @@ const std::vector<SampleSignal>& sample_signals() {
       {"X_ext", "N", "body-frame disturbance force, surge", P::Disturbance, 0},
       {"Y_ext", "N", "body-frame disturbance force, sway", P::Disturbance, 1},
       {"N_ext", "N m", "body-frame disturbance torque, yaw", P::Disturbance, 2},
+      {"u_r", "m/s", "surge velocity relative to the water u_r = u - u_c", P::Relative, 0},
+      {"v_r", "m/s", "sway velocity relative to the water v_r = v - v_c", P::Relative, 1},
+      {"V_cx", "m/s", "current felt by the vehicle, inertial x component", P::Current, 0},
+      {"V_cy", "m/s", "current felt by the vehicle, inertial y component", P::Current, 1},
   };
   return table;
 }
@@ -48,13 +52,18 @@ const std::vector<ReferenceSignal>& reference_signals() {
       {"r_dot", "rad/s^2", "r_R'", &R::r_dot},
       {"gamma", "rad", "side-slip angle gamma (body x axis to velocity)", &R::gamma},
       {"gamma_dot", "rad/s", "gamma'", &R::gamma_dot},
-      {"beta", "rad", "path direction beta (continuous)", &R::beta},
-      {"v_P", "m/s", "path speed v_P", &R::v_P},
+      {"beta", "rad", "path direction beta (over the water with a known current; continuous)",
+       &R::beta},
+      {"v_P", "m/s", "path speed v_P (over the water with a known current)", &R::v_P},
       {"v_P_dot", "m/s^2", "v_P'", &R::v_P_dot},
       {"omega", "rad/s", "path turn rate omega = beta'", &R::omega},
       {"omega_dot", "rad/s^2", "omega'", &R::omega_dot},
       {"F_u", "N", "open-loop surge force F_uR", &R::F_u},
       {"F_r", "N m", "open-loop yaw torque F_rR", &R::F_r},
+      {"V_cx", "m/s", "known current, inertial x component (0 when none is known)", &R::V_cx},
+      {"V_cy", "m/s", "known current, inertial y component (0 when none is known)", &R::V_cy},
+      {"V_cx_dot", "m/s^2", "rate of the known current V_cx'", &R::V_cx_dot},
+      {"V_cy_dot", "m/s^2", "rate of the known current V_cy'", &R::V_cy_dot},
   };
   return table;
 }

@@ -194,7 +194,9 @@ void ClosedLoopStepper::rhs(double t, const double* y, double* ydot) const {
 Sample ClosedLoopStepper::sample_at(double t, const Vector& y) const {
   Sample out;
   out.t = t;
-  out.state = y.head<6>();
+  out.relative_velocity = y.segment<2>(3);
+  if (current_) out.current = current_->velocity(t);
+  out.state = current_ ? over_ground_state(y.head<6>(), out.current) : State(y.head<6>());
   out.reference = reference_.evaluate(t, y.tail<2>());
   out.forces = controller_->forces(out.state, out.reference);
   out.errors = tracking_errors(out.state, out.reference);
@@ -203,6 +205,11 @@ Sample ClosedLoopStepper::sample_at(double t, const Vector& y) const {
 }
 
 Sample ClosedLoopStepper::sample() const { return sample_at(t_, y_); }
+
+State ClosedLoopStepper::state() const {
+  if (!current_) return y_.head<6>();
+  return over_ground_state(y_.head<6>(), current_->velocity(t_));
+}
 
 namespace {
 /// Integrates the reference alone from (t0, z0) to t1; throws InfeasibleReference if it
@@ -356,7 +363,7 @@ PlantStepper::PlantStepper(const VehicleParams& params, const State& initial_sta
       6,
       [this](double t, const double* y, double* ydot) {
         Eigen::Map<State> out(ydot);
-        out = vehicle_.derivatives(Eigen::Map<const State>(y), forces_at(t), disturbance_at(t));
+        out = relative_derivatives(t, Eigen::Map<const State>(y));
       },
       options);
   integrator_->reset(t_, state_.data());
@@ -393,6 +400,34 @@ Vector3 PlantStepper::disturbance_at(double t) const {
   return disturbance_function_ ? disturbance_function_(t) : disturbance_;
 }
 
+Vector2 PlantStepper::current_at(double t) const {
+  return current_ ? current_->velocity(t) : held_current_;
+}
+
+State PlantStepper::relative_derivatives(double t, const State& s_r) const {
+  // Still water: the model of section "vehicle model", bit for bit.
+  if (!current_ && held_current_.isZero(0.0))
+    return vehicle_.derivatives(s_r, forces_at(t), disturbance_at(t));
+  return vehicle_.derivatives_in_current(s_r, forces_at(t), disturbance_at(t), current_at(t));
+}
+
+void PlantStepper::set_current(const Vector2& V_c) {
+  detail::require_finite("current", V_c.data(), 2);
+  if (!current_ && V_c == held_current_) return;
+  held_current_ = V_c;
+  current_ = nullptr;
+  dirty_ = true;
+}
+
+void PlantStepper::set_current(CurrentPtr current) {
+  current_ = std::move(current);
+  dirty_ = true;
+}
+
+Vector2 PlantStepper::current() const { return current_at(t_); }
+
+State PlantStepper::state() const { return over_ground_state(state_, current_at(t_)); }
+
 void PlantStepper::advance_to(double t, bool stop_exactly) {
   if (dirty_) {
     integrator_->reset(t_, state_.data());
@@ -404,25 +439,25 @@ void PlantStepper::advance_to(double t, bool stop_exactly) {
 
 void PlantStepper::set_state(const State& s) {
   if (!s.allFinite()) throw InvalidArgument("state", "must be finite");
-  state_ = s;
+  state_ = auvtrack::relative_state(s, current_at(t_));
   dirty_ = true;
 }
 
-State PlantStepper::derivatives() const {
-  return vehicle_.derivatives(state_, forces_at(t_), disturbance_at(t_));
-}
+State PlantStepper::derivatives() const { return relative_derivatives(t_, state_); }
 
 PlantStepper::Snapshot PlantStepper::save() const {
-  return Snapshot{t_, state_, forces_, disturbance_};
+  return Snapshot{t_, state_, forces_, disturbance_, held_current_};
 }
 
 void PlantStepper::restore(const Snapshot& s) {
   detail::require_finite("snapshot.t", s.t);
   if (!s.state.allFinite()) throw InvalidArgument("snapshot", "state must be finite");
+  detail::require_finite("snapshot.current", s.current.data(), 2);
   t_ = s.t;
   state_ = s.state;
   forces_ = s.forces;
   disturbance_ = s.disturbance;
+  held_current_ = s.current;
   integrator_->reset(t_, state_.data());
   dirty_ = false;
 }
@@ -434,8 +469,8 @@ SolverStats PlantStepper::stats() const { return integrator_->stats(); }
 Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
                               const std::vector<double>& t, const std::vector<double>& F_u,
                               const std::vector<double>& F_r,
-                              const DisturbanceFunction& disturbance,
-                              const SolverOptions& options) {
+                              const DisturbanceFunction& disturbance, const SolverOptions& options,
+                              CurrentPtr current) {
   params.validate();
   if (t.empty()) throw InvalidArgument("t", "must hold at least one time");
   if (F_u.size() != t.size())
@@ -459,6 +494,11 @@ Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_
   out.states.push_back(initial_state);
   if (t.size() < 2) return out;
   PlantStepper plant(params, initial_state, t[0], options);
+  if (current) {
+    // initial_state is over ground: start the relative state in the current at t[0].
+    plant.set_current(std::move(current));
+    plant.set_state(initial_state);
+  }
   // Inputs are linear between grid points: the force function interpolates them on the
   // interval k being integrated, and CVODE is stopped exactly at every grid point.
   std::size_t k = 0;

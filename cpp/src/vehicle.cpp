@@ -110,6 +110,44 @@ State Vehicle::derivatives(const State& s, const Forces& f, const Vector3& d) co
   return ds;
 }
 
+Vector2 body_current(double psi, const Vector2& V_c) {
+  const double c = std::cos(psi), sn = std::sin(psi);
+  return Vector2(c * V_c[0] + sn * V_c[1], -sn * V_c[0] + c * V_c[1]);
+}
+
+State over_ground_state(const State& s_r, const Vector2& V_c) {
+  const Vector2 uc = body_current(s_r[2], V_c);
+  State s = s_r;
+  s[3] += uc[0];
+  s[4] += uc[1];
+  return s;
+}
+
+State relative_state(const State& s, const Vector2& V_c) {
+  const Vector2 uc = body_current(s[2], V_c);
+  State s_r = s;
+  s_r[3] -= uc[0];
+  s_r[4] -= uc[1];
+  return s_r;
+}
+
+State Vehicle::derivatives_in_current(const State& s_r, const Forces& f, const Vector3& d,
+                                      const Vector2& V_c) const {
+  const double psi = s_r[2], u_r = s_r[3], v_r = s_r[4], r = s_r[5];
+  const double c = std::cos(psi), sn = std::sin(psi);
+  State ds;
+  ds[0] = u_r * c - v_r * sn + V_c[0];
+  ds[1] = u_r * sn + v_r * c + V_c[1];
+  ds[2] = r;
+  ds.tail<3>() = body_accelerations(p_, s_r.tail<3>(), f, d);
+  if (!(std::isfinite(s_r[0]) && std::isfinite(s_r[1]) && ds.allFinite())) {
+    require_finite_motion(s_r.data(), 6, "state", f, d);
+    detail::require_finite("current", V_c.data(), 2);
+    detail::throw_non_finite_result("Vehicle.derivatives_in_current");
+  }
+  return ds;
+}
+
 double Vehicle::raw_sway_acceleration(double u, double v, double r) const {
   return (-p_.m11 * u * r - p_.Yv * v - p_.Yvv * v * std::abs(v)) / p_.m22;
 }

@@ -73,7 +73,7 @@ class Plant final : public fmi2::Model {
   }
 
   double time() const override { return stepper_ ? stepper_->time() : t_; }
-  const State& state() const { return stepper_ ? stepper_->state() : x_; }
+  State state() const { return stepper_ ? stepper_->state() : x_; }
 
   void update(Values& v) const override {
     const State s = state();

@@ -47,9 +47,9 @@ TEST(PaperScenarioNumbers, AreThePapers) {
 }
 
 TEST(SignalTable, ClosedLoopSignalsInOrderWithUnits) {
-  const std::vector<std::string> expected = {"t",   "x",   "y",   "psi",   "u",     "v",
-                                             "r",   "F_u", "F_r", "x_e",   "y_e",   "psi_e",
-                                             "u_e", "v_e", "r_e", "X_ext", "Y_ext", "N_ext"};
+  const std::vector<std::string> expected = {
+      "t",     "x",   "y",   "psi", "u",     "v",     "r",     "F_u", "F_r", "x_e",  "y_e",
+      "psi_e", "u_e", "v_e", "r_e", "X_ext", "Y_ext", "N_ext", "u_r", "v_r", "V_cx", "V_cy"};
   const auto& table = sample_signals();
   ASSERT_EQ(table.size(), expected.size());
   for (std::size_t i = 0; i < table.size(); ++i) {
@@ -68,6 +68,8 @@ TEST(SignalTable, ClosedLoopSignalsInOrderWithUnits) {
   s.forces = Forces{8, 9};
   s.errors = state(10, 11, 12, 13, 14, 15);
   s.disturbance = Vector3(16, 17, 18);
+  s.relative_velocity = Vector2(19, 20);
+  s.current = Vector2(21, 22);
   for (std::size_t i = 0; i < table.size(); ++i) EXPECT_EQ(table[i].of(s), double(i + 1));
 }
 

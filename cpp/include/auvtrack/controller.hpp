@@ -28,6 +28,14 @@
 ///     F_u = m11 u'_cmd - m22 v r + Xu u + Xuu u|u|
 ///     F_r = m33 r'_cmd - (m11 - m22) u v + Nr r + Nrr r|r|
 /// then optionally clipped to |F_u| <= F_u_max, |F_r| <= F_r_max.
+///
+/// Known current (the reference point's V_cx, V_cy, V_cx_dot, V_cy_dot; zero when none):
+/// the measured (over-ground) velocities become relative ones, u_r = u - u_k, v_r = v - v_k
+/// with (u_k, v_k) = R(psi)^T V_k, in every model term (v'_model, the inverse dynamics),
+/// and the commanded over-ground accelerations become relative ones by subtracting the
+/// current's body rate (u_k, v_k)' = (r v_k, -r u_k) + R(psi)^T V_k'. With the exact
+/// current known the look-ahead law again cancels the dynamics exactly
+/// (docs/theory.md#ocean-current).
 
 #include <auvtrack/reference.hpp>
 #include <auvtrack/vehicle.hpp>
@@ -101,7 +109,8 @@ class PaperInverseDynamicsController final : public Controller {
 /// Angle wrapped to (-pi, pi].
 double wrap_angle(double a);
 
-/// Tracking errors (paper eq. 25): (x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped.
+/// Tracking errors (paper eq. 25): (x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped; with a
+/// known current in the reference point u_e = (u - u_k) - u_R, v_e = (v - v_k) - v_R.
 State tracking_errors(const State& s, const ReferencePoint& ref);
 
 }  // namespace auvtrack

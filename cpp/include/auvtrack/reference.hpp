@@ -26,9 +26,19 @@
 ///     F_uR = m11 u_R' - m22 v_R r_R + Xu u_R + Xuu u_R|u_R|
 ///     F_rR = m33 r_R' - (m11 - m22) u_R v_R + Nr r_R + Nrr r_R|r_R|
 ///
+/// With a known current V_k(t) (current.hpp; an estimate of the plant's, or the plant's own)
+/// the generator works on the path velocity over the water, w = (x_R', y_R') - V_k: v_P,
+/// v_P', v_P'', omega, omega' and beta are those of w (and the path's own without a known
+/// current), so u_R, v_R are velocities relative to the water, psi_R = beta - gamma points
+/// the vehicle along w minus its side-slip, and F_uR, F_rR use them. |w| reaching 0 (a
+/// current as fast as the path, along it) is infeasible. The known current at t is part of
+/// the reference point (V_cx, V_cy, V_cx_dot, V_cy_dot) for the controllers and the errors
+/// (docs/theory.md#ocean-current).
+///
 /// The generator requires m11 < m22 (for m11 == m22 the ODE is singular, for m11 > m22
 /// unstable forward in time). It is infeasible when cos(gamma) <= 0 (u_R <= 0) or v_P <= 0.
 
+#include <auvtrack/current.hpp>
 #include <auvtrack/integrator.hpp>
 #include <auvtrack/path.hpp>
 #include <auvtrack/vehicle.hpp>
@@ -56,6 +66,8 @@ struct ReferencePoint {
   double gamma = 0, gamma_dot = 0, beta = 0;
   double v_P = 0, v_P_dot = 0, omega = 0, omega_dot = 0;
   double F_u = 0, F_r = 0;
+  /// The known current (inertial, zero when none is known) and its rate: [m/s], [m/s^2].
+  double V_cx = 0, V_cy = 0, V_cx_dot = 0, V_cy_dot = 0;
 };
 
 /// State of the reference ODE: (gamma or u_R, beta).
@@ -72,11 +84,18 @@ struct ReferenceStart {
 class ReferenceModel {
  public:
   /// Validates params (including m11 < m22).
+  /// known_current: the current the generator is told (null: none).
   ReferenceModel(const VehicleParams& params, PathPtr path,
-                 Formulation formulation = Formulation::Sideslip);
+                 Formulation formulation = Formulation::Sideslip,
+                 CurrentPtr known_current = nullptr);
 
   const VehicleParams& params() const noexcept { return vehicle_.params(); }
   const PathPtr& path() const noexcept { return path_; }
+  const CurrentPtr& known_current() const noexcept { return current_; }
+  /// The path kinematics the generator works on at t: those of the path velocity over the
+  /// water (x_R' - V_cx, y_R' - V_cy) with a known current, of the path itself without.
+  /// Throws InfeasibleReference when that speed is not > 0.
+  PathKinematics kinematics(double t, const PathDerivatives& D) const;
   Formulation formulation() const noexcept { return formulation_; }
 
   /// Initial reference state at t0 (validates the start; see docs/theory.md#reference-generator).
@@ -108,6 +127,7 @@ class ReferenceModel {
   Vehicle vehicle_;
   PathPtr path_;
   Formulation formulation_;
+  CurrentPtr current_;
 };
 
 /// A reference generator answering at(t) for any t >= t0 in any order: it owns an
@@ -117,7 +137,7 @@ class ReferenceGenerator {
   ReferenceGenerator(const VehicleParams& params, PathPtr path,
                      Formulation formulation = Formulation::Sideslip,
                      const ReferenceStart& start = {}, double t0 = 0.0,
-                     const SolverOptions& options = {});
+                     const SolverOptions& options = {}, CurrentPtr known_current = nullptr);
   ReferenceGenerator(const ReferenceGenerator&) = delete;
   ReferenceGenerator& operator=(const ReferenceGenerator&) = delete;
   ~ReferenceGenerator();

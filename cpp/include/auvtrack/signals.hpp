@@ -15,7 +15,7 @@ namespace auvtrack {
 
 /// One closed-loop signal: a number of a Sample.
 struct SampleSignal {
-  enum class Part { Time, State, Forces, Errors, Disturbance };
+  enum class Part { Time, State, Forces, Errors, Disturbance, Relative, Current };
   const char* name;         ///< e.g. "psi_e"
   const char* unit;         ///< SI unit, e.g. "rad", "N m"
   const char* description;  ///< one line, lower case
@@ -35,6 +35,10 @@ struct SampleSignal {
         return s.errors[index];
       case Part::Disturbance:
         return s.disturbance[index];
+      case Part::Relative:
+        return s.relative_velocity[index];
+      case Part::Current:
+        return s.current[index];
     }
     return 0.0;
   }
@@ -49,7 +53,8 @@ struct ReferenceSignal {
 };
 
 /// The closed-loop signals in order: t; the state x, y, psi, u, v, r; the forces F_u, F_r;
-/// the errors x_e, y_e, psi_e, u_e, v_e, r_e; the disturbance X_ext, Y_ext, N_ext.
+/// the errors x_e, y_e, psi_e, u_e, v_e, r_e; the disturbance X_ext, Y_ext, N_ext; the
+/// velocities relative to the water u_r, v_r; the current V_cx, V_cy.
 const std::vector<SampleSignal>& sample_signals();
 /// The ReferencePoint fields in declaration order (t, x, y, x_dot, ..., F_u, F_r).
 const std::vector<ReferenceSignal>& reference_signals();

@@ -3,7 +3,8 @@
 /// Closed-loop and open-loop simulation, the output grid, and the steppers every front end
 /// uses (docs/theory.md#simulation).
 ///
-/// The closed loop is one ODE over y = (x, y, psi, u, v, r, z1, beta) with z1 = gamma
+/// The closed loop is one ODE over y = (x, y, psi, u_r, v_r, r, z1, beta) (u_r, v_r the
+/// velocities relative to the water: u, v without a current) with z1 = gamma
 /// ("sideslip") or u_R ("paper"); at each right-hand-side evaluation the reference point
 /// is computed from (t, z), the controller maps (state, reference) to forces, and the
 /// plant (its own parameters) gives the state derivative. The state lives in the
@@ -19,6 +20,7 @@
 /// InfeasibleReference, with its time.
 
 #include <auvtrack/controller.hpp>
+#include <auvtrack/current.hpp>
 #include <auvtrack/integrator.hpp>
 #include <auvtrack/path.hpp>
 #include <auvtrack/reference.hpp>
@@ -55,12 +57,17 @@ struct InitialCondition {
   State resolve(const ReferencePoint& ref) const;
 };
 
-/// Time origin, reference formulation and start, solver settings.
+/// Time origin, reference formulation and start, solver settings, and the water.
 struct SimulationSetup {
   double t0 = 0.0;
   Formulation formulation = Formulation::Sideslip;
   ReferenceStart reference_start{};
   SolverOptions solver{};
+  /// The current the plant feels (null: still water). TrackerStepper ignores it.
+  CurrentPtr current;
+  /// The current the reference generator and the controller are told (null: none; the
+  /// same pointer as `current` for the exact one).
+  CurrentPtr known_current;
 };
 
 /// Everything at one time: state, forces, reference, errors, disturbance.
@@ -71,6 +78,8 @@ struct Sample {
   ReferencePoint reference{};
   State errors = State::Zero();  ///< (x_e, y_e, psi_e, u_e, v_e, r_e)
   Vector3 disturbance = Vector3::Zero();
+  Vector2 relative_velocity = Vector2::Zero();  ///< (u_r, v_r) [m/s], relative to the water
+  Vector2 current = Vector2::Zero();            ///< (V_cx, V_cy) [m/s] the plant feels
 };
 
 struct SimulationResult {
@@ -106,11 +115,13 @@ struct Trajectory {
 /// and linear in between, and an optional body-frame disturbance function (X_ext [N],
 /// Y_ext [N], N_ext [N m]). A PlantStepper stopped exactly at every grid point (the inputs
 /// have kinks there). Returns the state at every grid point.
+/// An optional current (null: still water) is felt by the vehicle; initial_state and the
+/// returned states are over ground.
 Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
                               const std::vector<double>& t, const std::vector<double>& F_u,
                               const std::vector<double>& F_r,
                               const DisturbanceFunction& disturbance = nullptr,
-                              const SolverOptions& options = {});
+                              const SolverOptions& options = {}, CurrentPtr current = nullptr);
 
 /// Disturbance: constant (held; a change reinitializes the solver) or a function of t.
 class Disturbance {
@@ -136,7 +147,7 @@ class ClosedLoopStepper {
   /// Snapshot of the stepper: no pointers, only numbers (FMU state serialization).
   struct Snapshot {
     double t = 0;
-    Vector y = Vector::Zero();
+    Vector y = Vector::Zero();  ///< the integrated vector (relative velocities u_r, v_r)
     Vector3 disturbance = Vector3::Zero();
     /// The reference formulation of the stepper that saved it (z1 = gamma or u_R); empty
     /// when unknown (a snapshot built by hand). restore() rejects another formulation.
@@ -156,7 +167,8 @@ class ClosedLoopStepper {
   /// beyond t_stop [s]; advance_to() past it is an error. simulate() sets it to t_end.
   void set_stop_time(double t_stop);
   double time() const noexcept { return t_; }
-  State state() const { return y_.head<6>(); }
+  /// The over-ground state (x, y, psi, u, v, r).
+  State state() const;
   ReferenceState reference_state() const { return y_.tail<2>(); }
   /// All signals at the current time.
   Sample sample() const;
@@ -187,6 +199,7 @@ class ClosedLoopStepper {
   ControllerPtr controller_;
   ReferenceModel reference_;
   Disturbance disturbance_;
+  CurrentPtr current_;
   std::unique_ptr<Integrator> integrator_;
   double t_ = 0;
   double stop_time_ = Integrator::kNoStopTime;
@@ -218,11 +231,13 @@ class PlantStepper {
  public:
   struct Snapshot {
     double t = 0;
-    State state = State::Zero();
+    State state = State::Zero();  ///< the relative state (x, y, psi, u_r, v_r, r)
     Forces forces{};
     Vector3 disturbance = Vector3::Zero();
+    Vector2 current = Vector2::Zero();  ///< the held current (V_cx, V_cy) [m/s]
   };
 
+  /// initial_state over ground (x, y, psi, u, v, r), in still water until a current is set.
   PlantStepper(const VehicleParams& params, const State& initial_state, double t0 = 0.0,
                const SolverOptions& options = {});
   ~PlantStepper();
@@ -234,14 +249,26 @@ class PlantStepper {
   /// Inputs as functions of time from now on (reinitializes): the forces, and the
   /// disturbance unless it is null (then the held one). set_inputs() holds values again.
   void set_input_functions(ForceFunction forces, DisturbanceFunction disturbance = nullptr);
+  /// Hold the current V_c = (V_cx, V_cy) [m/s] from now on (the FMU's inputs; V_c' = 0 over
+  /// the step). The integrated relative velocities are continuous, so the over-ground ones
+  /// jump by the change of (u_c, v_c). Reinitializes only on a change.
+  void set_current(const Vector2& V_c);
+  /// A current model from now on (null: the held value again). Reinitializes.
+  void set_current(CurrentPtr current);
   /// Integrate to t >= time(); CVODE is stopped exactly at t when `stop_exactly` (where the
   /// inputs have a kink), else it steps past t and interpolates.
   void advance_to(double t, bool stop_exactly = false);
   double time() const noexcept { return t_; }
-  const State& state() const noexcept { return state_; }
-  /// Replace the state at the current time (reinitializes).
+  /// The over-ground state (x, y, psi, u, v, r).
+  State state() const;
+  /// The integrated relative state (x, y, psi, u_r, v_r, r).
+  const State& relative_state() const noexcept { return state_; }
+  /// (V_cx, V_cy) [m/s] at the current time.
+  Vector2 current() const;
+  /// Replace the over-ground state at the current time (reinitializes).
   void set_state(const State& s);
-  /// ds/dt at the current time and state with the current inputs.
+  /// d/dt of the integrated relative state at the current time with the current inputs
+  /// (Vehicle::derivatives_in_current; the model-exchange FMU's continuous states).
   State derivatives() const;
   /// A snapshot holds the held inputs; input functions are kept across restore().
   Snapshot save() const;
@@ -252,6 +279,8 @@ class PlantStepper {
  private:
   Forces forces_at(double t) const;
   Vector3 disturbance_at(double t) const;
+  Vector2 current_at(double t) const;
+  State relative_derivatives(double t, const State& s_r) const;
 
   Vehicle vehicle_;
   std::unique_ptr<Integrator> integrator_;
@@ -261,11 +290,14 @@ class PlantStepper {
   Vector3 disturbance_ = Vector3::Zero();
   ForceFunction force_function_;
   DisturbanceFunction disturbance_function_;
+  Vector2 held_current_ = Vector2::Zero();
+  CurrentPtr current_;
   bool dirty_ = true;
 };
 
-/// Reference + controller, fed with a measured state (AUVTracker). The reference state
-/// is integrated internally; outputs depend directly on the measured state.
+/// Reference + controller, fed with a measured (over-ground) state (AUVTracker). The
+/// reference state is integrated internally; outputs depend directly on the measured
+/// state. It uses setup.known_current (the plant's current is not its business).
 class TrackerStepper {
  public:
   struct Snapshot {

@@ -14,6 +14,19 @@
 ///     m22 v' = -m11 u r - Yv v - Yvv v|v|       + Y_ext
 ///     m33 r' = (m11 - m22) u v - Nr r - Nrr r|r| + F_r + N_ext
 ///
+/// In a current V_c = (V_cx, V_cy) [m/s] (inertial; current.hpp) the hydrodynamic and
+/// Coriolis terms act on the velocities relative to the water (docs/theory.md#ocean-current):
+/// with (u_c, v_c) = R(psi)^T V_c the body components of the current, u_r = u - u_c and
+/// v_r = v - v_c,
+///
+///     m11 u_r' =  m22 v_r r - Xu u_r - Xuu u_r|u_r| + F_u + X_ext
+///     m22 v_r' = -m11 u_r r - Yv v_r - Yvv v_r|v_r|       + Y_ext
+///     m33 r'   = (m11 - m22) u_r v_r - Nr r - Nrr r|r| + F_r + N_ext
+///     x' = u_r cos(psi) - v_r sin(psi) + V_cx,   y' = u_r sin(psi) + v_r cos(psi) + V_cy
+///
+/// integrated in the relative state s_r = (x, y, psi, u_r, v_r, r); over ground
+/// u = u_r + u_c, v = v_r + v_c. With V_c = 0 it is the model above.
+///
 /// These equations live here once; the reference generator, the controllers, the
 /// simulator and the FMUs all call them.
 
@@ -64,6 +77,13 @@ struct VehicleParams {
   std::string repr() const;
 };
 
+/// Body components (u_c, v_c) = R(psi)^T V_c of an inertial current V_c [m/s] at heading psi.
+Vector2 body_current(double psi, const Vector2& V_c);
+/// The over-ground state (x, y, psi, u, v, r) of a relative state s_r = (x, y, psi, u_r,
+/// v_r, r) in the current V_c, and back.
+State over_ground_state(const State& s_r, const Vector2& V_c);
+State relative_state(const State& s, const Vector2& V_c);
+
 /// Constant or time-varying body-frame disturbance (X_ext, Y_ext, N_ext).
 using DisturbanceFunction = std::function<Vector3(double t)>;
 
@@ -84,6 +104,11 @@ class Vehicle {
   /// Full state derivative ds/dt.
   State derivatives(const State& s, const Forces& f,
                     const Vector3& disturbance = Vector3::Zero()) const;
+  /// d/dt of the relative state s_r = (x, y, psi, u_r, v_r, r) in the current V_c [m/s]
+  /// (inertial): the relative-motion model above. Same checks as derivatives(); with
+  /// V_c = 0 the result equals derivatives(s_r, f, disturbance).
+  State derivatives_in_current(const State& s_r, const Forces& f, const Vector3& disturbance,
+                               const Vector2& V_c) const;
   /// Sway acceleration v' of the unactuated sway equation (no disturbance).
   double sway_acceleration(double u, double v, double r) const;
   /// Inverse dynamics of the actuated rows: the forces that give (u', r') at (u, v, r).
