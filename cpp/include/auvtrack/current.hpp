@@ -63,57 +63,107 @@ class ConstantCurrent final : public Current {
 
 /// Parameters of GaussMarkovCurrent. Units: speeds m/s, directions rad, mu 1/s, sigma of
 /// the speed m/s^1.5 (m/s per sqrt(s)), sigma of the direction rad/s^0.5, sample_interval s.
+/// The stationary standard deviation of a process is sigma / sqrt(2 mu), its correlation
+/// time 1 / mu.
 struct GaussMarkovParams {
-  double mean_speed = 0.0;       ///< >= 0, within [speed_min, speed_max]
-  double mean_direction = 0.0;   ///< finite
-  double mu_speed = 0.0;         ///< > 0 (1 / correlation time of the speed)
-  double sigma_speed = 0.0;      ///< >= 0
-  double mu_direction = 0.0;     ///< > 0
-  double sigma_direction = 0.0;  ///< >= 0
-  double speed_min = 0.0;        ///< >= 0
+  double mean_speed = 0.0;       ///< finite, >= 0, within [speed_min, speed_max]
+  double mean_direction = 0.0;   ///< finite (|.| < 2^32 rad)
+  double mu_speed = 0.0;         ///< finite, > 0 (1 / correlation time of the speed)
+  double sigma_speed = 0.0;      ///< finite, >= 0
+  double mu_direction = 0.0;     ///< finite, > 0
+  double sigma_direction = 0.0;  ///< finite, >= 0
+  double speed_min = 0.0;        ///< finite, >= 0
   double speed_max = std::numeric_limits<double>::infinity();  ///< >= speed_min (inf allowed)
-  double sample_interval = 1.0;                                ///< > 0
+  double sample_interval = 1.0;                                ///< finite, > 0
   std::uint64_t seed = 0;
-  /// Throws InvalidArgument naming the parameter.
+  /// Throws InvalidArgument naming the parameter ("mean_speed", "mean_direction",
+  /// "mu_speed", "sigma_speed", "mu_direction", "sigma_direction", "sample_interval"; the
+  /// bounds as "speed_bounds", whose message names speed_min / speed_max).
   void validate() const;
 };
 
-/// Speed U and direction D as first-order Gauss-Markov (Ornstein-Uhlenbeck) processes,
-/// sampled exactly on t_k = k h (h = sample_interval, k = 0, 1, ...):
+/// Speed U and direction D as first-order Gauss-Markov (Ornstein-Uhlenbeck) processes
+///     dX = -mu (X - Xbar) dt + sigma dW,
+/// sampled exactly on t_k = k h (h = sample_interval, k = 0, 1, ...) and joined by a uniform
+/// cubic B-spline; V_c = U (cos D, sin D).
 ///
-///     X_{k+1} = Xbar + e^{-mu h} (X_k - Xbar) + sigma sqrt((1 - e^{-2 mu h}) / (2 mu)) xi_k
+/// Samples X_k = (U_k, D_k), bit for bit (every operation below is one IEEE-754 double or
+/// unsigned 64-bit operation, rounded to nearest, evaluated in the order written, without
+/// fused multiply-add; exp, expm1, log, cos, sin are the C library's, sqrt is exact):
+///  1. Seeding: splitmix64 with the 64-bit state z = seed gives four successive outputs,
+///     each (arithmetic modulo 2^64)
+///         z = z + 0x9E3779B97F4A7C15;  x = z;
+///         x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9;
+///         x = (x ^ (x >> 27)) * 0x94D049BB133111EB;
+///         output x ^ (x >> 31);
+///     they are the xoshiro256** state s[0], s[1], s[2], s[3] in that order.
+///  2. xoshiro256** output (rotl = rotate left of 64 bits):
+///         r = rotl(s[1] * 5, 7) * 9;  w = s[1] << 17;
+///         s[2] ^= s[0];  s[3] ^= s[1];  s[1] ^= s[2];  s[0] ^= s[3];  s[2] ^= w;
+///         s[3] = rotl(s[3], 45);  output r.
+///  3. Step k -> k + 1 (k = 0, 1, 2, ...) takes two successive outputs r1, r2 and makes the
+///     normal pair by Box-Muller:
+///         u1 = double((r1 >> 11) + 1) * 2^-53   (in (0, 1], so log(u1) is finite)
+///         u2 = double(r2 >> 11) * 2^-53         (in [0, 1))
+///         rho = sqrt(-2.0 * log(u1));  theta = 6.283185307179586 * u2  (the double nearest
+///         2 pi);  xi_speed = rho * cos(theta);  xi_direction = rho * sin(theta).
+///  4. Exact discretization, per process with its (Xbar, mu, sigma), coefficients computed
+///     once as  m = mu * h;  a = exp(-m);  b = sigma * sqrt(-expm1(-2.0 * m) / (2.0 * mu)):
+///         X_0 = Xbar;   X_{k+1} = (Xbar + a * (X_k - Xbar)) + b * xi_k,
+///     i.e. X_{k+1} - Xbar = e^{-mu h} (X_k - Xbar) + sigma sqrt((1 - e^{-2 mu h}) / (2 mu)) xi;
+///     then the speed is clipped: U_{k+1} = min(max(U_{k+1}, speed_min), speed_max) (the
+///     clipped value is the next step's U_k). The direction is not wrapped.
+///  The process is at its mean before the grid as well: X_k = Xbar for k < 0.
 ///
-/// with X_0 = Xbar (the process starts at its mean; X_k = Xbar for k < 0 as well) and the
-/// speed clipped to [speed_min, speed_max] after each step. xi_k are standard normals:
-/// xoshiro256** seeded with four successive splitmix64 outputs of `seed`, two uniforms
-/// per step turned into the pair (xi for the speed, xi for the direction) by Box-Muller.
-/// U(t), D(t) are the uniform cubic B-splines whose control points are the samples (C^2,
-/// and a convex combination of samples, so the speed bounds hold); V_c = U (cos D, sin D).
-/// Samples are generated on demand and cached (thread-safe): at most kMaxSamples.
+/// Spline: for t in [j h, (j + 1) h), j = floor(t / h), u = t / h - j in [0, 1),
+///     X(t) = b0(u) X_{j-1} + b1(u) X_j + b2(u) X_{j+1} + b3(u) X_{j+2},
+///     b0 = (1 - u)^3 / 6, b1 = (3u^3 - 6u^2 + 4) / 6, b2 = (-3u^3 + 3u^2 + 3u + 1) / 6,
+///     b3 = u^3 / 6,
+/// (so X(k h) = (X_{k-1} + 4 X_k + X_{k+1}) / 6), with X' and X'' from the derivatives of
+/// the b_i divided by h and h^2. The b_i are >= 0 and sum to 1, so U(t) is a convex
+/// combination of samples and stays within [speed_min, speed_max]; the spline is C^2 with
+/// knots at k h. For t < -h, X(t) = Xbar. V_c, V_c', V_c'' follow by the chain rule from
+/// (U, U', U'') and (D, D', D'').
+///
+/// Samples are generated on demand and cached under a mutex (thread-safe; the values do
+/// not depend on the order or the threads of the calls). At most kMaxSamples samples:
+/// derivatives(t) requires t <= max_time() = (kMaxSamples - 3) h, else it throws
+/// InvalidArgument("t").
 class GaussMarkovCurrent final : public Current {
  public:
-  /// Largest number of samples (t up to kMaxSamples * sample_interval).
+  /// Largest number of samples (16 bytes each).
   static constexpr std::size_t kMaxSamples = 10000000;
 
   explicit GaussMarkovCurrent(const GaussMarkovParams& params);  ///< validates
   CurrentDerivatives derivatives(double t) const override;
   std::string repr() const override;
   const GaussMarkovParams& params() const noexcept { return p_; }
-  /// The samples (U_k, D_k), k = 0 .. n - 1 (speed [m/s], direction [rad]).
+  /// The samples (U_k, D_k), k = 0 .. n - 1 (speed [m/s], direction [rad]); n <=
+  /// kMaxSamples, else InvalidArgument("n").
   std::vector<Eigen::Vector2d> samples(std::size_t n) const;
+  /// The last time [s] derivatives() accepts: (kMaxSamples - 3) * sample_interval.
+  double max_time() const noexcept { return max_time_; }
 
  private:
-  /// Makes sure samples 0 .. n - 1 exist; copies samples first .. first + 3 into out.
+  /// Makes sure samples first .. first + 3 exist (first >= -2); copies them into out
+  /// (the mean for negative indices).
   void control_points(long first, Eigen::Vector2d out[4]) const;
+  /// Extends the cache to at least n samples (caller holds mutex_).
+  void generate(std::size_t n) const;
 
   GaussMarkovParams p_;
+  double a_speed_, b_speed_, a_direction_, b_direction_;  ///< the coefficients a, b above
+  double max_time_;
+  CurrentDerivatives mean_table_;  ///< the table for t < -h
   mutable std::mutex mutex_;
   mutable std::vector<Eigen::Vector2d> samples_;
   mutable std::uint64_t rng_[4] = {0, 0, 0, 0};  ///< generator state after the last sample
 };
 
-/// Natural cubic spline through (t_i, V_cx_i, V_cy_i) of each component (C^2). Defined on
-/// [t.front(), t.back()] only: outside, derivatives() throws InvalidArgument("t", ...).
+/// Natural cubic spline through (t_i, V_cx_i, V_cy_i) of each component (C^2; the second
+/// derivative is zero at both ends; values, first and second derivatives of the spline).
+/// Defined on [t.front(), t.back()] only: outside, derivatives() throws
+/// InvalidArgument("t", "... outside the table's time range [t0, tn] s").
 class TabulatedCurrent final : public Current {
  public:
   /// t [s] strictly increasing, at least 4 points; V_cx, V_cy [m/s] the same length; all
@@ -130,7 +180,9 @@ class TabulatedCurrent final : public Current {
   std::vector<double> mx_, my_;  ///< second derivatives at the knots
 };
 
-/// A current given by a function (Python callables). Its results are checked finite.
+/// A current given by a function (Python callables). Its results are checked finite (a
+/// non-finite one throws InvalidArgument naming the description). A null function throws
+/// InvalidArgument("fn"), a step that is not finite and > 0 InvalidArgument("step").
 class FunctionCurrent final : public Current {
  public:
   using VelocityFunction = std::function<Eigen::Vector2d(double)>;
