@@ -66,12 +66,20 @@ void ou_coefficients(double mu, double sigma, double h, double& a, double& b) {
   b = sigma * std::sqrt(-std::expm1(-2.0 * m) / (2.0 * mu));
 }
 
-// One exact step, each operation rounded separately (separate statements, so that no
-// compiler fuses a multiply and an add: the documented sequence is bit for bit).
+// The product rounded to double: the volatile store keeps a compiler from fusing it with a
+// following addition (GCC contracts across statements by default in C++ where the target
+// has FMA), so the documented operation sequence holds on every platform. Used only while
+// generating samples, never on the evaluation path.
+inline double rounded_product(double x, double y) {
+  volatile double p = x * y;
+  return p;
+}
+
+// One exact step, each operation rounded separately.
 inline double ou_step(double x, double mean, double a, double b, double xi) {
-  const double decayed = a * (x - mean);
+  const double decayed = rounded_product(a, x - mean);
   const double drift = mean + decayed;
-  const double noise = b * xi;
+  const double noise = rounded_product(b, xi);
   return drift + noise;
 }
 

@@ -352,9 +352,10 @@ std::vector<Eigen::Vector2d> reference_samples(const GaussMarkovParams& p, std::
     const double xis[2] = {xi.first, xi.second};
     Eigen::Vector2d x;
     for (int i = 0; i < 2; ++i) {
-      const double decayed = a[i] * (out.back()[i] - mean[i]);
+      // volatile: each product rounded before the addition (no fused multiply-add).
+      const volatile double decayed = a[i] * (out.back()[i] - mean[i]);
       const double drift = mean[i] + decayed;
-      const double noise = b[i] * xis[i];
+      const volatile double noise = b[i] * xis[i];
       x[i] = drift + noise;
     }
     x[0] = std::min(std::max(x[0], p.speed_min), p.speed_max);
