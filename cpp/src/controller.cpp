@@ -62,12 +62,36 @@ struct RefField {
   double ReferencePoint::* member;
 };
 constexpr RefField kRefFields[] = {
-    {"ref_point.x", &ReferencePoint::x},           {"ref_point.y", &ReferencePoint::y},
-    {"ref_point.x_dot", &ReferencePoint::x_dot},   {"ref_point.y_dot", &ReferencePoint::y_dot},
-    {"ref_point.x_ddot", &ReferencePoint::x_ddot}, {"ref_point.y_ddot", &ReferencePoint::y_ddot},
-    {"ref_point.psi", &ReferencePoint::psi},       {"ref_point.u", &ReferencePoint::u},
-    {"ref_point.v", &ReferencePoint::v},           {"ref_point.r", &ReferencePoint::r},
+    {"ref_point.x", &ReferencePoint::x},
+    {"ref_point.y", &ReferencePoint::y},
+    {"ref_point.x_dot", &ReferencePoint::x_dot},
+    {"ref_point.y_dot", &ReferencePoint::y_dot},
+    {"ref_point.x_ddot", &ReferencePoint::x_ddot},
+    {"ref_point.y_ddot", &ReferencePoint::y_ddot},
+    {"ref_point.psi", &ReferencePoint::psi},
+    {"ref_point.u", &ReferencePoint::u},
+    {"ref_point.v", &ReferencePoint::v},
+    {"ref_point.r", &ReferencePoint::r},
     {"ref_point.r_dot", &ReferencePoint::r_dot},
+    {"ref_point.V_cx", &ReferencePoint::V_cx},
+    {"ref_point.V_cy", &ReferencePoint::V_cy},
+    {"ref_point.V_cx_dot", &ReferencePoint::V_cx_dot},
+    {"ref_point.V_cy_dot", &ReferencePoint::V_cy_dot},
+};
+
+/// The known current of a reference point seen from the body at heading psi (cos c, sin sn):
+/// (u_k, v_k) = R(psi)^T V_k and the commanded body rate (u_k, v_k)' = (r v_k, -r u_k) +
+/// R(psi)^T V_k'. Without a known current (all four fields zero) every member is +0, so that
+/// subtracting them leaves the still-water arithmetic bit for bit.
+struct BodyCurrent {
+  double u_k = 0.0, v_k = 0.0, u_k_dot = 0.0, v_k_dot = 0.0;
+  BodyCurrent(const ReferencePoint& ref, double c, double sn, double r) {
+    if (ref.V_cx == 0.0 && ref.V_cy == 0.0 && ref.V_cx_dot == 0.0 && ref.V_cy_dot == 0.0) return;
+    u_k = c * ref.V_cx + sn * ref.V_cy;
+    v_k = -sn * ref.V_cx + c * ref.V_cy;
+    u_k_dot = r * v_k + (c * ref.V_cx_dot + sn * ref.V_cy_dot);
+    v_k_dot = -r * u_k + (-sn * ref.V_cx_dot + c * ref.V_cy_dot);
+  }
 };
 
 /// Called when a result computed from (state, ref) is not finite: names the first
@@ -91,8 +115,17 @@ double wrap_angle(double a) {
 }
 
 State tracking_errors(const State& s, const ReferencePoint& ref) {
+  // u_e = (u - u_k) - u_R, v_e = (v - v_k) - v_R with (u_k, v_k) = R(psi)^T V_k (zero, and
+  // no trigonometry, without a known current).
+  double u_k = 0.0, v_k = 0.0;
+  if (ref.V_cx != 0.0 || ref.V_cy != 0.0) {
+    const double c = std::cos(s[2]), sn = std::sin(s[2]);
+    u_k = c * ref.V_cx + sn * ref.V_cy;
+    v_k = -sn * ref.V_cx + c * ref.V_cy;
+  }
   State e;
-  e << s[0] - ref.x, s[1] - ref.y, wrap(s[2] - ref.psi), s[3] - ref.u, s[4] - ref.v, s[5] - ref.r;
+  e << s[0] - ref.x, s[1] - ref.y, wrap(s[2] - ref.psi), (s[3] - u_k) - ref.u, (s[4] - v_k) - ref.v,
+      s[5] - ref.r;
   if (!e.allFinite()) diagnose("tracking_errors", s, ref);
   return e;
 }
@@ -142,9 +175,15 @@ Forces InverseDynamicsController::unlimited_forces(const State& s,
   const Vector2 a = pR_ddot + kd_.cwiseProduct(pR_dot - p_dot) + kp_.cwiseProduct(pR - p);
   const double a1 = c * a[0] + sn * a[1];
   const double a2 = -sn * a[0] + c * a[1];
-  const double u_dot_cmd = a1 + r * bv;
-  const double r_dot_cmd = (a2 - vehicle_.raw_sway_acceleration(u, v, r) - r * u) / L;
-  return checked(vehicle_.raw_inverse_dynamics(u, v, r, u_dot_cmd, r_dot_cmd),
+  // p'' = a needs the over-ground body accelerations u' = a1 + r (v + L r) and
+  // v' + L r' + r u = a2. The model gives v' = v_r'(u_r, v_r, r) + v_k' (relative
+  // kinetics plus the current's body rate); the surge command is u_r' = u' - u_k'.
+  const BodyCurrent k(ref, c, sn, r);
+  const double u_r = u - k.u_k, v_r = v - k.v_k;
+  const double u_dot_cmd = a1 + r * bv - k.u_k_dot;
+  const double r_dot_cmd =
+      (a2 - vehicle_.raw_sway_acceleration(u_r, v_r, r) - k.v_k_dot - r * u) / L;
+  return checked(vehicle_.raw_inverse_dynamics(u_r, v_r, r, u_dot_cmd, r_dot_cmd),
                  "InverseDynamicsController.forces", s, ref);
 }
 
@@ -177,10 +216,12 @@ Forces PaperInverseDynamicsController::unlimited_forces(const State& s,
   // J'(psi) nu = r (-u sin - v cos, u cos - v sin, 0)
   const Vector3 Jdot_nu(r * (-u * sn - v * c), r * (u * c - v * sn), 0.0);
   const Vector3 w = q_ddot_cmd - Jdot_nu;
-  // nu'_cmd = J^T w; keep the surge and yaw rows.
-  const double u_dot_cmd = c * w[0] + sn * w[1];
+  // nu'_cmd = J^T w (over ground); keep the surge and yaw rows. The surge command relative to
+  // the water is u_r' = u' - u_k'; the inverse dynamics act on (u_r, v_r, r).
+  const BodyCurrent k(ref, c, sn, r);
+  const double u_dot_cmd = c * w[0] + sn * w[1] - k.u_k_dot;
   const double r_dot_cmd = w[2];
-  return checked(vehicle_.raw_inverse_dynamics(u, v, r, u_dot_cmd, r_dot_cmd),
+  return checked(vehicle_.raw_inverse_dynamics(u - k.u_k, v - k.v_k, r, u_dot_cmd, r_dot_cmd),
                  "PaperInverseDynamicsController.forces", s, ref);
 }
 

@@ -24,16 +24,21 @@ std::string num(double x) {
   return os.str();
 }
 
-/// The path direction atan2(y', x') unwrapped onto the integrated beta (which only selects
-/// the branch). A direction more than pi/2 away from beta means the path reversed: its
-/// speed v_P passed through zero since the last evaluation (v_P = |(x', y')| never shows
+/// The path direction atan2(y', x') of the table W the generator works on (the path's, or
+/// that of the path velocity over the water), unwrapped onto the integrated beta (which only
+/// selects the branch). A direction more than pi/2 away from beta means the path reversed:
+/// its speed v_P passed through zero since the last evaluation (v_P = |(x', y')| never shows
 /// the zero itself unless it is hit exactly).
-double path_direction(const PathDerivatives& D, double beta, double t) {
-  const double d = std::remainder(std::atan2(D(1, 1), D(0, 1)) - beta, 2.0 * kPi);
+double path_direction(const PathDerivatives& W, double beta, double t, bool over_water) {
+  const double d = std::remainder(std::atan2(W(1, 1), W(0, 1)) - beta, 2.0 * kPi);
   if (!(std::abs(d) < 0.5 * kPi))
     throw InfeasibleReference(t,
-                              "the path reverses its direction: its speed v_P reached zero "
-                              "at or before this time",
+                              over_water ? "the path velocity over the water (x_R', y_R') - V_c "
+                                           "reverses its direction: its speed reached zero at "
+                                           "or before this time (the known current is as fast "
+                                           "as the path, along it)"
+                                         : "the path reverses its direction: its speed v_P "
+                                           "reached zero at or before this time",
                               InfeasibleReference::Cause::Path);
   return beta + d;
 }
@@ -57,11 +62,11 @@ ReferenceModel::ReferenceModel(const VehicleParams& params, PathPtr path, Formul
   if (!path_) throw InvalidArgument("path", "must not be null");
 }
 
-PathKinematics ReferenceModel::kinematics(double t, const PathDerivatives& D) const {
-  if (!current_) return PathKinematics::from(D, t);
+PathDerivatives ReferenceModel::over_water(double t, const PathDerivatives& D,
+                                           CurrentDerivatives& C) const {
   // The path velocity over the water w = p_R' - V_k and its two derivatives, in the
   // columns 1..3 of a derivative table (column 0, the position, is not used).
-  const CurrentDerivatives C = current_->derivatives(t);
+  C = current_->derivatives(t);
   PathDerivatives W = D;
   W.rightCols<3>() -= C;
   if (!(W(0, 1) * W(0, 1) + W(1, 1) * W(1, 1) > 0.0))
@@ -69,7 +74,13 @@ PathKinematics ReferenceModel::kinematics(double t, const PathDerivatives& D) co
                               "the path speed over the water |(x_R', y_R') - V_c| is zero: the "
                               "known current is as fast as the path, along it",
                               InfeasibleReference::Cause::Path);
-  return PathKinematics::from(W, t);
+  return W;
+}
+
+PathKinematics ReferenceModel::kinematics(double t, const PathDerivatives& D) const {
+  if (!current_) return PathKinematics::from(D, t);
+  CurrentDerivatives C;
+  return PathKinematics::from(over_water(t, D, C), t);
 }
 
 double ReferenceModel::gamma_rate(double t, double g, const PathKinematics& k,
@@ -130,7 +141,7 @@ double ReferenceModel::gamma_of(double t, const ReferenceState& z, const PathKin
 
 double ReferenceModel::quasi_steady_gamma(double t) const {
   const VehicleParams& p = vehicle_.params();
-  const PathKinematics k = PathKinematics::from(path_->evaluate(t), t);
+  const PathKinematics k = kinematics(t, path_->evaluate(t));
   const double v = k.v_P, vd = k.v_P_dot, w = k.omega;
   // f(g) = numerator of gamma'(g); f(+-pi/2) = +-C.
   auto f = [&](double g) {
@@ -176,9 +187,11 @@ ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& st
   detail::require_time("t0", t0);
   if (start.gamma0 && start.u_R0)
     throw InvalidArgument("gamma0, u_R0", "give at most one of gamma0 and u_R0");
+  CurrentDerivatives C;
   const PathDerivatives D = path_->evaluate(t0);
-  const PathKinematics k = PathKinematics::from(D, t0);
-  const double beta0 = std::atan2(D(1, 1), D(0, 1));
+  const PathDerivatives W = current_ ? over_water(t0, D, C) : D;
+  const PathKinematics k = PathKinematics::from(W, t0);
+  const double beta0 = std::atan2(W(1, 1), W(0, 1));
   const double v = k.v_P;
   if (start.gamma0) {
     detail::require_finite("gamma0", *start.gamma0);
@@ -220,7 +233,7 @@ ReferenceState ReferenceModel::initial_state(double t0, const ReferenceStart& st
 
 void ReferenceModel::check_solution(double t, const ReferenceState& z) const {
   if (formulation_ != Formulation::Paper) return;
-  const PathKinematics k = PathKinematics::from(path_->evaluate(t), t);
+  const PathKinematics k = kinematics(t, path_->evaluate(t));
   // u_R = v_P (s = 0) is an invariant of the paper's u_R equation but, while omega != 0,
   // not the solution: there ds/dt = m11 u_R |omega| / (m22 - m11) > 0, the true s leaves
   // zero at once. Near a curvature sign change the true u_R comes within ~6e-9 relative
@@ -238,17 +251,21 @@ void ReferenceModel::check_solution(double t, const ReferenceState& z) const {
 }
 
 ReferenceState ReferenceModel::derivatives(double t, const ReferenceState& z) const {
+  CurrentDerivatives C;
   const PathDerivatives D = path_->evaluate(t);
-  const PathKinematics k = PathKinematics::from(D, t);
-  path_direction(D, z[1], t);  // throws if the path reversed
+  const PathDerivatives W = current_ ? over_water(t, D, C) : D;
+  const PathKinematics k = PathKinematics::from(W, t);
+  path_direction(W, z[1], t, current_ != nullptr);  // throws if the path reversed
   if (formulation_ == Formulation::Sideslip) return ReferenceState(gamma_rate(t, z[0], k), k.omega);
   return ReferenceState(paper_u_R_rate(t, z[0], k), k.omega);
 }
 
 ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
                                         ReferenceState* rate) const {
+  CurrentDerivatives C;
   const PathDerivatives D = path_->evaluate(t);
-  const PathKinematics k = PathKinematics::from(D, t);
+  const PathDerivatives W = current_ ? over_water(t, D, C) : D;
+  const PathKinematics k = PathKinematics::from(W, t);
   const double g = gamma_of(t, z, k);
   const double cg = std::cos(g), sg = std::sin(g);
   double gdd = 0.0;
@@ -267,7 +284,7 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   // the exact path direction, so that psi_R = beta - gamma is consistent with (x_R', y_R')
   // to rounding (else the controllers see a spurious error of the solver's size in beta
   // and miss the open-loop forces at zero error by ~1e-6 relative).
-  p.beta = path_direction(D, z[1], t);
+  p.beta = path_direction(W, z[1], t, current_ != nullptr);
   p.psi = p.beta - g;
   p.v_P = k.v_P;
   p.v_P_dot = k.v_P_dot;
@@ -289,6 +306,12 @@ ReferencePoint ReferenceModel::evaluate(double t, const ReferenceState& z,
   const Forces f = vehicle_.raw_inverse_dynamics(p.u, p.v, p.r, p.u_dot, p.r_dot);
   p.F_u = f.F_u;
   p.F_r = f.F_r;
+  if (current_) {
+    p.V_cx = C(0, 0);
+    p.V_cy = C(1, 0);
+    p.V_cx_dot = C(0, 1);
+    p.V_cy_dot = C(1, 1);
+  }
   if (rate) {
     (*rate)[0] = formulation_ == Formulation::Sideslip ? gd : paper_u_R_rate(t, z[0], k);
     (*rate)[1] = k.omega;

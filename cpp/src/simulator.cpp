@@ -165,12 +165,16 @@ ClosedLoopStepper::ClosedLoopStepper(const VehicleParams& plant, PathPtr path,
                                      const SimulationSetup& setup, const Disturbance& disturbance)
     : plant_(plant),
       controller_(require_controller(std::move(controller))),
-      reference_(controller_->params(), std::move(path), setup.formulation),
-      disturbance_(disturbance) {
+      reference_(controller_->params(), std::move(path), setup.formulation, setup.known_current),
+      disturbance_(disturbance),
+      current_(setup.current) {
   setup.solver.validate();
   const ReferenceState z0 = reference_.initial_state(setup.t0, setup.reference_start);
   const ReferencePoint ref0 = reference_.evaluate(setup.t0, z0);
-  y_.head<6>() = initial.resolve(ref0);
+  // The initial condition is over ground; the integrated state is relative to the plant's
+  // water at t0.
+  const State s0 = initial.resolve(ref0);
+  y_.head<6>() = current_ ? auvtrack::relative_state(s0, current_->velocity(setup.t0)) : s0;
   y_.tail<2>() = z0;
   t_ = setup.t0;
   integrator_ = std::make_unique<Integrator>(
@@ -182,12 +186,21 @@ ClosedLoopStepper::~ClosedLoopStepper() = default;
 
 void ClosedLoopStepper::rhs(double t, const double* y, double* ydot) const {
   const Eigen::Map<const Vector> Y(y);
-  const State s = Y.head<6>();
   ReferenceState z_dot;
   const ReferencePoint ref = reference_.evaluate(t, Y.tail<2>(), &z_dot);
-  const Forces f = controller_->forces(s, ref);
   Eigen::Map<Vector> D(ydot);
-  D.head<6>() = plant_.derivatives(s, f, disturbance_.at(t));
+  if (!current_) {
+    // Still water: the integrated state is over ground (the old path, bit for bit).
+    const State s = Y.head<6>();
+    const Forces f = controller_->forces(s, ref);
+    D.head<6>() = plant_.derivatives(s, f, disturbance_.at(t));
+  } else {
+    // The controller measures over ground; the plant integrates relative to the water.
+    const State s_r = Y.head<6>();
+    const Vector2 V_c = current_->velocity(t);
+    const Forces f = controller_->forces(over_ground_state(s_r, V_c), ref);
+    D.head<6>() = plant_.derivatives_in_current(s_r, f, disturbance_.at(t), V_c);
+  }
   D.tail<2>() = z_dot;
 }
 
@@ -523,7 +536,7 @@ Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_
 
 TrackerStepper::TrackerStepper(PathPtr path, ControllerPtr controller, const SimulationSetup& setup)
     : controller_(require_controller(std::move(controller))),
-      reference_(controller_->params(), std::move(path), setup.formulation) {
+      reference_(controller_->params(), std::move(path), setup.formulation, setup.known_current) {
   setup.solver.validate();
   t_ = setup.t0;
   z_ = reference_.initial_state(setup.t0, setup.reference_start);
@@ -555,6 +568,10 @@ Sample TrackerStepper::respond(const State& measured) const {
   out.reference = reference();
   out.forces = controller_->forces(measured, out.reference);
   out.errors = tracking_errors(measured, out.reference);
+  // The tracker's water is the known current (zero when none is known).
+  out.current = Vector2(out.reference.V_cx, out.reference.V_cy);
+  out.relative_velocity = measured.segment<2>(3);
+  if (reference_.known_current()) out.relative_velocity -= body_current(measured[2], out.current);
   return out;
 }
 

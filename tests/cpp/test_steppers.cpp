@@ -308,7 +308,9 @@ TEST(TrackerStepper, AFailedAdvanceLeavesTimeAndStateTogether) {
     D << v * t, v, 0.0, 0.0, c * d * d * d * d, 4 * c * d * d * d, 12 * c * d * d, 24 * c * d;
     return D;
   });
-  const SimulationSetup setup{0.0, Formulation::Paper, ReferenceStart{std::nullopt, 0.19}, {}};
+  SimulationSetup setup;
+  setup.formulation = Formulation::Paper;
+  setup.reference_start = ReferenceStart{std::nullopt, 0.19};
   TrackerStepper st(path, look_ahead(), setup);
   TrackerStepper twin(path, look_ahead(), setup);
   double last_good = 0.0;

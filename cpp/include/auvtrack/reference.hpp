@@ -120,6 +120,10 @@ class ReferenceModel {
 
  private:
   double gamma_of(double t, const ReferenceState& z, const PathKinematics& k) const;
+  /// With a known current (current_ not null): the path table D with the current's table
+  /// C = V_k, V_k', V_k'' (returned too) subtracted from its velocity columns, i.e. the
+  /// derivatives of w = p_R' - V_k in columns 1..3. Throws InfeasibleReference when |w| = 0.
+  PathDerivatives over_water(double t, const PathDerivatives& D, CurrentDerivatives& C) const;
   /// gamma_rate with cos(gamma), sin(gamma) already computed by the caller.
   double gamma_rate(double t, double gamma, double cos_gamma, double sin_gamma,
                     const PathKinematics& k, double* gamma_ddot) const;

@@ -79,7 +79,8 @@ struct Sample {
   State errors = State::Zero();  ///< (x_e, y_e, psi_e, u_e, v_e, r_e)
   Vector3 disturbance = Vector3::Zero();
   Vector2 relative_velocity = Vector2::Zero();  ///< (u_r, v_r) [m/s], relative to the water
-  Vector2 current = Vector2::Zero();            ///< (V_cx, V_cy) [m/s] the plant feels
+  /// (V_cx, V_cy) [m/s] the plant feels (TrackerStepper: the known current).
+  Vector2 current = Vector2::Zero();
 };
 
 struct SimulationResult {
@@ -181,6 +182,8 @@ class ClosedLoopStepper {
 
   Snapshot save() const;
   /// Continue from a snapshot (reinitializes the solver; a function disturbance is kept).
+  /// Its y is the integrated vector: with a current, (u_r, v_r) relative to the plant's
+  /// water, not the over-ground (u, v) of state().
   /// Throws InvalidArgument for a snapshot of the other reference formulation, or whose
   /// values are not finite or out of range (|gamma| < pi/2, u_R > 0), or t beyond the
   /// stop time.
@@ -317,7 +320,9 @@ class TrackerStepper {
   void set_stop_time(double t_stop);
   double time() const noexcept { return t_; }
   ReferencePoint reference() const;
-  /// Controller output, reference and errors for the measured state at the current time.
+  /// Controller output, reference and errors for the measured (over-ground) state at the
+  /// current time. The sample's current is the known one (zero when none is known) and its
+  /// relative velocity (u_r, v_r) is relative to that current.
   Sample respond(const State& measured) const;
   Snapshot save() const;
   void restore(const Snapshot& s);
