@@ -113,8 +113,12 @@ void InitialCondition::validate() const {
 
 State InitialCondition::resolve(const ReferencePoint& ref) const {
   validate();
+  // On the reference over ground: (u_R, v_R) are relative to the known current, so the
+  // over-ground body velocity adds its body components (nothing without a known current).
   State on_ref;
   on_ref << ref.x, ref.y, ref.psi, ref.u, ref.v, ref.r;
+  if (ref.V_cx != 0.0 || ref.V_cy != 0.0)
+    on_ref.segment<2>(3) += body_current(ref.psi, Vector2(ref.V_cx, ref.V_cy));
   switch (kind) {
     case Kind::OnReference:
       return on_ref;

@@ -23,6 +23,7 @@ set(AUVTRACK_CPP_TESTS
   test_steppers
   test_bad_input
   test_scenario
+  test_current_physics
 )
 
 foreach(name IN LISTS AUVTRACK_CPP_TESTS)

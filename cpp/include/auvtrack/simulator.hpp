@@ -53,7 +53,10 @@ struct InitialCondition {
   static InitialCondition from_state(const State& state);
 
   void validate() const;
-  /// The absolute initial state for the reference point at t0.
+  /// The absolute (over-ground) initial state for the reference point at t0. On the
+  /// reference, the velocities are (u_R, v_R, r_R) plus the body components of the
+  /// reference point's known current (u_R, v_R are relative to it); the errors are those of
+  /// tracking_errors().
   State resolve(const ReferencePoint& ref) const;
 };
 
