@@ -22,6 +22,7 @@ pybind11_add_module(_core MODULE
   errors.cpp
   vehicle.cpp
   path.cpp
+  current.cpp
   reference.cpp
   controller.cpp
   simulator.cpp

@@ -1,8 +1,8 @@
 #pragma once
 /// @file common.hpp
 /// Private helpers shared by the pybind11 binding files (one binding file per public C++
-/// header: errors.cpp, vehicle.cpp, path.cpp, reference.cpp, controller.cpp, simulator.cpp;
-/// module.cpp assembles the `auvtrack._core` module).
+/// header: errors.cpp, vehicle.cpp, path.cpp, current.cpp, reference.cpp, controller.cpp,
+/// simulator.cpp; module.cpp assembles the `auvtrack._core` module).
 ///
 /// Conventions:
 /// - Arguments that are vectors (center, state, disturbance, ...) are taken as Python
@@ -35,6 +35,7 @@ namespace py = pybind11;
 void bind_errors(py::module_& m);
 void bind_vehicle(py::module_& m);
 void bind_path(py::module_& m);
+void bind_current(py::module_& m);
 void bind_reference(py::module_& m);
 void bind_controller(py::module_& m);
 void bind_simulator(py::module_& m);
@@ -256,6 +257,15 @@ auto run_locked(GuardedMutex& mutex, const char* object, const char* call, T& ta
 /// callable of t returning three numbers. `name` is the parameter name for messages.
 DisturbanceFunction disturbance_function(const py::object& obj, const std::string& name);
 Disturbance to_disturbance(const py::object& obj, const std::string& name);
+
+/// Current arguments (current.cpp): None (no current), a Current, or a Python callable
+/// t -> (V_cx, V_cy) (wrapped as CustomCurrent(fn)); InvalidArgument naming `name` otherwise.
+/// The holder is non-const so that the Python object can be handed back (properties).
+std::shared_ptr<Current> to_current(const py::object& obj, const char* name);
+/// A known_current argument: None, "exact" (the plant's current `plant`, possibly null), or
+/// what to_current() accepts; InvalidArgument naming known_current otherwise.
+std::shared_ptr<Current> to_known_current(const py::object& obj,
+                                          const std::shared_ptr<Current>& plant);
 
 /// VehicleParams (vehicle.cpp) and path (path.cpp) helpers used by other files.
 PathPtr as_path(const std::shared_ptr<Path>& path, const char* name = "path");

@@ -227,6 +227,7 @@ PYBIND11_MODULE(_core, m) {
   ap::bind_errors(m);
   ap::bind_vehicle(m);
   ap::bind_path(m);
+  ap::bind_current(m);
   ap::bind_reference(m);
   ap::bind_controller(m);
   ap::bind_simulator(m);

@@ -45,10 +45,12 @@ class PyReferenceGenerator {
  public:
   PyReferenceGenerator(const VehicleParams& params, std::shared_ptr<Path> path,
                        const std::string& formulation, std::optional<double> gamma0,
-                       std::optional<double> u_R0, double t0, const SolverOptions& options)
+                       std::optional<double> u_R0, double t0, const SolverOptions& options,
+                       std::shared_ptr<Current> current)
       : path_(std::move(path)),
+        current_(std::move(current)),
         start_{gamma0, u_R0},
-        gen_(params, as_path(path_), parse_formulation(formulation), start_, t0, options),
+        gen_(params, as_path(path_), parse_formulation(formulation), start_, t0, options, current_),
         options_(options) {}
 
   /// f(generator) with the GIL released, under the re-entrancy-guarded mutex; `call`
@@ -60,11 +62,13 @@ class PyReferenceGenerator {
 
   const ReferenceGenerator& generator() const { return gen_; }
   const std::shared_ptr<Path>& path() const { return path_; }
+  const std::shared_ptr<Current>& current() const { return current_; }
   const ReferenceStart& start() const { return start_; }
   const SolverOptions& options() const { return options_; }
 
  private:
   std::shared_ptr<Path> path_;
+  std::shared_ptr<Current> current_;
   ReferenceStart start_;
   GuardedMutex mutex_;
   ReferenceGenerator gen_;
@@ -75,7 +79,7 @@ const char* kGeneratorDoc =
     R"doc(The reference generator (docs/theory.md#reference-generator): feasible heading, body velocities, accelerations and open-loop forces for a path.
 
 ReferenceGenerator(params, path, formulation="sideslip", gamma0=None, u_R0=None, t0=0.0,
-                   *, rtol=1e-8, atol=1e-10, method="adams")
+                   *, rtol=1e-8, atol=1e-10, method="adams", current=None)
 
 params: the (controller's) VehicleParams, m11 < m22 required. path: a Path.
 formulation: "sideslip" (integrates the side-slip angle gamma; smooth through curvature
@@ -83,6 +87,10 @@ sign changes) or "paper" (integrates u_R with the paper's sign switch; cannot st
 omega(t0) = 0). Start: the quasi-steady root of gamma' = 0 at t0 by default, or gamma0
 [rad] (|gamma0| < pi/2), or u_R0 [m/s] (0 < u_R0 <= v_P(t0)); at most one.
 t0 [s]: start time. rtol, atol: CVODE tolerances; method "adams" or "bdf".
+current: the known ocean current (docs/theory.md#ocean-current): None, a Current or a
+callable t -> (V_cx, V_cy) [m/s]. With one, the reference follows the path velocity over
+the water w = p_R' - V_c (v_P, omega, beta, gamma and u, v are those of w; the points
+carry V_cx, V_cy and their rates); |w| reaching 0 is an InfeasibleReferenceError.
 
 at(t) answers for any t >= t0 in any order (an earlier t restarts from t0); sample(t_end,
 dt) on the grid t0, t0 + dt, ..., t_end. Both release the GIL. Raises ValueError for bad
@@ -166,14 +174,14 @@ void bind_reference(py::module_& m) {
       .def(py::init([](const VehicleParams& params, std::shared_ptr<Path> path,
                        const std::string& formulation, std::optional<double> gamma0,
                        std::optional<double> u_R0, double t0, double rtol, double atol,
-                       const std::string& method) {
-             return std::make_unique<PyReferenceGenerator>(params, std::move(path), formulation,
-                                                           gamma0, u_R0, t0,
-                                                           solver_options(rtol, atol, method));
+                       const std::string& method, const py::object& current) {
+             return std::make_unique<PyReferenceGenerator>(
+                 params, std::move(path), formulation, gamma0, u_R0, t0,
+                 solver_options(rtol, atol, method), to_current(current, "current"));
            }),
            "params"_a, "path"_a, "formulation"_a = "sideslip", "gamma0"_a = py::none(),
            "u_R0"_a = py::none(), "t0"_a = 0.0, py::kw_only(), "rtol"_a = 1e-8, "atol"_a = 1e-10,
-           "method"_a = "adams")
+           "method"_a = "adams", "current"_a = py::none())
       .def(
           "at",
           [](PyReferenceGenerator& g, double t) {
@@ -206,6 +214,8 @@ void bind_reference(py::module_& m) {
           "params", [](const PyReferenceGenerator& g) { return g.generator().model().params(); },
           "The VehicleParams the reference is built from.")
       .def_property_readonly("path", &PyReferenceGenerator::path, "The Path.")
+      .def_property_readonly("current", &PyReferenceGenerator::current,
+                             "The known current (a Current) or None.")
       .def_property_readonly(
           "formulation",
           [](const PyReferenceGenerator& g) {
@@ -239,7 +249,9 @@ void bind_reference(py::module_& m) {
                 << "', gamma0=" << optional_repr(g.start().gamma0)
                 << ", u_R0=" << optional_repr(g.start().u_R0) << ", t0=" << gen.t0()
                 << ", rtol=" << g.options().rtol << ", atol=" << g.options().atol << ", method='"
-                << to_string(g.options().method) << "')";
+                << to_string(g.options().method) << "'";
+             if (g.current()) os << ", current=" << g.current()->repr();
+             os << ")";
              return os.str();
            })
       .def(py::pickle(
@@ -248,15 +260,16 @@ void bind_reference(py::module_& m) {
             return py::make_tuple(gen.model().params(), g.path(),
                                   to_string(gen.model().formulation()), g.start().gamma0,
                                   g.start().u_R0, gen.t0(), g.options().rtol, g.options().atol,
-                                  to_string(g.options().method));
+                                  to_string(g.options().method), g.current());
           },
           [](const py::tuple& state) {
-            const StateTuple t(state, 9, "ReferenceGenerator");
+            const StateTuple t(state, 10, "ReferenceGenerator");
             return std::make_unique<PyReferenceGenerator>(
                 t.as<VehicleParams>(0, "params"), t.as<std::shared_ptr<Path>>(1, "path"),
                 t.text(2, "formulation"), t.optional_number(3, "gamma0"),
                 t.optional_number(4, "u_R0"), t.number(5, "t0"),
-                solver_options(t.number(6, "rtol"), t.number(7, "atol"), t.text(8, "method")));
+                solver_options(t.number(6, "rtol"), t.number(7, "atol"), t.text(8, "method")),
+                to_current(py::reinterpret_borrow<py::object>(t[9]), "current"));
           }));
 }
 

@@ -65,11 +65,25 @@ InitialCondition parse_initial_condition(const py::object& initial_error,
       to_fixed<3>(initial_velocity, "initial_velocity", "(u, v, r) or \"rest\" / \"reference\""));
 }
 
+/// The plant's current and the known one as Python-visible objects (null: none).
+struct Currents {
+  std::shared_ptr<Current> plant, known;
+};
+
+Currents parse_currents(const py::object& current, const py::object& known_current) {
+  Currents c;
+  c.plant = to_current(current, "current");
+  c.known = to_known_current(known_current, c.plant);
+  return c;
+}
+
 SimulationSetup make_setup(double t0, const std::string& formulation, std::optional<double> gamma0,
                            std::optional<double> u_R0, double rtol, double atol,
-                           const std::string& method) {
+                           const std::string& method, const Currents& currents) {
   detail::require_finite("t0", t0);
   SimulationSetup setup;
+  setup.current = currents.plant;
+  setup.known_current = currents.known;
   setup.t0 = t0;
   setup.formulation = parse_formulation(formulation);
   setup.reference_start = ReferenceStart{gamma0, u_R0};
@@ -128,9 +142,10 @@ class PyStepper {
  public:
   PyStepper(const VehicleParams& plant, std::shared_ptr<Path> path,
             std::shared_ptr<Controller> controller, const InitialCondition& initial,
-            const SimulationSetup& setup, const Disturbance& disturbance)
+            const SimulationSetup& setup, const Disturbance& disturbance, Currents currents)
       : path_(std::move(path)),
         controller_(std::move(controller)),
+        currents_(std::move(currents)),
         setup_(setup),
         stepper_(plant, as_path(path_), as_controller(controller_), initial, setup, disturbance) {}
 
@@ -144,11 +159,13 @@ class PyStepper {
   const std::shared_ptr<Path>& path() const { return path_; }
   const std::shared_ptr<Controller>& controller() const { return controller_; }
   const SimulationSetup& setup() const { return setup_; }
+  const Currents& currents() const { return currents_; }
   const VehicleParams& plant_params() const { return stepper_.plant().params(); }
 
  private:
   std::shared_ptr<Path> path_;
   std::shared_ptr<Controller> controller_;
+  Currents currents_;
   SimulationSetup setup_;
   GuardedMutex mutex_;
   ClosedLoopStepper stepper_;
@@ -188,7 +205,7 @@ const char* kSimulateDoc =
 simulate(plant_params, path, controller, t_end, dt, initial_error=None,
          initial_velocity="rest", initial_state=None, disturbance=None, rtol=1e-8,
          atol=1e-10, method="adams", formulation="sideslip", *, t0=0.0, gamma0=None,
-         u_R0=None) -> SimulationResult
+         u_R0=None, current=None, known_current=None) -> SimulationResult
 
 plant_params: VehicleParams of the simulated vehicle (may differ from the controller's,
 which build the reference). path: a Path. controller: InverseDynamicsController or
@@ -204,6 +221,12 @@ t [s] returning those three (called with the GIL held).
 rtol, atol: CVODE tolerances; method "adams" or "bdf"; formulation "sideslip" or
 "paper" (reference generator, see ReferenceGenerator); t0 [s] start time; gamma0 [rad]
 or u_R0 [m/s]: start of the reference (default: quasi-steady).
+current: the ocean current the plant feels (docs/theory.md#ocean-current): None (still
+water), a Current (ConstantCurrent, GaussMarkovCurrent, TabulatedCurrent, CustomCurrent)
+or a callable t -> (V_cx, V_cy) [m/s]. The initial condition and the results' x, y, psi,
+u, v, r are over ground; u_r, v_r are relative to the water, V_cx, V_cy the current.
+known_current: the current the reference generator and the controller are told: None
+(none), "exact" (the plant's current), or a current / callable (an estimate).
 The GIL is released while the C++ core runs; Ctrl-C (KeyboardInterrupt) is honoured
 every 2000 output points. Raises ValueError (bad argument),
 auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";
@@ -213,9 +236,12 @@ const char* kStepperDoc =
 
 Stepper(plant_params, path, controller, initial_error=None, initial_velocity="rest",
         initial_state=None, disturbance=None, rtol=1e-8, atol=1e-10, method="adams",
-        formulation="sideslip", *, t0=0.0, gamma0=None, u_R0=None, stop_time=None)
+        formulation="sideslip", *, t0=0.0, gamma0=None, u_R0=None, stop_time=None,
+        current=None, known_current=None)
 
-Arguments as simulate() (without t_end and dt); stop_time [s]: see set_stop_time(). advance_to(t) integrates to t >= time
+Arguments as simulate() (without t_end and dt); stop_time [s]: see set_stop_time().
+state is over ground (the solver integrates the velocities relative to the water).
+advance_to(t) integrates to t >= time
 (CVODE's interpolated output, no restart; the GIL is released); state, forces,
 reference, errors and disturbance describe the current time; set_disturbance() changes
 the disturbance from now on; save() / restore() roll back (restore reinitializes the
@@ -244,10 +270,12 @@ void bind_simulator(py::module_& m) {
          const py::object& initial_error, const py::object& initial_velocity,
          const py::object& initial_state, const py::object& disturbance, double rtol, double atol,
          const std::string& method, const std::string& formulation, double t0,
-         std::optional<double> gamma0, std::optional<double> u_R0) {
+         std::optional<double> gamma0, std::optional<double> u_R0, const py::object& current,
+         const py::object& known_current) {
         const InitialCondition ic =
             parse_initial_condition(initial_error, initial_velocity, initial_state);
-        const SimulationSetup setup = make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method);
+        const SimulationSetup setup = make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method,
+                                                 parse_currents(current, known_current));
         const Disturbance dist = to_disturbance(disturbance, "disturbance");
         const PathPtr p = as_path(path);
         const ControllerPtr c = as_controller(controller);
@@ -263,7 +291,8 @@ void bind_simulator(py::module_& m) {
       "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a, "initial_error"_a = py::none(),
       "initial_velocity"_a = "rest", "initial_state"_a = py::none(), "disturbance"_a = py::none(),
       "rtol"_a = 1e-8, "atol"_a = 1e-10, "method"_a = "adams", "formulation"_a = "sideslip",
-      py::kw_only(), "t0"_a = 0.0, "gamma0"_a = py::none(), "u_R0"_a = py::none(), kSimulateDoc);
+      py::kw_only(), "t0"_a = 0.0, "gamma0"_a = py::none(), "u_R0"_a = py::none(),
+      "current"_a = py::none(), "known_current"_a = py::none(), kSimulateDoc);
 
   py::class_<Snapshot>(m, "StepperSnapshot",
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
@@ -315,12 +344,16 @@ void bind_simulator(py::module_& m) {
                        const py::object& disturbance, double rtol, double atol,
                        const std::string& method, const std::string& formulation, double t0,
                        std::optional<double> gamma0, std::optional<double> u_R0,
-                       std::optional<double> stop_time) {
+                       std::optional<double> stop_time, const py::object& current,
+                       const py::object& known_current) {
+             const InitialCondition ic =
+                 parse_initial_condition(initial_error, initial_velocity, initial_state);
+             Currents currents = parse_currents(current, known_current);
+             const SimulationSetup setup =
+                 make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method, currents);
              auto st = std::make_unique<PyStepper>(
-                 plant, std::move(path), std::move(controller),
-                 parse_initial_condition(initial_error, initial_velocity, initial_state),
-                 make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method),
-                 to_disturbance(disturbance, "disturbance"));
+                 plant, std::move(path), std::move(controller), ic, setup,
+                 to_disturbance(disturbance, "disturbance"), std::move(currents));
              if (stop_time)
                st->locked("Stepper()", [&](ClosedLoopStepper& c) { c.set_stop_time(*stop_time); });
              return st;
@@ -329,7 +362,8 @@ void bind_simulator(py::module_& m) {
            "initial_velocity"_a = "rest", "initial_state"_a = py::none(),
            "disturbance"_a = py::none(), "rtol"_a = 1e-8, "atol"_a = 1e-10, "method"_a = "adams",
            "formulation"_a = "sideslip", py::kw_only(), "t0"_a = 0.0, "gamma0"_a = py::none(),
-           "u_R0"_a = py::none(), "stop_time"_a = py::none())
+           "u_R0"_a = py::none(), "stop_time"_a = py::none(), "current"_a = py::none(),
+           "known_current"_a = py::none())
       .def(
           "set_stop_time",
           [](PyStepper& s, double t) {
@@ -441,6 +475,13 @@ void bind_simulator(py::module_& m) {
       .def_property_readonly("path", &PyStepper::path, "the Path")
       .def_property_readonly("controller", &PyStepper::controller, "the controller")
       .def_property_readonly(
+          "current", [](const PyStepper& s) { return s.currents().plant; },
+          "the current the plant feels (a Current; None: still water)")
+      .def_property_readonly(
+          "known_current", [](const PyStepper& s) { return s.currents().known; },
+          "the current the reference and the controller are told (None: none; the same "
+          "object as current for \"exact\")")
+      .def_property_readonly(
           "formulation", [](const PyStepper& s) { return to_string(s.setup().formulation); },
           "\"sideslip\" or \"paper\"")
       .def("__repr__", [](PyStepper& s) {
@@ -454,7 +495,10 @@ void bind_simulator(py::module_& m) {
            << "', t0=" << setup.t0 << ", gamma0=" << optional_repr(setup.reference_start.gamma0)
            << ", u_R0=" << optional_repr(setup.reference_start.u_R0)
            << ", rtol=" << setup.solver.rtol << ", atol=" << setup.solver.atol << ", method='"
-           << to_string(setup.solver.method) << "'; time=" << t << ")";
+           << to_string(setup.solver.method) << "'";
+        if (s.currents().plant) os << ", current=" << s.currents().plant->repr();
+        if (s.currents().known) os << ", known_current=" << s.currents().known->repr();
+        os << "; time=" << t << ")";
         return os.str();
       });
 }

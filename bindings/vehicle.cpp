@@ -204,7 +204,7 @@ N_ext [N m]). Immutable.)doc")
           "simulate",
           [](const Vehicle& v, const py::object& initial_state, const py::object& t,
              const py::object& F_u, const py::object& F_r, const py::object& disturbance,
-             double rtol, double atol) {
+             double rtol, double atol, const py::object& current) {
             const State s0 = state_arg(initial_state, "initial_state");
             auto ta = as_float_array(t, "t");
             if (ta.ndim() != 1)
@@ -213,13 +213,14 @@ N_ext [N m]). Immutable.)doc")
             const auto fu = input_arg(F_u, "F_u", grid.size());
             const auto fr = input_arg(F_r, "F_r", grid.size());
             const DisturbanceFunction dist = disturbance_function(disturbance, "disturbance");
+            const CurrentPtr water = to_current(current, "current");
             Trajectory traj;
             {
               py::gil_scoped_release release;
               SolverOptions options;
               options.rtol = rtol;
               options.atol = atol;
-              traj = simulate_open_loop(v.params(), s0, grid, fu, fr, dist, options);
+              traj = simulate_open_loop(v.params(), s0, grid, fu, fr, dist, options, water);
             }
             const auto n = static_cast<py::ssize_t>(traj.states.size());
             py::array_t<double> states({n, py::ssize_t{6}});
@@ -232,12 +233,15 @@ N_ext [N m]). Immutable.)doc")
             return result_class("Trajectory")(to_numpy(traj.t), states, stats);
           },
           "initial_state"_a, "t"_a, "F_u"_a, "F_r"_a, "disturbance"_a = py::none(), py::kw_only(),
-          "rtol"_a = 1e-8, "atol"_a = 1e-10,
+          "rtol"_a = 1e-8, "atol"_a = 1e-10, "current"_a = py::none(),
           R"doc(Open-loop simulation from initial_state (x, y, psi, u, v, r) on the grid t [s].
 
 F_u [N] and F_r [N m] are numbers (held) or one value per grid point (piecewise linear
 in between; CVODE is stopped at every grid point). disturbance: None, (X_ext, Y_ext,
-N_ext) [N, N, N m], or a callable of t returning those three. Returns an
+N_ext) [N, N, N m], or a callable of t returning those three. current: None (still
+water), a Current or a callable t -> (V_cx, V_cy) [m/s] felt by the vehicle
+(docs/theory.md#ocean-current); initial_state and the returned states are then over
+ground. Returns an
 auvtrack.Trajectory (t, x, y, psi, u, v, r, state of shape (N, 6), stats). The GIL
 is released while CVODE runs.)doc")
       .def(
