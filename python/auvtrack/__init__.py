@@ -18,6 +18,11 @@ throughout (m, s, rad, kg, N, N m)::
 Model and reference: :class:`VehicleParams`, :class:`Vehicle`, paths (:class:`Circle`,
 :class:`FigureEight`, :class:`StraightLine`, :class:`CustomPath`),
 :class:`ReferenceGenerator` (:class:`ReferencePoint`, :class:`ReferenceTrajectory`).
+Ocean currents (docs/theory.md#ocean-current): :class:`ConstantCurrent`,
+:class:`GaussMarkovCurrent`, :class:`TabulatedCurrent`, :class:`CustomCurrent` (base
+:class:`Current`; a plain callable t -> (V_cx, V_cy) is accepted too), passed as
+``current=`` (what the plant feels) and ``known_current=`` (what the reference and the
+controller are told: None, a current, or "exact").
 Control and simulation: :class:`InverseDynamicsController`,
 :class:`PaperInverseDynamicsController`, :func:`simulate` (:class:`SimulationResult`),
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
@@ -30,9 +35,13 @@ Long C++ work runs with the GIL released.
 from . import _core
 from ._core import (
     Circle,
+    ConstantCurrent,
     Controller,
+    Current,
+    CustomCurrent,
     CustomPath,
     FigureEight,
+    GaussMarkovCurrent,
     InfeasibleReferenceError,
     InverseDynamicsController,
     PaperInverseDynamicsController,
@@ -43,6 +52,7 @@ from ._core import (
     Stepper,
     StepperSnapshot,
     StraightLine,
+    TabulatedCurrent,
     Vehicle,
     VehicleParams,
     simulate,
@@ -70,6 +80,11 @@ __all__ = [
     "FigureEight",
     "StraightLine",
     "CustomPath",
+    "Current",
+    "ConstantCurrent",
+    "GaussMarkovCurrent",
+    "TabulatedCurrent",
+    "CustomCurrent",
     "ReferencePoint",
     "ReferenceGenerator",
     "ReferenceTrajectory",
@@ -94,9 +109,13 @@ __all__ = [
 # The compiled classes present themselves (repr, help, pickle) as auvtrack.<name>.
 for _obj in (
     Circle,
+    ConstantCurrent,
     Controller,
+    Current,
+    CustomCurrent,
     CustomPath,
     FigureEight,
+    GaussMarkovCurrent,
     InverseDynamicsController,
     PaperInverseDynamicsController,
     Path,
@@ -105,6 +124,7 @@ for _obj in (
     Stepper,
     StepperSnapshot,
     StraightLine,
+    TabulatedCurrent,
     Vehicle,
     VehicleParams,
     simulate,

@@ -5,6 +5,7 @@ are checked against the compiled module by tests/python/test_docs_stubs.py. SI u
 m, s, rad, kg, N, N m. Import from ``auvtrack``, not from ``auvtrack._core``.
 """
 
+from math import inf
 from typing import Any, Callable, ClassVar, Dict, Optional, Sequence, Tuple, Union
 
 import numpy as np
@@ -31,6 +32,8 @@ _Vector = Union[Sequence[float], npt.NDArray[np.float64]]
 _Gains = Union[float, Sequence[float], npt.NDArray[np.float64]]
 _Disturbance = Union[None, _Vector, Callable[[float], _Vector]]
 _Array = npt.NDArray[np.float64]
+_CurrentArg = Union[None, "Current", Callable[[float], _Vector]]
+_KnownCurrentArg = Union[None, str, "Current", Callable[[float], _Vector]]
 
 # ----------------------------------------------------------------- errors (errors.cpp)
 
@@ -147,6 +150,7 @@ class Vehicle:
         *,
         rtol: float = 1e-08,
         atol: float = 1e-10,
+        current: _CurrentArg = None,
     ) -> Trajectory:
         """Open loop on the grid t; inputs piecewise linear on it."""
     def __eq__(self, other: object) -> bool: ...
@@ -222,6 +226,91 @@ class CustomPath(Path):
     def __init__(self, fn: Callable[[float], Any]) -> None: ...
     @property
     def fn(self) -> Callable[[float], Any]: ...
+
+# ----------------------------------------------------------------- currents (current.cpp)
+
+class Current:
+    """A spatially uniform ocean current V_c(t) = (V_cx, V_cy) [m/s], inertial frame."""
+
+    def velocity(self, t: float) -> _Array:
+        """(V_cx, V_cy) [m/s] at t [s], shape (2,)."""
+    def derivatives(self, t: float) -> _Array:
+        """The (2, 3) table [[V_cx, V_cx', V_cx''], [V_cy, V_cy', V_cy'']] at t [s]."""
+
+class ConstantCurrent(Current):
+    """V_c = speed (cos(direction), sin(direction)), constant."""
+
+    def __init__(self, speed: float, direction: float) -> None: ...
+    @property
+    def speed(self) -> float: ...
+    @property
+    def direction(self) -> float: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class GaussMarkovCurrent(Current):
+    """Speed and direction as first-order Gauss-Markov processes, B-spline joined."""
+
+    def __init__(
+        self,
+        mean_speed: float,
+        mean_direction: float,
+        mu_speed: float,
+        sigma_speed: float,
+        mu_direction: float,
+        sigma_direction: float,
+        speed_bounds: Tuple[float, float] = (0.0, inf),
+        sample_interval: float = 1.0,
+        seed: int = 0,
+    ) -> None: ...
+    @property
+    def mean_speed(self) -> float: ...
+    @property
+    def mean_direction(self) -> float: ...
+    @property
+    def mu_speed(self) -> float: ...
+    @property
+    def sigma_speed(self) -> float: ...
+    @property
+    def mu_direction(self) -> float: ...
+    @property
+    def sigma_direction(self) -> float: ...
+    @property
+    def speed_bounds(self) -> Tuple[float, float]: ...
+    @property
+    def sample_interval(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    def samples(self, n: int) -> _Array:
+        """The first n samples (speed [m/s], direction [rad]), shape (n, 2)."""
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class TabulatedCurrent(Current):
+    """A natural cubic spline per component through (t, V_cx, V_cy)."""
+
+    def __init__(self, t: _Vector, V_cx: _Vector, V_cy: _Vector) -> None: ...
+    @property
+    def t(self) -> _Array: ...
+    @property
+    def V_cx(self) -> _Array: ...
+    @property
+    def V_cy(self) -> _Array: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
+class CustomCurrent(Current):
+    """A current given by fn(t) -> (V_cx, V_cy), or the 2x3 table with derivatives=True."""
+
+    def __init__(
+        self, fn: Callable[[float], Any], derivatives: bool = False, step: float = 0.01
+    ) -> None: ...
+    @property
+    def fn(self) -> Callable[[float], Any]: ...
+    @property
+    def has_derivatives(self) -> bool: ...
+    @property
+    def step(self) -> float: ...
 
 # ----------------------------------------------------------------- reference (reference.cpp)
 
@@ -299,6 +388,18 @@ class ReferencePoint:
     @property
     def F_r(self) -> float:
         """open-loop yaw torque F_rR [N m]"""
+    @property
+    def V_cx(self) -> float:
+        """known current, inertial x component (0 when none is known) [m/s]"""
+    @property
+    def V_cy(self) -> float:
+        """known current, inertial y component (0 when none is known) [m/s]"""
+    @property
+    def V_cx_dot(self) -> float:
+        """rate of the known current V_cx' [m/s^2]"""
+    @property
+    def V_cy_dot(self) -> float:
+        """rate of the known current V_cy' [m/s^2]"""
     def __eq__(self, other: object) -> bool: ...
     __hash__: ClassVar[None]  # type: ignore[assignment]
 
@@ -317,6 +418,7 @@ class ReferenceGenerator:
         rtol: float = 1e-08,
         atol: float = 1e-10,
         method: str = "adams",
+        current: _CurrentArg = None,
     ) -> None: ...
     def at(self, t: float) -> ReferencePoint: ...
     def sample(self, t_end: float, dt: float) -> ReferenceTrajectory: ...
@@ -324,6 +426,8 @@ class ReferenceGenerator:
     def params(self) -> VehicleParams: ...
     @property
     def path(self) -> Path: ...
+    @property
+    def current(self) -> Optional[Current]: ...
     @property
     def formulation(self) -> str: ...
     @property
@@ -420,6 +524,8 @@ def simulate(
     t0: float = 0.0,
     gamma0: Optional[float] = None,
     u_R0: Optional[float] = None,
+    current: _CurrentArg = None,
+    known_current: _KnownCurrentArg = None,
 ) -> SimulationResult:
     """Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (GIL released)."""
 
@@ -461,6 +567,8 @@ class Stepper:
         gamma0: Optional[float] = None,
         u_R0: Optional[float] = None,
         stop_time: Optional[float] = None,
+        current: _CurrentArg = None,
+        known_current: _KnownCurrentArg = None,
     ) -> None: ...
     def set_stop_time(self, t: float) -> None: ...
     def advance_to(self, t: float) -> None: ...
@@ -492,6 +600,10 @@ class Stepper:
     def path(self) -> Path: ...
     @property
     def controller(self) -> Controller: ...
+    @property
+    def current(self) -> Optional[Current]: ...
+    @property
+    def known_current(self) -> Optional[Current]: ...
     @property
     def formulation(self) -> str: ...
 

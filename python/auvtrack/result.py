@@ -36,14 +36,18 @@ __all__ = [
 #: Closed-loop signals of a :class:`SimulationResult`, in order:
 #: ``t`` [s]; state ``x, y`` [m], ``psi`` [rad], ``u, v`` [m/s], ``r`` [rad/s];
 #: forces ``F_u`` [N], ``F_r`` [N m]; errors ``x_e, y_e, psi_e, u_e, v_e, r_e`` (paper
-#: eq. 25: state minus reference); disturbance ``X_ext, Y_ext`` [N], ``N_ext`` [N m].
+#: eq. 25: state minus reference); disturbance ``X_ext, Y_ext`` [N], ``N_ext`` [N m];
+#: velocities relative to the water ``u_r, v_r`` [m/s] and the current the plant feels
+#: ``V_cx, V_cy`` [m/s] (docs/theory.md#ocean-current; x, y, psi, u, v, r are over ground).
 SIGNALS: Tuple[str, ...] = tuple(_core.SIGNALS)
 
 #: Fields of a reference point / :class:`ReferenceTrajectory`, in order: ``t``; path
 #: ``x, y, x_dot, y_dot, x_ddot, y_ddot``; reference heading and body velocities
 #: ``psi, u, v, r`` and their rates ``u_dot, v_dot, r_dot``; side-slip ``gamma,
 #: gamma_dot``; path direction ``beta``; path speed and turn rate ``v_P, v_P_dot, omega,
-#: omega_dot``; open-loop forces ``F_u`` [N], ``F_r`` [N m] (the paper's F_uR, F_rR).
+#: omega_dot``; open-loop forces ``F_u`` [N], ``F_r`` [N m] (the paper's F_uR, F_rR); the
+#: known current ``V_cx, V_cy`` [m/s] and its rate ``V_cx_dot, V_cy_dot`` [m/s^2] (0 when
+#: none is known).
 REFERENCE_SIGNALS: Tuple[str, ...] = tuple(_core.REFERENCE_SIGNALS)
 
 #: The vehicle state (x, y, psi, u, v, r) and the tracking errors, as named in SIGNALS.

@@ -57,11 +57,15 @@ class Scenario:
         rtol, atol: CVODE tolerances; method: "adams" or "bdf";
         formulation: "sideslip" or "paper" (reference generator);
         t0: start time [s]; gamma0 [rad] / u_R0 [m/s]: start of the reference.
+        current: the ocean current the plant feels (docs/theory.md#ocean-current): None,
+            a :class:`Current` or a callable t -> (V_cx, V_cy) [m/s].
+        known_current: the current the reference generator and the controller are told:
+            None, "exact" (the plant's current), or a current / callable (an estimate).
 
     Immutable (use :meth:`replace`), comparable, repr-able, and picklable unless it holds
-    a Python callable (a CustomPath function or a disturbance function that pickle cannot
-    handle, such as a lambda). The arguments are checked when the scenario is created
-    (ValueError naming the parameter); t_end and dt when it runs.
+    a Python callable (a CustomPath, CustomCurrent, current or disturbance function that
+    pickle cannot handle, such as a lambda). The arguments are checked when the scenario is
+    created (ValueError naming the parameter); t_end and dt when it runs.
     """
 
     plant_params: _core.VehicleParams
@@ -80,6 +84,8 @@ class Scenario:
     t0: float = 0.0
     gamma0: Optional[float] = None
     u_R0: Optional[float] = None
+    current: Union[None, _core.Current, Callable[[float], Sequence[float]]] = None
+    known_current: Union[None, str, _core.Current, Callable[[float], Sequence[float]]] = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -140,6 +146,8 @@ class Scenario:
             t0=self.t0,
             gamma0=self.gamma0,
             u_R0=self.u_R0,
+            current=self.current,
+            known_current=self.known_current,
         )
 
     def run(self, t_end: Optional[float] = None, dt: Optional[float] = None) -> SimulationResult:

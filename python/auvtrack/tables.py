@@ -4,8 +4,8 @@ One naming rule everywhere (``SimulationResult.to_csv``, ``auvtrack simulate --o
 ``auvtrack reference``, ``auvtrack paper``'s ``paper.csv``):
 
 * closed-loop signals keep their Python attribute names: ``t, x, y, psi, u, v, r, F_u,
-  F_r``, the errors ``x_e, y_e, psi_e, u_e, v_e, r_e`` and the disturbance ``X_ext, Y_ext,
-  N_ext``;
+  F_r``, the errors ``x_e, y_e, psi_e, u_e, v_e, r_e``, the disturbance ``X_ext, Y_ext,
+  N_ext``, the relative velocities ``u_r, v_r`` and the current ``V_cx, V_cy``;
 * reference signals (``result.reference.<name>`` or a ``ReferenceGenerator`` sample) get
   an ``_R`` suffix: ``x_R, y_R, psi_R, u_R, v_R, r_R, F_u_R, F_r_R, gamma_R, v_P_R, ...``
   (the reference time is the same ``t`` and is not repeated);

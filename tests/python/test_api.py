@@ -82,12 +82,13 @@ def test_solver_error_pickles_with_its_attributes(params, circle, lookahead):
 
 
 def test_signal_tables():
-    assert at.SIGNALS[:15] == ("t", "x", "y", "psi", "u", "v", "r", "F_u", "F_r",
-                               "x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
+    assert at.SIGNALS == ("t", "x", "y", "psi", "u", "v", "r", "F_u", "F_r",
+                          "x_e", "y_e", "psi_e", "u_e", "v_e", "r_e", "X_ext", "Y_ext", "N_ext",
+                          "u_r", "v_r", "V_cx", "V_cy")
     assert at.REFERENCE_SIGNALS == (
         "t", "x", "y", "x_dot", "y_dot", "x_ddot", "y_ddot", "psi", "u", "v", "r", "u_dot",
         "v_dot", "r_dot", "gamma", "gamma_dot", "beta", "v_P", "v_P_dot", "omega",
-        "omega_dot", "F_u", "F_r")
+        "omega_dot", "F_u", "F_r", "V_cx", "V_cy", "V_cx_dot", "V_cy_dot")
     for name in at.SIGNALS + at.REFERENCE_SIGNALS:
         assert at.UNITS[name]
     assert at.UNITS["F_r"] == "N m" and at.UNITS["omega_dot"] == "rad/s^2"

@@ -59,6 +59,19 @@ def _runtime_signature(obj):
     return tree.body[0].args
 
 
+class _Infinity(ast.NodeTransformer):
+    """The name ``inf`` (a default such as ``(0.0, inf)``) as the float constant."""
+
+    def visit_Name(self, node):
+        if node.id == "inf":
+            return ast.copy_location(ast.Constant(float("inf")), node)
+        return node
+
+
+def _literal(node):
+    return ast.literal_eval(_Infinity().visit(node))
+
+
 def _params(args, drop_self):
     positional = [a.arg for a in args.posonlyargs + args.args]
     if drop_self and positional and positional[0] in ("self", "arg0"):
@@ -66,10 +79,10 @@ def _params(args, drop_self):
     defaults = {}
     names = [a.arg for a in args.posonlyargs + args.args]
     for name, default in zip(names[len(names) - len(args.defaults):], args.defaults):
-        defaults[name] = ast.literal_eval(default)
+        defaults[name] = _literal(default)
     for arg, default in zip(args.kwonlyargs, args.kw_defaults):
         if default is not None:
-            defaults[arg.arg] = ast.literal_eval(default)
+            defaults[arg.arg] = _literal(default)
     return {
         "positional": positional,
         "kwonly": [a.arg for a in args.kwonlyargs],
