@@ -103,13 +103,9 @@ std::pair<double, double> bounds_arg(const py::object& obj) {
     throw InvalidArgument(
         "speed_bounds",
         "must be two numbers (speed_min, speed_max) [m/s], got shape " + shape_string(a));
-  const double lo = a.at(0), hi = a.at(1);
-  if (std::isnan(lo) || std::isnan(hi) || !std::isfinite(lo))
-    throw InvalidArgument("speed_bounds",
-                          "must be (speed_min, speed_max) with speed_min finite and speed_max "
-                          "finite or inf, got " +
-                              py::repr(obj).cast<std::string>());
-  return {lo, hi};
+  // Their values (finite minimum, ordering, containing the mean) are checked by
+  // GaussMarkovParams::validate(), which names speed_bounds too.
+  return {a.at(0), a.at(1)};
 }
 
 std::shared_ptr<GaussMarkovCurrent> make_gauss_markov(double mean_speed, double mean_direction,
@@ -128,14 +124,7 @@ std::shared_ptr<GaussMarkovCurrent> make_gauss_markov(double mean_speed, double 
   std::tie(p.speed_min, p.speed_max) = bounds_arg(speed_bounds);
   p.sample_interval = sample_interval;
   p.seed = seed_arg(seed);
-  try {
-    return std::make_shared<GaussMarkovCurrent>(p);
-  } catch (const InvalidArgument& e) {
-    // The C++ parameters speed_min / speed_max are the Python argument speed_bounds.
-    if (e.parameter() == "speed_min" || e.parameter() == "speed_max")
-      throw InvalidArgument("speed_bounds", e.what());
-    throw;
-  }
+  return std::make_shared<GaussMarkovCurrent>(p);
 }
 
 py::tuple gauss_markov_state(const GaussMarkovCurrent& c) {
