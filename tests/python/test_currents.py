@@ -537,7 +537,7 @@ def test_scenario_fields(params, circle, lookahead):
     assert_identical(copy.run(), s.run())
     other = s.replace(known_current=None)
     assert other.known_current is None and other != s
-    assert s.replace(current=at.ConstantCurrent(0.1, 0.0)).current == at.ConstantCurrent(0.1, 0)
+    assert s.replace(current=at.ConstantCurrent(0.05, 0.0)).current == at.ConstantCurrent(0.05, 0)
     with pytest.raises(ValueError, match=r"^known_current:"):
         s.replace(known_current="exakt")
     with pytest.raises(ValueError, match=r"^current:"):
