@@ -4,12 +4,16 @@
 /// the same settings it gives the same numbers as auvtrack.simulate / Scenario.run.
 ///
 ///   parameters  vehicle (Table 1), rtol/atol, path, controller, initial condition
-///               x_e0, y_e0, psi_e0 (pose error) and u0, v0, r0 (absolute velocities)
+///               x_e0, y_e0, psi_e0 (pose error) and u0, v0, r0 (absolute velocities),
+///               the ocean current current_* -> SimulationSetup::current (and
+///               known_current, the same pointer, when current_known)
 ///   inputs      X_ext, Y_ext, N_ext  -> ClosedLoopStepper::set_disturbance (held over a
 ///               step; the solver restarts only when a value changes)
-///   outputs     x ... r, F_u, F_r, x_R ... r_R, x_e ... r_e <- ClosedLoopStepper::sample()
+///   outputs     x ... r, F_u, F_r, x_R ... r_R, x_e ... r_e, u_r, v_r, V_cx, V_cy
+///               <- ClosedLoopStepper::sample()
 ///               (functions of the state: no direct feedthrough from the inputs)
-///   FMU state   ClosedLoopStepper::Snapshot (t, 8 states, disturbance)
+///   FMU state   ClosedLoopStepper::Snapshot (t, 8 states, disturbance); the current is a
+///               function of t and the parameters (a Gauss-Markov one of its seed)
 #include "../common/signals.hpp"
 
 namespace {
@@ -32,26 +36,36 @@ ModelInfo table() {
   m.add(real_parameter("u0", 0.0, "m/s", "Initial surge velocity (0, 0, 0: at rest)"));
   m.add(real_parameter("v0", 0.0, "m/s", "Initial sway velocity"));
   m.add(real_parameter("r0", 0.0, "rad/s", "Initial yaw rate"));
+  add_current_parameters(m);
   add_disturbance_inputs(m);
-  add_state_outputs(m, "vehicle ", false);
+  add_state_outputs(m, "vehicle ");
   add_force_outputs(m, {});
   add_reference_outputs(m);
   add_error_outputs(m, false);
+  add_water_outputs(m, true);
   return m;
 }
 
 class ClosedLoop final : public fmi2::Model {
  public:
   ClosedLoop(const Values& v, const Experiment& ex, Interface)
-      : writer_(v.info(), true, true, true, true),
+      : writer_(v.info(), true, true, true, true, true),
         stepper_(vehicle_params(v), make_path(v), make_controller(v, vehicle_params(v)),
                  InitialCondition::from_pose_error(
                      Vector3(v.real("x_e0"), v.real("y_e0"), v.real("psi_e0")),
                      InitialCondition::Velocity::Given,
                      Vector3(v.real("u0"), v.real("v0"), v.real("r0"))),
-                 simulation_setup(v, ex), Disturbance(read_disturbance(v))) {
+                 setup(v, ex), Disturbance(read_disturbance(v))) {
     // As simulate() stops at t_end: never integrate past the experiment's stopTime.
     if (ex.stop_time_defined) stepper_.set_stop_time(ex.stop_time);
+  }
+
+  static SimulationSetup setup(const Values& v, const Experiment& ex) {
+    SimulationSetup s = simulation_setup(v, ex);
+    const Currents c = make_currents(v);
+    s.current = c.plant;
+    s.known_current = c.known;
+    return s;
   }
 
   double time() const override { return stepper_.time(); }

@@ -94,6 +94,12 @@ Variable integer_parameter(std::string name, int start, std::string description)
   return v;
 }
 
+Variable boolean_parameter(std::string name, bool start, std::string description) {
+  Variable v = real_parameter(std::move(name), start ? 1.0 : 0.0, "", std::move(description));
+  v.type = Type::Boolean;
+  return v;
+}
+
 Variable real_input(std::string name, double start, std::string unit, std::string description) {
   return make(std::move(name), Causality::Input, Initial::None, start, std::move(unit),
               std::move(description));
@@ -179,12 +185,70 @@ void add_disturbance_inputs(ModelInfo& info) {
   info.add(real_input("N_ext", 0.0, "N.m", "Body-frame disturbance torque, yaw"));
 }
 
-void add_state_outputs(ModelInfo& info, const std::string& prefix, bool depend_on_state) {
+void add_current_parameters(ModelInfo& info) {
+  const GaussMarkovParams gm;  // speed bounds and sample interval: the core's defaults
+  info.add(integer_parameter("current_model", 0,
+                             "Ocean current: 0 none (still water), 1 constant, 2 Gauss-Markov"));
+  info.add(
+      real_parameter("current_speed", 0.0, "m/s",
+                     "Current speed (constant current; the mean speed of the Gauss-Markov one)"));
+  info.add(real_parameter("current_direction", 0.0, "rad",
+                          "Current direction, where the water flows toward, counter-clockwise "
+                          "from the x axis (constant current; the mean of the Gauss-Markov one)"));
+  info.add(real_parameter("current_gm_mu_speed", 0.01, "1/s",
+                          "Gauss-Markov speed: rate mu = 1 / correlation time (> 0)"));
+  info.add(real_parameter("current_gm_sigma_speed", 0.005, "m/s1.5",
+                          "Gauss-Markov speed: noise intensity sigma (>= 0)"));
+  info.add(real_parameter("current_gm_mu_direction", 0.01, "1/s",
+                          "Gauss-Markov direction: rate mu = 1 / correlation time (> 0)"));
+  info.add(real_parameter("current_gm_sigma_direction", 0.01, "rad/s0.5",
+                          "Gauss-Markov direction: noise intensity sigma (>= 0)"));
+  info.add(real_parameter("current_gm_speed_min", gm.speed_min, "m/s",
+                          "Gauss-Markov speed lower bound (>= 0, at most current_speed)"));
+  info.add(
+      real_parameter("current_gm_speed_max", 0.0, "m/s",
+                     "Gauss-Markov speed upper bound (at least current_speed; 0 = unbounded)"));
+  info.add(
+      real_parameter("current_gm_sample_interval", gm.sample_interval, "s",
+                     "Gauss-Markov sample interval h (samples joined by a cubic B-spline, > 0)"));
+  info.add(integer_parameter("current_seed", 0,
+                             "Gauss-Markov seed, 0 to 2147483647: the same current as the Python "
+                             "GaussMarkovCurrent(seed=) of that value"));
+  info.add(boolean_parameter("current_known", false,
+                             "The reference generator and the controller know the exact current "
+                             "(false: they assume still water)"));
+}
+
+void add_current_inputs(ModelInfo& info) {
+  info.add(real_input("V_cx", 0.0, "m/s",
+                      "Current (water velocity), inertial x component, held over a step"));
+  info.add(real_input("V_cy", 0.0, "m/s",
+                      "Current (water velocity), inertial y component, held over a step"));
+}
+
+namespace {
+std::vector<std::string> dependencies_of(const Dependencies& dependencies,
+                                         const std::string& name) {
+  const auto it = dependencies.find(name);
+  return it == dependencies.end() ? std::vector<std::string>{} : it->second;
+}
+}  // namespace
+
+void add_water_outputs(ModelInfo& info, bool with_current, const Dependencies& dependencies) {
+  std::vector<const char*> names = {"u_r", "v_r"};
+  if (with_current) names.insert(names.end(), {"V_cx", "V_cy"});
+  for (const char* name : names) {
+    const SampleSignal& s = sample_signal(name);
+    info.add(table_output(name, s.unit, s.description, dependencies_of(dependencies, name)));
+  }
+}
+
+void add_state_outputs(ModelInfo& info, const std::string& prefix,
+                       const Dependencies& dependencies) {
   for (const char* name : kStateNames) {
     const SampleSignal& s = sample_signal(name);
-    info.add(table_output(
-        name, s.unit, s.description,
-        depend_on_state ? std::vector<std::string>{name} : std::vector<std::string>{}, prefix));
+    info.add(
+        table_output(name, s.unit, s.description, dependencies_of(dependencies, name), prefix));
   }
 }
 
@@ -358,8 +422,64 @@ Vector3 read_disturbance(const Values& v) {
   return Vector3(v.real("X_ext"), v.real("Y_ext"), v.real("N_ext"));
 }
 
+Vector2 read_current_input(const Values& v) { return Vector2(v.real("V_cx"), v.real("V_cy")); }
+
+Currents make_currents(const Values& v) {
+  const int model = v.integer("current_model");
+  const int seed = v.integer("current_seed");
+  if (seed < 0) throw InvalidArgument("current_seed", "must be >= 0, got " + std::to_string(seed));
+  const std::map<std::string, std::string> names = {
+      {"speed", "current_speed"},
+      {"direction", "current_direction"},
+      {"mean_speed", "current_speed"},
+      {"mean_direction", "current_direction"},
+      {"mu_speed", "current_gm_mu_speed"},
+      {"sigma_speed", "current_gm_sigma_speed"},
+      {"mu_direction", "current_gm_mu_direction"},
+      {"sigma_direction", "current_gm_sigma_direction"},
+      {"speed_min", "current_gm_speed_min"},
+      {"speed_max", "current_gm_speed_max"},
+      {"speed_bounds", "current_gm_speed_min, current_gm_speed_max"},
+      {"sample_interval", "current_gm_sample_interval"},
+      {"seed", "current_seed"}};
+  CurrentPtr current;
+  try {
+    switch (model) {
+      case 0:
+        return {};
+      case 1:
+        current =
+            std::make_shared<ConstantCurrent>(v.real("current_speed"), v.real("current_direction"));
+        break;
+      case 2: {
+        GaussMarkovParams p;
+        p.mean_speed = v.real("current_speed");
+        p.mean_direction = v.real("current_direction");
+        p.mu_speed = v.real("current_gm_mu_speed");
+        p.sigma_speed = v.real("current_gm_sigma_speed");
+        p.mu_direction = v.real("current_gm_mu_direction");
+        p.sigma_direction = v.real("current_gm_sigma_direction");
+        p.speed_min = v.real("current_gm_speed_min");
+        const double speed_max = v.real("current_gm_speed_max");
+        if (speed_max != 0.0) p.speed_max = speed_max;  // 0 = unbounded
+        p.sample_interval = v.real("current_gm_sample_interval");
+        p.seed = static_cast<std::uint64_t>(seed);
+        current = std::make_shared<GaussMarkovCurrent>(p);
+        break;
+      }
+      default:
+        throw InvalidArgument(
+            "current_model",
+            "must be 0 (none), 1 (constant) or 2 (Gauss-Markov), got " + std::to_string(model));
+    }
+  } catch (const InvalidArgument& e) {
+    rethrow_renamed(v, e, names);
+  }
+  return {current, v.boolean("current_known") ? current : nullptr};
+}
+
 SampleWriter::SampleWriter(const ModelInfo& info, bool state, bool forces, bool reference,
-                           bool errors) {
+                           bool errors, bool water) {
   auto lookup = [&](const auto& names) {
     std::vector<unsigned> out;
     for (const auto& n : names) out.push_back(info.vr(n));
@@ -369,6 +489,7 @@ SampleWriter::SampleWriter(const ModelInfo& info, bool state, bool forces, bool 
   if (forces) forces_ = lookup(std::array<const char*, 2>{"F_u", "F_r"});
   if (reference) reference_ = lookup(suffixed("_R"));
   if (errors) errors_ = lookup(suffixed("_e"));
+  if (water) water_ = lookup(std::array<const char*, 4>{"u_r", "v_r", "V_cx", "V_cy"});
 }
 
 void SampleWriter::write(const Sample& s, Values& v) const {
@@ -383,6 +504,12 @@ void SampleWriter::write(const Sample& s, Values& v) const {
     for (std::size_t i = 0; i < 6; ++i) v[reference_[i]] = ref[i];
   }
   for (std::size_t i = 0; i < errors_.size(); ++i) v[errors_[i]] = s.errors[static_cast<int>(i)];
+  if (!water_.empty()) {
+    v[water_[0]] = s.relative_velocity[0];
+    v[water_[1]] = s.relative_velocity[1];
+    v[water_[2]] = s.current[0];
+    v[water_[3]] = s.current[1];
+  }
 }
 
 void require_size(const std::vector<double>& numbers, std::size_t n, const char* model) {

@@ -9,11 +9,13 @@
 #include "../fmi2/model.hpp"
 
 #include <auvtrack/controller.hpp>
+#include <auvtrack/current.hpp>
 #include <auvtrack/path.hpp>
 #include <auvtrack/simulator.hpp>
 #include <auvtrack/vehicle.hpp>
 
 #include <array>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,10 +52,14 @@ fmi2::Definition definition(ModelInfo info) {
           }};
 }
 
+/// Direct dependencies by variable name (ModelStructure).
+using Dependencies = std::map<std::string, std::vector<std::string>>;
+
 // ---- table rows
 fmi2::Variable real_parameter(std::string name, double start, std::string unit,
                               std::string description);
 fmi2::Variable integer_parameter(std::string name, int start, std::string description);
+fmi2::Variable boolean_parameter(std::string name, bool start, std::string description);
 fmi2::Variable real_input(std::string name, double start, std::string unit,
                           std::string description);
 fmi2::Variable real_output(std::string name, std::string unit, std::string description,
@@ -69,12 +75,23 @@ void add_path_parameters(ModelInfo& info);
 void add_controller_parameters(ModelInfo& info);
 /// X_ext, Y_ext, N_ext (body-frame disturbance inputs, default 0).
 void add_disturbance_inputs(ModelInfo& info);
-/// Outputs x, y, psi, u, v, r (descriptions prefixed with `prefix`, e.g. "vehicle "; each
-/// depending on the continuous state of its name when `depend_on_state`);
+/// current_model, current_speed, current_direction, current_gm_mu_speed,
+/// current_gm_sigma_speed, current_gm_mu_direction, current_gm_sigma_direction,
+/// current_gm_speed_min, current_gm_speed_max, current_gm_sample_interval, current_seed,
+/// current_known (docs/theory.md#ocean-current).
+void add_current_parameters(ModelInfo& info);
+/// V_cx, V_cy (the current felt by the vehicle, inputs held over a step, default 0).
+void add_current_inputs(ModelInfo& info);
+/// Outputs u_r, v_r (velocities relative to the water) and V_cx, V_cy (the current felt),
+/// from the signal table, with their direct dependencies by name.
+void add_water_outputs(ModelInfo& info, bool with_current, const Dependencies& dependencies = {});
+/// Outputs x, y, psi, u, v, r (descriptions prefixed with `prefix`, e.g. "vehicle "; their
+/// direct dependencies by name in `dependencies`, none where it has no entry);
 /// F_u, F_r; x_R ... r_R; x_e ... r_e: units and descriptions from the signal table. `dependencies`
 /// lists the direct dependencies of F_u, F_r; the errors x_e ... r_e depend on x ... r when
 /// `errors_depend_on_state`.
-void add_state_outputs(ModelInfo& info, const std::string& prefix, bool depend_on_state);
+void add_state_outputs(ModelInfo& info, const std::string& prefix,
+                       const Dependencies& dependencies = {});
 void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);
 void add_reference_outputs(ModelInfo& info);
 void add_error_outputs(ModelInfo& info, bool errors_depend_on_state);
@@ -88,15 +105,26 @@ ControllerPtr make_controller(const Values& v, const VehicleParams& params);
 /// The six values named x, y, psi, u, v, r (+ suffix, e.g. "0" for x0 ... r0).
 State read_state(const Values& v, const std::string& suffix = "");
 Vector3 read_disturbance(const Values& v);
+/// The inputs V_cx, V_cy [m/s].
+Vector2 read_current_input(const Values& v);
+/// The plant's current and the known one (SimulationSetup::current / known_current) of
+/// the current_* parameters: null for current_model 0; for current_known the same pointer.
+/// Throws InvalidArgument naming the FMU parameter.
+struct Currents {
+  CurrentPtr plant, known;
+};
+Currents make_currents(const Values& v);
 
 /// Writes the parts of a core Sample that a table declares as outputs.
 class SampleWriter {
  public:
-  SampleWriter(const ModelInfo& info, bool state, bool forces, bool reference, bool errors);
+  /// `water`: the outputs u_r, v_r, V_cx, V_cy (Sample::relative_velocity, current).
+  SampleWriter(const ModelInfo& info, bool state, bool forces, bool reference, bool errors,
+               bool water = false);
   void write(const Sample& s, Values& v) const;
 
  private:
-  std::vector<unsigned> state_, forces_, reference_, errors_;
+  std::vector<unsigned> state_, forces_, reference_, errors_, water_;
 };
 
 /// Flatten / unflatten fixed-size Eigen vectors into FMU-state numbers.

@@ -85,8 +85,15 @@ std::string unknown(const ModelInfo& info, unsigned vr, bool with_dependencies) 
 
 std::string start_text(const Variable& v) {
   if (!v.start) return "";
-  return v.type == Type::Integer ? std::to_string(static_cast<long long>(*v.start))
-                                 : format_real(*v.start);
+  switch (v.type) {
+    case Type::Integer:
+      return std::to_string(static_cast<long long>(*v.start));
+    case Type::Boolean:
+      return *v.start != 0.0 ? "true" : "false";
+    case Type::Real:
+      break;
+  }
+  return format_real(*v.start);
 }
 
 std::string model_description(const ModelInfo& info) {
@@ -121,6 +128,10 @@ std::string model_description(const ModelInfo& info) {
   o << "  <UnitDefinitions>\n";
   for (const auto& u : ModelInfo::units()) {
     if (!used.count(u.name)) continue;
+    if (!u.has_base_unit) {
+      o << "    <Unit name=\"" << xml_escape(u.name) << "\"/>\n";
+      continue;
+    }
     o << "    <Unit name=\"" << xml_escape(u.name) << "\">\n      <BaseUnit";
     if (u.kg) o << " kg=\"" << u.kg << "\"";
     if (u.m) o << " m=\"" << u.m << "\"";

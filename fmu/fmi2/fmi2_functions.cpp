@@ -65,7 +65,7 @@ fmi2Status no_status(fmi2Component c, const char* function, fmi2StatusKind s, co
   });
 }
 
-/// Boolean and String variables: the FMUs have none, so only empty calls succeed.
+/// String variables: the FMUs have none, so only empty calls succeed.
 fmi2Status no_variables(fmi2Component c, const char* function, unsigned allowed,
                         const fmi2ValueReference vr[], size_t nvr, const char* type) {
   return call(c, function, allowed, [&]() -> fmi2Status {
@@ -183,8 +183,8 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
-  (void)value;
-  return no_variables(c, "fmi2GetBoolean", kGet, vr, nvr, "Boolean");
+  return call(c, "fmi2GetBoolean", kGet,
+              [&] { return Instance::from(c)->get_boolean(vr, nvr, value); });
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -207,8 +207,8 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
-  (void)value;
-  return no_variables(c, "fmi2SetBoolean", kSetDiscrete, vr, nvr, "Boolean");
+  return call(c, "fmi2SetBoolean", kSetDiscrete,
+              [&] { return Instance::from(c)->set_boolean(vr, nvr, value); });
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,

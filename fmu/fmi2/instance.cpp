@@ -175,6 +175,11 @@ const Variable& Instance::variable(fmi2ValueReference vr, Type type, const char*
   if (vr >= info().size())
     throw CallError(std::string(function) + ": unknown value reference " + std::to_string(vr));
   const Variable& v = info().at(vr);
+  const auto& all = info().variables();
+  if (v.type != type &&
+      std::none_of(all.begin(), all.end(), [&](const Variable& x) { return x.type == type; }))
+    throw CallError(std::string(function) + ": the FMU has no " + to_string(type) +
+                    " variables (value reference " + std::to_string(vr) + ")");
   if (v.type != type)
     throw CallError(std::string(function) + ": value reference " + std::to_string(vr) + " (" +
                     v.name + ") is a " + to_string(v.type) + " variable");
@@ -340,6 +345,11 @@ fmi2Status Instance::get_integer(const fmi2ValueReference vr[], std::size_t n,
   return get_values(Type::Integer, "fmi2GetInteger", vr, n, value);
 }
 
+fmi2Status Instance::get_boolean(const fmi2ValueReference vr[], std::size_t n,
+                                 fmi2Boolean value[]) {
+  return get_values(Type::Boolean, "fmi2GetBoolean", vr, n, value);
+}
+
 namespace {
 /// Checks that `v` may be set in `mode`; throws CallError otherwise.
 void check_settable(const Variable& v, unsigned mode, double value, const char* function) {
@@ -372,7 +382,9 @@ fmi2Status Instance::set_values(Type type, const char* function, const fmi2Value
     check_settable(variable(vr[i], type, function), mode_, static_cast<double>(value[i]), function);
   for (std::size_t i = 0; i < n; ++i) {
     if (info().at(vr[i]).causality == Causality::Parameter) parameters_changed_ = true;
-    values_[vr[i]] = static_cast<double>(value[i]);
+    // A Boolean is stored as 0 or 1 (any non-zero fmi2Boolean is true).
+    values_[vr[i]] =
+        type == Type::Boolean ? (value[i] != 0 ? 1.0 : 0.0) : static_cast<double>(value[i]);
   }
   outputs_stale_ = true;
   return fmi2OK;
@@ -386,6 +398,11 @@ fmi2Status Instance::set_real(const fmi2ValueReference vr[], std::size_t n,
 fmi2Status Instance::set_integer(const fmi2ValueReference vr[], std::size_t n,
                                  const fmi2Integer value[]) {
   return set_values(Type::Integer, "fmi2SetInteger", vr, n, value);
+}
+
+fmi2Status Instance::set_boolean(const fmi2ValueReference vr[], std::size_t n,
+                                 const fmi2Boolean value[]) {
+  return set_values(Type::Boolean, "fmi2SetBoolean", vr, n, value);
 }
 
 // ---------------------------------------------------------------- FMU state
@@ -457,6 +474,8 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n, const cha
     if (v.type == Type::Integer &&
         !(std::isfinite(x) && x == std::trunc(x) && x >= INT_MIN && x <= INT_MAX))
       throw refuse(v.name + " must be an Integer (got " + number(x) + ")");
+    if (v.type == Type::Boolean && x != 0.0 && x != 1.0)
+      throw refuse(v.name + " must be a Boolean, 0 or 1 (got " + number(x) + ")");
     d.values[i] = x;  // Real parameters: checked when the model is built from them
   }
   const bool with_model = flag(n[head + count], "the model flag");

@@ -107,6 +107,8 @@ class Instance {
   fmi2Status get_integer(const fmi2ValueReference vr[], std::size_t n, fmi2Integer value[]);
   fmi2Status set_real(const fmi2ValueReference vr[], std::size_t n, const fmi2Real value[]);
   fmi2Status set_integer(const fmi2ValueReference vr[], std::size_t n, const fmi2Integer value[]);
+  fmi2Status get_boolean(const fmi2ValueReference vr[], std::size_t n, fmi2Boolean value[]);
+  fmi2Status set_boolean(const fmi2ValueReference vr[], std::size_t n, const fmi2Boolean value[]);
   fmi2Status get_state(fmi2FMUstate* state);
   fmi2Status set_state(fmi2FMUstate state);
   fmi2Status free_state(fmi2FMUstate* state);

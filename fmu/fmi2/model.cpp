@@ -13,7 +13,17 @@
 
 namespace auvtrack::fmi2 {
 
-const char* to_string(Type t) { return t == Type::Real ? "Real" : "Integer"; }
+const char* to_string(Type t) {
+  switch (t) {
+    case Type::Real:
+      return "Real";
+    case Type::Integer:
+      return "Integer";
+    case Type::Boolean:
+      return "Boolean";
+  }
+  return "?";
+}
 
 const char* to_string(Causality c) {
   switch (c) {
@@ -103,6 +113,11 @@ void ModelInfo::check() const {
     if (v.type == Type::Integer && v.variability == Variability::Continuous)
       fail(v, "an Integer cannot be continuous");
     if (v.type == Type::Integer && !v.unit.empty()) fail(v, "an Integer has no unit");
+    if (v.type == Type::Boolean && v.variability == Variability::Continuous)
+      fail(v, "a Boolean cannot be continuous");
+    if (v.type == Type::Boolean && !v.unit.empty()) fail(v, "a Boolean has no unit");
+    if (v.type == Type::Boolean && v.start && *v.start != 0.0 && *v.start != 1.0)
+      fail(v, "a Boolean starts at 0 (false) or 1 (true)");
     switch (v.causality) {
       case Causality::Parameter:
         if (v.variability != Variability::Fixed && v.variability != Variability::Tunable)
@@ -196,6 +211,8 @@ const std::vector<Unit>& ModelInfo::units() {
       {"kg.m2/s", 1, 2, -1, 0, "kilogram square metre per second (linear yaw drag)"},
       {"N", 1, 1, -2, 0, "newton"},
       {"N.m", 1, 2, -2, 0, "newton metre"},
+      {"m/s1.5", 0, 0, 0, 0, "metre per second per square root of a second (speed noise)", false},
+      {"rad/s0.5", 0, 0, 0, 0, "radian per square root of a second (direction noise)", false},
   };
   return table;
 }

@@ -9,7 +9,8 @@
 /// that table by this layer, so value references, names and the XML cannot drift.
 ///
 /// Value references are the positions in the table (0, 1, ...), one space for all types.
-/// Integer variables are stored as doubles in Values (exact for |n| < 2^53).
+/// Integer and Boolean variables are stored as doubles in Values (exact for |n| < 2^53;
+/// a Boolean is 0 or 1).
 ///
 /// This header does not include the FMI headers: the XML generator (a host program) and
 /// the model files use it without fmpy's c-code.
@@ -24,7 +25,7 @@
 
 namespace auvtrack::fmi2 {
 
-enum class Type { Real, Integer };
+enum class Type { Real, Integer, Boolean };
 enum class Causality { Parameter, Input, Output, Local };
 enum class Variability { Fixed, Tunable, Discrete, Continuous };
 /// Initial attribute; None = not written (inputs: FMI 2.0 forbids it there).
@@ -43,6 +44,8 @@ struct Unit {
   std::string name;  ///< e.g. "N.m", "kg.m2/s"
   int kg = 0, m = 0, s = 0, rad = 0;
   std::string description;
+  /// false: no BaseUnit (FMI 2.0 exponents are integers; m/s^1.5 has none).
+  bool has_base_unit = true;
 };
 
 /// One row of the variable table.
@@ -129,6 +132,8 @@ class Values {
   double real(const std::string& name) const { return v_[info_->vr(name)]; }
   /// An Integer variable's value.
   int integer(const std::string& name) const;
+  /// A Boolean variable's value.
+  bool boolean(const std::string& name) const { return v_[info_->vr(name)] != 0.0; }
   std::size_t size() const noexcept { return v_.size(); }
   const std::vector<double>& data() const noexcept { return v_; }
   std::vector<double>& data() noexcept { return v_; }

@@ -96,6 +96,8 @@ class Instance:
             v = self.vars[name]
             if v.type == "Integer":
                 self.fmu.setInteger([v.valueReference], [int(value)])
+            elif v.type == "Boolean":
+                self.fmu.setBoolean([v.valueReference], [bool(value)])
             else:
                 self.fmu.setReal([v.valueReference], [float(value)])
 

@@ -33,7 +33,9 @@ def test_docs_variable_tables_match_the_fmus(fmus, name):
         assert (int(vr), causality, variability, type_) == (
             v.valueReference, v.causality, v.variability, v.type), v.name
         assert (start == "-") == (v.start is None), v.name
-        if v.start is not None:
+        if v.type == "Boolean":
+            assert start == v.start, v.name  # "true" / "false"
+        elif v.start is not None:
             assert float(start) == float(v.start), v.name
         assert unit == (v.unit or "-"), v.name
         assert description == v.description, v.name

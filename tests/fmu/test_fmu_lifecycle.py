@@ -212,7 +212,7 @@ def test_illegal_calls_and_unsupported_functions_are_errors_with_a_reason(fmus):
         (lambda: inst.set(X_ext=float("nan")), "must be finite"),
         (lambda: inst.fmu.getReal([9999]), "unknown value reference"),
         (lambda: inst.fmu.getInteger([0]), "is a Real variable"),
-        (lambda: inst.fmu.getBoolean([0]), "no Boolean variables"),
+        (lambda: inst.fmu.getBoolean([0]), "is a Real variable"),
         (lambda: inst.fmu.getDirectionalDerivative([0], [1], [1.0]), "not supported"),
         (lambda: inst.fmu.getRealOutputDerivatives([0], [1]), "not supported"),
         (lambda: inst.fmu.cancelStep(), "not supported"),
@@ -224,6 +224,14 @@ def test_illegal_calls_and_unsupported_functions_are_errors_with_a_reason(fmus):
         assert e.value.status == FMI2_ERROR
         assert reason in inst.log.messages[-1][2], (reason, inst.log.messages[-1])
     inst.free()
+    # The FMUs without Boolean variables say so.
+    for name in ("AUVPlant", "AUVTracker"):
+        inst = Instance(fmus[name]).initialize()
+        with pytest.raises(FMICallException) as e:
+            inst.fmu.getBoolean([0])
+        assert e.value.status == FMI2_ERROR
+        assert "no Boolean variables" in inst.log.messages[-1][2], inst.log.messages[-1]
+        inst.free()
 
 
 def test_instantiate_checks_guid_and_interface(fmus):

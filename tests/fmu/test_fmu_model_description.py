@@ -21,17 +21,22 @@ CONTROLLER = ("controller", "kp", "kd", "lookahead", "F_u_max", "F_r_max")
 STATE = ("x", "y", "psi", "u", "v", "r")
 REF = tuple(s + "_R" for s in STATE)
 ERR = tuple(s + "_e" for s in STATE)
+CURRENT = ("current_model", "current_speed", "current_direction", "current_gm_mu_speed",
+           "current_gm_sigma_speed", "current_gm_mu_direction", "current_gm_sigma_direction",
+           "current_gm_speed_min", "current_gm_speed_max", "current_gm_sample_interval",
+           "current_seed", "current_known")
+RELATIVE_STATE = ("x", "y", "psi", "u_r", "v_r", "r")
 
 EXPECTED = {
     "AUVClosedLoop": dict(
         parameter=(VEHICLE + SOLVER + PATH + CONTROLLER
-                   + ("x_e0", "y_e0", "psi_e0", "u0", "v0", "r0")),
+                   + ("x_e0", "y_e0", "psi_e0", "u0", "v0", "r0") + CURRENT),
         input=("X_ext", "Y_ext", "N_ext"),
-        output=STATE + ("F_u", "F_r") + REF + ERR),
+        output=STATE + ("F_u", "F_r") + REF + ERR + ("u_r", "v_r", "V_cx", "V_cy")),
     "AUVPlant": dict(
         parameter=VEHICLE + SOLVER + ("x0", "y0", "psi0", "u0", "v0", "r0"),
-        input=("F_u", "F_r", "X_ext", "Y_ext", "N_ext"),
-        output=STATE),
+        input=("F_u", "F_r", "X_ext", "Y_ext", "N_ext", "V_cx", "V_cy"),
+        output=STATE + ("u_r", "v_r")),
     "AUVTracker": dict(
         parameter=VEHICLE + SOLVER + PATH + CONTROLLER,
         input=STATE,
@@ -44,7 +49,11 @@ DEFAULTS = dict(
     rtol=1e-8, atol=1e-10, path_type=0, path_radius=10, path_rate=0.01, path_amplitude=20,
     path_phase=0, path_speed=0.2, path_heading=0, path_x0=0, path_y0=0, controller=0, kp=25,
     kd=5, lookahead=1, F_u_max=0, F_r_max=0, x_e0=0.5, y_e0=1, psi_e0=1,
-    X_ext=0, Y_ext=0, N_ext=0)
+    X_ext=0, Y_ext=0, N_ext=0, V_cx=0, V_cy=0,
+    current_model=0, current_speed=0, current_direction=0, current_gm_mu_speed=0.01,
+    current_gm_sigma_speed=0.005, current_gm_mu_direction=0.01, current_gm_sigma_direction=0.01,
+    current_gm_speed_min=0, current_gm_speed_max=0, current_gm_sample_interval=1,
+    current_seed=0)
 PAPER_STATE = PAPER_SCENARIO["initial_state"]
 
 
@@ -62,15 +71,20 @@ def test_variables_causality_and_defaults(fmus, name):
     for causality, names in EXPECTED[name].items():
         assert tuple(by_causality.pop(causality)) == names, causality
     # only the state derivatives besides (AUVPlant)
-    assert by_causality == ({"local": [f"der({s})" for s in STATE]} if name == "AUVPlant" else {})
+    assert by_causality == ({"local": [f"der({s})" for s in RELATIVE_STATE]}
+                            if name == "AUVPlant" else {})
     vars_ = {v.name: v for v in md.modelVariables}
     for n, v in vars_.items():
-        if n in DEFAULTS and not (name == "AUVPlant" and n in ("u0", "v0", "r0")):
+        # (V_cx, V_cy: the AUVPlant inputs; AUVClosedLoop outputs them)
+        if (n in DEFAULTS and v.causality != "output"
+                and not (name == "AUVPlant" and n in ("u0", "v0", "r0"))):
             assert float(v.start) == pytest.approx(DEFAULTS[n], rel=1e-15, abs=0), n
         if v.causality == "parameter":
             assert (v.variability, v.initial) == ("fixed", "exact"), n
-        if n in ("path_type", "controller"):
+        if n in ("path_type", "controller", "current_model", "current_seed"):
             assert v.type == "Integer"
+    if name == "AUVClosedLoop":  # the controller does not know the current by default
+        assert (vars_["current_known"].type, vars_["current_known"].start) == ("Boolean", "false")
     # value references are unique and the table positions
     assert [v.valueReference for v in md.modelVariables] == list(range(len(md.modelVariables)))
     if name == "AUVClosedLoop":
@@ -88,12 +102,21 @@ def test_units_interfaces_and_experiment(fmus, name):
     md = read_model_description(fmus[name])
     units = {u.name: u for u in md.unitDefinitions}
     base = {n: {k: getattr(u.baseUnit, k) for k in ("kg", "m", "s", "rad")}
-            for n, u in units.items()}
+            for n, u in units.items() if u.baseUnit is not None}
     assert base["N"] == dict(kg=1, m=1, s=-2, rad=0)
     assert base["N.m"] == dict(kg=1, m=2, s=-2, rad=0)
+    assert base["m/s"] == dict(kg=0, m=1, s=-1, rad=0)
+    # The noise intensities have half-integer exponents, which FMI 2.0 cannot state.
+    assert {n for n, u in units.items() if u.baseUnit is None} == (
+        {"m/s1.5", "rad/s0.5"} if name == "AUVClosedLoop" else set())
     vars_ = {v.name: v for v in md.modelVariables}
     expected_units = dict(m11="kg", m33="kg.m2", Xu="kg/s", Xuu="kg/m", Nr="kg.m2/s",
-                          Nrr="kg.m2", psi_R="rad", r_e="rad/s", N_ext="N.m", F_r="N.m")
+                          Nrr="kg.m2", psi_R="rad", r_e="rad/s", N_ext="N.m", F_r="N.m",
+                          V_cx="m/s", V_cy="m/s", u_r="m/s", v_r="m/s", current_speed="m/s",
+                          current_direction="rad", current_gm_mu_speed="1/s",
+                          current_gm_sigma_speed="m/s1.5", current_gm_mu_direction="1/s",
+                          current_gm_sigma_direction="rad/s0.5", current_gm_speed_min="m/s",
+                          current_gm_speed_max="m/s", current_gm_sample_interval="s")
     for n, u in expected_units.items():
         if n in vars_:
             assert vars_[n].unit == u, n
@@ -107,11 +130,17 @@ def test_units_interfaces_and_experiment(fmus, name):
     assert md.numberOfEventIndicators == 0
     if name == "AUVPlant":
         assert md.numberOfContinuousStates == 6
-        assert [d.variable.name for d in md.derivatives] == [f"der({s})" for s in STATE]
+        # The continuous states are the relative state (docs/theory.md#ocean-current).
+        assert [d.variable.name for d in md.derivatives] == [f"der({s})" for s in RELATIVE_STATE]
+        assert [d.variable.derivative.name for d in md.derivatives] == list(RELATIVE_STATE)
         deps = {d.variable.name: {x.name for x in d.dependencies} for d in md.derivatives}
-        assert deps["der(u)"] == {"u", "v", "r", "F_u", "X_ext"}
-        assert deps["der(r)"] == {"u", "v", "r", "F_r", "N_ext"}
+        assert deps["der(u_r)"] == {"u_r", "v_r", "r", "F_u", "X_ext"}
+        assert deps["der(r)"] == {"u_r", "v_r", "r", "F_r", "N_ext"}
         assert deps["der(psi)"] == {"r"}
+        assert deps["der(x)"] == {"psi", "u_r", "v_r", "V_cx"}
+        out = {o.variable.name: {x.name for x in o.dependencies} for o in md.outputs}
+        assert out["u"] == out["v"] == {"psi", "u_r", "v_r", "V_cx", "V_cy"}
+        assert out["u_r"] == {"u_r"} and out["x"] == {"x"}
 
 
 def test_guids_are_distinct_and_deterministic(fmus):

@@ -9,9 +9,11 @@ from fmpy import simulate_fmu
 
 import auvtrack as at
 
-from fmu_helpers import PAPER_SCENARIO, Instance, worst_relative
+from fmu_helpers import PAPER_SCENARIO, Instance, rerun_bounds, worst_relative
 
 STATE = ("x", "y", "psi", "u", "v", "r")
+#: The continuous states: the relative state (docs/theory.md#ocean-current).
+RELATIVE = ("x", "y", "psi", "u_r", "v_r", "r")
 PAPER = at.VehicleParams.paper()
 
 
@@ -68,7 +70,7 @@ def test_model_exchange_derivatives_are_the_vehicle_equations(fmus):
                        Nr=5.0, Nrr=6.0))
     me.fmu.newDiscreteStates()
     me.fmu.enterContinuousTimeMode()
-    ders = [f"der({n})" for n in STATE]
+    ders = [f"der({n})" for n in RELATIVE]
     for _ in range(20):
         s = rng.normal(size=6) * [10, 10, 3, 1, 0.3, 0.5]
         F = rng.normal(size=2) * [100, 20]
@@ -79,7 +81,8 @@ def test_model_exchange_derivatives_are_the_vehicle_equations(fmus):
         expected = vehicle.derivatives(s, F[0], F[1], tuple(d))
         np.testing.assert_allclose(me.derivatives(), expected, rtol=1e-14, atol=1e-14)
         np.testing.assert_allclose(me.get(ders), expected, rtol=1e-14, atol=1e-14)
-        np.testing.assert_array_equal(me.get(STATE), s)
+        np.testing.assert_array_equal(me.get(STATE), s)  # no current: u = u_r, v = v_r
+        np.testing.assert_array_equal(me.get(RELATIVE), s)
         np.testing.assert_array_equal(me.states(), s)
     assert list(me.nominals()) == [1.0] * 6
     me.fmu.terminate()
@@ -122,3 +125,155 @@ def test_inputs_held_over_a_step_and_changed_between_steps(fmus):
     b = vehicle.simulate(a.state[-1], t1 + 5.0, -20.0, -4.0, rtol=1e-10, atol=1e-12)
     assert worst_relative(first, a.state) <= 1e-6
     assert worst_relative(second, b.state) <= 1e-6
+
+
+# ---------------------------------------------------------------------- ocean current
+
+def body_current(psi, V_c):
+    """(u_c, v_c) = R(psi)^T V_c."""
+    c, s = np.cos(psi), np.sin(psi)
+    return np.array([c * V_c[0] + s * V_c[1], -s * V_c[0] + c * V_c[1]])
+
+
+CURRENT = (0.3, -0.2)  # V_cx, V_cy [m/s]
+
+
+def test_at_rest_in_the_water_the_vehicle_drifts_with_the_current(fmus):
+    """No forces, started with the water's velocity (u_r = v_r = 0, r = 0): the relative
+    state stays at rest, so x, y move with V_c exactly and u, v are the current's body
+    components."""
+    psi0 = 0.7
+    u_c, v_c = body_current(psi0, CURRENT)
+    state = (1.0, 2.0, psi0, u_c, v_c, 0.0)
+    for fmi_type in ("CoSimulation", "ModelExchange"):
+        f = simulate_fmu(fmus["AUVPlant"], fmi_type=fmi_type, relative_tolerance=1e-10,
+                         output_interval=0.5, stop_time=50.0,
+                         start_values=start_values(state, (0.0, 0.0), V_cx=CURRENT[0],
+                                                   V_cy=CURRENT[1]))
+        t = np.asarray(f["time"])
+        # u_r' = v_r' = r' = 0 and psi' = 0 at rest in the water: exact, not to a tolerance
+        np.testing.assert_allclose(f["x"], 1.0 + CURRENT[0] * t, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(f["y"], 2.0 + CURRENT[1] * t, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(f["u"], u_c, rtol=0, atol=1e-15)
+        np.testing.assert_allclose(f["v"], v_c, rtol=0, atol=1e-15)
+        assert np.all(f["u_r"] == 0.0) and np.all(f["v_r"] == 0.0) and np.all(f["psi"] == psi0)
+
+
+@pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
+def test_current_inputs_equal_vehicle_simulate_in_a_constant_current(fmus, fmi_type):
+    state = (1.0, -2.0, 0.3, 0.5, -0.1, 0.05)  # over ground
+    speed, direction = float(np.hypot(*CURRENT)), float(np.arctan2(CURRENT[1], CURRENT[0]))
+    f = simulate_fmu(fmus["AUVPlant"], fmi_type=fmi_type, relative_tolerance=1e-10,
+                     output_interval=0.1, stop_time=100.0,
+                     start_values=start_values(state, (40.0, -3.0), V_cx=CURRENT[0],
+                                               V_cy=CURRENT[1]))
+    t = np.asarray(f["time"])
+    traj = at.Vehicle(PAPER).simulate(state, t, 40.0, -3.0, rtol=1e-10, atol=1e-12,
+                                      current=at.ConstantCurrent(speed, direction))
+    for i, n in enumerate(STATE):
+        assert worst_relative(f[n], traj.state[:, i]) <= 1e-6, n
+    # u_r, v_r = (u, v) - R(psi)^T V_c
+    rel = np.array([body_current(p, CURRENT) for p in f["psi"]])
+    np.testing.assert_allclose(f["u_r"], f["u"] - rel[:, 0], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(f["v_r"], f["v"] - rel[:, 1], rtol=0, atol=1e-12)
+    # Not vacuous: still water gives another run.
+    still = at.Vehicle(PAPER).simulate(state, t, 40.0, -3.0, rtol=1e-10, atol=1e-12)
+    assert np.max(np.abs(f["x"] - still.state[:, 0])) > 1.0
+
+
+def test_model_exchange_agrees_with_co_simulation_in_a_current(fmus):
+    """fmpy's CVode on the model-exchange FMU and the FMU's own CVODE, both at rtol 1e-10,
+    in a current: every output within 1e-6 * max(1, |value|)."""
+    state, forces = on_reference()
+    sv = start_values(state, forces, V_cx=-0.1, V_cy=0.05)
+    runs = {k: simulate_fmu(fmus["AUVPlant"], fmi_type=k, solver="CVode", relative_tolerance=1e-10,
+                            output_interval=0.1, stop_time=200.0, start_values=sv)
+            for k in ("ModelExchange", "CoSimulation")}
+    for n in STATE + ("u_r", "v_r"):
+        assert worst_relative(runs["ModelExchange"][n], runs["CoSimulation"][n]) <= 1e-6, n
+    # the current acts: the vehicle leaves the circle
+    end = runs["CoSimulation"]
+    assert abs(np.hypot(end["x"][-1], end["y"][-1]) - np.hypot(*state[:2])) > 1.0
+
+
+def test_model_exchange_derivatives_in_a_current(fmus):
+    """The derivatives are those of the relative state (x, y, psi, u_r, v_r, r):
+    Vehicle.derivatives on the relative velocities, plus V_c in x', y'. The outputs u, v
+    are over ground."""
+    rng = np.random.default_rng(11)
+    vehicle = at.Vehicle(PAPER)
+    me = Instance(fmus["AUVPlant"], "ModelExchange").initialize()
+    me.fmu.newDiscreteStates()
+    me.fmu.enterContinuousTimeMode()
+    for _ in range(10):
+        s_r = rng.normal(size=6) * [10, 10, 3, 1, 0.3, 0.5]
+        F = rng.normal(size=2) * [100, 20]
+        V = rng.normal(size=2) * 0.3
+        me.set_states(s_r)
+        me.set(F_u=F[0], F_r=F[1], V_cx=V[0], V_cy=V[1])
+        expected = np.array(vehicle.derivatives(s_r, F[0], F[1]))
+        expected[:2] += V
+        np.testing.assert_allclose(me.derivatives(), expected, rtol=1e-14, atol=1e-14)
+        u_c, v_c = body_current(s_r[2], V)
+        np.testing.assert_allclose(me.get(STATE), [s_r[0], s_r[1], s_r[2], s_r[3] + u_c,
+                                                   s_r[4] + v_c, s_r[5]], rtol=1e-15, atol=1e-15)
+        np.testing.assert_array_equal(me.get(("u_r", "v_r")), s_r[3:5])
+    me.free()
+
+
+def test_current_change_between_steps_keeps_the_relative_velocities(fmus):
+    """A current set between co-simulation steps is an input change: the relative state is
+    continuous (u_r, v_r unchanged at the switch), u, v jump by the change of (u_c, v_c);
+    the run continues as a new one from the relative state in the new current. Setting the
+    same value again changes nothing (no solver restart: the numbers are identical)."""
+    state = (0.0, 0.0, 0.4, 0.3, 0.0, 0.0)
+    cs = Instance(fmus["AUVPlant"]).initialize(start_values(state, (30.0, 1.0)), tolerance=1e-10)
+    cs.run(0.0, 5.0, 0.1, STATE)
+    before = cs.get(STATE + ("u_r", "v_r"))
+    cs.set(V_cx=0.2, V_cy=0.1)
+    after = cs.get(STATE + ("u_r", "v_r"))
+    u_c, v_c = body_current(before[2], (0.2, 0.1))
+    np.testing.assert_array_equal(after[6:], before[6:])
+    np.testing.assert_allclose(after[3:5], before[3:5] + [u_c, v_c], rtol=0, atol=1e-15)
+    second = cs.run(5.0, 10.0, 0.1, STATE)
+    cs.free()
+    traj = at.Vehicle(PAPER).simulate(tuple(after[:6]), np.linspace(5.0, 10.0, 51), 30.0, 1.0,
+                                      rtol=1e-10, atol=1e-12,
+                                      current=at.ConstantCurrent(float(np.hypot(0.2, 0.1)),
+                                                                 float(np.arctan2(0.1, 0.2))))
+    assert worst_relative(second, traj.state) <= 1e-6
+    # setting an unchanged value is no input change
+    runs = []
+    for repeat in (False, True):
+        cs = Instance(fmus["AUVPlant"]).initialize(
+            start_values(state, (30.0, 1.0), V_cx=0.2, V_cy=0.1), tolerance=1e-10)
+        rows = []
+        for k in range(50):
+            if repeat:
+                cs.set(V_cx=0.2, V_cy=0.1)
+            cs.fmu.doStep(currentCommunicationPoint=k * 0.1, communicationStepSize=0.1)
+            rows.append(cs.get(STATE))
+        runs.append(np.array(rows))
+        cs.free()
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_fmu_state_holds_the_current(fmus):
+    """fmi2GetFMUstate after a current change, serialized and restored in a fresh
+    instance: the held current comes back (u, v over ground and the re-run agree)."""
+    state = (0.0, 0.0, 0.4, 0.3, 0.0, 0.0)
+    cs = Instance(fmus["AUVPlant"]).initialize(start_values(state, (30.0, 1.0)))
+    cs.run(0.0, 2.0, 0.1, STATE)
+    cs.set(V_cx=0.25, V_cy=-0.15)
+    cs.fmu.doStep(currentCommunicationPoint=2.0, communicationStepSize=0.1)
+    saved = cs.fmu.serializeFMUstate(cs.fmu.getFMUstate())
+    first = cs.run(2.1, 5.1, 0.1, STATE + ("u_r", "v_r"))
+    other = Instance(fmus["AUVPlant"]).initialize()
+    other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(saved))
+    np.testing.assert_array_equal(other.get(("V_cx", "V_cy")), [0.25, -0.15])
+    again = other.run(2.1, 5.1, 0.1, STATE + ("u_r", "v_r"))
+    np.testing.assert_array_equal(again[0], first[0])
+    # a restore restarts CVODE: equal to the solver tolerance over the 3 s re-run
+    assert np.all(np.abs(again - first) <= rerun_bounds(STATE + ("u_r", "v_r"), 3.0))
+    cs.free()
+    other.free()

@@ -141,6 +141,8 @@ class Fmu:
         v = self.vars[name]
         if v.type == "Integer":
             return self.call(self.fmu.setInteger, [v.valueReference], [int(value)])[0]
+        if v.type == "Boolean":
+            return self.call(self.fmu.setBoolean, [v.valueReference], [bool(value)])[0]
         return self.call(self.fmu.setReal, [v.valueReference], [float(value)])[0]
 
     def real_names(self) -> List[str]:

@@ -219,7 +219,7 @@ def bad_values(name: str, kind: str) -> None:
                   "unchanged": _same(inst, twin)})
     if kind == "ModelExchange":
         _, x = inst.vector(inst.fmu.getContinuousStates, inst.nx)
-        names = ["x", "y", "psi", "u", "v", "r"]
+        names = ["x", "y", "psi", "u_r", "v_r", "r"]  # the relative state
         for i in range(inst.nx):
             for bad in (math.nan, math.inf, -math.inf):
                 label = f"fmi2SetContinuousStates {names[i]} = {bad}"
