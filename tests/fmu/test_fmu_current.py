@@ -117,7 +117,8 @@ BAD_CURRENT = [
     (dict(GM_FMU, current_gm_sigma_direction=-0.1), "current_gm_sigma_direction"),
     (dict(GM_FMU, current_gm_sample_interval=0.0), "current_gm_sample_interval"),
     (dict(GM_FMU, current_gm_speed_min=-0.01), "current_gm_speed_min"),
-    (dict(GM_FMU, current_gm_speed_max=0.02), "current_gm_speed_max"),  # below the mean
+    (dict(GM_FMU, current_gm_speed_max=0.02),  # excludes the mean: both bounds named
+     "current_gm_speed_min, current_gm_speed_max"),
     (dict(GM_FMU, current_speed=-0.05), "current_speed"),
     (dict(GM_FMU, current_seed=-1), "current_seed"),
     (dict(current_model=1, current_speed=math.inf), "current_speed"),
@@ -125,7 +126,7 @@ BAD_CURRENT = [
 
 
 @pytest.mark.parametrize("start_values,variable", BAD_CURRENT,
-                         ids=[f"{v}-{i}" for i, (_, v) in enumerate(BAD_CURRENT)])
+                         ids=[f"{v.split(', ')[-1]}-{i}" for i, (_, v) in enumerate(BAD_CURRENT)])
 def test_bad_current_parameters_fail_at_exit_initialization_mode(fmus, start_values, variable):
     log = LogRecorder()
     with pytest.raises(FMICallException) as e:
