@@ -14,6 +14,7 @@ The cases of one FMU run in a child process; a hang is bounded by its timeout.
 from __future__ import annotations
 
 import math
+from typing import Optional
 
 import pytest
 from fmu_robustness import (
@@ -34,17 +35,28 @@ KINDS = [("AUVClosedLoop", "CoSimulation"), ("AUVPlant", "CoSimulation"),
 STEPS, H = 4, 0.25
 
 
-def parameter_ranges(name: str, kind: str) -> None:
+#: AUVClosedLoop in a Gauss-Markov current known to the controller: the current_*
+#: parameters are used only then (docs/fmu.md#ocean-currents).
+GAUSS_MARKOV = dict(current_model=2, current_speed=0.05, current_direction=0.8,
+                    current_gm_mu_speed=0.02, current_gm_sigma_speed=0.004,
+                    current_gm_mu_direction=0.01, current_gm_sigma_direction=0.03,
+                    current_seed=5, current_known=True)
+
+
+def parameter_ranges(name: str, kind: str, base: Optional[dict] = None,
+                     prefix: str = "") -> None:
+    """Every Real parameter whose name starts with `prefix`, alone at each value, the
+    others at their defaults updated by `base`."""
     inst = Fmu(name, kind)
     params = [v.name for v in inst.md.modelVariables
-              if v.causality == "parameter" and v.type == "Real"]
+              if v.causality == "parameter" and v.type == "Real" and v.name.startswith(prefix)]
     for p in params:
         for value in VALUES:
             label = f"{p} = {value}"
             started(label)
             inst.call(inst.fmu.reset)
             n0 = len(inst.messages)
-            status = inst.initialize({p: value})
+            status = inst.initialize(dict(base or {}, **{p: value}))
             record = {"case": label, "parameter": p, "init": status,
                       "messages": [m for _, m in inst.messages[n0:]]}
             if status == FMI2_OK:
@@ -63,10 +75,17 @@ def parameter_ranges(name: str, kind: str) -> None:
             emit(record)
 
 
-@pytest.mark.parametrize("name,kind", KINDS, ids=[f"{n}-{k}" for n, k in KINDS])
-def test_extreme_parameters_are_rejected_or_give_finite_results(name, kind):
-    cases = run_child(__file__, "parameter_ranges", dict(name=name, kind=kind), timeout=240)
-    assert len(cases) >= 10 * len(VALUES)
+RUNS = [(n, k, {}) for n, k in KINDS] + [
+    ("AUVClosedLoop", "CoSimulation", dict(base=GAUSS_MARKOV, prefix="current_"))]
+
+
+@pytest.mark.parametrize("name,kind,extra", RUNS,
+                         ids=[f"{n}-{k}" + ("-current" if e else "") for n, k, e in RUNS])
+def test_extreme_parameters_are_rejected_or_give_finite_results(name, kind, extra):
+    cases = run_child(__file__, "parameter_ranges", dict(name=name, kind=kind, **extra),
+                      timeout=240)
+    # the 9 Real current_* parameters, or every Real parameter (at least 10)
+    assert len(cases) == 9 * len(VALUES) if extra else len(cases) >= 10 * len(VALUES)
     bad = []
     for r in cases:
         if r["init"] != FMI2_OK:
