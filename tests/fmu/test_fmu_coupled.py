@@ -86,9 +86,15 @@ def test_model_structure_declares_the_feedthrough(fmus):
     # AUVClosedLoop: no output depends directly on the disturbance inputs.
     md = read_model_description(fmus["AUVClosedLoop"])
     assert all(u.dependencies == [] for u in md.outputs)
-    # AUVPlant: the outputs are the states (no feedthrough from F_u, F_r).
+    # AUVPlant: the outputs are the states (no feedthrough from F_u, F_r), except the
+    # over-ground u, v: the relative state (x, y, psi, u_r, v_r, r) plus the current's body
+    # components, so they depend directly on the current inputs V_cx, V_cy.
     md = read_model_description(fmus["AUVPlant"])
-    assert all([d.name for d in u.dependencies] == [u.variable.name] for u in md.outputs)
+    deps = {u.variable.name: [d.name for d in u.dependencies] for u in md.outputs}
+    for n in ("x", "y", "psi", "r", "u_r", "v_r"):
+        assert deps.pop(n) == [n], n
+    assert {n: set(d) for n, d in deps.items()} == {
+        n: {"psi", "u_r", "v_r", "V_cx", "V_cy"} for n in ("u", "v")}
 
 
 def test_coupled_plant_tracker_converges_to_closed_loop(fmus, record_property):
