@@ -2,11 +2,13 @@
 
 Three FMUs, built from the same C++ core as :func:`auvtrack.simulate`:
 
-- ``AUVClosedLoop`` (co-simulation): reference generator + controller + vehicle; inputs
-  the body-frame disturbance ``X_ext, Y_ext, N_ext``; outputs the state, the forces, the
-  reference and the tracking errors.
+- ``AUVClosedLoop`` (co-simulation): reference generator + controller + vehicle, in an
+  optional ocean current (``current_*`` parameters); inputs the body-frame disturbance
+  ``X_ext, Y_ext, N_ext``; outputs the state, the forces, the reference, the tracking
+  errors, ``u_r, v_r`` and the current ``V_cx, V_cy``.
 - ``AUVPlant`` (co-simulation and model exchange): the vehicle alone; inputs ``F_u, F_r``
-  (+ disturbance), continuous states ``x, y, psi, u, v, r``.
+  (+ disturbance, + current ``V_cx, V_cy``), continuous states ``x, y, psi, u_r, v_r, r``
+  (relative to the water; outputs ``u, v`` over ground).
 - ``AUVTracker`` (co-simulation): measured state in, ``F_u, F_r``, reference and errors
   out, with direct feedthrough.
 
