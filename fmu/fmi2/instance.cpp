@@ -381,7 +381,10 @@ fmi2Status Instance::set_values(Type type, const char* function, const fmi2Value
   for (std::size_t i = 0; i < n; ++i)  // all or nothing
     check_settable(variable(vr[i], type, function), mode_, static_cast<double>(value[i]), function);
   for (std::size_t i = 0; i < n; ++i) {
-    if (info().at(vr[i]).causality == Causality::Parameter) parameters_changed_ = true;
+    // The provisional model of initialization mode follows the inputs too (AUVPlant's
+    // initial relative state depends on its current inputs).
+    if (info().at(vr[i]).causality == Causality::Parameter || mode_ == kInitializationMode)
+      parameters_changed_ = true;
     // A Boolean is stored as 0 or 1 (any non-zero fmi2Boolean is true).
     values_[vr[i]] =
         type == Type::Boolean ? (value[i] != 0 ? 1.0 : 0.0) : static_cast<double>(value[i]);

@@ -99,6 +99,22 @@ def test_model_exchange_initial_unknowns(fmus):
     me.fmu.exitInitializationMode()
     np.testing.assert_array_equal(me.get(STATE), [3.0, 11.0, -1.0, 0.25, 0.0, 0.0])
     me.free()
+    # In a current the states are relative: u_r(0) = u0 - u_c(0), v_r(0) = v0 - v_c(0),
+    # following the current inputs set in initialization mode.
+    me = Instance(fmus["AUVPlant"], "ModelExchange")
+    me.fmu.setupExperiment(startTime=0.0)
+    me.fmu.enterInitializationMode()
+    me.set(x0=3.0, psi0=-1.0, u0=0.25)
+    me.states()  # the provisional model before the current is set
+    me.set(V_cx=0.2, V_cy=-0.1)
+    u_c, v_c = body_current(-1.0, (0.2, -0.1))
+    expected = [3.0, 11.0, -1.0, 0.25 - u_c, -v_c, 0.0]
+    np.testing.assert_allclose(me.states(), expected, rtol=0, atol=1e-15)
+    me.fmu.exitInitializationMode()
+    np.testing.assert_allclose(me.states(), expected, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(me.get(STATE), [3.0, 11.0, -1.0, 0.25, 0.0, 0.0], rtol=0,
+                               atol=1e-15)  # over ground: the parameters
+    me.free()
 
 
 def test_default_initial_state_is_the_paper_scenario(fmus):
