@@ -41,6 +41,7 @@ __all__ = [
     "error",
     "error_trajectory",
     "track",
+    "current_arrows",
     "overview",
     "plot",
     "save",
@@ -85,6 +86,9 @@ _REF_SYMBOLS = {
     "r": "$r_R$",
 }
 _REFERENCE_STYLE = dict(color="black", linestyle="--", linewidth=1.2)
+_CURRENT_COLOR = "tab:cyan"
+#: Arrows drawn for a current that varies along the run.
+_CURRENT_ARROWS = 12
 
 
 def _runs(results: Any) -> Runs:
@@ -295,7 +299,8 @@ def track(
 ) -> Figure:
     """The x-y track of the vehicle against the reference path (x [m] to the right, y [m]
     up, equal axes; start points marked, arrows give the direction of travel). A second
-    panel magnifies the first ``t_zoom`` seconds (``None``: one panel only)."""
+    panel magnifies the first ``t_zoom`` seconds (``None``: one panel only). The current
+    of the first run, if any, is drawn as :func:`current_arrows` does."""
     runs = _runs(results)
     if t_zoom is None:
         fig, ax = plt.subplots(figsize=(7.5, 7.5))
@@ -324,6 +329,7 @@ def track(
                     xytext=(x[j], y[j]),
                     arrowprops=dict(arrowstyle="->", color=f"C{i}"),
                 )
+        current_arrows(target, ref, limit)
         target.set_aspect("equal", adjustable="datalim")
         target.set_xlabel("x [m]")
         target.set_ylabel("y [m]")
@@ -341,9 +347,75 @@ def track(
     return fig
 
 
+def current_arrows(ax: Any, result: Any, t_max: Optional[float] = None) -> Optional[Any]:
+    """Draw the current the plant felt (``result.V_cx``, ``result.V_cy`` [m/s]) on the x-y
+    axes ``ax``: for a constant current one arrow in the upper left corner of the axes
+    (its speed and direction in the legend), for a varying one :data:`_CURRENT_ARROWS`
+    arrows at the vehicle's position at evenly spaced times up to ``t_max`` (the speed
+    range in the legend; the longest arrow is 8 % of the track's extent). Returns the
+    :class:`matplotlib.quiver.Quiver` (gid ``"current"``), or None when the run had no
+    current."""
+    vx, vy = getattr(result, "V_cx", None), getattr(result, "V_cy", None)
+    if vx is None or vy is None:
+        return None
+    w = _window(result, t_max)
+    vx, vy = np.asarray(vx)[w], np.asarray(vy)[w]
+    speed = np.hypot(vx, vy)
+    if len(speed) == 0 or not np.any(speed > 0.0):
+        return None
+    style = dict(color=_CURRENT_COLOR, gid="current", label="_current", zorder=4)
+    if np.ptp(vx) == 0.0 and np.ptp(vy) == 0.0:
+        s, d = float(speed[0]), math.atan2(float(vy[0]), float(vx[0]))
+        arrows = ax.quiver(
+            0.06,
+            0.9,
+            vx[0] / s,
+            vy[0] / s,
+            transform=ax.transAxes,
+            angles="uv",
+            scale_units="width",
+            scale=1.0 / 0.12,
+            width=0.008,
+            **style,
+        )
+        label = f"current {s:.3g} m/s toward {d:.3g} rad"
+    else:
+        t = np.asarray(result.t)[w]
+        x, y = np.asarray(result.x)[w], np.asarray(result.y)[w]
+        k = np.unique(np.linspace(0, len(t) - 1, _CURRENT_ARROWS).round().astype(int))
+        extent = max(float(np.ptp(x)), float(np.ptp(y)), 1e-9)
+        arrows = ax.quiver(
+            x[k],
+            y[k],
+            vx[k],
+            vy[k],
+            angles="xy",
+            scale_units="xy",
+            scale=float(np.max(speed)) / (0.08 * extent),
+            width=0.006,
+            **style,
+        )
+        label = (
+            f"current at the vehicle, {len(k)} times from {t[0]:g} to {t[-1]:g} s "
+            f"({float(np.min(speed)):.3g}-{float(np.max(speed)):.3g} m/s)"
+        )
+    # the legend entry: an arrow-shaped marker standing for the quiver
+    ax.plot(
+        [],
+        [],
+        color=_CURRENT_COLOR,
+        marker=r"$\rightarrow$",
+        markersize=14,
+        linestyle="none",
+        label=label,
+    )
+    return arrows
+
+
 def overview(results: Any, title: Optional[str] = None) -> Figure:
-    """Four panels: x-y track, position/heading errors, forces (symmetric-log scale, so
-    the transient peaks and the steady level are both visible) and body velocities."""
+    """Four panels: x-y track (with the current of the first run, :func:`current_arrows`),
+    position/heading errors, forces (symmetric-log scale, so the transient peaks and the
+    steady level are both visible) and body velocities."""
     runs = _runs(results)
     fig, axes = plt.subplots(2, 2, figsize=(12.0, 9.0))
     ax_xy, ax_e, ax_f, ax_v = axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]
@@ -362,6 +434,7 @@ def overview(results: Any, title: Optional[str] = None) -> Figure:
         ax_v.plot(res.t, res.u, color=c, label=f"{pre}$u$ [m/s]")
         ax_v.plot(res.t, res.v, color=c, linestyle="--", label=f"{pre}$v$ [m/s]")
         ax_v.plot(res.t, res.r, color=c, linestyle=":", label=f"{pre}$r$ [rad/s]")
+    current_arrows(ax_xy, ref)
     ax_v.plot(ref.t, ref.reference.u, color="black", linewidth=0.8, label="$u_R$, $v_R$, $r_R$")
     ax_v.plot(ref.t, ref.reference.v, color="black", linewidth=0.8)
     ax_v.plot(ref.t, ref.reference.r, color="black", linewidth=0.8)

@@ -17,7 +17,16 @@ from typing import Any, Dict, Sequence, Tuple
 from .. import _core
 from ..scenario import Scenario
 from .common import UsageError
-from .values import FINITE, POSITIVE, BadValue, assignments, file_name, shown
+from .values import (
+    FINITE,
+    NON_NEGATIVE,
+    POSITIVE,
+    SEED,
+    BadValue,
+    assignments,
+    file_name,
+    shown,
+)
 
 #: Vehicle parameter names accepted by --param and the [vehicle]/[plant] TOML tables.
 PARAM_NAMES = ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")
@@ -423,3 +432,128 @@ def add_tolerance_options(g: Any) -> None:
 def t_end(args: argparse.Namespace, path: Any) -> float:
     """--t-end, or one period of the path."""
     return default_t_end(path) if args.t_end is None else args.t_end
+
+
+# --------------------------------------------------------------------------- current
+
+#: The values of --current-gm, each with its constraint.
+_GM_FIELDS = (
+    ("MU_SPEED", "mu_speed", POSITIVE),
+    ("SIGMA_SPEED", "sigma_speed", NON_NEGATIVE),
+    ("MU_DIRECTION", "mu_direction", POSITIVE),
+    ("SIGMA_DIRECTION", "sigma_direction", NON_NEGATIVE),
+)
+#: Options that only a Gauss-Markov current (--current-gm) takes.
+_GM_ONLY = (
+    ("--current-seed", "current_seed"),
+    ("--current-sample-interval", "current_sample_interval"),
+    ("--current-speed-bounds", "current_speed_bounds"),
+)
+
+
+def add_current_options(p: argparse.ArgumentParser) -> None:
+    """--current, --current-gm and its settings, --known-current."""
+    g = p.add_argument_group(
+        "ocean current (docs/theory.md#ocean-current; the plant feels it; default none)"
+    )
+    g.add_argument(
+        "--current",
+        type=FINITE,
+        nargs=2,
+        metavar=("SPEED", "DIRECTION"),
+        help="constant current of SPEED [m/s, >= 0] flowing toward DIRECTION [rad, from the "
+        "x axis]; with --current-gm the means of the Gauss-Markov process",
+    )
+    g.add_argument(
+        "--current-gm",
+        type=FINITE,
+        nargs=4,
+        metavar=("MU_SPEED", "SIGMA_SPEED", "MU_DIRECTION", "SIGMA_DIRECTION"),
+        help="Gauss-Markov current around the --current means: MU [1/s, > 0] and SIGMA "
+        "[>= 0; m/s^1.5 for the speed, rad/s^0.5 for the direction] of each process",
+    )
+    g.add_argument(
+        "--current-seed",
+        type=SEED,
+        metavar="N",
+        help="seed of the Gauss-Markov current, an integer in [0, 2**64) (default 0)",
+    )
+    g.add_argument(
+        "--current-sample-interval",
+        type=POSITIVE,
+        metavar="H",
+        help="sample interval of the Gauss-Markov current [s] (default 1)",
+    )
+    g.add_argument(
+        "--current-speed-bounds",
+        type=NON_NEGATIVE,
+        nargs=2,
+        metavar=("MIN", "MAX"),
+        help="bounds of the Gauss-Markov current's speed [m/s] (default 0 and unbounded)",
+    )
+    g.add_argument(
+        "--known-current",
+        choices=("none", "exact"),
+        default="none",
+        help="what the reference generator and the controller know of the current: "
+        "nothing, or the plant's exact current",
+    )
+
+
+def build_current(args: argparse.Namespace) -> Tuple[Any, Any]:
+    """(current, known_current) for Scenario/simulate from the current options: (None,
+    None) without --current; known_current None or "exact"."""
+    import auvtrack
+
+    given = getattr(args, "current", None)
+    gm = getattr(args, "current_gm", None)
+    if given is None:
+        for option, dest in (("--current-gm", "current_gm"),) + _GM_ONLY:
+            if getattr(args, dest, None) is not None:
+                raise UsageError(f"{option} needs --current SPEED DIRECTION (the mean current)")
+        if args.known_current != "none":
+            raise UsageError(f"--known-current {args.known_current} needs --current")
+        return None, None
+    speed, direction = given
+    try:
+        NON_NEGATIVE.check(speed)
+    except BadValue as exc:
+        raise UsageError(f"--current SPEED: {exc}") from None
+    known = "exact" if args.known_current == "exact" else None
+    if gm is None:
+        for option, dest in _GM_ONLY:
+            if getattr(args, dest, None) is not None:
+                raise UsageError(f"{option} applies to a Gauss-Markov current (--current-gm) only")
+        return auvtrack.ConstantCurrent(speed, direction), known
+    kwargs: Dict[str, Any] = {}
+    for (meta, name, kind), value in zip(_GM_FIELDS, gm):
+        try:
+            kwargs[name] = kind.check(value)
+        except BadValue as exc:
+            raise UsageError(f"--current-gm {meta}: {exc}") from None
+    if args.current_speed_bounds is not None:
+        low, high = args.current_speed_bounds
+        if high < low:
+            raise UsageError(
+                f"--current-speed-bounds: MAX must be >= MIN (got {low:g} and {high:g})"
+            )
+        kwargs["speed_bounds"] = (low, high)
+    if args.current_sample_interval is not None:
+        kwargs["sample_interval"] = args.current_sample_interval
+    if args.current_seed is not None:
+        kwargs["seed"] = args.current_seed
+    current = auvtrack.GaussMarkovCurrent(mean_speed=speed, mean_direction=direction, **kwargs)
+    return current, known
+
+
+def describe_current(current: Any, known: Any) -> str:
+    """One summary line: the current and what the controller knows of it."""
+    told = "the exact current" if known == "exact" else "nothing"
+    if hasattr(current, "mu_speed"):
+        kind = (
+            f"Gauss-Markov around {current.mean_speed:g} m/s toward "
+            f"{current.mean_direction:g} rad (seed {current.seed})"
+        )
+    else:
+        kind = f"constant {current.speed:g} m/s toward {current.direction:g} rad"
+    return f"current: {kind}; the controller knows {told}"

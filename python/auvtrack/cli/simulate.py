@@ -32,6 +32,9 @@ examples:
   auvtrack simulate --path line --heading 0.5 --speed 0.3 --controller paper \\
       --initial-error 0 1 0 --t-end 60
   auvtrack simulate --params auv.toml --plant-param m22=290 --disturbance 0 2 0
+  auvtrack simulate --initial-error 0.5 1 1 --current 0.05 0.3 --known-current exact
+  auvtrack simulate --current 0.05 0.3 --current-gm 0.01 0.002 0.01 0.02 \\
+      --current-seed 7 --current-speed-bounds 0 0.1 --plot gm.png
 """
 
 
@@ -75,6 +78,7 @@ def add_parser(sub: Any) -> None:
         "--method", choices=("adams", "bdf"), default=options.paper().method, help="CVODE method"
     )
     options.add_tolerance_options(g)
+    options.add_current_options(p)
     options.add_reference_options(p)
     g = p.add_argument_group("output")
     g.add_argument(
@@ -119,6 +123,11 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     path = options.build_path(args)
     params, plant_params = options.params_from_args(args)
     controller = options.build_controller(args, params)
+    current, known_current = options.build_current(args)
+    if current is not None:  # the scenario's current fields; none: the plain scenario
+        extra: Dict[str, Any] = {"current": current, "known_current": known_current}
+    else:
+        extra = {}
     return Scenario(
         plant_params=plant_params,
         path=path,
@@ -131,6 +140,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         method=args.method,
         **_initial_condition(args),
         **options.reference_kwargs(args),
+        **extra,
     )
 
 
@@ -151,7 +161,9 @@ def run(args: argparse.Namespace) -> int:
     from ..paper import convergence
     from ..tables import result_columns
 
-    result = scenario_from_args(args).run()
+    scenario = scenario_from_args(args)
+    current = getattr(scenario, "current", None)
+    result = scenario.run()
     if args.out:
         write_csv(args.out, result_columns(result))
     if args.plot:
@@ -169,6 +181,8 @@ def run(args: argparse.Namespace) -> int:
             f"{args.path} path, {args.controller} controller, t = {t[0]:g} .. {t[-1]:g} s, "
             f"{len(t)} samples"
         )
+        if current is not None:
+            print(options.describe_current(current, scenario.known_current))
         print(
             f"final errors: x_e = {_number(m['x_e_final'])} m, "
             f"y_e = {_number(m['y_e_final'])} m, psi_e = {_number(m['psi_e_final'])} rad; "

@@ -76,6 +76,35 @@ class Number:
 FINITE = Number()
 #: A finite number > 0 (lengths, speeds, times, steps, tolerances, gains, force limits).
 POSITIVE = Number("> 0", lambda v: v > 0.0)
+#: A finite number >= 0 (a current's speed, a standard deviation, a lower bound).
+NON_NEGATIVE = Number(">= 0", lambda v: v >= 0.0)
+
+
+class Integer:
+    """An argparse ``type``: a decimal integer in ``[low, high)`` (a seed). Text that is no
+    integer gives argparse's usual "invalid int value"; one out of range gives
+    :class:`BadValue`."""
+
+    __name__ = "int"
+
+    def __init__(self, low: int, high: int, shown_range: str):
+        self.low, self.high, self.shown_range = low, high, shown_range
+
+    def __call__(self, text: str) -> int:
+        stripped = text.strip()
+        if not stripped.lstrip("+-").isdigit() or len(stripped) > 100:
+            raise ValueError(text)  # argparse: "invalid int value"
+        number = int(stripped, 10)
+        if not self.low <= number < self.high:
+            raise BadValue(f"must be an integer in {self.shown_range} (got {shown(text)})")
+        return number
+
+    def __repr__(self) -> str:
+        return f"Integer({self.shown_range!r})"
+
+
+#: A random seed: an integer in [0, 2**64).
+SEED = Integer(0, 1 << 64, "[0, 2**64)")
 
 
 def assignments(items: Optional[Sequence[str]], option: str) -> Dict[str, float]:
