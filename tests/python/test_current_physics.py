@@ -23,7 +23,6 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import auvtrack as at
-from helpers import PAPER_SCENARIO, at_time
 
 # the independent implementation and the tolerance rules of the closed-loop comparison
 from test_independent import (
@@ -37,6 +36,8 @@ from test_independent import (
     assert_signal,
     ind,
 )
+
+from helpers import PAPER_SCENARIO, at_time
 
 KP, KD, L = 25.0, 5.0, 1.0
 PAPER_ERROR = PAPER_SCENARIO["initial_error"]
@@ -109,7 +110,7 @@ def lookahead_forces(p, state, ref, kp=KP, kd=KD, lookahead=L):
     ur, vr = u - uk, v - vk
     cR, sR = math.cos(ref["psi"]), math.sin(ref["psi"])
     rR, rR1 = ref["r"], ref["r_dot"]
-    e = (x + lookahead * c - ref["x"] - lookahead * cR, y + lookahead * s - ref["y"] - lookahead * sR)
+    e = (x + lookahead * (c - cR) - ref["x"], y + lookahead * (s - sR) - ref["y"])
     wv = v + lookahead * r
     pd = (c * u - s * wv, s * u + c * wv)
     pRd = (ref["x_dot"] - lookahead * rR * sR, ref["y_dot"] + lookahead * rR * cR)
