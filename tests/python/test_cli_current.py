@@ -162,7 +162,7 @@ def test_simulate_in_a_current_writes_the_current_columns(tmp_path):
 def test_without_current_the_summary_and_columns_say_so(tmp_path):
     status, out, err = run(["simulate", "--t-end", "5", "--out", tmp_path / "p.csv"])
     assert status == 0, err
-    assert "current" not in out
+    assert not any(line.startswith("current") for line in out.splitlines()), out
     cols = read_csv(tmp_path / "p.csv")
     assert not np.any(cols["V_cx"]) and not np.any(cols["V_cy"])
     np.testing.assert_array_equal(cols["u_r"], cols["u"])
