@@ -396,7 +396,7 @@ def current_arrows(ax: Any, result: Any, t_max: Optional[float] = None) -> Optio
             **style,
         )
         label = (
-            f"current at the vehicle, {len(k)} times from {t[0]:g} to {t[-1]:g} s "
+            f"current at the vehicle, {len(k)} times from {t[0]:.4g} to {t[-1]:.4g} s "
             f"({float(np.min(speed)):.3g}-{float(np.max(speed)):.3g} m/s)"
         )
     # the legend entry: an arrow-shaped marker standing for the quiver
