@@ -24,6 +24,7 @@ set(AUVTRACK_CPP_TESTS
   test_bad_input
   test_scenario
   test_current
+  test_current_physics
 )
 
 foreach(name IN LISTS AUVTRACK_CPP_TESTS)
