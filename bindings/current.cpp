@@ -33,6 +33,9 @@ class CustomCurrent final : public Current {
                                                      double step) {
     if (!PyCallable_Check(fn->object().ptr()))
       throw InvalidArgument("CustomCurrent fn", "must be callable, got " + fn->repr());
+    // Checked with derivatives=True too, where it is not used: the value is kept (the step
+    // property, pickling) and an invalid one must not be accepted silently.
+    detail::require_positive("step", step);
     std::ostringstream description;
     description.precision(17);
     description << "CustomCurrent(" << fn->repr();
@@ -261,6 +264,9 @@ counter-clockwise from the x axis.)doc");
       .def_property_readonly(
           "seed", [](const GaussMarkovCurrent& c) { return py::int_(c.params().seed); },
           "the generator's seed (int)")
+      .def_property_readonly("max_time", &GaussMarkovCurrent::max_time,
+                             "The last time [s] velocity() and derivatives() accept: (10**7 - 3) "
+                             "sample_interval (at most 10**7 samples)")
       .def(
           "samples",
           [](const GaussMarkovCurrent& c, py::ssize_t n) {
@@ -298,7 +304,8 @@ TabulatedCurrent(t, V_cx, V_cy)
 
 t [s]: at least 4 strictly increasing times; V_cx, V_cy [m/s]: the components there
 (the same length); all finite. Defined on [t[0], t[-1]] only: outside, velocity() and
-derivatives() (and a simulation reaching there) raise ValueError naming t.)doc");
+derivatives() (and a simulation reaching there) raise ValueError naming t. simulate()
+may run up to t[-1]; a Stepper needs stop_time=t[-1] for that (its solver steps ahead).)doc");
   tab.def(py::init([](const py::object& t, const py::object& V_cx, const py::object& V_cy) {
             return std::make_shared<TabulatedCurrent>(series_arg(t, "t"), series_arg(V_cx, "V_cx"),
                                                       series_arg(V_cy, "V_cy"));
@@ -335,11 +342,12 @@ and second time derivatives are fourth-order central differences with step h = s
     V'  = (-V(t+2h) + 8 V(t+h) - 8 V(t-h) + V(t-2h)) / (12 h)
     V'' = (-V(t+2h) + 16 V(t+h) - 30 V(t) + 16 V(t-h) - V(t-2h)) / (12 h^2)
 derivatives=True: fn(t) returns the whole table [[V_cx, V_cx', V_cx''], [V_cy, V_cy',
-V_cy'']] (exact derivatives; step is not used). The current must be twice continuously
-differentiable. A plain callable passed where a current is expected is wrapped as
-CustomCurrent(fn). A wrong shape or a non-finite value raises ValueError naming
-CustomCurrent; an exception raised by fn propagates unchanged. fn is called with the GIL
-held (simulations release it otherwise). Picklable when fn is (a module-level function).)doc")
+V_cy'']] (exact derivatives; step is not used, but must still be finite and > 0). The
+current must be twice continuously differentiable. A plain callable passed where a
+current is expected is wrapped as CustomCurrent(fn). A wrong shape or a non-finite value
+raises ValueError naming CustomCurrent; an exception raised by fn propagates unchanged.
+fn is called with the GIL held (simulations release it otherwise). Picklable when fn is
+(a module-level function).)doc")
       .def(py::init([](const py::object& fn, bool derivatives, double step) {
              return std::make_shared<CustomCurrent>(fn, derivatives, step);
            }),

@@ -191,7 +191,7 @@ GuardedMutex::Lock GuardedMutex::lock(const char* object, const char* call) {
   if (owner_.load() == me)
     throw Error(std::string(call) +
                 " was called re-entrantly, from a Python callback (path, "
-                "disturbance) running inside " +
+                "disturbance, current) running inside " +
                 owner_call_ + " of the same " + object +
                 ": a callback must not use the object that is calling it");
   if (!mutex_.try_lock()) {

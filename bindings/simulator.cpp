@@ -370,9 +370,12 @@ void bind_simulator(py::module_& m) {
             s.locked("Stepper.set_stop_time", [t](ClosedLoopStepper& st) { st.set_stop_time(t); });
           },
           "t"_a,
-          "Never integrate (nor evaluate the path, controller or disturbance) beyond t [s]; "
-          "advance_to() past it raises ValueError. simulate() stops at its t_end, so a "
-          "Stepper with stop_time=t_end advanced over the same grid gives identical numbers.")
+          "Never integrate (nor evaluate the path, controller, disturbance or current) beyond "
+          "t [s]; advance_to() past it raises ValueError. simulate() stops at its t_end, so a "
+          "Stepper with stop_time=t_end advanced over the same grid gives identical numbers. "
+          "Without a stop time the solver steps ahead of advance_to()'s target: set it to "
+          "advance up to the end of a current with a limited time range (TabulatedCurrent, "
+          "GaussMarkovCurrent.max_time).")
       .def(
           "advance_to",
           [](PyStepper& s, double t) {

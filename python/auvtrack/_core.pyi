@@ -281,6 +281,9 @@ class GaussMarkovCurrent(Current):
     def sample_interval(self) -> float: ...
     @property
     def seed(self) -> int: ...
+    @property
+    def max_time(self) -> float:
+        """The last time [s] velocity() and derivatives() accept: (10**7 - 3) sample_interval."""
     def samples(self, n: int) -> _Array:
         """The first n samples (speed [m/s], direction [rad]), shape (n, 2)."""
     def __eq__(self, other: object) -> bool: ...

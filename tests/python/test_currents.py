@@ -286,6 +286,15 @@ def test_tabulated_outside_its_time_range():
             tab.derivatives(t)
 
 
+def test_gauss_markov_max_time_is_the_last_accepted_time():
+    """max_time = (10**7 - 3) sample_interval: refused (ValueError naming t) just beyond."""
+    fine = at.GaussMarkovCurrent(**GM_ARGS, sample_interval=1e-5)
+    assert fine.max_time == (10**7 - 3) * 1e-5
+    with pytest.raises(ValueError, match=r"^t:.*beyond the last time"):
+        fine.velocity(math.nextafter(fine.max_time, math.inf))
+    assert gauss_markov().max_time == (10**7 - 3) * 2.0
+
+
 def test_non_finite_time():
     for c in (at.ConstantCurrent(0.1, 0.0), gauss_markov(), tabulated()):
         with pytest.raises(ValueError, match=r"^t:"):
@@ -298,6 +307,9 @@ def test_custom_current_bad_inputs():
     for step in (0.0, -0.01, math.nan, math.inf):
         with pytest.raises(ValueError, match=r"^step:"):
             at.CustomCurrent(smooth_velocity, step=step)
+        # Not used with derivatives=True, but kept (step property, pickle): refused too.
+        with pytest.raises(ValueError, match=r"^step:"):
+            at.CustomCurrent(smooth_velocity, derivatives=True, step=step)
     with pytest.raises(ValueError, match="CustomCurrent fn"):
         at.CustomCurrent(lambda t: (1.0, 2.0, 3.0)).velocity(0.0)
     with pytest.raises(ValueError, match="CustomCurrent fn"):
@@ -479,6 +491,37 @@ def test_stepper_equals_simulate(params, circle, lookahead):
         st.advance_to(t)
         assert np.array_equal(st.state, res.state[i])
     assert st.current is gm and st.known_current is gm
+
+
+def test_stepper_up_to_the_end_of_a_tabulated_current(params, circle, lookahead):
+    """A Stepper's solver steps ahead of advance_to()'s target, so without a stop time it
+    asks a tabulated current beyond its last time (ValueError naming t); with
+    stop_time=t[-1] it reaches the end, as simulate() does."""
+    t = np.linspace(0.0, 20.0, 11)
+    tab = at.TabulatedCurrent(t, 0.03 * np.cos(t / 7.0), 0.02 * np.sin(t / 5.0))
+    ahead = at.Stepper(params, circle, lookahead, current=tab, known_current="exact")
+    with pytest.raises(ValueError, match=r"^t:.*outside the table's time range"):
+        ahead.advance_to(20.0)
+    bounded = at.Stepper(params, circle, lookahead, current=tab, known_current="exact",
+                         stop_time=20.0)
+    res = at.simulate(params, circle, lookahead, t_end=20.0, dt=0.5, current=tab,
+                      known_current="exact")
+    for t_k in res.t:
+        bounded.advance_to(t_k)
+    assert bounded.time == 20.0 and np.array_equal(bounded.state, res.state[-1])
+
+
+def test_a_current_callback_must_not_use_its_stepper(params, circle, lookahead):
+    box = {}
+
+    def current(t):
+        if "stepper" in box:
+            box["time"] = box["stepper"].time  # re-entrant: refused, not a deadlock
+        return (0.01, 0.0)
+
+    box["stepper"] = at.Stepper(params, circle, lookahead, current=current)
+    with pytest.raises(RuntimeError, match=r"callback \(path, disturbance, current\)"):
+        box["stepper"].advance_to(1.0)
 
 
 def test_reference_generator_current(params, circle):
