@@ -104,9 +104,13 @@ def test_gauss_markov_current_takes_the_means_from_current():
      ["--current-seed applies to a Gauss-Markov current"]),
     (["--current", "0.05", "0.3", "--current-speed-bounds", "0", "1"],
      ["--current-speed-bounds applies to a Gauss-Markov current"]),
-    # what the library rejects (ValueError naming the parameter): bounds without the mean
+    # bounds without the mean, named as the options (not the library's 17-digit numbers)
     (["--current", "0.05", "0.3", *GM, "--current-speed-bounds", "0.06", "0.09"],
-     ["speed_bounds"]),
+     ["--current-speed-bounds: [MIN, MAX] = [0.06, 0.09] m/s must contain",
+      "--current SPEED 0.05 m/s"]),
+    # a Gauss-Markov current too short for the run: refused before it starts
+    (["--current", "0.05", "0.3", *GM, "--current-sample-interval", "1e-7"],
+     ["--current-sample-interval 1e-07", "ends at t = 0.9999997 s", "before --t-end 1 s"]),
 ])
 def test_bad_current_options_are_usage_errors(argv, fragments):
     status, out, err = run(["simulate", *argv, "--t-end", "1"])

@@ -537,6 +537,11 @@ def build_current(args: argparse.Namespace) -> Tuple[Any, Any]:
             raise UsageError(
                 f"--current-speed-bounds: MAX must be >= MIN (got {low:g} and {high:g})"
             )
+        if not low <= speed <= high:
+            raise UsageError(
+                f"--current-speed-bounds: [MIN, MAX] = [{low:g}, {high:g}] m/s must contain "
+                f"the mean speed, the --current SPEED {speed:g} m/s"
+            )
         kwargs["speed_bounds"] = (low, high)
     if args.current_sample_interval is not None:
         kwargs["sample_interval"] = args.current_sample_interval
@@ -544,6 +549,18 @@ def build_current(args: argparse.Namespace) -> Tuple[Any, Any]:
         kwargs["seed"] = args.current_seed
     current = auvtrack.GaussMarkovCurrent(mean_speed=speed, mean_direction=direction, **kwargs)
     return current, known
+
+
+def check_current_horizon(current: Any, t_end: float) -> None:
+    """A Gauss-Markov current has at most 10**7 samples: refuse up front (naming
+    --current-sample-interval) a run it does not cover, instead of failing part-way."""
+    max_time = getattr(current, "max_time", None)
+    if max_time is not None and t_end > max_time:
+        raise UsageError(
+            f"--current-sample-interval {current.sample_interval:g}: the Gauss-Markov current "
+            f"has at most 10**7 samples, so it ends at t = {max_time:.7g} s, before --t-end "
+            f"{t_end:g} s (use H >= {t_end / (1e7 - 3):.3g} s)"
+        )
 
 
 def describe_current(current: Any, known: Any) -> str:

@@ -123,7 +123,9 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     path = options.build_path(args)
     params, plant_params = options.params_from_args(args)
     controller = options.build_controller(args, params)
+    horizon = options.t_end(args, path)
     current, known_current = options.build_current(args)
+    options.check_current_horizon(current, horizon)
     if current is not None:  # the scenario's current fields; none: the plain scenario
         extra: Dict[str, Any] = {"current": current, "known_current": known_current}
     else:
@@ -132,7 +134,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         plant_params=plant_params,
         path=path,
         controller=controller,
-        t_end=options.t_end(args, path),
+        t_end=horizon,
         dt=args.dt,
         disturbance=None if args.disturbance is None else tuple(args.disturbance),
         rtol=args.rtol,
