@@ -21,6 +21,7 @@
 #include <pybind11/stl.h>
 
 #include <atomic>
+#include <chrono>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -117,10 +118,14 @@ py::dict stats_dict(const SolverStats& stats);
 using ReferenceField = ReferenceSignal;
 inline const std::vector<ReferenceField>& reference_fields() { return reference_signals(); }
 /// Ctrl-C in long loops that run with the GIL released: every kInterruptCheckInterval
-/// output points, check_interrupt() takes the GIL for a moment and runs Python's signal
-/// handlers; a KeyboardInterrupt (or any exception a handler raises) is thrown as
-/// py::error_already_set and ends the loop. About 1 us per check.
+/// output points, and whenever kInterruptCheckPeriod has passed since the last check (the
+/// clock is read every kClockInterval points, so slow points, e.g. in a finely sampled
+/// current, do not delay Ctrl-C by seconds), check_interrupt() takes the GIL for a moment
+/// and runs Python's signal handlers; a KeyboardInterrupt (or any exception a handler
+/// raises) is thrown as py::error_already_set and ends the loop. About 1 us per check.
 constexpr std::size_t kInterruptCheckInterval = 2000;
+constexpr std::size_t kClockInterval = 64;
+constexpr std::chrono::milliseconds kInterruptCheckPeriod{100};
 void check_interrupt();
 
 /// Output signals of a long C++ run, filled point by point while the GIL is released: the
@@ -137,7 +142,15 @@ class SignalBlock {
   py::ssize_t next() {
     if (i_ >= n_)
       throw Error(std::string(producer_) + " produced more points than its time grid has");
-    if (i_ > 0 && std::size_t(i_) % kInterruptCheckInterval == 0) check_interrupt();
+    if (i_ > 0 && std::size_t(i_) % kClockInterval == 0) {
+      const auto now = std::chrono::steady_clock::now();
+      if (std::size_t(i_ - last_check_) >= kInterruptCheckInterval ||
+          now - last_check_time_ >= kInterruptCheckPeriod) {
+        check_interrupt();
+        last_check_ = i_;
+        last_check_time_ = now;
+      }
+    }
     return i_++;
   }
   /// Throws unless every column was written.
@@ -170,6 +183,8 @@ class SignalBlock {
   const char* producer_;
   py::array_t<double> block_;
   py::ssize_t i_ = 0;
+  py::ssize_t last_check_ = 0;  ///< the point of the last interrupt check
+  std::chrono::steady_clock::time_point last_check_time_ = std::chrono::steady_clock::now();
 };
 
 /// Every class of the module refuses use before __init__ (an instance made by

@@ -209,7 +209,7 @@ void bind_reference(py::module_& m) {
           "The reference on the grid t0, t0 + dt, ..., t_end [s] (t_end itself last) as an "
           "auvtrack.ReferenceTrajectory: the ReferencePoint fields as numpy arrays (views of "
           "one block). The GIL is released while CVODE runs; Ctrl-C is honoured every 2000 "
-          "points.")
+          "points and at least every 0.1 s.")
       .def_property_readonly(
           "params", [](const PyReferenceGenerator& g) { return g.generator().model().params(); },
           "The VehicleParams the reference is built from.")

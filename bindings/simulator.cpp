@@ -228,7 +228,7 @@ u, v, r are over ground; u_r, v_r are relative to the water, V_cx, V_cy the curr
 known_current: the current the reference generator and the controller are told: None
 (none), "exact" (the plant's current), or a current / callable (an estimate).
 The GIL is released while the C++ core runs; Ctrl-C (KeyboardInterrupt) is honoured
-every 2000 output points. Raises ValueError (bad argument),
+every 2000 output points and at least every 0.1 s. Raises ValueError (bad argument),
 auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";
 
 const char* kStepperDoc =

@@ -458,6 +458,34 @@ def test_ctrl_c_interrupts_a_long_simulate(params):
     assert len(at.simulate(params, at.Circle(), ctrl, t_end=1.0, dt=0.5)) == 3
 
 
+def test_ctrl_c_interrupts_a_run_of_few_slow_points(params):
+    """Ctrl-C is also honoured between the point-count checks: 501 output points 1000 s
+    apart never reach the 2000-point interval, so only the time-based check (at least
+    every 0.1 s, the clock read every 64 points) can end the run early. Compared with the
+    whole run's time, extrapolated from a tenth of it."""
+    import _thread
+    import threading
+    import time
+
+    ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0)
+    t_end, dt = 5e5, 1000.0
+    t0 = time.perf_counter()
+    at.simulate(params, at.Circle(), ctrl, t_end=t_end / 10, dt=dt)
+    full = 10 * (time.perf_counter() - t0)
+    timer = threading.Timer(0.02, _thread.interrupt_main)
+    t0 = time.perf_counter()
+    gc.disable()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            at.simulate(params, at.Circle(), ctrl, t_end=t_end, dt=dt)
+    finally:
+        gc.enable()
+        timer.cancel()
+        timer.join()
+    assert time.perf_counter() - t0 < 0.5 * full
+
+
 def test_ctrl_c_interrupts_a_long_reference_sample(params):
     """The same for ReferenceGenerator.sample() (2e5 points over 1e6 s of the figure-eight;
     2000 points are 1 % of the run), measured against a tenth of the run."""
