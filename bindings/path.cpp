@@ -1,6 +1,6 @@
 /// @file path.cpp
-/// Python side of path.hpp: Path, Circle, FigureEight, StraightLine and CustomPath (a
-/// Python callable behind auvtrack::FunctionPath).
+/// Python side of path.hpp: Path, Circle, FigureEight, StraightLine, WaypointPath and
+/// CustomPath (a Python callable behind auvtrack::FunctionPath).
 #include "common.hpp"
 
 #include <sstream>
@@ -53,6 +53,28 @@ Eigen::Vector2d point_arg(py::handle obj, const char* name) {
 
 py::tuple point_tuple(const Eigen::Vector2d& p) { return py::make_tuple(p[0], p[1]); }
 
+/// Any (N, 2) array-like of numbers as waypoints (the constructor checks the values).
+WaypointPath::Waypoints waypoints_arg(py::handle obj) {
+  auto a = as_float_array(obj, "waypoints");
+  if (a.ndim() != 2 || a.shape(1) != 2)
+    throw InvalidArgument(
+        "waypoints", "must be an (N, 2) array-like of (x, y) [m], got shape " + shape_string(a));
+  auto r = a.unchecked<2>();
+  WaypointPath::Waypoints w(r.shape(0), 2);
+  for (py::ssize_t i = 0; i < r.shape(0); ++i) {
+    w(i, 0) = r(i, 0);
+    w(i, 1) = r(i, 1);
+  }
+  return w;
+}
+
+/// The waypoints as a tuple of (x, y) tuples (pickle state, equality, hash).
+py::tuple waypoints_tuple(const WaypointPath::Waypoints& w) {
+  py::tuple t(w.rows());
+  for (Eigen::Index i = 0; i < w.rows(); ++i) t[i] = py::make_tuple(w(i, 0), w(i, 1));
+  return t;
+}
+
 }  // namespace
 
 void bind_path(py::module_& m) {
@@ -64,8 +86,26 @@ void bind_path(py::module_& m) {
   py::class_<Path, std::shared_ptr<Path>>(
       m, "Path", R"doc(A smooth (C^3) planar reference path (x_R(t), y_R(t)); base class.
 
-Built-in: Circle, FigureEight, StraightLine; user paths: CustomPath(fn).)doc")
+Built-in: Circle, FigureEight, StraightLine, WaypointPath; user paths: CustomPath(fn).)doc")
       .def("evaluate", &Path::evaluate, "t"_a, evaluate_doc)
+      .def(
+          "closest_point",
+          [](const Path& p, double x, double y, std::optional<double> s_guess) {
+            const ClosestPoint c = p.closest_point(x, y, s_guess);
+            return py::make_tuple(c.s, c.cross_track, c.x_p, c.y_p, c.tangent_angle);
+          },
+          "x"_a, "y"_a, "s_guess"_a = py::none(),
+          R"doc(The point of the path closest to (x, y) [m].
+
+Returns (s, cross_track, x_p, y_p, tangent_angle): s [m] the arc length from the path
+point at t = 0, increasing in the direction of travel; cross_track [m] the signed
+distance, positive to the left of the direction of travel; (x_p, y_p) [m] the point;
+tangent_angle [rad] = atan2(y', x') there.
+
+Without s_guess: the global closest point (periodic paths: s in [0, one period's
+length)). With s_guess [m]: the local minimum of the distance nearest to s_guess, on
+the branch of the guess (not wrapped), as a guidance law following a moving point
+needs. A CustomPath has no closest point (ValueError).)doc")
       .def("__repr__", &Path::repr);
 
   py::class_<Circle, Path, std::shared_ptr<Circle>> circle(
@@ -153,6 +193,65 @@ start [m]; heading [rad] (counter-clockwise from the x axis); speed [m/s] > 0.)d
                                           t.number(2, "speed"));
   }));
   value_semantics<StraightLine>(line, line_state);
+
+  py::class_<WaypointPath, Path, std::shared_ptr<WaypointPath>> wp(
+      m, "WaypointPath", R"doc(A path through waypoints, travelled at constant speed.
+
+WaypointPath(waypoints, speed, closed=False, degree=5)
+
+waypoints: (N, 2) array-like of (x, y) [m], finite, no two consecutive equal, N >= 2
+(closed: >= 3 distinct; a last point equal to the first is accepted and dropped);
+speed [m/s] > 0; degree: odd, 5 <= degree <= 15.
+
+The curve is the interpolating spline of the given degree (C^(degree-1)) through the
+waypoints with chord-length knots. Open: at each end the first derivative is the unit
+direction of the end chord and the derivatives of order 2 .. (degree - 1) / 2 are zero
+(the path starts and ends straight); defined for t in [0, duration], a time outside
+raises ValueError. Closed: periodic through the first waypoint, periodic in t. The
+path is parameterized by arc length (s = speed t), so its speed is exactly `speed`
+and its time derivatives up to third order are analytic. See
+docs/theory.md#paths.)doc");
+  wp.def(py::init([](const py::object& waypoints, double speed, bool closed, int degree) {
+           return std::make_shared<WaypointPath>(waypoints_arg(waypoints), speed, closed, degree);
+         }),
+         "waypoints"_a, "speed"_a, "closed"_a = false, "degree"_a = 5)
+      .def_property_readonly(
+          "waypoints",
+          [](const WaypointPath& p) {
+            const auto& w = p.waypoints();
+            py::array_t<double> a({py::ssize_t(w.rows()), py::ssize_t(2)});
+            auto r = a.mutable_unchecked<2>();
+            for (Eigen::Index i = 0; i < w.rows(); ++i) {
+              r(i, 0) = w(i, 0);
+              r(i, 1) = w(i, 1);
+            }
+            return a;
+          },
+          "The waypoints as given, an (N, 2) array [m] (a copy).")
+      .def_property_readonly("speed", &WaypointPath::speed, "speed [m/s]")
+      .def_property_readonly("closed", &WaypointPath::closed, "whether the path is a loop")
+      .def_property_readonly("degree", &WaypointPath::degree, "degree of the spline")
+      .def_property_readonly("length", &WaypointPath::length,
+                             "arc length [m] (closed: of one loop)")
+      .def_property_readonly("duration", &WaypointPath::duration, "length / speed [s]")
+      .def_property_readonly("max_curvature", &WaypointPath::max_curvature,
+                             "max |curvature| over the path [1/m]")
+      .def_property_readonly(
+          "waypoint_arc_lengths",
+          [](const WaypointPath& p) { return to_numpy(p.waypoint_arc_lengths()); },
+          "arc length s [m] of each distinct waypoint (0 for the first)")
+      .def("curvature", &WaypointPath::curvature, "s"_a,
+           "Signed curvature [1/m] at arc length s [m] (positive turning left); open paths: "
+           "s in [0, length], closed: periodic.");
+  auto wp_state = [](const WaypointPath& p) {
+    return py::make_tuple(waypoints_tuple(p.waypoints()), p.speed(), p.closed(), p.degree());
+  };
+  wp.def(py::pickle(wp_state, [](const py::tuple& state) {
+    const StateTuple t(state, 4, "WaypointPath");
+    return std::make_shared<WaypointPath>(waypoints_arg(t[0]), t.number(1, "speed"),
+                                          t.as<bool>(2, "closed"), t.as<int>(3, "degree"));
+  }));
+  value_semantics<WaypointPath>(wp, wp_state);
 
   py::class_<CustomPath, Path, std::shared_ptr<CustomPath>>(m, "CustomPath",
                                                             R"doc(A path given by a Python callable.

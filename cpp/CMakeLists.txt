@@ -9,6 +9,7 @@ add_library(auvtrack STATIC
   src/dense_solver.cpp
   src/vehicle.cpp
   src/path.cpp
+  src/waypoint_path.cpp
   src/reference.cpp
   src/controller.cpp
   src/simulator.cpp

@@ -16,7 +16,8 @@ throughout (m, s, rad, kg, N, N m)::
     at.Scenario.paper().run()                         # the paper's section 6
 
 Model and reference: :class:`VehicleParams`, :class:`Vehicle`, paths (:class:`Circle`,
-:class:`FigureEight`, :class:`StraightLine`, :class:`CustomPath`),
+:class:`FigureEight`, :class:`StraightLine`, :class:`WaypointPath`, :class:`CustomPath`;
+each built-in path has ``closest_point(x, y, s_guess=None)``),
 :class:`ReferenceGenerator` (:class:`ReferencePoint`, :class:`ReferenceTrajectory`).
 Control and simulation: :class:`InverseDynamicsController`,
 :class:`PaperInverseDynamicsController`, :func:`simulate` (:class:`SimulationResult`),
@@ -45,6 +46,7 @@ from ._core import (
     StraightLine,
     Vehicle,
     VehicleParams,
+    WaypointPath,
     simulate,
     tracking_errors,
     wrap_angle,
@@ -69,6 +71,7 @@ __all__ = [
     "Circle",
     "FigureEight",
     "StraightLine",
+    "WaypointPath",
     "CustomPath",
     "ReferencePoint",
     "ReferenceGenerator",
@@ -107,6 +110,7 @@ for _obj in (
     StraightLine,
     Vehicle,
     VehicleParams,
+    WaypointPath,
     simulate,
     tracking_errors,
     wrap_angle,

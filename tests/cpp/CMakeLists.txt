@@ -17,6 +17,7 @@ set(AUVTRACK_CPP_TESTS
   test_integrator
   test_vehicle
   test_path
+  test_waypoint_path
   test_reference
   test_controller
   test_simulator
