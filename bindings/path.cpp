@@ -105,7 +105,9 @@ tangent_angle [rad] = atan2(y', x') there.
 Without s_guess: the global closest point (periodic paths: s in [0, one period's
 length)). With s_guess [m]: the local minimum of the distance nearest to s_guess, on
 the branch of the guess (not wrapped), as a guidance law following a moving point
-needs. A CustomPath has no closest point (ValueError).)doc")
+needs. On an open WaypointPath the closest point may be an end, where cross_track is
+the offset normal to the end tangent, not the distance. A CustomPath has no closest
+point (ValueError).)doc")
       .def("__repr__", &Path::repr);
 
   py::class_<Circle, Path, std::shared_ptr<Circle>> circle(

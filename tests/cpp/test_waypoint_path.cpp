@@ -95,10 +95,11 @@ TEST(WaypointPath, PassesThroughEveryWaypointAtItsArcLength) {
       EXPECT_LT((x - a).norm(), 1e-9) << np.name << " waypoint " << i;
       const double next_s = i + 1 < s.size() ? s[i + 1] : p.length();
       const Eigen::Index next = Eigen::Index((i + 1) % s.size());
-      if (i + 1 < s.size() || p.closed())
+      if (i + 1 < s.size() || p.closed()) {
         EXPECT_GE(next_s - s[i],
                   (p.waypoints().row(next) - p.waypoints().row(Eigen::Index(i))).norm())
             << np.name;
+      }
     }
     EXPECT_NEAR(p.duration(), p.length() / p.speed(), 1e-12 * p.duration());
   }
@@ -397,9 +398,10 @@ void expect_consistent(const ClosestCase& c, const Eigen::Vector2d& q, const Clo
   EXPECT_NEAR(r.cross_track, (q - p).dot(left), 1e-12 * std::max(1.0, (q - p).norm())) << c.name;
   const auto* wp = dynamic_cast<const WaypointPath*>(c.path.get());
   const bool at_an_end = wp && !wp->closed() && (r.t <= 0.0 || r.t >= wp->duration());
-  if (!at_an_end)
+  if (!at_an_end) {
     EXPECT_NEAR(std::abs(r.cross_track), (q - p).norm(), 1e-9 * std::max(1.0, (q - p).norm()))
         << c.name;
+  }
   EXPECT_NEAR(r.s, arc_length(*c.path, r.t), 1e-9 * std::max(1.0, std::abs(r.s))) << c.name;
 }
 

@@ -551,8 +551,11 @@ def test_closest_point_tracks_a_moving_point_on_its_branch():
 
 def test_waypoint_path_closed_loop_tracks_a_lawnmower(params, lookahead):
     """The look-ahead controller tracks a 6-leg lawnmower at 0.2 m/s from a 1 m offset:
-    the reference generator accepts the spline (C^3 at constant speed) and the centre
-    error, after the transient, stays small through every turn."""
+    the reference generator accepts the spline (C^3 at constant speed) and, once the
+    exponential transient has decayed (gains kp = 25, kd = 5: e^-2.5 per second for the
+    slowest mode, ~100 s of start-up from rest included), the centre error through every
+    turn is the solver's (rtol 1e-8 on positions of ~50 m: ~1e-6 m; measured 7e-8 m).
+    A path that is not C^3, or a wrong derivative table, gives errors of cm or more."""
     path = at.WaypointPath(lawnmower(), 0.2)
     res = at.simulate(params, path, lookahead, path.duration, 0.5,
                       initial_error=(0.0, 1.0, 0.0))
@@ -560,4 +563,4 @@ def test_waypoint_path_closed_loop_tracks_a_lawnmower(params, lookahead):
     e = np.hypot(res.x_e, res.y_e)
     late = res.t > 150.0
     assert e[0] == pytest.approx(1.0)
-    assert np.max(e[late]) < 0.05, np.max(e[late])
+    assert np.max(e[late]) < 1e-5, np.max(e[late])

@@ -147,11 +147,15 @@ class WaypointSpline;
 ///
 /// Open (closed = false): at each end X' is the unit direction of the end chord and the
 /// derivatives of order 2 .. (p - 1) / 2 are zero. The path is defined for t in
-/// [0, duration()]; evaluate throws InvalidArgument("t") outside (the reference would
-/// stop; extending along the end tangent would not be C^3).
+/// [0, duration()] (to 1e-12 relative); evaluate throws InvalidArgument("t") outside
+/// (the reference would stop; extending along the end tangent would not be C^3).
+///
 /// Closed: periodic, C^(p-1) through the first waypoint, and periodic in t (period
 /// duration()). Each point is given once; a last point equal to the first is accepted and
 /// dropped (waypoints() keeps the input as given).
+///
+/// closest_point: as Path's; on an open path the closest point may be an end, where
+/// cross_track is the offset normal to the end tangent, not the distance.
 class WaypointPath final : public Path {
  public:
   using Waypoints = Eigen::Matrix<double, Eigen::Dynamic, 2>;
