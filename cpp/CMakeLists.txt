@@ -15,6 +15,7 @@ add_library(auvtrack STATIC
   src/scenario.cpp
   src/signals.cpp
   src/current.cpp
+  src/metrics.cpp
 )
 add_library(auvtrack::auvtrack ALIAS auvtrack)
 target_include_directories(auvtrack PUBLIC

@@ -25,6 +25,7 @@ set(AUVTRACK_CPP_TESTS
   test_scenario
   test_current
   test_current_physics
+  test_metrics
 )
 
 foreach(name IN LISTS AUVTRACK_CPP_TESTS)

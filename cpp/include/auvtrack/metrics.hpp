@@ -1,0 +1,152 @@
+#pragma once
+/// @file metrics.hpp
+/// Tracking metrics of a closed-loop run on its output grid (docs/guidance.md#metrics).
+///
+/// One MetricsAccumulator is fed the output points in time order, either as they are
+/// computed (a SampleSink of simulate(): nothing stored) or from stored arrays
+/// (compute_metrics): both feed the same accumulator, so they give the same numbers.
+///
+/// Signals, at every output point (p = (x, y), p_R = (x_R, y_R)):
+///   e_p          = |p - p_R|                                        [m]
+///   along_track  = (p - p_R) . (cos b, sin b)                       [m]
+///   cross_track  = (p - p_R) . (-sin b, cos b), positive to the left [m]
+///                  with b = atan2(y_R', x_R') the path direction at the reference point
+///                  (over ground; not the reference's beta, which is over the water when
+///                  a current is known)
+///   e_L          = |p + L (cos psi, sin psi) - p_R - L (cos psi_R, sin psi_R)|     [m]
+///   psi_e        = wrap(psi - psi_R)                                [rad]
+/// Statistics of each signal's absolute value over the window [t_a, t_b] (trapezoid rule
+/// on the output points in the window; a window end between two output points gets the
+/// linear interpolation of the signals there, psi_e interpolated along the shorter arc):
+///   iae, ise, itae (time from t_a), rms = sqrt(ise / (t_b - t_a)), max, final (at t_b),
+///   settling: the first point in the window from which on the value stays <= band
+///   (absolute time [s]; NaN when the last point is outside the band).
+/// Effort, for F_u [N] and F_r [N m]: abs_int (integral of |F|), sq_int (of F^2), tv
+/// (total variation over the points), peak (max |F|), saturated_fraction (the time with
+/// |F| at the controller's limit over t_b - t_a; 0 without a limit).
+///
+/// The signed distance to the path (path_error) needs the closest point of the path; the
+/// Path interface does not offer it yet, so its keys are not produced (MetricSignal lists
+/// the signals that are).
+
+#include <auvtrack/controller.hpp>
+#include <auvtrack/simulator.hpp>
+
+#include <array>
+#include <cstddef>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace auvtrack {
+
+/// The error signals of the metrics, in key order.
+enum class MetricSignal { e_p, e_L, along_track, cross_track, psi_e };
+constexpr std::size_t kNumMetricSignals = 5;
+/// "e_p", "e_L", "along_track", "cross_track", "psi_e".
+const char* to_string(MetricSignal s);
+
+/// The numbers one output point contributes (a Sample holds them all).
+struct MetricsInput {
+  double t = 0;
+  double x = 0, y = 0, psi = 0;        ///< over-ground pose [m, m, rad]
+  double psi_e = 0;                    ///< heading error, wrapped [rad]
+  double F_u = 0, F_r = 0;             ///< controller output [N, N m]
+  double x_R = 0, y_R = 0, psi_R = 0;  ///< reference pose [m, m, rad]
+  double x_dot_R = 0, y_dot_R = 0;     ///< path velocity at the reference point [m/s]
+
+  static MetricsInput of(const Sample& s);
+};
+
+struct MetricsOptions {
+  /// (t_a, t_b) [s] with t_a < t_b inside the run; empty: the whole run.
+  std::optional<std::pair<double, double>> window;
+  /// L [m] > 0 of the look-ahead-point error e_L.
+  double lookahead = 1.0;
+  /// The controller's limits: the saturation level of the effort metrics.
+  ActuatorLimits limits{};
+  /// Band [m or rad] > 0 of the settling time, per MetricSignal (default 0.01 m, 0.01 rad).
+  std::array<double, kNumMetricSignals> bands{0.01, 0.01, 0.01, 0.01, 0.01};
+
+  /// The same band for every signal.
+  void set_band(double band);
+  /// The band of one signal by name; throws InvalidArgument("band", ...) for an unknown name.
+  void set_band(const std::string& signal, double band);
+  /// Throws InvalidArgument naming "window", "lookahead", "band" or the limit.
+  void validate() const;
+
+  /// The lookahead and the limits of `controller`: L of an InverseDynamicsController, else
+  /// `default_lookahead` [m].
+  static MetricsOptions for_controller(const Controller& controller,
+                                       double default_lookahead = 1.0);
+};
+
+/// Flat (key, value) pairs in key order: "<signal>_<statistic>" for each MetricSignal and
+/// statistic (iae, ise, itae, rms, max, final, settling), then F_u_* and F_r_*
+/// (abs_int, sq_int, tv, peak, saturated_fraction).
+using Metrics = std::vector<std::pair<std::string, double>>;
+
+/// Every key of Metrics in order with its SI unit ("m s", "rad", "N^2 s", "1", ...).
+const std::vector<std::pair<std::string, std::string>>& metric_units();
+
+/// Streaming metrics: add() the output points in strictly increasing time order, then
+/// result(). Holds a fixed number of numbers, whatever the run's length.
+class MetricsAccumulator {
+ public:
+  /// Throws InvalidArgument for invalid options (MetricsOptions::validate).
+  explicit MetricsAccumulator(const MetricsOptions& options = {});
+
+  /// Throws InvalidArgument("t", ...) unless t is finite and later than the previous point.
+  void add(const MetricsInput& in);
+  void add(const Sample& s) { add(MetricsInput::of(s)); }
+  /// The metrics of the points so far. Throws InvalidArgument("window", ...) when the
+  /// window is not inside [first t, last t] of the points, or when fewer than two points
+  /// were added.
+  Metrics result() const;
+  const MetricsOptions& options() const noexcept { return options_; }
+
+ private:
+  static constexpr std::size_t kValues = kNumMetricSignals + 2;  // + F_u, F_r
+  struct Point {
+    double t = 0;
+    std::array<double, kValues> v{};
+  };
+  struct ErrorStats {
+    double iae = 0, ise = 0, itae = 0, max = 0, final = 0;
+    double settling = 0;
+    bool outside = true;  ///< no point inside the band since the last point outside it
+  };
+  struct EffortStats {
+    double abs_int = 0, sq_int = 0, tv = 0, peak = 0, saturated = 0;
+  };
+
+  Point point_of(const MetricsInput& in) const;
+  void feed(const Point& p);
+
+  MetricsOptions options_;
+  std::size_t added_ = 0;
+  Point last_{};              ///< the last point added
+  Point last_fed_{};          ///< the last point inside the window
+  std::size_t fed_ = 0;       ///< points inside the window so far
+  bool window_done_ = false;  ///< t_b reached
+  double first_t_ = 0, t_start_ = 0;
+  std::array<ErrorStats, kNumMetricSignals> errors_{};
+  std::array<EffortStats, 2> effort_{};
+};
+
+/// Stored arrays of n output points, one pointer per signal (all of length n).
+struct MetricsArrays {
+  std::size_t n = 0;
+  const double *t = nullptr, *x = nullptr, *y = nullptr, *psi = nullptr, *psi_e = nullptr;
+  const double *F_u = nullptr, *F_r = nullptr;
+  const double *x_R = nullptr, *y_R = nullptr, *psi_R = nullptr;
+  const double *x_dot_R = nullptr, *y_dot_R = nullptr;
+};
+
+/// The metrics of stored arrays: a MetricsAccumulator fed point by point.
+Metrics compute_metrics(const MetricsArrays& arrays, const MetricsOptions& options = {});
+/// The metrics of a stored simulation.
+Metrics compute_metrics(const std::vector<Sample>& samples, const MetricsOptions& options = {});
+
+}  // namespace auvtrack
