@@ -26,6 +26,7 @@ pybind11_add_module(_core MODULE
   reference.cpp
   controller.cpp
   simulator.cpp
+  metrics.cpp
   scenario.cpp
 )
 target_link_libraries(_core PRIVATE auvtrack::auvtrack)

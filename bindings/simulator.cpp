@@ -119,14 +119,18 @@ class ResultColumns {
     block_.write_reference(kNumSampleFields, i, s.reference);
   }
 
-  py::object result(const SolverStats& stats) const {
+  /// The SimulationResult; it keeps the controller's look-ahead distance and limits (what
+  /// its metrics need).
+  py::object result(const SolverStats& stats, const Controller& controller) const {
+    using namespace py::literals;
     block_.require_complete();
     py::dict signals;
     for (std::size_t k = 0; k < kNumSampleFields; ++k)
       signals[kSampleFields[k].name] = block_.view(k);
     return result_class("SimulationResult")(
         signals, result_class("ReferenceTrajectory")(**block_.reference_views(kNumSampleFields)),
-        stats_dict(stats));
+        stats_dict(stats), "lookahead"_a = point_lookahead(controller),
+        "F_u_max"_a = controller.limits().F_u_max, "F_r_max"_a = controller.limits().F_r_max);
   }
 
  private:
@@ -286,7 +290,7 @@ void bind_simulator(py::module_& m) {
           stats = simulate([&columns](const Sample& s) { columns.write(s); }, plant, p, c, t_end,
                            dt, ic, setup, dist);
         }
-        return columns.result(stats);
+        return columns.result(stats, *c);
       },
       "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a, "initial_error"_a = py::none(),
       "initial_velocity"_a = "rest", "initial_state"_a = py::none(), "disturbance"_a = py::none(),

@@ -101,9 +101,14 @@ MetricsOptions MetricsOptions::for_controller(const Controller& controller,
                                               double default_lookahead) {
   MetricsOptions o;
   o.limits = controller.limits();
-  const auto* id = dynamic_cast<const InverseDynamicsController*>(&controller);
-  o.lookahead = id ? id->lookahead() : default_lookahead;
+  o.lookahead = point_lookahead(controller).value_or(default_lookahead);
   return o;
+}
+
+std::optional<double> point_lookahead(const Controller& controller) {
+  if (const auto* c = dynamic_cast<const InverseDynamicsController*>(&controller))
+    return c->lookahead();
+  return std::nullopt;
 }
 
 const std::vector<std::pair<std::string, std::string>>& metric_units() {

@@ -26,6 +26,8 @@ controller are told: None, a current, or "exact").
 Control and simulation: :class:`InverseDynamicsController`,
 :class:`PaperInverseDynamicsController`, :func:`simulate` (:class:`SimulationResult`),
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
+Metrics (docs/guidance.md#metrics): :func:`metrics` / :meth:`SimulationResult.metrics`,
+a flat dict of tracking-error statistics and control effort (:data:`METRIC_UNITS`).
 Errors: bad arguments raise ValueError naming the parameter and the constraint;
 :class:`InfeasibleReferenceError` and :class:`SolverError` (RuntimeError subclasses)
 carry the time (``.time``; SolverError also ``.flag``, ``.flag_name``).
@@ -60,12 +62,15 @@ from ._core import (
     wrap_angle,
 )
 from .result import (
+    METRIC_SIGNALS,
+    METRIC_UNITS,
     REFERENCE_SIGNALS,
     SIGNALS,
     UNITS,
     ReferenceTrajectory,
     SimulationResult,
     Trajectory,
+    metrics,
 )
 from .scenario import Scenario
 
@@ -104,6 +109,9 @@ __all__ = [
     "SIGNALS",
     "REFERENCE_SIGNALS",
     "UNITS",
+    "metrics",
+    "METRIC_SIGNALS",
+    "METRIC_UNITS",
 ]
 
 # The compiled classes present themselves (repr, help, pickle) as auvtrack.<name>.

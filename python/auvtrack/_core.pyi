@@ -504,6 +504,24 @@ def wrap_angle(angle: float) -> float:
 def tracking_errors(state: _Vector, ref_point: ReferencePoint) -> _Array:
     """(x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped; shape (6,)."""
 
+# ----------------------------------------------------------------- metrics (metrics.cpp)
+
+#: The error signals of the metrics, in key order.
+METRIC_SIGNALS: Tuple[str, ...]
+#: SI unit of every metric key, in key order.
+METRIC_UNITS: Dict[str, str]
+
+def result_metrics(
+    result: SimulationResult,
+    window: Optional[Tuple[float, float]] = None,
+    band: Union[float, Dict[str, float]] = 0.01,
+    lookahead: float = 1.0,
+    F_u_max: Optional[float] = None,
+    F_r_max: Optional[float] = None,
+) -> Dict[str, float]:
+    """The tracking metrics of a SimulationResult (auvtrack.metrics takes lookahead and the
+    limits from the result)."""
+
 # ----------------------------------------------------------------- simulation (simulator.cpp)
 
 def simulate(

@@ -7,6 +7,11 @@
 * :class:`ReferenceTrajectory` -- the reference signals (:data:`REFERENCE_SIGNALS`) as
   arrays: :meth:`auvtrack.ReferenceGenerator.sample` and ``SimulationResult.reference``.
 * :class:`Trajectory` -- an open-loop run, :meth:`auvtrack.Vehicle.simulate`.
+* :func:`metrics` (also :meth:`SimulationResult.metrics`) -- the tracking metrics of a
+  run as a flat dict ``{"<signal>_<statistic>": float}``, computed by the C++ metrics
+  accumulator on the result's arrays (the same code that accumulates them while a C++
+  simulation runs); keys and units :data:`METRIC_UNITS`, definitions in
+  docs/guidance.md#metrics.
 
 The signal names and their units come from the compiled core (the C++ tables that fill
 the arrays), so they cannot drift from what the simulator produces. Units are SI; angles
@@ -16,7 +21,7 @@ wrapped to (-pi, pi].
 
 from __future__ import annotations
 
-from typing import Any, Dict, Mapping, Tuple
+from typing import Any, Dict, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -31,6 +36,9 @@ __all__ = [
     "SimulationResult",
     "ReferenceTrajectory",
     "Trajectory",
+    "METRIC_SIGNALS",
+    "METRIC_UNITS",
+    "metrics",
 ]
 
 #: Closed-loop signals of a :class:`SimulationResult`, in order:
@@ -109,9 +117,26 @@ class SimulationResult:
       ``linear_solver_setups``, ``restarts``, ``last_step`` [s]).
 
     The names are :data:`SIGNALS`; ``state`` and ``errors`` stack them as (N, 6) arrays.
+
+    What :meth:`metrics` needs of the controller, set by :func:`simulate`: ``lookahead``
+    (its look-ahead distance L [m]; None for a controller without one) and its actuator
+    limits ``F_u_max`` [N], ``F_r_max`` [N m] (None: unlimited). They default to None.
     """
 
-    def __init__(self, signals: Mapping[str, Any], reference: Any, stats: Mapping[str, Any]):
+    lookahead: Optional[float] = None
+    F_u_max: Optional[float] = None
+    F_r_max: Optional[float] = None
+
+    def __init__(
+        self,
+        signals: Mapping[str, Any],
+        reference: Any,
+        stats: Mapping[str, Any],
+        *,
+        lookahead: Optional[float] = None,
+        F_u_max: Optional[float] = None,
+        F_r_max: Optional[float] = None,
+    ):
         for name, values in _arrays(signals, SIGNALS, "SimulationResult").items():
             setattr(self, name, values)
         if not isinstance(reference, ReferenceTrajectory):
@@ -120,6 +145,11 @@ class SimulationResult:
             raise ValueError("SimulationResult: the reference is not on the result's grid")
         self.reference = reference
         self.stats = dict(stats)
+        # Set only when given: results built without them (and older pickles) read the
+        # class defaults.
+        for name, value in (("lookahead", lookahead), ("F_u_max", F_u_max), ("F_r_max", F_r_max)):
+            if value is not None:
+                setattr(self, name, float(value))
 
     def __len__(self) -> int:
         return len(self.t)
@@ -161,6 +191,17 @@ class SimulationResult:
         from .tables import to_dataframe
 
         return to_dataframe(self.columns())
+
+    def metrics(
+        self,
+        window: Optional[Tuple[float, float]] = None,
+        band: Union[float, Mapping[str, float]] = 0.01,
+        lookahead: Optional[float] = None,
+    ) -> Dict[str, float]:
+        """The tracking metrics of this run as a flat dict: :func:`auvtrack.metrics`
+        (keys ``<signal>_<statistic>``, units :data:`auvtrack.METRIC_UNITS`,
+        docs/guidance.md#metrics)."""
+        return metrics(self, window=window, band=band, lookahead=lookahead)
 
     def plot(self, kind: str = "overview", **kwargs: Any) -> Any:
         """A matplotlib Figure of this run (``auvtrack.plot.plot``): ``kind`` one of
@@ -207,3 +248,49 @@ def _grid_repr(cls: str, t: np.ndarray, stats: Mapping[str, Any] = None) -> str:
     if stats:
         extra = f", steps={stats.get('steps')}, rhs_evaluations={stats.get('rhs_evaluations')}"
     return f"<{cls}: {len(t)} points, {span}{extra}>"
+
+
+#: The error signals of the metrics, in key order: ``e_p, e_L, along_track, cross_track,
+#: psi_e``.
+METRIC_SIGNALS: Tuple[str, ...] = tuple(_core.METRIC_SIGNALS)
+
+#: SI unit of every metric key, in key order (e.g. ``METRIC_UNITS["e_p_iae"] == "m s"``,
+#: ``"psi_e_rms": "rad"``, ``"F_r_sq_int": "N^2 m^2 s"``, ``"F_u_saturated_fraction": "1"``).
+METRIC_UNITS: Dict[str, str] = dict(_core.METRIC_UNITS)
+
+#: The look-ahead distance L [m] of e_L for a controller without one.
+DEFAULT_LOOKAHEAD = 1.0
+
+
+def metrics(
+    result: Any,
+    window: Optional[Tuple[float, float]] = None,
+    band: Union[float, Mapping[str, float]] = 0.01,
+    lookahead: Optional[float] = None,
+) -> Dict[str, float]:
+    """The tracking metrics of a :class:`~auvtrack.SimulationResult` as a flat dict.
+
+    ``window``: ``None`` (the whole run) or ``(t_a, t_b)`` [s] with ``t_a < t_b`` inside
+    the run; a window end between two output points takes the signals' linear
+    interpolation there. ``band``: the settling band, one number [m for distances, rad for
+    ``psi_e``] for every signal or a dict ``{signal: band}`` for some of them (the others
+    keep 0.01). ``lookahead``: L [m] of ``e_L``; default the controller's (the result's
+    ``lookahead``), else 1 m. The saturation level of the effort metrics is the
+    controller's limits (the result's ``F_u_max``, ``F_r_max``).
+
+    Keys ``<signal>_<statistic>`` in :data:`METRIC_UNITS` order; ``*_settling`` is the
+    time [s] from which on the value stays inside the band, NaN when it never does.
+    Raises ValueError naming ``window``, ``band`` or ``lookahead``.
+    """
+    if lookahead is None:
+        lookahead = getattr(result, "lookahead", None)
+        if lookahead is None:
+            lookahead = DEFAULT_LOOKAHEAD
+    return _core.result_metrics(
+        result,
+        window=window,
+        band=band,
+        lookahead=lookahead,
+        F_u_max=getattr(result, "F_u_max", None),
+        F_r_max=getattr(result, "F_r_max", None),
+    )

@@ -59,6 +59,10 @@ struct MetricsInput {
   static MetricsInput of(const Sample& s);
 };
 
+/// The look-ahead distance L [m] of a controller that has one (InverseDynamicsController),
+/// else none.
+std::optional<double> point_lookahead(const Controller& controller);
+
 struct MetricsOptions {
   /// (t_a, t_b) [s] with t_a < t_b inside the run; empty: the whole run.
   std::optional<std::pair<double, double>> window;
@@ -76,7 +80,7 @@ struct MetricsOptions {
   /// Throws InvalidArgument naming "window", "lookahead", "band" or the limit.
   void validate() const;
 
-  /// The lookahead and the limits of `controller`: L of an InverseDynamicsController, else
+  /// The lookahead and the limits of `controller`: point_lookahead(controller), else
   /// `default_lookahead` [m].
   static MetricsOptions for_controller(const Controller& controller,
                                        double default_lookahead = 1.0);
