@@ -1,0 +1,279 @@
+"""Tracking metrics (auvtrack.metrics, SimulationResult.metrics; docs/guidance.md#metrics):
+every metric against an independent numpy computation on the stored arrays, settling on
+constructed signals, window handling, bad arguments, and what the result records of the
+controller.
+
+Tolerance: the C++ accumulator sums sequentially and numpy pairwise, and the two may use
+different sin/cos implementations (1 ulp); over a few thousand terms the relative
+difference stays below n * eps ~ 1e-12, so rtol = 1e-11.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import auvtrack as at
+
+RTOL = 1e-11
+SIGNALS = ("e_p", "e_L", "along_track", "cross_track", "psi_e")
+
+
+# --------------------------------------------------------------------------------------
+# the independent computation
+# --------------------------------------------------------------------------------------
+def trapezoid(y, t):
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+def signals_of(res, L):
+    ref = res.reference
+    dx, dy = res.x - ref.x, res.y - ref.y
+    b = np.arctan2(ref.y_dot, ref.x_dot)
+    lx = dx + L * (np.cos(res.psi) - np.cos(ref.psi))
+    ly = dy + L * (np.sin(res.psi) - np.sin(ref.psi))
+    return {
+        "e_p": np.hypot(dx, dy),
+        "e_L": np.hypot(lx, ly),
+        "along_track": dx * np.cos(b) + dy * np.sin(b),
+        "cross_track": -dx * np.sin(b) + dy * np.cos(b),
+        "psi_e": np.asarray(res.psi_e),
+        "F_u": np.asarray(res.F_u),
+        "F_r": np.asarray(res.F_r),
+    }
+
+
+def independent(res, window=None, band=0.01, L=1.0, F_u_max=None, F_r_max=None):
+    t = np.asarray(res.t)
+    sig = signals_of(res, L)
+    if window is not None:
+        t_a, t_b = window
+        inside = (t > t_a) & (t < t_b)
+        tt = np.concatenate([[t_a], t[inside], [t_b]])
+        sig = {
+            k: np.concatenate([[np.interp(t_a, t, v)], v[inside], [np.interp(t_b, t, v)]])
+            for k, v in sig.items()
+        }
+        t = tt
+    bands = (
+        dict.fromkeys(SIGNALS, band)
+        if not isinstance(band, dict)
+        else {**dict.fromkeys(SIGNALS, 0.01), **band}
+    )
+    length = t[-1] - t[0]
+    out = {}
+    for name in SIGNALS:
+        a = np.abs(sig[name])
+        ise = trapezoid(a**2, t)
+        outside = np.flatnonzero(a > bands[name])
+        if len(outside) and outside[-1] == len(a) - 1:
+            settling = math.nan
+        else:
+            settling = t[outside[-1] + 1] if len(outside) else t[0]
+        out.update(
+            {
+                f"{name}_iae": trapezoid(a, t),
+                f"{name}_ise": ise,
+                f"{name}_itae": trapezoid((t - t[0]) * a, t),
+                f"{name}_rms": math.sqrt(ise / length),
+                f"{name}_max": a.max(),
+                f"{name}_final": a[-1],
+                f"{name}_settling": settling,
+            }
+        )
+    for name, limit in (("F_u", F_u_max), ("F_r", F_r_max)):
+        f = sig[name]
+        sat = (np.abs(f) >= limit).astype(float) if limit is not None else np.zeros_like(f)
+        out.update(
+            {
+                f"{name}_abs_int": trapezoid(np.abs(f), t),
+                f"{name}_sq_int": trapezoid(f**2, t),
+                f"{name}_tv": float(np.sum(np.abs(np.diff(f)))),
+                f"{name}_peak": np.abs(f).max(),
+                f"{name}_saturated_fraction": trapezoid(sat, t) / length,
+            }
+        )
+    return out
+
+
+def assert_metrics_equal(got, expected):
+    assert list(got) == list(at.METRIC_UNITS)
+    for key, value in expected.items():
+        assert isinstance(got[key], float), key
+        if math.isnan(value):
+            assert math.isnan(got[key]), key
+        else:
+            assert got[key] == pytest.approx(value, rel=RTOL, abs=0.0), key
+
+
+# --------------------------------------------------------------------------------------
+# runs
+# --------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def limited_result(params, circle):
+    ctrl = at.InverseDynamicsController(
+        params, kp=25.0, kd=5.0, lookahead=0.7, F_u_max=2000.0, F_r_max=800.0
+    )
+    return at.simulate(params, circle, ctrl, t_end=150.0, dt=0.1, initial_error=(0.5, 1.0, 1.0))
+
+
+@pytest.fixture(scope="module")
+def current_result(params, circle, lookahead):
+    return at.simulate(
+        params,
+        circle,
+        lookahead,
+        t_end=150.0,
+        dt=0.1,
+        initial_error=(0.5, -1.0, 0.3),
+        current=at.ConstantCurrent(0.05, 0.3),
+        known_current="exact",
+    )
+
+
+def test_every_metric_of_the_paper_scenario_matches_numpy(paper_result):
+    assert paper_result.lookahead == 1.0
+    assert_metrics_equal(at.metrics(paper_result), independent(paper_result, L=1.0))
+
+
+def test_limits_lookahead_and_an_off_grid_window_match_numpy(limited_result):
+    res = limited_result
+    assert (res.lookahead, res.F_u_max, res.F_r_max) == (0.7, 2000.0, 800.0)
+    for window in (None, (0.05, 149.95), (3.0, 40.0), (0.0, 150.0)):
+        got = res.metrics(window=window)
+        assert_metrics_equal(got, independent(res, window, L=0.7, F_u_max=2000.0, F_r_max=800.0))
+    m = res.metrics()
+    # The limits are hit at the start (the unlimited run peaks at 8380 N, 2005 N m).
+    assert m["F_u_peak"] == 2000.0 and m["F_r_peak"] == 800.0
+    assert 0.0 < m["F_u_saturated_fraction"] < 0.1
+    assert 0.0 < m["F_r_saturated_fraction"] < 0.1
+
+
+def test_along_and_cross_track_use_the_over_ground_path_direction(current_result):
+    res = current_result
+    # In a known current the reference's beta is over the water: it differs from the path
+    # direction, so a beta-based split would give other numbers.
+    direction = np.arctan2(res.reference.y_dot, res.reference.x_dot)
+    assert np.max(np.abs(np.angle(np.exp(1j * (res.reference.beta - direction))))) > 1e-3
+    assert_metrics_equal(at.metrics(res), independent(res, L=1.0))
+
+
+def test_a_controller_without_lookahead_uses_1_m_or_the_argument(params, circle, paper_controller):
+    res = at.simulate(
+        params, circle, paper_controller, t_end=60.0, dt=0.1, initial_error=(0.5, 1.0, 1.0)
+    )
+    assert res.lookahead is None and res.F_u_max is None
+    assert_metrics_equal(res.metrics(), independent(res, L=1.0))
+    assert_metrics_equal(res.metrics(lookahead=2.5), independent(res, L=2.5))
+    assert res.metrics(lookahead=2.5)["e_L_iae"] != res.metrics()["e_L_iae"]
+
+
+# --------------------------------------------------------------------------------------
+# values that can be wrong
+# --------------------------------------------------------------------------------------
+def test_paper_scenario_values(paper_result):
+    m = paper_result.metrics()
+    res = paper_result
+    # Converged at the end of the circle; started 1.118 m, 1 rad off, at rest.
+    assert m["e_p_final"] < 1e-4 and m["psi_e_final"] < 1e-4 and m["e_L_final"] < 1e-4
+    assert m["e_p_max"] == pytest.approx(math.hypot(0.5, 1.0), rel=1e-15)
+    assert m["psi_e_max"] == pytest.approx(1.0, rel=1e-15)
+    assert m["cross_track_max"] == pytest.approx(1.0, rel=1e-12)  # the start, on a circle
+    assert m["F_u_peak"] == np.max(np.abs(res.F_u))
+    assert m["F_r_peak"] == np.max(np.abs(res.F_r))
+    assert m["F_u_saturated_fraction"] == 0.0  # no limits
+    # Settles inside the first quarter of the circle, after e_p < 1 cm for good.
+    e_p = np.hypot(res.x_e, res.y_e)
+    t_in = m["e_p_settling"]
+    assert 0.0 < t_in < 157.0
+    assert np.all(e_p[res.t >= t_in] <= 0.01) and e_p[res.t < t_in][-1] > 0.01
+    assert m["e_p_rms"] == pytest.approx(math.sqrt(m["e_p_ise"] / res.t[-1]), rel=1e-15)
+
+
+# --------------------------------------------------------------------------------------
+# constructed signals: settling, bands
+# --------------------------------------------------------------------------------------
+def with_position_error(res, e):
+    """A copy of res whose centre is e(t) to the right of the reference point."""
+    signals = {name: np.array(v) for name, v in res.as_dict().items()}
+    ref = res.reference
+    direction = np.arctan2(ref.y_dot, ref.x_dot)
+    signals["x"] = ref.x + e * np.sin(direction)
+    signals["y"] = ref.y - e * np.cos(direction)
+    return at.SimulationResult(signals, ref, res.stats)
+
+
+def test_settling_time_on_constructed_signals(paper_result):
+    t = paper_result.t
+    e = np.where(t < 100.0, 1.0, 0.005)
+    e[(t > 200.0) & (t < 201.0)] = 0.02  # leaves the band again, re-enters at t = 201
+    m = at.metrics(with_position_error(paper_result, e))
+    expected = t[np.flatnonzero((t > 200.0) & (t < 201.0))[-1] + 1]
+    assert m["e_p_settling"] == expected == m["cross_track_settling"]
+    assert m["along_track_settling"] == 0.0  # inside from the start
+    # A wider band for cross_track only: it settles at the first step below 1 m.
+    wide = at.metrics(with_position_error(paper_result, e), band={"cross_track": 0.05})
+    assert wide["cross_track_settling"] == t[np.flatnonzero(t >= 100.0)[0]]
+    assert wide["e_p_settling"] == expected
+    # Never settles: outside at the last point.
+    e[-1] = 0.5
+    never = at.metrics(with_position_error(paper_result, e))
+    assert math.isnan(never["e_p_settling"]) and math.isnan(never["cross_track_settling"])
+    # A window after the last excursion: settled from its start.
+    late = at.metrics(with_position_error(paper_result, np.full_like(t, 0.005)), window=(300, 400))
+    assert late["e_p_settling"] == 300.0
+    assert late["e_p_itae"] == pytest.approx(0.005 * 100.0**2 / 2, rel=1e-12)
+    assert late["e_p_iae"] == pytest.approx(0.5, rel=1e-12)
+
+
+def test_a_result_built_without_controller_information(paper_result):
+    signals = {name: np.array(v) for name, v in paper_result.as_dict().items()}
+    res = at.SimulationResult(signals, paper_result.reference, paper_result.stats)
+    assert (res.lookahead, res.F_u_max, res.F_r_max) == (None, None, None)
+    assert res.metrics() == paper_result.metrics()  # L = 1 m either way
+
+
+def test_result_keeps_the_controller_information_through_pickle(limited_result):
+    res = pickle.loads(pickle.dumps(limited_result))
+    assert (res.lookahead, res.F_u_max, res.F_r_max) == (0.7, 2000.0, 800.0)
+    assert res.metrics() == limited_result.metrics()
+    assert repr(res) == repr(limited_result)
+    assert repr(res).startswith("<SimulationResult: 1501 points")
+
+
+# --------------------------------------------------------------------------------------
+# window and bad arguments
+# --------------------------------------------------------------------------------------
+def test_whole_run_window_equals_the_default(paper_result):
+    assert paper_result.metrics(window=(0.0, paper_result.t[-1])) == paper_result.metrics()
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"window": (10.0, 10.0)}, "window"),
+        ({"window": (20.0, 10.0)}, "window"),
+        ({"window": (-1.0, 10.0)}, "window"),
+        ({"window": (0.0, 1e4)}, "window"),
+        ({"window": (0.0, math.nan)}, "window"),
+        ({"window": (1.0, 2.0, 3.0)}, "window"),
+        ({"window": "all"}, "window"),
+        ({"band": 0.0}, "band"),
+        ({"band": -0.01}, "band"),
+        ({"band": math.inf}, "band"),
+        ({"band": "wide"}, "band"),
+        ({"band": True}, "band"),
+        ({"band": [0.1, 0.2]}, "band"),
+        ({"band": {"speed": 0.1}}, "band"),
+        ({"band": {"e_p": -1.0}}, "band"),
+        ({"band": {1: 0.1}}, "band"),
+        ({"lookahead": 0.0}, "lookahead"),
+        ({"lookahead": math.nan}, "lookahead"),
+    ],
+)
+def test_bad_arguments_raise_value_error_naming_them(paper_result, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        paper_result.metrics(**kwargs)
