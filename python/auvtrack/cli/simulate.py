@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import os
 from typing import Any, Dict, Optional
 
 from ..scenario import Scenario
@@ -32,6 +35,7 @@ examples:
   auvtrack simulate --path line --heading 0.5 --speed 0.3 --controller paper \\
       --initial-error 0 1 0 --t-end 60
   auvtrack simulate --params auv.toml --plant-param m22=290 --disturbance 0 2 0
+  auvtrack simulate --initial-error 0.5 1 1 --metrics --metrics-json metrics.json
   auvtrack simulate --initial-error 0.5 1 1 --current 0.05 0.3 --known-current exact
   auvtrack simulate --current 0.05 0.3 --current-gm 0.01 0.002 0.01 0.02 \\
       --current-seed 7 --current-speed-bounds 0 0.1 --plot gm.png
@@ -86,6 +90,19 @@ def add_parser(sub: Any) -> None:
     )
     g.add_argument("--plot", type=file_name, metavar="FILE.png", help="write an overview figure")
     g.add_argument("-q", "--quiet", action="store_true", help="no summary on stdout")
+    g.add_argument(
+        "--metrics",
+        action="store_true",
+        help="print the tracking metrics of the whole run, sorted by name, with units "
+        "(docs/guidance.md#metrics; also with --quiet)",
+    )
+    g.add_argument(
+        "--metrics-json",
+        type=file_name,
+        metavar="FILE.json",
+        help="write the tracking metrics as a JSON object {name: value} (a settling time "
+        "that is never reached: null)",
+    )
     p.set_defaults(func=run)
 
 
@@ -156,11 +173,46 @@ def _settling(t_settled: Optional[float]) -> str:
     return f"|e_p| < 1 cm from t = {_number(t_settled)} s"
 
 
+def _metric_value(value: float) -> str:
+    return "nan (never)" if math.isnan(value) else _number(value)
+
+
+def print_metrics(metrics: Dict[str, float]) -> None:
+    """The metrics one per line, sorted by name: ``name = value unit``."""
+    from ..result import METRIC_UNITS
+
+    print("metrics (docs/guidance.md#metrics):")
+    width = max(len(name) for name in metrics)
+    for name in sorted(metrics):
+        unit = METRIC_UNITS[name]
+        unit = "" if unit == "1" else f" {unit}"
+        print(f"  {name:<{width}} = {_metric_value(metrics[name])}{unit}")
+
+
+def write_metrics_json(target: str, metrics: Dict[str, float]) -> None:
+    """The metrics as one JSON object, keys sorted, NaN as null, written atomically."""
+    from .._output import output_file
+
+    values = {k: (None if math.isnan(v) else v) for k, v in sorted(metrics.items())}
+    try:
+        directory = os.path.dirname(os.path.abspath(target))
+        os.makedirs(directory, exist_ok=True)
+        with output_file(target, "w", encoding="utf-8") as fh:
+            json.dump(values, fh, indent=2, allow_nan=False)
+            fh.write("\n")
+    except OSError as exc:
+        raise CommandError(f"cannot write {target}: {os_error(exc)}") from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``auvtrack simulate``."""
     from ..paper import convergence
     from ..tables import result_columns
 
+    if args.metrics and args.out == "-":
+        raise UsageError(
+            "--metrics prints to stdout, which --out - uses for the CSV: use --metrics-json FILE"
+        )
     scenario = scenario_from_args(args)
     current = getattr(scenario, "current", None)
     result = scenario.run()
@@ -193,7 +245,13 @@ def run(args: argparse.Namespace) -> int:
             f"peak |F_r| = {_number(m['F_r_peak'])} N m at t = "
             f"{_number(m['t_F_r_peak'])} s"
         )
-        for name in (args.out, args.plot):
+    metrics = result.metrics() if args.metrics or args.metrics_json else None
+    if args.metrics_json:
+        write_metrics_json(args.metrics_json, metrics)
+    if args.metrics:
+        print_metrics(metrics)
+    if not args.quiet and args.out != "-":
+        for name in (args.out, args.plot, args.metrics_json):
             if name:
                 print(f"wrote {name}")
     return 0
