@@ -231,6 +231,8 @@ or a callable t -> (V_cx, V_cy) [m/s]. The initial condition and the results' x,
 u, v, r are over ground; u_r, v_r are relative to the water, V_cx, V_cy the current.
 known_current: the current the reference generator and the controller are told: None
 (none), "exact" (the plant's current), or a current / callable (an estimate).
+The result records the controller's lookahead and limits (what its metrics() needs,
+docs/guidance.md#metrics).
 The GIL is released while the C++ core runs; Ctrl-C (KeyboardInterrupt) is honoured
 every 2000 output points. Raises ValueError (bad argument),
 auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";
