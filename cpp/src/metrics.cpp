@@ -173,7 +173,8 @@ P interpolate(const P& a, const P& b, double t) {
 }  // namespace
 
 void MetricsAccumulator::add(const MetricsInput& in) {
-  if (!std::isfinite(in.t) || (added_ > 0 && !(in.t > last_.t)))
+  if (!std::isfinite(in.t)) throw InvalidArgument("t", "must be finite, got " + number(in.t));
+  if (added_ > 0 && !(in.t > last_.t))
     throw InvalidArgument("t",
                           "the output points must be added in strictly increasing time "
                           "order, got t = " +

@@ -227,6 +227,8 @@ TEST(Metrics, BadOptionsAndInputsNameTheParameter) {
   EXPECT_TRUE(throws_invalid([] { run({point(0, 0, 0)}); }, "window"));  // one point
   EXPECT_TRUE(throws_invalid([] { run({point(1, 0, 0), point(1, 0, 0)}); }, "t"));
   EXPECT_TRUE(throws_invalid([] { run({point(1, 0, 0), point(0.5, 0, 0)}); }, "t"));
+  EXPECT_TRUE(
+      throws_invalid([] { run({point(std::numeric_limits<double>::infinity(), 0, 0)}); }, "t"));
 }
 
 TEST(Metrics, OptionsOfAController) {
