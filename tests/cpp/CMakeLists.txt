@@ -29,6 +29,15 @@ set(AUVTRACK_CPP_TESTS
   test_metrics
 )
 
+# Per-test limit: the unoptimized sanitizer build runs the solver-heavy tests (an
+# integration grinding into an infeasible reference: 2-3 s in Release) 15-20x slower, up
+# to a minute on two busy cores.
+if(AUVTRACK_SANITIZE)
+  set(AUVTRACK_TEST_TIMEOUT 360)
+else()
+  set(AUVTRACK_TEST_TIMEOUT 120)
+endif()
+
 foreach(name IN LISTS AUVTRACK_CPP_TESTS)
   add_executable(${name} ${name}.cpp)
   target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
@@ -38,7 +47,7 @@ foreach(name IN LISTS AUVTRACK_CPP_TESTS)
   # Discover at test time (not at build time), so a sanitizer build whose executables
   # need their runtime environment still registers every test.
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60
-                       PROPERTIES TIMEOUT 120)
+                       PROPERTIES TIMEOUT ${AUVTRACK_TEST_TIMEOUT})
 endforeach()
 
 # The kernel self-check compares the Integrator's private numerics with SUNDIALS' own
