@@ -32,6 +32,7 @@ if (
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from . import _core  # noqa: E402
 from ._output import output_file  # noqa: E402
 from .result import UNITS  # noqa: E402
 
@@ -42,6 +43,7 @@ __all__ = [
     "error_trajectory",
     "track",
     "current_arrows",
+    "waypoint_markers",
     "overview",
     "plot",
     "save",
@@ -296,11 +298,13 @@ def track(
     title: Optional[str] = None,
     t_max: Optional[float] = None,
     t_zoom: Optional[float] = 20.0,
+    path: Any = None,
 ) -> Figure:
     """The x-y track of the vehicle against the reference path (x [m] to the right, y [m]
     up, equal axes; start points marked, arrows give the direction of travel). A second
     panel magnifies the first ``t_zoom`` seconds (``None``: one panel only). The current
-    of the first run, if any, is drawn as :func:`current_arrows` does."""
+    of the first run, if any, is drawn as :func:`current_arrows` does; the waypoints of
+    ``path``, if it is a WaypointPath, as :func:`waypoint_markers` does."""
     runs = _runs(results)
     if t_zoom is None:
         fig, ax = plt.subplots(figsize=(7.5, 7.5))
@@ -330,6 +334,7 @@ def track(
                     arrowprops=dict(arrowstyle="->", color=f"C{i}"),
                 )
         current_arrows(target, ref, limit)
+        waypoint_markers(target, path)
         target.set_aspect("equal", adjustable="datalim")
         target.set_xlabel("x [m]")
         target.set_ylabel("y [m]")
@@ -345,6 +350,25 @@ def track(
         fig.suptitle(title or "Track in the x-y plane")
     fig.tight_layout()
     return fig
+
+
+def waypoint_markers(ax: Any, path: Any) -> Optional[Any]:
+    """Mark the waypoints of ``path`` on ``ax`` if it is a :class:`auvtrack.WaypointPath`
+    (the line of markers, labelled "waypoints"); ``None`` for any other path."""
+    if not isinstance(path, _core.WaypointPath):
+        return None
+    w = np.asarray(path.waypoints)
+    (line,) = ax.plot(
+        w[:, 0],
+        w[:, 1],
+        linestyle="none",
+        marker="D",
+        markersize=5,
+        markerfacecolor="none",
+        color="black",
+        label="waypoints",
+    )
+    return line
 
 
 def current_arrows(ax: Any, result: Any, t_max: Optional[float] = None) -> Optional[Any]:
@@ -412,8 +436,9 @@ def current_arrows(ax: Any, result: Any, t_max: Optional[float] = None) -> Optio
     return arrows
 
 
-def overview(results: Any, title: Optional[str] = None) -> Figure:
-    """Four panels: x-y track (with the current of the first run, :func:`current_arrows`),
+def overview(results: Any, title: Optional[str] = None, path: Any = None) -> Figure:
+    """Four panels: x-y track (with the current of the first run, :func:`current_arrows`,
+    and the waypoints of ``path`` if it is a WaypointPath, :func:`waypoint_markers`),
     position/heading errors, forces (symmetric-log scale, so the transient peaks and the
     steady level are both visible) and body velocities."""
     runs = _runs(results)
@@ -435,6 +460,7 @@ def overview(results: Any, title: Optional[str] = None) -> Figure:
         ax_v.plot(res.t, res.v, color=c, linestyle="--", label=f"{pre}$v$ [m/s]")
         ax_v.plot(res.t, res.r, color=c, linestyle=":", label=f"{pre}$r$ [rad/s]")
     current_arrows(ax_xy, ref)
+    waypoint_markers(ax_xy, path)
     ax_v.plot(ref.t, ref.reference.u, color="black", linewidth=0.8, label="$u_R$, $v_R$, $r_R$")
     ax_v.plot(ref.t, ref.reference.v, color="black", linewidth=0.8)
     ax_v.plot(ref.t, ref.reference.r, color="black", linewidth=0.8)

@@ -39,8 +39,23 @@ PATHS = {
     "circle": (_core.Circle, ("radius", "rate", "center", "phase")),
     "figure-eight": (_core.FigureEight, ("amplitude", "rate", "center", "phase")),
     "line": (_core.StraightLine, ("start", "heading", "speed")),
+    "waypoints": (_core.WaypointPath, ("waypoints", "waypoint_speed", "closed")),
 }
-_ALL_PATH_OPTIONS = ("radius", "amplitude", "rate", "phase", "center", "start", "heading", "speed")
+_ALL_PATH_OPTIONS = (
+    "radius",
+    "amplitude",
+    "rate",
+    "phase",
+    "center",
+    "start",
+    "heading",
+    "speed",
+    "waypoints",
+    "waypoint_speed",
+    "closed",
+)
+#: --waypoint-speed's default [m/s]: the line's default speed.
+WAYPOINT_SPEED = _core.StraightLine().speed
 
 
 @functools.lru_cache(maxsize=1)
@@ -111,6 +126,25 @@ def add_path_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--speed", type=POSITIVE, metavar="M_S", help=f"line speed [m/s] (default {_g(line.speed)})"
     )
+    g.add_argument(
+        "--waypoints",
+        type=file_name,
+        metavar="FILE",
+        help="waypoints path: a CSV file with x and y columns [m] (header line required) "
+        "or a TOML file (.toml) with waypoints = [[x, y], ...]",
+    )
+    g.add_argument(
+        "--waypoint-speed",
+        type=POSITIVE,
+        metavar="M_S",
+        help=f"waypoints path speed [m/s] (default {_g(WAYPOINT_SPEED)})",
+    )
+    g.add_argument(
+        "--closed",
+        action="store_true",
+        default=None,
+        help="waypoints path: a closed loop through the waypoints back to the first",
+    )
 
 
 def build_path(args: argparse.Namespace) -> Any:
@@ -123,13 +157,38 @@ def build_path(args: argparse.Namespace) -> Any:
             continue
         if name not in allowed:
             takes = ", ".join("--" + n for n in allowed)
-            raise UsageError(f"--{name} does not apply to --path {args.path} (it takes {takes})")
+            flag = "--" + name.replace("_", "-")
+            raise UsageError(f"{flag} does not apply to --path {args.path} (it takes {takes})")
         kwargs[name] = tuple(value) if isinstance(value, list) else value
+    if args.path == "waypoints":
+        return _waypoint_path(kwargs)
     return cls(**kwargs)
 
 
+def _waypoint_path(kwargs: Dict[str, Any]) -> Any:
+    """The WaypointPath of --waypoints FILE, --waypoint-speed and --closed."""
+    from .waypoints import read_waypoints
+
+    filename = kwargs.get("waypoints")
+    if filename is None:
+        raise UsageError("--path waypoints needs --waypoints FILE")
+    points = read_waypoints(filename)
+    try:
+        return _core.WaypointPath(
+            points,
+            kwargs.get("waypoint_speed", WAYPOINT_SPEED),
+            closed=bool(kwargs.get("closed", False)),
+        )
+    except ValueError as exc:
+        raise UsageError(f"--waypoints {filename}: {exc}") from None
+
+
 def default_t_end(path: Any) -> float:
-    """One period of a periodic path [s]; 100 s for a line."""
+    """One period of a periodic path [s]; a waypoint path's duration (closed: one loop);
+    100 s for a line."""
+    duration = getattr(path, "duration", None)
+    if duration is not None:
+        return float(duration)
     rate = getattr(path, "rate", None)
     return 2.0 * math.pi / abs(rate) if rate else 100.0
 
@@ -179,6 +238,39 @@ def _toml_module() -> Any:
     return tomllib
 
 
+def read_text_file(filename: str, option: str, kind: str, purpose: str) -> str:
+    """The UTF-8 text of the file ``filename`` given to ``option``; :class:`UsageError`
+    naming the option and the file when it is missing, a directory (not ``kind``),
+    unreadable, larger than :data:`PARAMS_FILE_LIMIT` (not ``purpose``) or not UTF-8."""
+    where = f"{option} {filename}"
+    try:
+        with open(filename, "rb") as fh:
+            raw = fh.read(PARAMS_FILE_LIMIT + 1)
+    except FileNotFoundError:
+        raise UsageError(f"{option}: no such file: {filename}") from None
+    except IsADirectoryError:
+        raise UsageError(f"{where}: is a directory, not {kind}") from None
+    except OSError as exc:
+        raise UsageError(f"{where}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > PARAMS_FILE_LIMIT:
+        raise UsageError(f"{where}: larger than {PARAMS_FILE_LIMIT} bytes, not {purpose}")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UsageError(
+            f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})"
+        ) from None
+
+
+def read_toml(text: str, where: str) -> Dict[str, Any]:
+    """The TOML document ``text``; :class:`UsageError` naming ``where`` if it is invalid."""
+    tomllib = _toml_module()
+    try:
+        return tomllib.loads(text)
+    except (ValueError, RecursionError) as exc:  # TOMLDecodeError; an int beyond 4300 digits
+        raise UsageError(f"{where}: invalid TOML: {exc}") from None
+
+
 def _check_settings(settings: Dict[str, Any], where: str) -> Dict[str, float]:
     """Vehicle parameter name -> finite float; UsageError naming ``where`` and the key."""
     out: Dict[str, float] = {}
@@ -202,29 +294,8 @@ def read_params_file(filename: str) -> Dict[str, Dict[str, float]]:
     a directory, unreadable, larger than :data:`PARAMS_FILE_LIMIT`, not UTF-8 or not
     TOML; an unknown table or key; a value that is not a finite number (a string, a bool,
     an array, a table, nan, inf, an integer beyond the double range)."""
-    tomllib = _toml_module()
     where = f"--params {filename}"
-    try:
-        with open(filename, "rb") as fh:
-            raw = fh.read(PARAMS_FILE_LIMIT + 1)
-    except FileNotFoundError:
-        raise UsageError(f"--params: no such file: {filename}") from None
-    except IsADirectoryError:
-        raise UsageError(f"{where}: is a directory, not a TOML file") from None
-    except OSError as exc:
-        raise UsageError(f"{where}: cannot read: {exc.strerror or exc}") from None
-    if len(raw) > PARAMS_FILE_LIMIT:
-        raise UsageError(f"{where}: larger than {PARAMS_FILE_LIMIT} bytes, not a vehicle file")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError as exc:
-        raise UsageError(
-            f"{where}: not UTF-8 text (byte 0x{raw[exc.start]:02x} at offset {exc.start})"
-        ) from None
-    try:
-        data = tomllib.loads(text)
-    except (ValueError, RecursionError) as exc:  # TOMLDecodeError; an int beyond 4300 digits
-        raise UsageError(f"{where}: invalid TOML: {exc}") from None
+    data = read_toml(read_text_file(filename, "--params", "a TOML file", "a vehicle file"), where)
     unknown = sorted(set(data) - {"vehicle", "plant"})
     if unknown:
         raise UsageError(
@@ -416,7 +487,8 @@ def add_time_options(g: Any) -> None:
         "--t-end",
         type=POSITIVE,
         metavar="S",
-        help="end time [s] (default one period of the path; 100 s for a line)",
+        help="end time [s] (default one period of the path; a waypoints path's duration, "
+        "closed: one loop; 100 s for a line)",
     )
     g.add_argument(
         "--dt", type=POSITIVE, default=paper().dt, metavar="S", help="output interval [s]"

@@ -225,7 +225,8 @@ def run(args: argparse.Namespace) -> int:
 
         label = f"{args.controller} controller"
         try:
-            plot.save(plot.overview({label: result}, title=f"{args.path}, {label}"), args.plot)
+            fig = plot.overview({label: result}, title=f"{args.path}, {label}", path=scenario.path)
+            plot.save(fig, args.plot)
         except OSError as exc:
             raise CommandError(f"cannot write {args.plot}: {os_error(exc)}") from None
     if not args.quiet and args.out != "-":
