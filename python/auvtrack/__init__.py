@@ -16,7 +16,8 @@ throughout (m, s, rad, kg, N, N m)::
     at.Scenario.paper().run()                         # the paper's section 6
 
 Model and reference: :class:`VehicleParams`, :class:`Vehicle`, paths (:class:`Circle`,
-:class:`FigureEight`, :class:`StraightLine`, :class:`CustomPath`),
+:class:`FigureEight`, :class:`StraightLine`, :class:`WaypointPath`, :class:`CustomPath`;
+each built-in path has ``closest_point(x, y, s_guess=None)``),
 :class:`ReferenceGenerator` (:class:`ReferencePoint`, :class:`ReferenceTrajectory`).
 Ocean currents (docs/theory.md#ocean-current): :class:`ConstantCurrent`,
 :class:`GaussMarkovCurrent`, :class:`TabulatedCurrent`, :class:`CustomCurrent` (base
@@ -55,6 +56,7 @@ from ._core import (
     TabulatedCurrent,
     Vehicle,
     VehicleParams,
+    WaypointPath,
     simulate,
     tracking_errors,
     wrap_angle,
@@ -79,6 +81,7 @@ __all__ = [
     "Circle",
     "FigureEight",
     "StraightLine",
+    "WaypointPath",
     "CustomPath",
     "Current",
     "ConstantCurrent",
@@ -127,6 +130,7 @@ for _obj in (
     TabulatedCurrent,
     Vehicle,
     VehicleParams,
+    WaypointPath,
     simulate,
     tracking_errors,
     wrap_angle,
