@@ -12,6 +12,7 @@ add_library(auvtrack STATIC
   src/waypoint_path.cpp
   src/reference.cpp
   src/controller.cpp
+  src/los.cpp
   src/simulator.cpp
   src/scenario.cpp
   src/signals.cpp

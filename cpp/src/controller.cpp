@@ -30,22 +30,6 @@ std::string gains(const Eigen::Matrix<double, N, 1>& g) {
   os << ")";
   return os.str();
 }
-
-std::string limits_repr(const ActuatorLimits& l) {
-  std::ostringstream os;
-  os.precision(17);
-  os << ", F_u_max=";
-  if (l.F_u_max)
-    os << *l.F_u_max;
-  else
-    os << "None";
-  os << ", F_r_max=";
-  if (l.F_r_max)
-    os << *l.F_r_max;
-  else
-    os << "None";
-  return os.str();
-}
 }  // namespace
 
 namespace {
@@ -142,10 +126,36 @@ Forces ActuatorLimits::apply(const Forces& f) const {
   return out;
 }
 
+std::string ActuatorLimits::repr_arguments() const {
+  std::ostringstream os;
+  os.precision(17);
+  os << ", F_u_max=";
+  if (F_u_max)
+    os << *F_u_max;
+  else
+    os << "None";
+  os << ", F_r_max=";
+  if (F_r_max)
+    os << *F_r_max;
+  else
+    os << "None";
+  return os.str();
+}
+
 Controller::Controller(const VehicleParams& params, const ActuatorLimits& limits)
     : vehicle_(params), limits_(limits) {
   params.validate_for_reference();
   limits.validate();
+}
+
+void Controller::initial_state(double, const State&, const ReferencePoint&, double*) const {}
+
+void Controller::state_derivatives(double, const State&, const ReferencePoint&, const double*,
+                                   double*) const {}
+
+Forces Controller::unlimited_forces(double, const State& s, const ReferencePoint& ref,
+                                    const double*) const {
+  return unlimited_forces(s, ref);
 }
 
 InverseDynamicsController::InverseDynamicsController(const VehicleParams& params, const Vector2& kp,
@@ -191,7 +201,7 @@ std::string InverseDynamicsController::repr() const {
   std::ostringstream os;
   os.precision(17);
   os << "InverseDynamicsController(" << params().repr() << ", kp=" << gains(kp_)
-     << ", kd=" << gains(kd_) << ", lookahead=" << L_ << limits_repr(limits_) << ")";
+     << ", kd=" << gains(kd_) << ", lookahead=" << L_ << limits_.repr_arguments() << ")";
   return os.str();
 }
 
@@ -229,7 +239,7 @@ std::string PaperInverseDynamicsController::repr() const {
   std::ostringstream os;
   os.precision(17);
   os << "PaperInverseDynamicsController(" << params().repr() << ", kp=" << gains(kp_)
-     << ", kd=" << gains(kd_) << limits_repr(limits_) << ")";
+     << ", kd=" << gains(kd_) << limits_.repr_arguments() << ")";
   return os.str();
 }
 

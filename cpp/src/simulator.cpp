@@ -162,6 +162,35 @@ ControllerPtr require_controller(ControllerPtr c) {
   if (!c) throw InvalidArgument("controller", "must not be null");
   return c;
 }
+
+/// The controller's state count, checked against its names.
+int controller_size(const Controller& c) {
+  const int n = c.state_size();
+  if (n < 0 || static_cast<std::size_t>(n) != c.state_names().size())
+    throw InvalidArgument("controller", "state_size() must equal the number of state_names()");
+  return n;
+}
+
+/// Checked initial controller states.
+void controller_initial_state(const Controller& c, double t, const State& s,
+                              const ReferencePoint& ref, double* xc) {
+  const int n = c.state_size();
+  if (n == 0) return;
+  c.initial_state(t, s, ref, xc);
+  detail::require_finite("controller initial_state", xc, static_cast<std::size_t>(n));
+}
+
+std::vector<double> as_vector(const Eigen::VectorXd& y, int offset) {
+  return std::vector<double>(y.data() + offset, y.data() + y.size());
+}
+
+/// Checked controller states of a snapshot.
+void require_controller_states(const std::vector<double>& xc, int n, const char* name) {
+  if (xc.size() != static_cast<std::size_t>(n))
+    throw InvalidArgument(name, "must hold the controller's " + std::to_string(n) +
+                                    " internal states (got " + std::to_string(xc.size()) + ")");
+  detail::require_finite(name, xc.data(), xc.size());
+}
 }  // namespace
 
 ClosedLoopStepper::ClosedLoopStepper(const VehicleParams& plant, PathPtr path,
@@ -173,16 +202,20 @@ ClosedLoopStepper::ClosedLoopStepper(const VehicleParams& plant, PathPtr path,
       disturbance_(disturbance),
       current_(setup.current) {
   setup.solver.validate();
+  const int n_c = controller_size(*controller_);
   const ReferenceState z0 = reference_.initial_state(setup.t0, setup.reference_start);
   const ReferencePoint ref0 = reference_.evaluate(setup.t0, z0);
   // The initial condition is over ground; the integrated state is relative to the plant's
   // water at t0.
   const State s0 = initial.resolve(ref0);
+  y_ = Eigen::VectorXd::Zero(kSize + n_c);
   y_.head<6>() = current_ ? auvtrack::relative_state(s0, current_->velocity(setup.t0)) : s0;
-  y_.tail<2>() = z0;
+  y_.segment<2>(6) = z0;
+  controller_initial_state(*controller_, setup.t0, s0, ref0, y_.data() + kSize);
   t_ = setup.t0;
   integrator_ = std::make_unique<Integrator>(
-      kSize, [this](double t, const double* y, double* ydot) { rhs(t, y, ydot); }, setup.solver);
+      kSize + n_c, [this](double t, const double* y, double* ydot) { rhs(t, y, ydot); },
+      setup.solver);
   integrator_->reset(t_, y_.data());
 }
 
@@ -190,36 +223,43 @@ ClosedLoopStepper::~ClosedLoopStepper() = default;
 
 void ClosedLoopStepper::rhs(double t, const double* y, double* ydot) const {
   const Eigen::Map<const Vector> Y(y);
+  const double* xc = y + kSize;  // the controller's states (none when stateless)
   ReferenceState z_dot;
   const ReferencePoint ref = reference_.evaluate(t, Y.tail<2>(), &z_dot);
   Eigen::Map<Vector> D(ydot);
   if (!current_) {
     // Still water: the integrated state is over ground (the old path, bit for bit).
     const State s = Y.head<6>();
-    const Forces f = controller_->forces(s, ref);
+    const Forces f = controller_->forces(t, s, ref, xc);
     D.head<6>() = plant_.derivatives(s, f, disturbance_.at(t));
+    controller_->state_derivatives(t, s, ref, xc, ydot + kSize);
   } else {
     // The controller measures over ground; the plant integrates relative to the water.
     const State s_r = Y.head<6>();
     const Vector2 V_c = current_->velocity(t);
-    const Forces f = controller_->forces(over_ground_state(s_r, V_c), ref);
+    const State s = over_ground_state(s_r, V_c);
+    const Forces f = controller_->forces(t, s, ref, xc);
     D.head<6>() = plant_.derivatives_in_current(s_r, f, disturbance_.at(t), V_c);
+    controller_->state_derivatives(t, s, ref, xc, ydot + kSize);
   }
   D.tail<2>() = z_dot;
 }
 
-Sample ClosedLoopStepper::sample_at(double t, const Vector& y) const {
+Sample ClosedLoopStepper::sample_at(double t, const Eigen::VectorXd& y) const {
   Sample out;
   out.t = t;
   out.relative_velocity = y.segment<2>(3);
   if (current_) out.current = current_->velocity(t);
   out.state = current_ ? over_ground_state(y.head<6>(), out.current) : State(y.head<6>());
-  out.reference = reference_.evaluate(t, y.tail<2>());
-  out.forces = controller_->forces(out.state, out.reference);
+  out.reference = reference_.evaluate(t, y.segment<2>(6));
+  out.controller_state = as_vector(y, kSize);
+  out.forces = controller_->forces(t, out.state, out.reference, y.data() + kSize);
   out.errors = tracking_errors(out.state, out.reference);
   out.disturbance = disturbance_.at(t);
   return out;
 }
+
+std::vector<double> ClosedLoopStepper::controller_state() const { return as_vector(y_, kSize); }
 
 Sample ClosedLoopStepper::sample() const { return sample_at(t_, y_); }
 
@@ -273,13 +313,13 @@ struct ReferencePart {
 /// an infeasible reference (u_R -> 0: r_R, r_R' and the forces grow without bound) the
 /// integration can stall before the reference state reaches the infeasible set. On any
 /// exception time and state stay as they were.
-template <int N>
-void advance_and_commit(Integrator& integrator, double t, double stop_time, double& time,
-                        Eigen::Matrix<double, N, 1>& y, const ReferencePart& reference) {
+template <class V>
+void advance_and_commit(Integrator& integrator, double t, double stop_time, double& time, V& y,
+                        const ReferencePart& reference) {
   if (t > stop_time)
     throw InvalidArgument("t", "must be <= the stop time " + detail::exact(stop_time) + " (got " +
                                    detail::exact(t) + ")");
-  Eigen::Matrix<double, N, 1> next;
+  V next = y;  // sized like y
   try {
     integrator.advance(t, next.data(), stop_time);
   } catch (const SolverError& e) {
@@ -313,13 +353,16 @@ void ClosedLoopStepper::set_disturbance(DisturbanceFunction fn) {
 }
 
 ClosedLoopStepper::Snapshot ClosedLoopStepper::save() const {
-  return Snapshot{t_, y_, disturbance_.constant(), reference_.formulation()};
+  return Snapshot{t_, y_.head<kSize>(), disturbance_.constant(), reference_.formulation(),
+                  controller_state()};
 }
 
 void ClosedLoopStepper::restore(const Snapshot& s) {
   detail::require_time("snapshot.t", s.t);
   detail::require_finite("snapshot.y", s.y.data(), kSize);
   detail::require_finite("snapshot.disturbance", s.disturbance.data(), 3);
+  const int n_c = static_cast<int>(y_.size()) - kSize;
+  require_controller_states(s.controller, n_c, "snapshot.controller");
   const Formulation mine = reference_.formulation();
   if (s.formulation && *s.formulation != mine)
     throw InvalidArgument("snapshot", "was saved by a stepper with the \"" +
@@ -336,7 +379,8 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
                                             " (got " + number(s.t) + ")");
   if (!disturbance_.is_function()) disturbance_ = Disturbance(s.disturbance);
   t_ = s.t;
-  y_ = s.y;
+  y_.head<kSize>() = s.y;
+  std::copy(s.controller.begin(), s.controller.end(), y_.data() + kSize);
   integrator_->reset(t_, y_.data());
 }
 
@@ -542,35 +586,69 @@ TrackerStepper::TrackerStepper(PathPtr path, ControllerPtr controller, const Sim
     : controller_(require_controller(std::move(controller))),
       reference_(controller_->params(), std::move(path), setup.formulation, setup.known_current) {
   setup.solver.validate();
+  const int n_c = controller_size(*controller_);
   t_ = setup.t0;
-  z_ = reference_.initial_state(setup.t0, setup.reference_start);
-  integrator_ = std::make_unique<Integrator>(
-      2,
-      [this](double t, const double* y, double* ydot) {
-        Eigen::Map<ReferenceState> out(ydot);
-        out = reference_.derivatives(t, Eigen::Map<const ReferenceState>(y));
-      },
-      setup.solver);
+  z_ = Eigen::VectorXd::Zero(2 + n_c);
+  z_.head<2>() = reference_.initial_state(setup.t0, setup.reference_start);
+  Integrator::Rhs rhs;
+  if (n_c == 0) {
+    rhs = [this](double t, const double* y, double* ydot) {
+      Eigen::Map<ReferenceState> out(ydot);
+      out = reference_.derivatives(t, Eigen::Map<const ReferenceState>(y));
+    };
+  } else {
+    // The controller's states, driven by the held measurement.
+    rhs = [this](double t, const double* y, double* ydot) {
+      ReferenceState z_dot;
+      const ReferencePoint ref =
+          reference_.evaluate(t, Eigen::Map<const ReferenceState>(y), &z_dot);
+      ydot[0] = z_dot[0];
+      ydot[1] = z_dot[1];
+      controller_->state_derivatives(t, *measured_, ref, y + 2, ydot + 2);
+    };
+  }
+  integrator_ = std::make_unique<Integrator>(2 + n_c, std::move(rhs), setup.solver);
   integrator_->reset(t_, z_.data());
 }
+
+void TrackerStepper::require_measured(const char* call) const {
+  if (z_.size() > 2 && !measured_)
+    throw InvalidArgument("measured state", std::string("the controller has internal states: call "
+                                                        "set_measured_state() before ") +
+                                                call);
+}
+
+void TrackerStepper::set_measured_state(const State& measured) {
+  if (!measured.allFinite()) throw InvalidArgument("measured state", "must be finite");
+  if (z_.size() == 2) return;  // a stateless controller needs no measurement
+  if (measured_ && *measured_ == measured) return;
+  if (!measured_) controller_initial_state(*controller_, t_, measured, reference(), z_.data() + 2);
+  measured_ = measured;
+  integrator_->reset(t_, z_.data());
+}
+
+std::vector<double> TrackerStepper::controller_state() const { return as_vector(z_, 2); }
 
 TrackerStepper::~TrackerStepper() = default;
 
 void TrackerStepper::advance_to(double t) {
+  require_measured("advance_to()");
   advance_and_commit(*integrator_, t, stop_time_, t_, z_, ReferencePart{&reference_, 0});
 }
 
 void TrackerStepper::set_stop_time(double t_stop) { stop_time_ = checked_stop_time(t_stop, t_); }
 
-ReferencePoint TrackerStepper::reference() const { return reference_.evaluate(t_, z_); }
+ReferencePoint TrackerStepper::reference() const { return reference_.evaluate(t_, z_.head<2>()); }
 
 Sample TrackerStepper::respond(const State& measured) const {
   if (!measured.allFinite()) throw InvalidArgument("measured state", "must be finite");
+  require_measured("respond()");
   Sample out;
   out.t = t_;
   out.state = measured;
   out.reference = reference();
-  out.forces = controller_->forces(measured, out.reference);
+  out.controller_state = controller_state();
+  out.forces = controller_->forces(t_, measured, out.reference, z_.data() + 2);
   out.errors = tracking_errors(measured, out.reference);
   // The tracker's water is the known current (zero when none is known).
   out.current = Vector2(out.reference.V_cx, out.reference.V_cy);
@@ -579,13 +657,25 @@ Sample TrackerStepper::respond(const State& measured) const {
   return out;
 }
 
-TrackerStepper::Snapshot TrackerStepper::save() const { return Snapshot{t_, z_}; }
+TrackerStepper::Snapshot TrackerStepper::save() const {
+  return Snapshot{t_, z_.head<2>(), controller_state(), measured_};
+}
 
 void TrackerStepper::restore(const Snapshot& s) {
   detail::require_finite("snapshot.t", s.t);
   if (!s.z.allFinite()) throw InvalidArgument("snapshot", "state must be finite");
+  const int n_c = static_cast<int>(z_.size()) - 2;
+  if (n_c > 0) {
+    require_controller_states(s.controller, n_c, "snapshot.controller");
+    if (!s.measured || !s.measured->allFinite())
+      throw InvalidArgument("snapshot.measured", "must hold the finite held measured state");
+  }
   t_ = s.t;
-  z_ = s.z;
+  z_.head<2>() = s.z;
+  if (n_c > 0) {
+    std::copy(s.controller.begin(), s.controller.end(), z_.data() + 2);
+    measured_ = s.measured;
+  }
   integrator_->reset(t_, z_.data());
 }
 

@@ -4,6 +4,7 @@
 #include <auvtrack/controller.hpp>
 #include <auvtrack/errors.hpp>
 #include <auvtrack/integrator.hpp>
+#include <auvtrack/los.hpp>
 #include <auvtrack/path.hpp>
 #include <auvtrack/reference.hpp>
 #include <auvtrack/scenario.hpp>

@@ -36,6 +36,14 @@
 /// current's body rate (u_k, v_k)' = (r v_k, -r u_k) + R(psi)^T V_k'. With the exact
 /// current known the look-ahead law again cancels the dynamics exactly
 /// (docs/theory.md#ocean-current).
+///
+/// Internal states: a controller may integrate states of its own (integrators, filters,
+/// estimates; LOSController in los.hpp). state_size() of them, named by state_names(),
+/// start at initial_state() and obey state_derivatives(); the closed loop integrates them
+/// with the vehicle and the reference in its one ODE, after (x, y, psi, u_r, v_r, r, z1,
+/// beta). forces(t, s, ref, xc) gives the forces with them. A stateless controller
+/// (state_size() == 0, the inverse-dynamics controllers) ignores t and xc: its forces are
+/// those of forces(s, ref), bit for bit.
 
 #include <auvtrack/reference.hpp>
 #include <auvtrack/vehicle.hpp>
@@ -43,6 +51,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace auvtrack {
 
@@ -52,6 +61,8 @@ struct ActuatorLimits {
   std::optional<double> F_r_max;  ///< [N m]
   void validate() const;
   Forces apply(const Forces& f) const;
+  /// ", F_u_max=..., F_r_max=..." (None when unlimited): the tail of a controller's repr.
+  std::string repr_arguments() const;
 };
 
 class Controller {
@@ -64,9 +75,29 @@ class Controller {
   Forces forces(const State& s, const ReferencePoint& ref) const {
     return limits_.apply(unlimited_forces(s, ref));
   }
-  /// The forces before the actuator limits.
+  /// The forces before the actuator limits (stateless controllers; a controller with
+  /// internal states throws InvalidArgument: use the overload with the state).
   virtual Forces unlimited_forces(const State& s, const ReferencePoint& ref) const = 0;
   virtual std::string repr() const = 0;
+
+  /// Number of internal states (0: stateless).
+  virtual int state_size() const { return 0; }
+  /// One name per internal state (state_size() of them), e.g. "tau".
+  virtual std::vector<std::string> state_names() const { return {}; }
+  /// Writes the internal states at the start time t [s] for the measured (over-ground)
+  /// state s and the reference point to xc[0 .. state_size()).
+  virtual void initial_state(double t, const State& s, const ReferencePoint& ref, double* xc) const;
+  /// Writes d/dt of the internal states xc to xc_dot: a pure function of its arguments.
+  virtual void state_derivatives(double t, const State& s, const ReferencePoint& ref,
+                                 const double* xc, double* xc_dot) const;
+  /// Forces at time t [s] with the internal states xc (null when state_size() == 0),
+  /// after the actuator limits.
+  Forces forces(double t, const State& s, const ReferencePoint& ref, const double* xc) const {
+    return limits_.apply(unlimited_forces(t, s, ref, xc));
+  }
+  /// The same before the limits; stateless controllers: unlimited_forces(s, ref).
+  virtual Forces unlimited_forces(double t, const State& s, const ReferencePoint& ref,
+                                  const double* xc) const;
 
  protected:
   Controller(const VehicleParams& params, const ActuatorLimits& limits);
@@ -81,6 +112,7 @@ class InverseDynamicsController final : public Controller {
   /// kp [1/s^2], kd [1/s] > 0 per axis (x, y); lookahead L [m] > 0. Requires m11 < m22.
   InverseDynamicsController(const VehicleParams& params, const Vector2& kp, const Vector2& kd,
                             double lookahead = 1.0, const ActuatorLimits& limits = {});
+  using Controller::unlimited_forces;
   Forces unlimited_forces(const State& s, const ReferencePoint& ref) const override;
   std::string repr() const override;
   const Vector2& kp() const noexcept { return kp_; }
@@ -97,6 +129,7 @@ class PaperInverseDynamicsController final : public Controller {
   /// kp [1/s^2], kd [1/s] > 0 per axis (x, y, psi). Requires m11 < m22.
   PaperInverseDynamicsController(const VehicleParams& params, const Vector3& kp, const Vector3& kd,
                                  const ActuatorLimits& limits = {});
+  using Controller::unlimited_forces;
   Forces unlimited_forces(const State& s, const ReferencePoint& ref) const override;
   std::string repr() const override;
   const Vector3& kp() const noexcept { return kp_; }

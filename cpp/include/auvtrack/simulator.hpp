@@ -3,11 +3,13 @@
 /// Closed-loop and open-loop simulation, the output grid, and the steppers every front end
 /// uses (docs/theory.md#simulation).
 ///
-/// The closed loop is one ODE over y = (x, y, psi, u_r, v_r, r, z1, beta) (u_r, v_r the
+/// The closed loop is one ODE over y = (x, y, psi, u_r, v_r, r, z1, beta, xc) (u_r, v_r the
 /// velocities relative to the water: u, v without a current) with z1 = gamma
-/// ("sideslip") or u_R ("paper"); at each right-hand-side evaluation the reference point
-/// is computed from (t, z), the controller maps (state, reference) to forces, and the
-/// plant (its own parameters) gives the state derivative. The state lives in the
+/// ("sideslip") or u_R ("paper") and xc the controller's internal states
+/// (Controller::state_size() of them, none for the inverse-dynamics controllers); at each
+/// right-hand-side evaluation the reference point is computed from (t, z), the controller
+/// maps (state, reference, xc) to forces and gives xc', and the plant (its own
+/// parameters) gives the state derivative. The state lives in the
 /// steppers; models, paths and controllers are immutable and shared.
 ///
 /// simulate() is a ClosedLoopStepper advanced over the output grid, simulate_open_loop()
@@ -84,6 +86,8 @@ struct Sample {
   Vector2 relative_velocity = Vector2::Zero();  ///< (u_r, v_r) [m/s], relative to the water
   /// (V_cx, V_cy) [m/s] the plant feels (TrackerStepper: the known current).
   Vector2 current = Vector2::Zero();
+  /// The controller's internal states (Controller::state_names(); empty when stateless).
+  std::vector<double> controller_state;
 };
 
 struct SimulationResult {
@@ -145,6 +149,8 @@ class Disturbance {
 /// The closed loop advanced piecewise.
 class ClosedLoopStepper {
  public:
+  /// The vehicle and reference part of the integrated vector (the controller's internal
+  /// states follow it).
   static constexpr int kSize = 8;
   using Vector = Eigen::Matrix<double, kSize, 1>;
 
@@ -156,6 +162,8 @@ class ClosedLoopStepper {
     /// The reference formulation of the stepper that saved it (z1 = gamma or u_R); empty
     /// when unknown (a snapshot built by hand). restore() rejects another formulation.
     std::optional<Formulation> formulation;
+    /// The controller's internal states (Controller::state_size() of them).
+    std::vector<double> controller;
   };
 
   ClosedLoopStepper(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
@@ -173,7 +181,9 @@ class ClosedLoopStepper {
   double time() const noexcept { return t_; }
   /// The over-ground state (x, y, psi, u, v, r).
   State state() const;
-  ReferenceState reference_state() const { return y_.tail<2>(); }
+  ReferenceState reference_state() const { return y_.segment<2>(6); }
+  /// The controller's internal states (Controller::state_names()).
+  std::vector<double> controller_state() const;
   /// All signals at the current time.
   Sample sample() const;
   Forces forces() const { return sample().forces; }
@@ -188,8 +198,8 @@ class ClosedLoopStepper {
   /// Its y is the integrated vector: with a current, (u_r, v_r) relative to the plant's
   /// water, not the over-ground (u, v) of state().
   /// Throws InvalidArgument for a snapshot of the other reference formulation, or whose
-  /// values are not finite or out of range (|gamma| < pi/2, u_R > 0), or t beyond the
-  /// stop time.
+  /// values are not finite or out of range (|gamma| < pi/2, u_R > 0), whose controller
+  /// states are not state_size() finite values, or t beyond the stop time.
   void restore(const Snapshot& s);
   SolverStats stats() const;
 
@@ -199,7 +209,7 @@ class ClosedLoopStepper {
 
  private:
   void rhs(double t, const double* y, double* ydot) const;
-  Sample sample_at(double t, const Vector& y) const;
+  Sample sample_at(double t, const Eigen::VectorXd& y) const;
 
   Vehicle plant_;
   ControllerPtr controller_;
@@ -209,7 +219,7 @@ class ClosedLoopStepper {
   std::unique_ptr<Integrator> integrator_;
   double t_ = 0;
   double stop_time_ = Integrator::kNoStopTime;
-  Vector y_ = Vector::Zero();
+  Eigen::VectorXd y_;  ///< (x, y, psi, u_r, v_r, r, z1, beta, xc)
 };
 
 /// Batch simulation on the grid t0, t0 + dt, ..., t_end (time_grid()).
@@ -304,11 +314,16 @@ class PlantStepper {
 /// Reference + controller, fed with a measured (over-ground) state (AUVTracker). The
 /// reference state is integrated internally; outputs depend directly on the measured
 /// state. It uses setup.known_current (the plant's current is not its business).
+/// A controller with internal states has them integrated with the reference, driven by
+/// the measured state held from set_measured_state() (the first call initializes them);
+/// advance_to() and respond() need that call first.
 class TrackerStepper {
  public:
   struct Snapshot {
     double t = 0;
     ReferenceState z = ReferenceState::Zero();
+    std::vector<double> controller;  ///< the controller's internal states
+    std::optional<State> measured;   ///< the held measured state (empty: none yet)
   };
 
   TrackerStepper(PathPtr path, ControllerPtr controller, const SimulationSetup& setup = {});
@@ -327,17 +342,26 @@ class TrackerStepper {
   /// current time. The sample's current is the known one (zero when none is known) and its
   /// relative velocity (u_r, v_r) is relative to that current.
   Sample respond(const State& measured) const;
+  /// Hold the measured (over-ground) state that drives the controller's internal states
+  /// from now on (reinitializes the solver when the controller has states and the value
+  /// changed; nothing else for a stateless controller).
+  void set_measured_state(const State& measured);
+  /// The controller's internal states.
+  std::vector<double> controller_state() const;
   Snapshot save() const;
   void restore(const Snapshot& s);
   SolverStats stats() const;
 
  private:
+  void require_measured(const char* call) const;
+
   ControllerPtr controller_;
   ReferenceModel reference_;
   std::unique_ptr<Integrator> integrator_;
   double t_ = 0;
   double stop_time_ = Integrator::kNoStopTime;
-  ReferenceState z_ = ReferenceState::Zero();
+  Eigen::VectorXd z_;  ///< (z1, beta, xc)
+  std::optional<State> measured_;
 };
 
 }  // namespace auvtrack
