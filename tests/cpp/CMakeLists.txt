@@ -26,6 +26,7 @@ set(AUVTRACK_CPP_TESTS
   test_scenario
   test_current
   test_current_physics
+  test_los
 )
 
 foreach(name IN LISTS AUVTRACK_CPP_TESTS)
