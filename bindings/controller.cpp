@@ -1,5 +1,6 @@
 /// @file controller.cpp
-/// Python side of controller.hpp: the two inverse-dynamics tracking controllers.
+/// Python side of controller.hpp and los.hpp: the two inverse-dynamics tracking controllers,
+/// the line-of-sight controller, and the internal-state interface.
 #include "common.hpp"
 
 namespace auvtrack::python {
@@ -60,6 +61,55 @@ std::shared_ptr<PaperInverseDynamicsController> make_paper(const VehicleParams& 
       limits_arg(F_u_max, F_r_max));
 }
 
+/// A controller's internal states from Python: exactly state_size() finite numbers.
+std::vector<double> controller_state_arg(const Controller& c, py::handle obj) {
+  const Eigen::VectorXd v =
+      to_vector(obj, "controller_state", c.state_size(), "(one per name in state_names)");
+  return std::vector<double>(v.data(), v.data() + v.size());
+}
+
+/// Forces of any controller: stateless ones from (state, ref), stateful ones need the
+/// controller state too (the time is the reference point's).
+Forces forces_of(const Controller& c, const py::object& state, const ReferencePoint& ref,
+                 const py::object& controller_state, bool limited) {
+  const State s = state_arg(state);
+  if (controller_state.is_none() && c.state_size() > 0)
+    throw InvalidArgument("controller_state",
+                          "is required: this controller has internal states (state_names)");
+  const std::vector<double> xc = controller_state.is_none()
+                                     ? std::vector<double>{}
+                                     : controller_state_arg(c, controller_state);
+  const double* x = xc.empty() ? nullptr : xc.data();
+  return limited ? c.forces(ref.t, s, ref, x) : c.unlimited_forces(ref.t, s, ref, x);
+}
+
+std::shared_ptr<LOSController> make_los(const VehicleParams& params,
+                                        const std::shared_ptr<Path>& path, const std::string& mode,
+                                        double lookahead_distance, std::optional<double> U_d,
+                                        const LOSGains& gains, std::optional<double> F_u_max,
+                                        std::optional<double> F_r_max) {
+  return std::make_shared<LOSController>(params, as_path(path), parse_los_mode(mode),
+                                         lookahead_distance, U_d, gains,
+                                         limits_arg(F_u_max, F_r_max));
+}
+
+py::tuple los_gains_tuple(const LOSGains& g) {
+  return py::make_tuple(g.omega_f, g.kp_psi, g.kd_psi, g.ki_psi, g.k_u, g.ki_u, g.sigma, g.gamma_a,
+                        g.k_tau);
+}
+
+py::tuple los_state(const LOSController& c) {
+  return py::make_tuple(c.params(), std::const_pointer_cast<Path>(c.path()), to_string(c.mode()),
+                        c.lookahead_distance(), c.U_d(), los_gains_tuple(c.gains()),
+                        c.limits().F_u_max, c.limits().F_r_max);
+}
+
+/// The gain members in constructor order (names for Python keywords and messages).
+constexpr std::pair<const char*, double LOSGains::*> kLOSGains[] = {
+    {"omega_f", &LOSGains::omega_f}, {"kp_psi", &LOSGains::kp_psi},   {"kd_psi", &LOSGains::kd_psi},
+    {"ki_psi", &LOSGains::ki_psi},   {"k_u", &LOSGains::k_u},         {"ki_u", &LOSGains::ki_u},
+    {"sigma", &LOSGains::sigma},     {"gamma_a", &LOSGains::gamma_a}, {"k_tau", &LOSGains::k_tau}};
+
 }  // namespace
 
 void bind_controller(py::module_& m) {
@@ -73,18 +123,56 @@ differ) and maps (measured state, ReferencePoint) to (F_u [N], F_r [N m]). At ze
 error it outputs the open-loop forces (F_uR, F_rR).)doc")
       .def(
           "forces",
-          [](const Controller& c, const py::object& state, const ReferencePoint& ref) {
-            return forces_tuple(c.forces(state_arg(state), ref));
+          [](const Controller& c, const py::object& state, const ReferencePoint& ref,
+             const py::object& controller_state) {
+            return forces_tuple(forces_of(c, state, ref, controller_state, true));
           },
-          "state"_a, "ref_point"_a,
+          "state"_a, "ref_point"_a, "controller_state"_a = py::none(),
           "(F_u [N], F_r [N m]) for the measured state (x, y, psi, u, v, r) and a "
-          "ReferencePoint (e.g. ReferenceGenerator.at(t)), after the actuator limits.")
+          "ReferencePoint (e.g. ReferenceGenerator.at(t)), after the actuator limits. "
+          "controller_state: the internal states (state_names), required when state_size > 0; "
+          "the time is ref_point.t.")
       .def(
           "unlimited_forces",
-          [](const Controller& c, const py::object& state, const ReferencePoint& ref) {
-            return forces_tuple(c.unlimited_forces(state_arg(state), ref));
+          [](const Controller& c, const py::object& state, const ReferencePoint& ref,
+             const py::object& controller_state) {
+            return forces_tuple(forces_of(c, state, ref, controller_state, false));
           },
-          "state"_a, "ref_point"_a, "The forces before the actuator limits.")
+          "state"_a, "ref_point"_a, "controller_state"_a = py::none(),
+          "The forces before the actuator limits.")
+      .def_property_readonly("state_size", &Controller::state_size,
+                             "number of internal states (0: stateless)")
+      .def_property_readonly(
+          "state_names",
+          [](const Controller& c) {
+            const auto names = c.state_names();
+            py::tuple t(names.size());
+            for (std::size_t i = 0; i < names.size(); ++i) t[i] = names[i];
+            return t;
+          },
+          "names of the internal states, in order (a tuple; empty when stateless)")
+      .def(
+          "initial_state",
+          [](const Controller& c, const py::object& state, const ReferencePoint& ref) {
+            std::vector<double> xc(static_cast<std::size_t>(c.state_size()));
+            if (!xc.empty()) c.initial_state(ref.t, state_arg(state), ref, xc.data());
+            return to_numpy(xc);
+          },
+          "state"_a, "ref_point"_a,
+          "The internal states at the start time ref_point.t for the measured state, "
+          "shape (state_size,).")
+      .def(
+          "state_derivatives",
+          [](const Controller& c, const py::object& state, const ReferencePoint& ref,
+             const py::object& controller_state) {
+            const State s = state_arg(state);
+            const std::vector<double> xc = controller_state_arg(c, controller_state);
+            std::vector<double> out(xc.size());
+            if (!xc.empty()) c.state_derivatives(ref.t, s, ref, xc.data(), out.data());
+            return to_numpy(out);
+          },
+          "state"_a, "ref_point"_a, "controller_state"_a,
+          "d/dt of the internal states at time ref_point.t, shape (state_size,).")
       .def_property_readonly("params", &Controller::params,
                              "The controller's VehicleParams (they build the reference).")
       .def_property_readonly(
@@ -154,6 +242,77 @@ per-axis (x, y, psi) values, all > 0. F_u_max [N], F_r_max [N m]: limits > 0 or 
                           t.optional_number(3, "F_u_max"), t.optional_number(4, "F_r_max"));
       }));
   value_semantics<PaperInverseDynamicsController>(paper, &paper_state);
+
+  py::class_<LOSController, Controller, std::shared_ptr<LOSController>> los(
+      m, "LOSController",
+      R"doc(Line-of-sight path following: LOS, integral LOS or adaptive LOS guidance with a heading autopilot and a surge-speed controller (docs/guidance.md#line-of-sight-guidance).
+
+LOSController(params, path, mode="los", lookahead_distance=5.0, U_d=None, *,
+              omega_f=0.5, kp_psi=1.92, kd_psi=2.4, ki_psi=0.512, k_u=0.4, ki_u=0.04,
+              sigma=0.05, gamma_a=0.005, k_tau=0.5, F_u_max=None, F_r_max=None)
+
+params: the controller's VehicleParams (m11 < m22). path: a Path with closest_point
+(Circle, FigureEight, StraightLine, WaypointPath), normally the path given to simulate().
+mode: "los" (psi_d = pi_p - atan(y_e / Delta)), "ilos" (integral state y_int, gain
+sigma [m/s]) or "alos" (crab-angle estimate beta_hat, gain gamma_a [rad/(m s)]); y_e is
+the cross-track error, positive to the left of the path. lookahead_distance Delta [m] > 0.
+U_d [m/s] > 0: desired surge speed through the water the controller knows (None: the
+path speed at the closest point). omega_f [rad/s]: third-order reference filter;
+kp_psi [1/s^2], kd_psi [1/s], ki_psi [1/s^3]: heading PID; k_u [1/s], ki_u [1/s^2]:
+surge PI; k_tau [1/s]: closest-point correction. Internal states (state_names):
+tau [s] (path time of the closest point), psi_f, r_f, r_f_dot, z_psi, z_u, and y_int or
+beta_hat. F_u_max [N], F_r_max [N m]: actuator limits > 0 or None (anti-windup of the
+integrals while saturated).)doc");
+  los.def(py::init([](const VehicleParams& params, const std::shared_ptr<Path>& path,
+                      const std::string& mode, double lookahead_distance, std::optional<double> U_d,
+                      double omega_f, double kp_psi, double kd_psi, double ki_psi, double k_u,
+                      double ki_u, double sigma, double gamma_a, double k_tau,
+                      std::optional<double> F_u_max, std::optional<double> F_r_max) {
+            return make_los(
+                params, path, mode, lookahead_distance, U_d,
+                LOSGains{omega_f, kp_psi, kd_psi, ki_psi, k_u, ki_u, sigma, gamma_a, k_tau},
+                F_u_max, F_r_max);
+          }),
+          "params"_a, "path"_a, "mode"_a = "los", "lookahead_distance"_a = 5.0,
+          "U_d"_a = py::none(), py::kw_only(), "omega_f"_a = LOSGains{}.omega_f,
+          "kp_psi"_a = LOSGains{}.kp_psi, "kd_psi"_a = LOSGains{}.kd_psi,
+          "ki_psi"_a = LOSGains{}.ki_psi, "k_u"_a = LOSGains{}.k_u, "ki_u"_a = LOSGains{}.ki_u,
+          "sigma"_a = LOSGains{}.sigma, "gamma_a"_a = LOSGains{}.gamma_a,
+          "k_tau"_a = LOSGains{}.k_tau, "F_u_max"_a = py::none(), "F_r_max"_a = py::none())
+      .def_property_readonly(
+          "path", [](const LOSController& c) { return std::const_pointer_cast<Path>(c.path()); },
+          "the Path followed")
+      .def_property_readonly(
+          "mode", [](const LOSController& c) { return to_string(c.mode()); },
+          "\"los\", \"ilos\" or \"alos\"")
+      .def_property_readonly("lookahead_distance", &LOSController::lookahead_distance,
+                             "look-ahead distance Delta [m]")
+      .def_property_readonly(
+          "U_d", [](const LOSController& c) { return c.U_d(); },
+          "desired surge speed [m/s], or None (the path speed)")
+      .def_property_readonly(
+          "gains",
+          [](const LOSController& c) {
+            py::dict d;
+            for (const auto& [name, member] : kLOSGains) d[name] = c.gains().*member;
+            return d;
+          },
+          "the gains as a dict (omega_f, kp_psi, kd_psi, ki_psi, k_u, ki_u, sigma, gamma_a, "
+          "k_tau)")
+      .def(py::pickle(&los_state, [](const py::tuple& state) {
+        const StateTuple t(state, 8, "LOSController");
+        const py::tuple g = py::reinterpret_borrow<py::object>(t[5]).cast<py::tuple>();
+        if (g.size() != std::size(kLOSGains))
+          throw py::type_error("LOSController.__setstate__: gains must be a tuple of 9 items");
+        LOSGains gains;
+        for (std::size_t i = 0; i < std::size(kLOSGains); ++i)
+          gains.*(kLOSGains[i].second) = g[i].cast<double>();
+        return make_los(t.as<VehicleParams>(0, "params"), t.as<std::shared_ptr<Path>>(1, "path"),
+                        t.text(2, "mode"), t.number(3, "lookahead_distance"),
+                        t.optional_number(4, "U_d"), gains, t.optional_number(6, "F_u_max"),
+                        t.optional_number(7, "F_r_max"));
+      }));
+  value_semantics<LOSController>(los, &los_state);
 
   m.def("wrap_angle", &wrap_angle, "angle"_a, "The angle [rad] wrapped to (-pi, pi].");
   m.def(

@@ -107,29 +107,37 @@ const std::size_t kNumSampleFields = kSampleFields.size();
 
 /// The numpy arrays of a SimulationResult, filled sample by sample while simulate() runs
 /// (no Sample vector is kept): the closed-loop signals in rows 0 .. kNumSampleFields - 1 of
-/// one SignalBlock, the reference fields after them.
+/// one SignalBlock, the reference fields after them, then the controller's internal states
+/// (one row per Controller::state_names()).
 class ResultColumns {
  public:
-  explicit ResultColumns(py::ssize_t n)
-      : block_(kNumSampleFields + reference_fields().size(), n, "simulate") {}
+  ResultColumns(py::ssize_t n, std::vector<std::string> controller_states)
+      : controller_states_(std::move(controller_states)),
+        block_(kControllerRow + controller_states_.size(), n, "simulate") {}
 
   void write(const Sample& s) {
     const py::ssize_t i = block_.next();
     for (std::size_t k = 0; k < kNumSampleFields; ++k) block_.row(k)[i] = kSampleFields[k].of(s);
     block_.write_reference(kNumSampleFields, i, s.reference);
+    for (std::size_t k = 0; k < controller_states_.size(); ++k)
+      block_.row(kControllerRow + k)[i] = s.controller_state[k];
   }
 
   py::object result(const SolverStats& stats) const {
     block_.require_complete();
-    py::dict signals;
+    py::dict signals, controller;
     for (std::size_t k = 0; k < kNumSampleFields; ++k)
       signals[kSampleFields[k].name] = block_.view(k);
+    for (std::size_t k = 0; k < controller_states_.size(); ++k)
+      controller[py::str(controller_states_[k])] = block_.view(kControllerRow + k);
     return result_class("SimulationResult")(
         signals, result_class("ReferenceTrajectory")(**block_.reference_views(kNumSampleFields)),
-        stats_dict(stats));
+        stats_dict(stats), py::arg("controller_state") = controller);
   }
 
  private:
+  static inline const std::size_t kControllerRow = kNumSampleFields + reference_fields().size();
+  std::vector<std::string> controller_states_;
   SignalBlock block_;
 };
 
@@ -161,6 +169,7 @@ class PyStepper {
   const SimulationSetup& setup() const { return setup_; }
   const Currents& currents() const { return currents_; }
   const VehicleParams& plant_params() const { return stepper_.plant().params(); }
+  const ClosedLoopStepper& stepper() const { return stepper_; }
 
  private:
   std::shared_ptr<Path> path_;
@@ -185,17 +194,26 @@ py::object formulation_name(const Snapshot& s) {
 }
 
 py::tuple snapshot_state(const Snapshot& s) {
-  return py::make_tuple(s.t, to_numpy(s.y), to_numpy(s.disturbance), formulation_name(s));
+  return py::make_tuple(s.t, to_numpy(s.y), to_numpy(s.disturbance), formulation_name(s),
+                        to_numpy(s.controller));
 }
 
 Snapshot make_snapshot(double t, const py::object& y, const py::object& disturbance,
-                       const std::optional<std::string>& formulation) {
+                       const std::optional<std::string>& formulation,
+                       const py::object& controller) {
   Snapshot s;
   detail::require_finite("t", t);
   s.t = t;
   s.y = to_fixed<ClosedLoopStepper::kSize>(y, "y", "(x, y, psi, u, v, r, z1, beta)");
   s.disturbance = to_fixed<3>(disturbance, "disturbance", "(X_ext, Y_ext, N_ext)");
   if (formulation) s.formulation = parse_formulation(*formulation);
+  if (!controller.is_none()) {
+    const auto a = as_float_array(controller, "controller");
+    if (a.ndim() != 1)
+      throw InvalidArgument("controller", "must be a 1-D sequence of the controller's states");
+    const Eigen::VectorXd v = to_vector(a, "controller", a.shape(0), "(the controller's states)");
+    s.controller.assign(v.data(), v.data() + v.size());
+  }
   return s;
 }
 
@@ -208,9 +226,11 @@ simulate(plant_params, path, controller, t_end, dt, initial_error=None,
          u_R0=None, current=None, known_current=None) -> SimulationResult
 
 plant_params: VehicleParams of the simulated vehicle (may differ from the controller's,
-which build the reference). path: a Path. controller: InverseDynamicsController or
-PaperInverseDynamicsController. t_end [s] > t0 (always the last output point), dt [s]
-in (0, t_end - t0].
+which build the reference). path: a Path. controller: InverseDynamicsController,
+PaperInverseDynamicsController or LOSController (its internal states are integrated
+with the vehicle and the reference; the result's controller_state maps each of its
+state_names to an array on the grid). t_end [s] > t0 (always the last output point),
+dt [s] in (0, t_end - t0].
 Initial condition, at most one form (none: exactly on the reference):
   initial_error=(x_e, y_e, psi_e) [m, m, rad] with initial_velocity "rest" (u = v = r =
   0), "reference" or a given (u, v, r) [m/s, m/s, rad/s];
@@ -279,7 +299,8 @@ void bind_simulator(py::module_& m) {
         const Disturbance dist = to_disturbance(disturbance, "disturbance");
         const PathPtr p = as_path(path);
         const ControllerPtr c = as_controller(controller);
-        ResultColumns columns(static_cast<py::ssize_t>(time_grid_size(setup.t0, t_end, dt)));
+        ResultColumns columns(static_cast<py::ssize_t>(time_grid_size(setup.t0, t_end, dt)),
+                              c->state_names());
         SolverStats stats;
         {
           py::gil_scoped_release release;
@@ -296,9 +317,14 @@ void bind_simulator(py::module_& m) {
 
   py::class_<Snapshot>(m, "StepperSnapshot",
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
-                       "v, r, z1, beta) (z1 = gamma [rad] or u_R [m/s]) and the held "
-                       "disturbance (X_ext, Y_ext, N_ext). Picklable.")
-      .def(py::init(&make_snapshot), "t"_a, "y"_a, "disturbance"_a, "formulation"_a = py::none())
+                       "v, r, z1, beta) (z1 = gamma [rad] or u_R [m/s]), the held "
+                       "disturbance (X_ext, Y_ext, N_ext) and the controller's internal states "
+                       "(controller, empty when stateless). Picklable.")
+      .def(py::init(&make_snapshot), "t"_a, "y"_a, "disturbance"_a, "formulation"_a = py::none(),
+           "controller"_a = py::none())
+      .def_property_readonly(
+          "controller", [](const Snapshot& s) { return to_numpy(s.controller); },
+          "the controller's internal states (Controller.state_names), shape (state_size,)")
       .def_property_readonly(
           "formulation", &formulation_name,
           "\"sideslip\" or \"paper\": the formulation of the stepper that "
@@ -317,7 +343,14 @@ void bind_simulator(py::module_& m) {
              os << "StepperSnapshot(t=" << s.t << ", y=[";
              for (int i = 0; i < ClosedLoopStepper::kSize; ++i) os << (i ? ", " : "") << s.y[i];
              os << "], disturbance=[" << s.disturbance[0] << ", " << s.disturbance[1] << ", "
-                << s.disturbance[2] << "], formulation="
+                << s.disturbance[2] << "]";
+             if (!s.controller.empty()) {
+               os << ", controller=[";
+               for (std::size_t i = 0; i < s.controller.size(); ++i)
+                 os << (i ? ", " : "") << s.controller[i];
+               os << "]";
+             }
+             os << ", formulation="
                 << (s.formulation ? "'" + to_string(*s.formulation) + "'" : std::string("None"))
                 << ")";
              return os.str();
@@ -326,15 +359,19 @@ void bind_simulator(py::module_& m) {
           "__eq__",
           [](const Snapshot& a, const Snapshot& b) {
             // The formulation is provenance (checked by restore), not part of the value.
-            return a.t == b.t && a.y == b.y && a.disturbance == b.disturbance;
+            return a.t == b.t && a.y == b.y && a.disturbance == b.disturbance &&
+                   a.controller == b.controller;
           },
           py::is_operator())
       .def(py::pickle(&snapshot_state, [](const py::tuple& state) {
-        const StateTuple t(state, 4, "StepperSnapshot");
+        // 4 items: a snapshot pickled before controllers had internal states.
+        const StateTuple t(state, state.size() == 4 ? 4 : 5, "StepperSnapshot");
         std::optional<std::string> formulation;
         if (!t[3].is_none()) formulation = t.text(3, "formulation");
-        return make_snapshot(t.number(0, "t"), py::reinterpret_borrow<py::object>(t[1]),
-                             py::reinterpret_borrow<py::object>(t[2]), formulation);
+        return make_snapshot(
+            t.number(0, "t"), py::reinterpret_borrow<py::object>(t[1]),
+            py::reinterpret_borrow<py::object>(t[2]), formulation,
+            state.size() == 4 ? py::none() : py::reinterpret_borrow<py::object>(t[4]));
       }));
 
   py::class_<PyStepper>(m, "Stepper", kStepperDoc)
@@ -422,6 +459,20 @@ void bind_simulator(py::module_& m) {
             }));
           },
           "disturbance (X_ext [N], Y_ext [N], N_ext [N m]) at the current time, shape (3,)")
+      .def_property_readonly(
+          "controller_state",
+          [](PyStepper& s) {
+            const ClosedLoopStepper& st = s.stepper();
+            const std::vector<double> xc =
+                s.locked("Stepper.controller_state",
+                         [](ClosedLoopStepper& c) { return c.controller_state(); });
+            py::dict out;
+            const auto names = st.controller()->state_names();
+            for (std::size_t i = 0; i < names.size(); ++i) out[py::str(names[i])] = xc[i];
+            return out;
+          },
+          "the controller's internal states at the current time, {name: value} (empty when "
+          "the controller is stateless)")
       .def_property_readonly(
           "stats",
           [](PyStepper& s) {

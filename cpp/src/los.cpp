@@ -64,6 +64,8 @@ LOSController::LOSController(const VehicleParams& params, PathPtr path, LOSMode 
       U_d_(U_d),
       gains_(gains) {
   if (!path_) throw InvalidArgument("path", "must not be null");
+  if (const auto* w = dynamic_cast<const WaypointPath*>(path_.get()); w && !w->closed())
+    end_time_ = w->duration();
   detail::require_positive("lookahead_distance", lookahead_distance);
   if (U_d_) detail::require_positive("U_d", *U_d_);
   gains_.validate();
@@ -78,8 +80,18 @@ std::vector<std::string> LOSController::state_names() const {
   return names;
 }
 
+PathDerivatives LOSController::path_at(double tau) const {
+  if (!end_time_ || (tau >= 0.0 && tau <= *end_time_)) return path_->evaluate(tau);
+  const double end = tau < 0.0 ? 0.0 : *end_time_;
+  PathDerivatives D = path_->evaluate(end);
+  D.col(0) += D.col(1) * (tau - end);
+  D.col(2).setZero();
+  D.col(3).setZero();
+  return D;
+}
+
 LOSController::Guidance LOSController::guidance(const State& s, const double* xc) const {
-  const PathDerivatives D = path_->evaluate(xc[0]);
+  const PathDerivatives D = path_at(xc[0]);
   const Eigen::Vector2d c = D.col(0), c1 = D.col(1), c2 = D.col(2);
   const double cs = std::cos(s[2]), sn = std::sin(s[2]);
   const Eigen::Vector2d p(s[0], s[1]);
@@ -162,7 +174,7 @@ void LOSController::initial_state(double, const State& s, const ReferencePoint&,
   // denominator as the dynamics, so that the state starts on f = 0 to rounding.
   double tau = path_->closest_point(s[0], s[1]).t;
   for (int i = 0; i < 4; ++i) {
-    const PathDerivatives D = path_->evaluate(tau);
+    const PathDerivatives D = path_at(tau);
     const Eigen::Vector2d d = Eigen::Vector2d(s[0], s[1]) - D.col(0);
     tau += d.dot(D.col(1)) / closest_point_denominator(d, D);
   }

@@ -25,7 +25,9 @@ Ocean currents (docs/theory.md#ocean-current): :class:`ConstantCurrent`,
 ``current=`` (what the plant feels) and ``known_current=`` (what the reference and the
 controller are told: None, a current, or "exact").
 Control and simulation: :class:`InverseDynamicsController`,
-:class:`PaperInverseDynamicsController`, :func:`simulate` (:class:`SimulationResult`),
+:class:`PaperInverseDynamicsController`, :class:`LOSController` (line-of-sight path
+following, docs/guidance.md#line-of-sight-guidance), :func:`simulate`
+(:class:`SimulationResult`),
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
 Errors: bad arguments raise ValueError naming the parameter and the constraint;
 :class:`InfeasibleReferenceError` and :class:`SolverError` (RuntimeError subclasses)
@@ -45,6 +47,7 @@ from ._core import (
     GaussMarkovCurrent,
     InfeasibleReferenceError,
     InverseDynamicsController,
+    LOSController,
     PaperInverseDynamicsController,
     Path,
     ReferenceGenerator,
@@ -94,6 +97,7 @@ __all__ = [
     "Controller",
     "InverseDynamicsController",
     "PaperInverseDynamicsController",
+    "LOSController",
     "simulate",
     "SimulationResult",
     "Stepper",
@@ -120,6 +124,7 @@ for _obj in (
     FigureEight,
     GaussMarkovCurrent,
     InverseDynamicsController,
+    LOSController,
     PaperInverseDynamicsController,
     Path,
     ReferenceGenerator,

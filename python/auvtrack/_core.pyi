@@ -483,10 +483,26 @@ class ReferenceGenerator:
 class Controller:
     """Base of the tracking controllers: (state, ReferencePoint) -> (F_u [N], F_r [N m])."""
 
-    def forces(self, state: _Vector, ref_point: ReferencePoint) -> Tuple[float, float]: ...
-    def unlimited_forces(
-        self, state: _Vector, ref_point: ReferencePoint
+    def forces(
+        self,
+        state: _Vector,
+        ref_point: ReferencePoint,
+        controller_state: Optional[_Vector] = None,
     ) -> Tuple[float, float]: ...
+    def unlimited_forces(
+        self,
+        state: _Vector,
+        ref_point: ReferencePoint,
+        controller_state: Optional[_Vector] = None,
+    ) -> Tuple[float, float]: ...
+    @property
+    def state_size(self) -> int: ...
+    @property
+    def state_names(self) -> Tuple[str, ...]: ...
+    def initial_state(self, state: _Vector, ref_point: ReferencePoint) -> _Array: ...
+    def state_derivatives(
+        self, state: _Vector, ref_point: ReferencePoint, controller_state: _Vector
+    ) -> _Array: ...
     @property
     def params(self) -> VehicleParams: ...
     @property
@@ -533,6 +549,42 @@ class PaperInverseDynamicsController(Controller):
     def __eq__(self, other: object) -> bool: ...
     def __hash__(self) -> int: ...
 
+class LOSController(Controller):
+    """Line-of-sight path following (LOS, ILOS, ALOS) with heading and surge control."""
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        path: Path,
+        mode: str = "los",
+        lookahead_distance: float = 5.0,
+        U_d: Optional[float] = None,
+        *,
+        omega_f: float = 0.5,
+        kp_psi: float = 1.92,
+        kd_psi: float = 2.4,
+        ki_psi: float = 0.512,
+        k_u: float = 0.4,
+        ki_u: float = 0.04,
+        sigma: float = 0.05,
+        gamma_a: float = 0.005,
+        k_tau: float = 0.5,
+        F_u_max: Optional[float] = None,
+        F_r_max: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def path(self) -> Path: ...
+    @property
+    def mode(self) -> str: ...
+    @property
+    def lookahead_distance(self) -> float: ...
+    @property
+    def U_d(self) -> Optional[float]: ...
+    @property
+    def gains(self) -> Dict[str, float]: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
 def wrap_angle(angle: float) -> float:
     """The angle [rad] wrapped to (-pi, pi]."""
 
@@ -564,12 +616,20 @@ def simulate(
 ) -> SimulationResult:
     """Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (GIL released)."""
 
+
 class StepperSnapshot:
     """A saved Stepper state (picklable)."""
 
     def __init__(
-        self, t: float, y: _Vector, disturbance: _Vector, formulation: Optional[str] = None
+        self,
+        t: float,
+        y: _Vector,
+        disturbance: _Vector,
+        formulation: Optional[str] = None,
+        controller: Optional[_Vector] = None,
     ) -> None: ...
+    @property
+    def controller(self) -> _Array: ...
     @property
     def t(self) -> float: ...
     @property
@@ -619,6 +679,8 @@ class Stepper:
     def errors(self) -> _Array: ...
     @property
     def disturbance(self) -> _Array: ...
+    @property
+    def controller_state(self) -> Dict[str, float]: ...
     @property
     def stats(self) -> Dict[str, Union[int, float]]: ...
     def set_disturbance(

@@ -104,6 +104,10 @@ class SimulationResult:
     * disturbance ``X_ext, Y_ext`` [N], ``N_ext`` [N m] acting on the plant;
     * ``reference``: a :class:`ReferenceTrajectory` on the same grid (``reference.u`` is
       u_R, ``reference.F_u`` is F_uR, ...);
+    * ``controller_state``: the controller's internal states on the same grid,
+      ``{name: array}`` in the order of ``controller.state_names`` (e.g. ``tau``,
+      ``psi_f``, ... of an :class:`auvtrack.LOSController`; empty for a stateless
+      controller);
     * ``stats``: solver counters (``steps``, ``rhs_evaluations``, ``error_test_failures``,
       ``nonlinear_iterations``, ``nonlinear_failures``, ``jacobian_evaluations``,
       ``linear_solver_setups``, ``restarts``, ``last_step`` [s]).
@@ -111,7 +115,13 @@ class SimulationResult:
     The names are :data:`SIGNALS`; ``state`` and ``errors`` stack them as (N, 6) arrays.
     """
 
-    def __init__(self, signals: Mapping[str, Any], reference: Any, stats: Mapping[str, Any]):
+    def __init__(
+        self,
+        signals: Mapping[str, Any],
+        reference: Any,
+        stats: Mapping[str, Any],
+        controller_state: Mapping[str, Any] = None,
+    ):
         for name, values in _arrays(signals, SIGNALS, "SimulationResult").items():
             setattr(self, name, values)
         if not isinstance(reference, ReferenceTrajectory):
@@ -120,6 +130,15 @@ class SimulationResult:
             raise ValueError("SimulationResult: the reference is not on the result's grid")
         self.reference = reference
         self.stats = dict(stats)
+        self.controller_state: Dict[str, np.ndarray] = {}
+        for name, values in (controller_state or {}).items():
+            a = np.asarray(values, dtype=float)
+            if a.shape != self.t.shape:
+                raise ValueError(
+                    f"SimulationResult: controller state {name!r} has shape {a.shape}, "
+                    f"expected {self.t.shape}"
+                )
+            self.controller_state[name] = a
 
     def __len__(self) -> int:
         return len(self.t)

@@ -17,7 +17,9 @@
 /// vehicle position, f = (p - c).c' = 0 there; tau obeys
 ///     tau' = (p'.c' + k_tau f) / max(|c'|^2 - (p - c).c'', 0.1 |c'|^2)
 /// so f' = -k_tau f (exactly while the denominator is not guarded), starting from the
-/// global closest point (Path::closest_point) at t0.
+/// global closest point (Path::closest_point) at t0. On an open WaypointPath, beyond its
+/// ends (tau outside [0, duration()]) the path continues along its end tangent (c'' = 0),
+/// so the vehicle holds the last leg's line after the last waypoint.
 /// pi_p = atan2(c'_y, c'_x); y_e = (p - c).(-sin pi_p, cos pi_p), positive to the LEFT of
 /// the direction of travel. Heading laws (this frame: x right, y up, psi counter-clockwise):
 ///   los:  psi_d = pi_p - atan(y_e / Delta)
@@ -116,7 +118,12 @@ class LOSController final : public Controller {
   Command command(const State& s, const ReferencePoint& ref, const double* xc,
                   const Guidance& g) const;
 
+  /// The path point and derivatives at tau, extended along the end tangents of an open
+  /// WaypointPath.
+  PathDerivatives path_at(double tau) const;
+
   PathPtr path_;
+  std::optional<double> end_time_;  ///< duration() of an open WaypointPath
   LOSMode mode_;
   double Delta_;
   std::optional<double> U_d_;

@@ -1,0 +1,205 @@
+"""LOSController from Python: the line-of-sight family (docs/guidance.md#line-of-sight-guidance),
+controller states in results and steppers, pickling, bad arguments."""
+
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import auvtrack as at
+
+HEADING, SPEED, V_C, DELTA = 0.4, 0.3, 0.05, 5.0
+START = (1.0, -2.0)
+MODES = ("los", "ilos", "alos")
+
+
+@pytest.fixture(scope="module")
+def line():
+    return at.StraightLine(start=START, heading=HEADING, speed=SPEED)
+
+
+def cross_track(res):
+    """Signed distance of the vehicle to the line, positive to the left (numpy, independent
+    of the controller)."""
+    dx, dy = res.x - START[0], res.y - START[1]
+    return -dx * math.sin(HEADING) + dy * math.cos(HEADING)
+
+
+def three_m_left():
+    return (-3.0 * math.sin(HEADING), 3.0 * math.cos(HEADING), 0.0)
+
+
+def cross_current():
+    return at.ConstantCurrent(V_C, HEADING + math.pi / 2)
+
+
+def crab_angle_unknown_current(U_d=SPEED, V_c=V_C):
+    """The steady crab angle when the surge loop holds the measured surge u = U_d
+    (docs/guidance.md#line-of-sight-guidance): V_c s^2 + U_d s - V_c = 0, s = sin(beta_c)."""
+    return math.asin((math.sqrt(U_d**2 + 4 * V_c**2) - U_d) / (2 * V_c))
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_converges_on_a_line_without_current(params, line, mode):
+    c = at.LOSController(params, line, mode=mode)
+    res = at.simulate(params, line, c, 1500.0, 1.0, initial_error=three_m_left())
+    assert abs(cross_track(res)[-1]) < 1e-3
+    assert abs(res.u[-1] - SPEED) < 1e-6  # U_d defaults to the path speed
+
+
+def test_los_offset_in_a_cross_current(params, line):
+    res = at.simulate(
+        params,
+        line,
+        at.LOSController(params, line),
+        1500.0,
+        1.0,
+        initial_error=three_m_left(),
+        current=cross_current(),
+    )
+    offset = DELTA * math.tan(crab_angle_unknown_current())
+    assert offset > 0.8  # not a vanishing effect
+    assert cross_track(res)[-1] == pytest.approx(offset, abs=1e-6)
+    # sin(beta_c) = V_c / U_r with U_r the speed through the water.
+    U_r = math.hypot(res.u_r[-1], res.v_r[-1])
+    assert math.asin(V_C / U_r) == pytest.approx(crab_angle_unknown_current(), abs=1e-8)
+
+
+def test_los_offset_with_the_current_known(params, line):
+    res = at.simulate(
+        params,
+        line,
+        at.LOSController(params, line),
+        1500.0,
+        1.0,
+        initial_error=three_m_left(),
+        current=cross_current(),
+        known_current="exact",
+    )
+    assert cross_track(res)[-1] == pytest.approx(DELTA * math.tan(math.asin(V_C / SPEED)), abs=1e-6)
+
+
+@pytest.mark.parametrize("mode", ["ilos", "alos"])
+def test_ilos_alos_remove_the_offset(params, line, mode):
+    c = at.LOSController(params, line, mode=mode)
+    res = at.simulate(
+        params, line, c, 1500.0, 1.0, initial_error=three_m_left(), current=cross_current()
+    )
+    assert abs(cross_track(res)[-1]) < 1e-3
+    crab = crab_angle_unknown_current()
+    # course - heading = the crab angle
+    assert math.atan2(res.v[-1], res.u[-1]) == pytest.approx(crab, abs=1e-6)
+    if mode == "alos":
+        assert res.controller_state["beta_hat"][-1] == pytest.approx(crab, abs=1e-6)
+    else:
+        # ILOS: the integral holds atan(sigma y_int / Delta) = beta_c.
+        y_int = res.controller_state["y_int"][-1]
+        assert math.atan(c.gains["sigma"] * y_int / DELTA) == pytest.approx(crab, abs=1e-5)
+
+
+def test_controller_state_is_named_and_tau_is_the_closest_point(params, line):
+    c = at.LOSController(params, line, mode="ilos")
+    res = at.simulate(params, line, c, 200.0, 2.0, initial_error=three_m_left())
+    assert tuple(res.controller_state) == c.state_names
+    assert c.state_names == ("tau", "psi_f", "r_f", "r_f_dot", "z_psi", "z_u", "y_int")
+    for values in res.controller_state.values():
+        assert values.shape == res.t.shape
+    # On a line the closest point is the projection: along-track distance / speed.
+    dx, dy = res.x - START[0], res.y - START[1]
+    along = (dx * math.cos(HEADING) + dy * math.sin(HEADING)) / SPEED
+    np.testing.assert_allclose(res.controller_state["tau"], along, rtol=0, atol=1e-6)
+    # The filter starts at the vehicle's heading.
+    assert res.controller_state["psi_f"][0] == res.psi[0]
+
+
+def test_stateless_controllers_have_no_controller_state(params, circle, lookahead):
+    res = at.simulate(params, circle, lookahead, 1.0, 0.5)
+    assert res.controller_state == {}
+    assert lookahead.state_size == 0 and lookahead.state_names == ()
+
+
+def test_lawnmower_mission_is_completed(params):
+    wp = np.array([(0, 0), (40, 0), (40, 10), (0, 10), (0, 20), (40, 20), (40, 30), (0, 30)], float)
+    path = at.WaypointPath(wp, speed=SPEED)  # 7 legs
+    T = path.length / SPEED
+    for mode in MODES:
+        c = at.LOSController(params, path, mode=mode, U_d=0.35)
+        res = at.simulate(params, path, c, T, 1.0, current=at.ConstantCurrent(V_C, 1.0))
+        # The closest point passes the end of the path, and the vehicle every waypoint
+        # (LOS cuts the corners by about a metre with Delta = 5 m).
+        assert res.controller_state["tau"][-1] > T, mode
+        for x, y in wp:
+            assert np.min(np.hypot(res.x - x, res.y - y)) < 2.5, (mode, x, y)
+
+
+def test_stepper_snapshot_restore_with_controller_states(params, line):
+    c = at.LOSController(params, line, mode="alos")
+    a = at.Stepper(params, line, c, initial_error=three_m_left(), current=cross_current())
+    a.advance_to(50.0)
+    snap = pickle.loads(pickle.dumps(a.save()))
+    assert snap == a.save()
+    assert len(snap.controller) == 7
+    a.advance_to(150.0)
+    b = at.Stepper(params, line, c, current=cross_current())
+    b.restore(snap)
+    assert list(b.controller_state.values()) == list(snap.controller)
+    b.advance_to(150.0)
+    # One restart apart: ~100 local tolerances (rtol 1e-8) of states up to ~150.
+    for k, v in a.controller_state.items():
+        assert b.controller_state[k] == pytest.approx(v, abs=100 * 1e-8 * 150), k
+    np.testing.assert_allclose(b.state, a.state, rtol=0, atol=100 * 1e-8 * 50)
+    # A snapshot without the controller's states is refused, naming them.
+    with pytest.raises(ValueError, match="snapshot.controller"):
+        b.restore(at.StepperSnapshot(snap.t, snap.y, snap.disturbance))
+
+
+def test_forces_need_the_controller_state(params, line):
+    c = at.LOSController(params, line)
+    ref = at.ReferenceGenerator(params, line).at(0.0)
+    state = (1.0, 1.0, HEADING, 0.0, 0.0, 0.0)
+    with pytest.raises(ValueError, match="controller_state"):
+        c.forces(state, ref)
+    xc = c.initial_state(state, ref)
+    assert xc.shape == (6,)
+    F_u, F_r = c.forces(state, ref, xc)
+    assert math.isfinite(F_u) and math.isfinite(F_r)
+    assert c.state_derivatives(state, ref, xc).shape == (6,)
+    with pytest.raises(ValueError, match="controller_state"):
+        c.forces(state, ref, xc[:3])
+
+
+def test_repr_pickle_and_properties(params, line):
+    c = at.LOSController(params, line, mode="ilos", lookahead_distance=4.0, U_d=0.25, sigma=0.1)
+    assert c.mode == "ilos" and c.lookahead_distance == 4.0 and c.U_d == 0.25
+    assert c.gains["sigma"] == 0.1
+    assert c.path is line
+    assert repr(c).startswith("LOSController(") and "mode='ilos'" in repr(c)
+    c2 = pickle.loads(pickle.dumps(c))
+    assert c2 == c and repr(c2) == repr(c)
+    assert at.LOSController(params, line) != c
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"mode": "pid"}, "mode"),
+        ({"lookahead_distance": 0.0}, "lookahead_distance"),
+        ({"lookahead_distance": math.nan}, "lookahead_distance"),
+        ({"U_d": -0.1}, "U_d"),
+        ({"omega_f": 0.0}, "omega_f"),
+        ({"sigma": -1.0}, "sigma"),
+        ({"gamma_a": math.inf}, "gamma_a"),
+        ({"k_tau": 0.0}, "k_tau"),
+        ({"F_u_max": 0.0}, "F_u_max"),
+    ],
+)
+def test_bad_arguments(params, line, kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        at.LOSController(params, line, **kwargs)
+
+
+def test_a_path_without_closest_point_is_refused(params):
+    custom = at.CustomPath(lambda t: [[t, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match="path"):
+        at.LOSController(params, custom)
