@@ -203,3 +203,14 @@ def test_a_path_without_closest_point_is_refused(params):
     custom = at.CustomPath(lambda t: [[t, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.0]])
     with pytest.raises(ValueError, match="path"):
         at.LOSController(params, custom)
+
+
+def test_snapshot_pickled_without_controller_states_still_loads(params, circle, lookahead):
+    st = at.Stepper(params, circle, lookahead)
+    st.advance_to(1.0)
+    snap = st.save()
+    state = snap.__getstate__()
+    assert len(state) == 5 and len(state[4]) == 0
+    old = at.StepperSnapshot.__new__(at.StepperSnapshot)
+    old.__setstate__(state[:4])  # the 4-item state of a snapshot from before
+    assert old == snap
