@@ -25,7 +25,9 @@ Ocean currents (docs/theory.md#ocean-current): :class:`ConstantCurrent`,
 ``current=`` (what the plant feels) and ``known_current=`` (what the reference and the
 controller are told: None, a current, or "exact").
 Control and simulation: :class:`InverseDynamicsController`,
-:class:`PaperInverseDynamicsController`, :func:`simulate` (:class:`SimulationResult`),
+:class:`PaperInverseDynamicsController`, :class:`LOSController` (line-of-sight path
+following, docs/guidance.md#line-of-sight-guidance), :func:`simulate`
+(:class:`SimulationResult`),
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
 Metrics (docs/guidance.md#metrics): :func:`metrics` / :meth:`SimulationResult.metrics`,
 a flat dict of tracking-error statistics and control effort (:data:`METRIC_UNITS`).
@@ -47,6 +49,7 @@ from ._core import (
     GaussMarkovCurrent,
     InfeasibleReferenceError,
     InverseDynamicsController,
+    LOSController,
     PaperInverseDynamicsController,
     Path,
     ReferenceGenerator,
@@ -99,6 +102,7 @@ __all__ = [
     "Controller",
     "InverseDynamicsController",
     "PaperInverseDynamicsController",
+    "LOSController",
     "simulate",
     "SimulationResult",
     "Stepper",
@@ -128,6 +132,7 @@ for _obj in (
     FigureEight,
     GaussMarkovCurrent,
     InverseDynamicsController,
+    LOSController,
     PaperInverseDynamicsController,
     Path,
     ReferenceGenerator,

@@ -27,6 +27,7 @@ set(AUVTRACK_CPP_TESTS
   test_current
   test_current_physics
   test_metrics
+  test_los
 )
 
 # Per-test limit: the unoptimized sanitizer build runs the solver-heavy tests (an
