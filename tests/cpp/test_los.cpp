@@ -125,8 +125,9 @@ TEST(LOSController, CrossCurrentOffsetAndItsRemoval) {
     // The vehicle heads into the current by the crab angle; course - heading = beta_c.
     EXPECT_NEAR(end.state[2], kHeading - crab, 1e-6) << to_string(mode);
     EXPECT_NEAR(std::atan2(end.state[4], end.state[3]), crab, 1e-6) << to_string(mode);
-    if (mode == LOSMode::ALOS)
+    if (mode == LOSMode::ALOS) {
       EXPECT_NEAR(end.controller_state[index_of(*c, "beta_hat")], crab, 1e-6);
+    }
   }
 }
 
