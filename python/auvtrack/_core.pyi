@@ -637,7 +637,6 @@ def simulate(
 ) -> SimulationResult:
     """Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (GIL released)."""
 
-
 class StepperSnapshot:
     """A saved Stepper state (picklable)."""
 
