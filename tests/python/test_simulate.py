@@ -424,18 +424,15 @@ def test_formulations_agree_in_closed_loop_on_the_circle(paper_scenario, paper_r
         assert np.max(np.abs(a - b)) < 1e-6 * scale, name
 
 
-def test_ctrl_c_interrupts_a_long_simulate(params):
-    """A KeyboardInterrupt arriving while the C++ loop runs (GIL released) ends the run
-    within one signal-check interval (2000 output points) instead of after the whole
-    horizon. Without the check the interrupt would only be raised once simulate()
-    returned, so the interrupted call is compared with the time the whole run takes
-    (extrapolated from a tenth of it, measured in the same conditions)."""
+def _interrupt_a_simulate(params, ctrl, t_end, dt):
+    """(seconds the interrupted simulate() took, seconds the whole run takes): a
+    KeyboardInterrupt is sent 0.02 s into simulate(params, Circle(), ctrl, t_end, dt),
+    which must raise it; the whole run's time is extrapolated from a tenth of it,
+    measured in the same conditions."""
     import _thread
     import threading
     import time
 
-    ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0)
-    t_end, dt = 1e6, 20.0  # 50001 points; 2000 points = 4e4 s, 4 % of the run
     t0 = time.perf_counter()
     at.simulate(params, at.Circle(), ctrl, t_end=t_end / 10, dt=dt)
     full = 10 * (time.perf_counter() - t0)
@@ -453,7 +450,18 @@ def test_ctrl_c_interrupts_a_long_simulate(params):
         gc.enable()
         timer.cancel()
         timer.join()  # no late interrupt can leak into the next test
-    assert time.perf_counter() - t0 < 0.3 * full
+    return time.perf_counter() - t0, full
+
+
+def test_ctrl_c_interrupts_a_long_simulate(params):
+    """A KeyboardInterrupt arriving while the C++ loop runs (GIL released) ends the run
+    within one signal-check interval (2000 output points) instead of after the whole
+    horizon. Without the check the interrupt would only be raised once simulate()
+    returned, so the interrupted call is compared with the time the whole run takes."""
+    ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0)
+    # 50001 points; 2000 points = 4e4 s, 4 % of the run
+    elapsed, full = _interrupt_a_simulate(params, ctrl, t_end=1e6, dt=20.0)
+    assert elapsed < 0.3 * full
     # the module is still usable afterwards
     assert len(at.simulate(params, at.Circle(), ctrl, t_end=1.0, dt=0.5)) == 3
 
@@ -461,29 +469,10 @@ def test_ctrl_c_interrupts_a_long_simulate(params):
 def test_ctrl_c_interrupts_a_run_of_few_slow_points(params):
     """Ctrl-C is also honoured between the point-count checks: 501 output points 1000 s
     apart never reach the 2000-point interval, so only the time-based check (at least
-    every 0.1 s, the clock read every 64 points) can end the run early. Compared with the
-    whole run's time, extrapolated from a tenth of it."""
-    import _thread
-    import threading
-    import time
-
+    every 0.1 s, the clock read every 64 points) can end the run early."""
     ctrl = at.InverseDynamicsController(params, kp=25.0, kd=5.0)
-    t_end, dt = 5e5, 1000.0
-    t0 = time.perf_counter()
-    at.simulate(params, at.Circle(), ctrl, t_end=t_end / 10, dt=dt)
-    full = 10 * (time.perf_counter() - t0)
-    timer = threading.Timer(0.02, _thread.interrupt_main)
-    t0 = time.perf_counter()
-    gc.disable()
-    timer.start()
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            at.simulate(params, at.Circle(), ctrl, t_end=t_end, dt=dt)
-    finally:
-        gc.enable()
-        timer.cancel()
-        timer.join()
-    assert time.perf_counter() - t0 < 0.5 * full
+    elapsed, full = _interrupt_a_simulate(params, ctrl, t_end=5e5, dt=1000.0)
+    assert elapsed < 0.5 * full
 
 
 def test_ctrl_c_interrupts_a_long_reference_sample(params):
