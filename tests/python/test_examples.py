@@ -1,9 +1,12 @@
 """examples/python runs and prints what it claims (examples/fmu is exercised by
 tests/fmu/test_fmu_coupled.py)."""
+import importlib.util
+import math
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from helpers import CHECKED, PAPER_SCENARIO
@@ -50,3 +53,62 @@ def test_python_current_example(tmp_path):
     for name in ("track_current_known.png", "track_current_unknown.png", "errors.png"):
         png = out_dir / name
         assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def load_example(name):
+    found = importlib.util.spec_from_file_location(
+        name, ROOT / "examples" / "python" / f"{name}.py")
+    module = importlib.util.module_from_spec(found)
+    found.loader.exec_module(module)
+    return module
+
+
+def test_python_lawnmower_example(tmp_path, capsys):
+    lawnmower = load_example("lawnmower")
+    png = tmp_path / "lawnmower.png"
+    mission = lawnmower.main(["--out", str(png)])
+    printed = capsys.readouterr().out
+    path, table, legs, results = (mission[k] for k in ("path", "table", "legs", "results"))
+    names = ["look-ahead", "paper-literal", "LOS", "ILOS", "ALOS"]
+    assert list(table.index) == names and list(legs.index) == names
+    assert all(name in printed for name in names) and f"wrote {png}" in printed
+    # turns the vehicle can fly: the turn rate the path asks is a fraction of the steady
+    # turn rate the yaw-torque limit sustains
+    yaw_rate = lawnmower.vehicle_limits(mission["params"])[1]
+    assert path.max_curvature * lawnmower.SPEED < 0.2 * yaw_rate
+
+    # Every controller completes the mission: at the end the closest point is at the end
+    # of the path (the paper-literal law, whose position error does not converge, within
+    # a metre; the others on it), and the LOS family's closest-point state passed it.
+    for name in names:
+        assert path.length - 1.0 < table.loc[name, "s_final"] <= path.length + 1e-9, name
+    for name in ("LOS", "ILOS", "ALOS"):
+        assert results[name].controller_state["tau"][-1] > path.duration, name
+
+    # The gains ask for forces the thrusters can give: below the limits everywhere.
+    assert (table["F_u_peak"] < lawnmower.F_U_MAX).all()
+    assert (table["F_r_peak"] < lawnmower.F_R_MAX).all()
+    assert (table[["F_u_saturated_fraction", "F_r_saturated_fraction"]] == 0.0).all().all()
+
+    # At each leg end LOS holds the steady offset of docs/guidance.md (current unknown:
+    # U_r = (U_d + sqrt(U_d^2 + 4 V_c^2)) / 2), downstream: to the left on the legs along
+    # +x (legs 1, 3, 5), to the right on the way back. The margin covers what is left of
+    # the turn's transient after 10 s (Delta / U_d) time constants and the spline's
+    # residual curvature along the legs (measured: within 0.007 m).
+    U_d, V_c = lawnmower.U_D, lawnmower.CURRENT_SPEED
+    U_r = (U_d + math.sqrt(U_d**2 + 4 * V_c**2)) / 2
+    Delta = lawnmower.controllers(mission["params"], path)["LOS"].lookahead_distance
+    offset = Delta * math.tan(math.asin(V_c / U_r))
+    assert offset > 0.4  # not a vanishing effect
+    signs = [(-1) ** k for k in range(lawnmower.LEGS)]
+    for leg, sign in zip(legs.columns, signs):
+        los = legs.loc["LOS", leg]
+        assert los == pytest.approx(sign * offset, abs=0.02), leg
+        # the look-ahead controller, told nothing of the current either, is pushed downstream
+        assert np.sign(legs.loc["look-ahead", leg]) == sign, leg
+        # ILOS and ALOS integrate the offset away; after each turn their integrators,
+        # wound up by the turn's cross-track, overshoot and settle back within the leg.
+        for name in ("ILOS", "ALOS"):
+            assert abs(legs.loc[name, leg]) < 0.5 * abs(los), (name, leg)
+
+    assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -48,8 +48,10 @@ def test_converges_on_a_line_without_current(params, line, mode):
     assert abs(res.u[-1] - SPEED) < 1e-6  # U_d defaults to the path speed
 
 
-def test_los_offset_in_a_cross_current(params, line):
-    res = at.simulate(
+def los_in_the_cross_current(params, line, known_current=None):
+    """LOS with the default gains, from rest 3 m left of the line, 1500 s in the cross
+    current (told to the controller or not)."""
+    return at.simulate(
         params,
         line,
         at.LOSController(params, line),
@@ -57,7 +59,12 @@ def test_los_offset_in_a_cross_current(params, line):
         1.0,
         initial_error=three_m_left(),
         current=cross_current(),
+        known_current=known_current,
     )
+
+
+def test_los_offset_in_a_cross_current(params, line):
+    res = los_in_the_cross_current(params, line)
     offset = DELTA * math.tan(crab_angle_unknown_current())
     assert offset > 0.8  # not a vanishing effect
     assert cross_track(res)[-1] == pytest.approx(offset, abs=1e-6)
@@ -67,16 +74,7 @@ def test_los_offset_in_a_cross_current(params, line):
 
 
 def test_los_offset_with_the_current_known(params, line):
-    res = at.simulate(
-        params,
-        line,
-        at.LOSController(params, line),
-        1500.0,
-        1.0,
-        initial_error=three_m_left(),
-        current=cross_current(),
-        known_current="exact",
-    )
+    res = los_in_the_cross_current(params, line, known_current="exact")
     assert cross_track(res)[-1] == pytest.approx(DELTA * math.tan(math.asin(V_C / SPEED)), abs=1e-6)
 
 
