@@ -84,6 +84,15 @@ def test_python_lawnmower_example(tmp_path, capsys):
         assert path.length - 1.0 < table.loc[name, "s_final"] <= path.length + 1e-9, name
     for name in ("LOS", "ILOS", "ALOS"):
         assert results[name].controller_state["tau"][-1] > path.duration, name
+        # 10 % faster than the path less what the turns cost: ahead of the reference and
+        # past the path's end, so the reference-point metrics mix the geometry of legs
+        assert table.loc[name, "along_track_final"] > 10.0, name
+        assert table.loc[name, "cross_track_rms"] > 1.5 * table.loc[name, "distance_rms"], name
+    # The look-ahead controller is on schedule (its along-track error is millimetres), so
+    # the reference point is the closest point and its cross-track is the path distance.
+    assert abs(table.loc["look-ahead", "along_track_final"]) < 0.01
+    assert table.loc["look-ahead", "cross_track_rms"] == pytest.approx(
+        table.loc["look-ahead", "distance_rms"], abs=0.01)
 
     # The gains ask for forces the thrusters can give: below the limits everywhere.
     assert (table["F_u_peak"] < lawnmower.F_U_MAX).all()
@@ -99,16 +108,22 @@ def test_python_lawnmower_example(tmp_path, capsys):
     U_r = (U_d + math.sqrt(U_d**2 + 4 * V_c**2)) / 2
     Delta = lawnmower.controllers(mission["params"], path)["LOS"].lookahead_distance
     offset = Delta * math.tan(math.asin(V_c / U_r))
-    assert offset > 0.4  # not a vanishing effect
+    assert offset == pytest.approx(0.45, abs=0.005)  # the value docs/guidance.md shows
     signs = [(-1) ** k for k in range(lawnmower.LEGS)]
     for leg, sign in zip(legs.columns, signs):
         los = legs.loc["LOS", leg]
         assert los == pytest.approx(sign * offset, abs=0.02), leg
-        # the look-ahead controller, told nothing of the current either, is pushed downstream
+        # the look-ahead controller, told nothing of the current either, is pushed
+        # downstream, by its steady error: the same on every leg (mirrored)
         assert np.sign(legs.loc["look-ahead", leg]) == sign, leg
+        assert abs(legs.loc["look-ahead", leg]) == pytest.approx(
+            abs(legs.loc["look-ahead", "leg 1"]), abs=0.005), leg
         # ILOS and ALOS integrate the offset away; after each turn their integrators,
         # wound up by the turn's cross-track, overshoot and settle back within the leg.
         for name in ("ILOS", "ALOS"):
             assert abs(legs.loc[name, leg]) < 0.5 * abs(los), (name, leg)
+
+    # the paper-literal law, whose position error does not converge, drifts metres off
+    assert legs.loc["paper-literal"].abs().max() > 1.0
 
     assert png.stat().st_size > 10_000 and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
