@@ -82,6 +82,8 @@ def test_python_lawnmower_example(tmp_path, capsys):
     # a metre; the others on it), and the LOS family's closest-point state passed it.
     for name in names:
         assert path.length - 1.0 < table.loc[name, "s_final"] <= path.length + 1e-9, name
+        if name != "paper-literal":
+            assert table.loc[name, "s_final"] > path.length - 0.01, name
     for name in ("LOS", "ILOS", "ALOS"):
         assert results[name].controller_state["tau"][-1] > path.duration, name
         # 10 % faster than the path less what the turns cost: ahead of the reference and
