@@ -373,8 +373,8 @@ def waypoint_markers(ax: Any, path: Any) -> Optional[Any]:
 
 def current_arrows(ax: Any, result: Any, t_max: Optional[float] = None) -> Optional[Any]:
     """Draw the current the plant felt (``result.V_cx``, ``result.V_cy`` [m/s]) on the x-y
-    axes ``ax``: for a constant current one arrow in the upper left corner of the axes
-    (its speed and direction in the legend), for a varying one :data:`_CURRENT_ARROWS`
+    axes ``ax``: for a constant current one arrow (0.4 inch long) near the upper left corner
+    of the axes (its speed and direction in the legend), for a varying one :data:`_CURRENT_ARROWS`
     arrows at the vehicle's position at evenly spaced times up to ``t_max`` (the speed
     range in the legend; the longest arrow is 8 % of the track's extent). Returns the
     :class:`matplotlib.quiver.Quiver` (gid ``"current"``), or None when the run had no
@@ -390,16 +390,20 @@ def current_arrows(ax: Any, result: Any, t_max: Optional[float] = None) -> Optio
     style = dict(color=_CURRENT_COLOR, gid="current", label="_current", zorder=4)
     if np.ptp(vx) == 0.0 and np.ptp(vy) == 0.0:
         s, d = float(speed[0]), math.atan2(float(vy[0]), float(vx[0]))
+        # a fixed 0.4 inch arrow centred near the corner: inside the axes whatever their
+        # aspect ratio and the arrow's direction
         arrows = ax.quiver(
-            0.06,
-            0.9,
+            0.1,
+            0.86,
             vx[0] / s,
             vy[0] / s,
             transform=ax.transAxes,
             angles="uv",
-            scale_units="width",
-            scale=1.0 / 0.12,
-            width=0.008,
+            pivot="middle",
+            scale_units="inches",
+            scale=1.0 / 0.4,
+            units="inches",
+            width=0.03,
             **style,
         )
         label = f"current {s:.3g} m/s toward {d:.3g} rad"
