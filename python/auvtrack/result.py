@@ -185,7 +185,9 @@ class SimulationResult:
     def columns(self) -> Dict[str, np.ndarray]:
         """Every signal as ``{column name: array}``: the closed-loop signals under their
         attribute names (:data:`SIGNALS`), then the reference fields with the suffix
-        ``_R`` (``x_R, ..., psi_R, u_R, ..., F_u_R, F_r_R``; ``t`` not repeated). The
+        ``_R`` (``x_R, ..., psi_R, u_R, ..., F_u_R, F_r_R``; ``t`` not repeated), then
+        the controller's internal states under their names (:attr:`controller_state`:
+        ``tau, psi_f, ...`` of an LOSController; none for a stateless controller). The
         naming of :meth:`to_csv`, :meth:`to_dataframe` and the ``auvtrack`` CLI."""
         from .tables import result_columns
 

@@ -6,6 +6,9 @@ One naming rule everywhere (``SimulationResult.to_csv``, ``auvtrack simulate --o
 * closed-loop signals keep their Python attribute names: ``t, x, y, psi, u, v, r, F_u,
   F_r``, the errors ``x_e, y_e, psi_e, u_e, v_e, r_e``, the disturbance ``X_ext, Y_ext,
   N_ext``, the relative velocities ``u_r, v_r`` and the current ``V_cx, V_cy``;
+* a controller's internal states (``result.controller_state``) keep their names, after
+  the reference columns: ``tau, psi_f, r_f, r_f_dot, z_psi, z_u`` and ``y_int`` (ILOS) or
+  ``beta_hat`` (ALOS) of an ``LOSController``; a stateless controller adds none;
 * reference signals (``result.reference.<name>`` or a ``ReferenceGenerator`` sample) get
   an ``_R`` suffix: ``x_R, y_R, psi_R, u_R, v_R, r_R, F_u_R, F_r_R, gamma_R, v_P_R, ...``
   (the reference time is the same ``t`` and is not repeated);
@@ -77,11 +80,18 @@ def reference_columns(reference: Any, include_time: bool = True) -> Dict[str, np
 
 def result_columns(result: Any) -> Dict[str, np.ndarray]:
     """Every signal of a ``SimulationResult`` as named 1-D arrays: the closed-loop signals
-    (:data:`auvtrack.SIGNALS`), then the reference with the ``_R`` suffix."""
+    (:data:`auvtrack.SIGNALS`), then the reference with the ``_R`` suffix, then the
+    controller's internal states under their names (``result.controller_state``; none for
+    a stateless controller). ValueError if a state is named like another column."""
     cols: Dict[str, np.ndarray] = {
         name: np.asarray(_field(result, name), dtype=float) for name in _result.SIGNALS
     }
     cols.update(reference_columns(_field(result, "reference"), include_time=False))
+    states = getattr(result, "controller_state", None) or {}
+    for name, values in states.items():
+        if name in cols:
+            raise ValueError(f"controller state {name!r} has the name of a signal column")
+        cols[name] = np.asarray(values, dtype=float)
     n = cols["t"].shape[0]
     for name, values in cols.items():
         if values.shape != (n,):

@@ -367,34 +367,65 @@ def params_from_args(args: argparse.Namespace) -> Tuple[Any, Any]:
 
 # --------------------------------------------------------------------------- controller
 
+#: --controller values of the inverse-dynamics (trajectory-tracking) controllers.
+INVERSE_DYNAMICS = ("lookahead", "paper")
+#: --controller values of the LOSController (path following), its modes.
+LOS_MODES = ("los", "ilos", "alos")
+#: The LOS gains --los-gain sets, with their units (docs/guidance.md#line-of-sight-guidance).
+LOS_GAIN_UNITS = {
+    "omega_f": "rad/s",
+    "kp_psi": "1/s^2",
+    "kd_psi": "1/s",
+    "ki_psi": "1/s^3",
+    "k_u": "1/s",
+    "ki_u": "1/s^2",
+    "sigma": "m/s",
+    "gamma_a": "rad/(m s)",
+    "k_tau": "1/s",
+}
+#: The LOS gains that act in one mode only; the others act in every mode.
+LOS_GAIN_MODES = {"sigma": "ilos", "gamma_a": "alos"}
+#: Options of the inverse-dynamics controllers only, and of the LOS controllers only.
+_INVERSE_DYNAMICS_ONLY = (("--kp", "kp"), ("--kd", "kd"), ("--lookahead", "lookahead"))
+_LOS_ONLY = (
+    ("--lookahead-distance", "lookahead_distance"),
+    ("--U-d", "U_d"),
+    ("--los-gain", "los_gain"),
+)
+
+
+@functools.lru_cache(maxsize=1)
+def los_defaults() -> Any:
+    """An LOSController with the library's defaults (look-ahead distance, gains)."""
+    return _core.LOSController(paper().plant_params, _core.StraightLine())
+
 
 def add_controller_options(p: argparse.ArgumentParser) -> None:
-    """--controller, its gains, look-ahead distance and force limits."""
+    """--controller, its gains, look-ahead distances and force limits."""
     ctrl = paper().controller
     g = p.add_argument_group("controller (docs/theory.md#controllers)")
     g.add_argument(
         "--controller",
-        choices=("lookahead", "paper"),
+        choices=INVERSE_DYNAMICS + LOS_MODES,
         default="lookahead",
-        help="InverseDynamicsController (look-ahead) or "
-        "PaperInverseDynamicsController (paper-literal)",
+        help="trajectory tracking: InverseDynamicsController (lookahead) or "
+        "PaperInverseDynamicsController (paper-literal); path following: LOSController "
+        "in mode los, ilos (integral) or alos (adaptive)",
     )
     g.add_argument(
         "--kp",
         type=POSITIVE,
         nargs="+",
-        default=[ctrl.kp[0]],
         metavar="KP",
-        help="K_P [1/s^2]: one value or the diagonal (x y for lookahead, "
+        help="K_P [1/s^2] of lookahead/paper: one value or the diagonal (x y for lookahead, "
         f"x y psi for paper) (default {_g(ctrl.kp[0])})",
     )
     g.add_argument(
         "--kd",
         type=POSITIVE,
         nargs="+",
-        default=[ctrl.kd[0]],
         metavar="KD",
-        help=f"K_D [1/s]: one value or the diagonal (default {_g(ctrl.kd[0])})",
+        help=f"K_D [1/s] of lookahead/paper: one value or the diagonal (default {_g(ctrl.kd[0])})",
     )
     g.add_argument(
         "--lookahead",
@@ -407,14 +438,42 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
         dest="F_u_max",
         type=POSITIVE,
         metavar="N",
-        help="surge force limit |F_u| <= N [N] (default unlimited)",
+        help="surge force limit |F_u| <= N [N] (every controller; default unlimited)",
     )
     g.add_argument(
         "--F-r-max",
         dest="F_r_max",
         type=POSITIVE,
         metavar="NM",
-        help="yaw torque limit |F_r| <= NM [N m] (default unlimited)",
+        help="yaw torque limit |F_r| <= NM [N m] (every controller; default unlimited)",
+    )
+    los = los_defaults()
+    g = p.add_argument_group(
+        "path following (--controller los|ilos|alos; docs/guidance.md#line-of-sight-guidance)"
+    )
+    g.add_argument(
+        "--lookahead-distance",
+        type=POSITIVE,
+        metavar="DELTA",
+        help=f"LOS look-ahead distance Delta [m] (default {_g(los.lookahead_distance)})",
+    )
+    g.add_argument(
+        "--U-d",
+        dest="U_d",
+        type=POSITIVE,
+        metavar="M_S",
+        help="desired surge speed U_d [m/s] (default: the path speed)",
+    )
+    defaults = ", ".join(
+        f"{name} {_g(value)} {LOS_GAIN_UNITS[name]}"
+        + (f" ({LOS_GAIN_MODES[name]})" if name in LOS_GAIN_MODES else "")
+        for name, value in los.gains.items()
+    )
+    g.add_argument(
+        "--los-gain",
+        action="append",
+        metavar="NAME=VALUE",
+        help=f"set one LOS gain (> 0), e.g. sigma=0.03 (repeatable); defaults: {defaults}",
     )
 
 
@@ -422,23 +481,81 @@ def _gain(values: Sequence[float]) -> Any:
     return float(values[0]) if len(values) == 1 else tuple(float(v) for v in values)
 
 
-def build_controller(args: argparse.Namespace, params: Any) -> Any:
-    """The controller of --controller with the given gains, limits and ``params``."""
+def _reject(args: argparse.Namespace, given: Sequence[Tuple[str, str]], applies: str) -> None:
+    """UsageError naming the first option of ``given`` that was set: it applies to
+    ``applies`` only, not to --controller as given."""
+    for option, dest in given:
+        if getattr(args, dest, None) is not None:
+            raise UsageError(
+                f"{option} applies to {applies} only, not to --controller {args.controller}"
+            )
+
+
+def los_gains(args: argparse.Namespace) -> Dict[str, float]:
+    """The --los-gain settings as LOSController keyword arguments; UsageError naming
+    --los-gain and the gain for an unknown name, a value that is not > 0 or a gain of
+    another mode."""
+    gains = assignments(getattr(args, "los_gain", None), "--los-gain")
+    for name, value in gains.items():
+        if name not in LOS_GAIN_UNITS:
+            raise UsageError(
+                f"--los-gain: unknown LOS gain {shown(name)} (allowed: {', '.join(LOS_GAIN_UNITS)})"
+            )
+        try:
+            POSITIVE.check(value)
+        except BadValue as exc:
+            raise UsageError(f"--los-gain {name}: {exc}") from None
+        mode = LOS_GAIN_MODES.get(name)
+        if mode is not None and args.controller != mode:
+            raise UsageError(
+                f"--los-gain {name} applies to --controller {mode} only, "
+                f"not to --controller {args.controller}"
+            )
+    return gains
+
+
+def build_controller(args: argparse.Namespace, params: Any, path: Any) -> Any:
+    """The controller of --controller with the given gains, limits and ``params`` (the
+    controller's own vehicle model); an LOS controller follows ``path``."""
     limits = {"F_u_max": args.F_u_max, "F_r_max": args.F_r_max}
+    if args.controller in LOS_MODES:
+        _reject(args, _INVERSE_DYNAMICS_ONLY, "the inverse-dynamics controllers (lookahead, paper)")
+        kwargs = los_gains(args)
+        if args.lookahead_distance is not None:
+            kwargs["lookahead_distance"] = args.lookahead_distance
+        return _core.LOSController(
+            params, path, mode=args.controller, U_d=args.U_d, **kwargs, **limits
+        )
+    _reject(args, _LOS_ONLY, "the LOS controllers (--controller los|ilos|alos)")
+    ctrl = paper().controller
+    kp_values = [ctrl.kp[0]] if args.kp is None else args.kp
+    kd_values = [ctrl.kd[0]] if args.kd is None else args.kd
     axes = 2 if args.controller == "lookahead" else 3
-    for option, values in (("--kp", args.kp), ("--kd", args.kd)):
+    for option, values in (("--kp", kp_values), ("--kd", kd_values)):
         if len(values) not in (1, axes):
             raise UsageError(
                 f"{option} takes 1 value or {axes} (one per axis) for "
                 f"--controller {args.controller}, got {len(values)}"
             )
-    kp, kd = _gain(args.kp), _gain(args.kd)
+    kp, kd = _gain(kp_values), _gain(kd_values)
     if args.controller == "lookahead":
-        lookahead = paper().controller.lookahead if args.lookahead is None else args.lookahead
+        lookahead = ctrl.lookahead if args.lookahead is None else args.lookahead
         return _core.InverseDynamicsController(params, kp=kp, kd=kd, lookahead=lookahead, **limits)
     if args.lookahead is not None:
         raise UsageError("--lookahead applies to --controller lookahead only")
     return _core.PaperInverseDynamicsController(params, kp=kp, kd=kd, **limits)
+
+
+def describe_controller(args: argparse.Namespace, controller: Any) -> str:
+    """The summary's name of the controller: ``lookahead controller``, or for path
+    following ``LOS controller in mode ilos (Delta = 5 m, U_d = the path speed)``."""
+    if args.controller not in LOS_MODES:
+        return f"{args.controller} controller"
+    U_d = "the path speed" if controller.U_d is None else f"{controller.U_d:g} m/s"
+    return (
+        f"LOS controller in mode {controller.mode} "
+        f"(Delta = {controller.lookahead_distance:g} m, U_d = {U_d})"
+    )
 
 
 # --------------------------------------------------------------------------- reference

@@ -26,7 +26,11 @@ Vehicle parameters: --params FILE.toml ([vehicle] table: controller and plant;
 optional [plant] table: plant only), then --param (both) and --plant-param (plant only)
 override; names m11 m22 m33 Xu Xuu Yv Yvv Nr Nrr, or the rigid-body m Iz X_udot Y_vdot
 N_rdot. CSV columns are the Python attribute names (t, x, ..., F_u, F_r, x_e, ...);
-reference signals carry the suffix _R (x_R, psi_R, u_R, F_u_R, ...).
+reference signals carry the suffix _R (x_R, psi_R, u_R, F_u_R, ...); a controller's
+internal states follow under their names (LOS: tau, psi_f, r_f, r_f_dot, z_psi, z_u,
+then y_int or beta_hat). --controller los|ilos|alos follows the path at U_d (path
+following); the reference still runs and the errors x_e, ..., e_p are against it, so
+for path following read the cross-track error (docs/guidance.md#line-of-sight-guidance).
 
 examples:
   auvtrack simulate --initial-error 0.5 1 1
@@ -39,6 +43,8 @@ examples:
   auvtrack simulate --initial-error 0.5 1 1 --current 0.05 0.3 --known-current exact
   auvtrack simulate --current 0.05 0.3 --current-gm 0.01 0.002 0.01 0.02 \\
       --current-seed 7 --current-speed-bounds 0 0.1 --plot gm.png
+  auvtrack simulate --path line --speed 0.3 --controller ilos --initial-error 0 3 0 \\
+      --current 0.05 1.5708 --lookahead-distance 5 --los-gain sigma=0.05 --t-end 1500
 """
 
 
@@ -139,7 +145,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """The :class:`auvtrack.Scenario` the ``simulate`` options describe."""
     path = options.build_path(args)
     params, plant_params = options.params_from_args(args)
-    controller = options.build_controller(args, params)
+    controller = options.build_controller(args, params, path)
     horizon = options.t_end(args, path)
     current, known_current = options.build_current(args)
     options.check_current_horizon(current, horizon)
@@ -173,6 +179,15 @@ def _settling(t_settled: Optional[float]) -> str:
     if t_settled is None:
         return "|e_p| does not settle below 1 cm within the run"
     return f"|e_p| < 1 cm from t = {_number(t_settled)} s"
+
+
+def _path_following(path: Any, result: Any) -> str:
+    """The summary line of a path-following run: the final distance to the path."""
+    cross_track = path.closest_point(float(result.x[-1]), float(result.y[-1]))[1]
+    return (
+        f"path following: final cross-track error {_number(cross_track)} m (to the closest "
+        "path point, positive to the left; the errors below are against the reference)"
+    )
 
 
 def _metric_value(value: float) -> str:
@@ -233,11 +248,13 @@ def run(args: argparse.Namespace) -> int:
         m = convergence(result)
         t = result.t
         print(
-            f"{args.path} path, {args.controller} controller, t = {t[0]:g} .. {t[-1]:g} s, "
-            f"{len(t)} samples"
+            f"{args.path} path, {options.describe_controller(args, scenario.controller)}, "
+            f"t = {t[0]:g} .. {t[-1]:g} s, {len(t)} samples"
         )
         if current is not None:
             print(options.describe_current(current, scenario.known_current))
+        if args.controller in options.LOS_MODES:
+            print(_path_following(scenario.path, result))
         print(
             f"final errors: x_e = {_number(m['x_e_final'])} m, "
             f"y_e = {_number(m['y_e_final'])} m, psi_e = {_number(m['psi_e_final'])} rad; "
