@@ -10,10 +10,12 @@
 ///   inputs      X_ext, Y_ext, N_ext  -> ClosedLoopStepper::set_disturbance (held over a
 ///               step; the solver restarts only when a value changes)
 ///   outputs     x ... r, F_u, F_r, x_R ... r_R, x_e ... r_e, u_r, v_r, V_cx, V_cy
-///               <- ClosedLoopStepper::sample()
+///               <- ClosedLoopStepper::sample(); controller_tau ... controller_beta_hat,
+///               the line-of-sight controller's internal states (0 for the others)
 ///               (functions of the state: no direct feedthrough from the inputs)
-///   FMU state   ClosedLoopStepper::Snapshot (t, 8 states, disturbance); the current is a
-///               function of t and the parameters (a Gauss-Markov one of its seed)
+///   FMU state   ClosedLoopStepper::Snapshot (t, 8 states, disturbance, then the
+///               controller's internal states: none for controllers 0 and 1); the current
+///               is a function of t and the parameters (a Gauss-Markov one of its seed)
 #include "../common/signals.hpp"
 
 namespace {
@@ -43,6 +45,7 @@ ModelInfo table() {
   add_reference_outputs(m);
   add_error_outputs(m, false);
   add_water_outputs(m, true);
+  add_controller_state_outputs(m, {});
   return m;
 }
 
@@ -50,12 +53,14 @@ class ClosedLoop final : public fmi2::Model {
  public:
   ClosedLoop(const Values& v, const Experiment& ex, Interface)
       : writer_(v.info(), true, true, true, true, true),
-        stepper_(vehicle_params(v), make_path(v), make_controller(v, vehicle_params(v)),
+        path_(make_path(v)),
+        stepper_(vehicle_params(v), path_, make_controller(v, vehicle_params(v), path_),
                  InitialCondition::from_pose_error(
                      Vector3(v.real("x_e0"), v.real("y_e0"), v.real("psi_e0")),
                      InitialCondition::Velocity::Given,
                      Vector3(v.real("u0"), v.real("v0"), v.real("r0"))),
-                 setup(v, ex), Disturbance(read_disturbance(v))) {
+                 setup(v, ex), Disturbance(read_disturbance(v))),
+        states_(v.info(), *stepper_.controller()) {
     // As simulate() stops at t_end: never integrate past the experiment's stopTime.
     if (ex.stop_time_defined) stepper_.set_stop_time(ex.stop_time);
   }
@@ -69,7 +74,11 @@ class ClosedLoop final : public fmi2::Model {
   }
 
   double time() const override { return stepper_.time(); }
-  void update(Values& v) const override { writer_.write(stepper_.sample(), v); }
+  void update(Values& v) const override {
+    const Sample s = stepper_.sample();
+    writer_.write(s, v);
+    states_.write(s.controller_state, v);
+  }
   void do_step(const Values& v, double t) override {
     stepper_.set_disturbance(read_disturbance(v));  // restarts only on a change
     stepper_.advance_to(t);
@@ -79,21 +88,26 @@ class ClosedLoop final : public fmi2::Model {
     std::vector<double> n{s.t};
     append(n, s.y);
     append(n, s.disturbance);
+    n.insert(n.end(), s.controller.begin(), s.controller.end());
     return n;
   }
   void restore(const std::vector<double>& n) override {
-    require_size(n, 1 + ClosedLoopStepper::kSize + 3, "AUVClosedLoop");
+    const auto n_c = static_cast<std::size_t>(stepper_.controller()->state_size());
+    require_size(n, 1 + ClosedLoopStepper::kSize + 3 + n_c, "AUVClosedLoop");
     ClosedLoopStepper::Snapshot s;
     std::size_t pos = 0;
     s.t = n[pos++];
     take(n, pos, s.y);
     take(n, pos, s.disturbance);
+    s.controller.assign(n.begin() + static_cast<long>(pos), n.end());
     stepper_.restore(s);
   }
 
  private:
   SampleWriter writer_;
+  PathPtr path_;  ///< the reference's path, also the one a line-of-sight controller follows
   ClosedLoopStepper stepper_;
+  ControllerStateWriter states_;
 };
 
 }  // namespace

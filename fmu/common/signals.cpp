@@ -3,16 +3,20 @@
 #include "signals.hpp"
 
 #include <auvtrack/errors.hpp>
+#include <auvtrack/los.hpp>
 #include <auvtrack/reference.hpp>
 #include <auvtrack/scenario.hpp>
 #include <auvtrack/signals.hpp>
 #include <auvtrack/version.hpp>
 
+#include <algorithm>
 #include <cctype>
+#include <charconv>
 #include <cmath>
 #include <map>
 #include <memory>
 #include <optional>
+#include <stdexcept>
 
 namespace auvtrack::fmu {
 
@@ -100,6 +104,14 @@ Variable boolean_parameter(std::string name, bool start, std::string description
   return v;
 }
 
+Variable string_parameter(std::string name, std::string start, std::string description) {
+  Variable v = make(std::move(name), Causality::Parameter, Initial::Exact, std::nullopt, "",
+                    std::move(description));
+  v.type = Type::String;
+  v.string_start = std::move(start);
+  return v;
+}
+
 Variable real_input(std::string name, double start, std::string unit, std::string description) {
   return make(std::move(name), Causality::Input, Initial::None, start, std::move(unit),
               std::move(description));
@@ -148,28 +160,43 @@ void add_solver_parameters(ModelInfo& info) {
   info.add(real_parameter("atol", o.atol, "", "CVODE absolute tolerance"));
 }
 
+namespace {
+/// A lawnmower survey of five legs, 40 m long and 20 m apart.
+constexpr const char* kDefaultWaypoints = "0,0;40,0;40,20;0,20;0,40;40,40";
+}  // namespace
+
 void add_path_parameters(ModelInfo& info) {
   const Circle circle;
   const FigureEight eight;
   const StraightLine line;
-  info.add(integer_parameter("path_type", 0, "Path: 0 circle, 1 straight line, 2 figure-eight"));
+  info.add(integer_parameter("path_type", 0,
+                             "Path: 0 circle, 1 straight line, 2 figure-eight, 3 waypoints"));
   info.add(real_parameter("path_radius", circle.radius(), "m", "Circle radius"));
   info.add(real_parameter("path_rate", circle.rate(), "rad/s",
                           "Circle / figure-eight rate, theta = rate t + phase (negative "
                           "reverses the direction; 0 is invalid)"));
   info.add(real_parameter("path_amplitude", eight.amplitude(), "m", "Figure-eight amplitude"));
   info.add(real_parameter("path_phase", circle.phase(), "rad", "Circle / figure-eight phase"));
-  info.add(real_parameter("path_speed", line.speed(), "m/s", "Straight-line speed"));
+  info.add(real_parameter("path_speed", line.speed(), "m/s",
+                          "Speed along the path (straight line, waypoints)"));
   info.add(real_parameter("path_heading", line.heading(), "rad", "Straight-line heading"));
   info.add(real_parameter("path_x0", circle.center().x(), "m",
                           "Centre (circle, figure-eight) or start (line), x"));
   info.add(real_parameter("path_y0", circle.center().y(), "m",
                           "Centre (circle, figure-eight) or start (line), y"));
+  info.add(string_parameter("waypoints", kDefaultWaypoints,
+                            "Waypoints \"x1,y1;x2,y2;...\" [m] (path_type 3; at least 2 points, "
+                            "3 when closed)"));
+  info.add(boolean_parameter("waypoint_closed", false,
+                             "Waypoint path closed (periodic through the first point)"));
+  info.add(integer_parameter("waypoint_degree", 5,
+                             "Waypoint spline degree, odd, 5 to 15 (5: C4 in its parameter)"));
 }
 
 void add_controller_parameters(ModelInfo& info) {
   info.add(integer_parameter("controller", 0,
-                             "Controller: 0 look-ahead inverse dynamics, 1 paper-literal"));
+                             "Controller: 0 look-ahead inverse dynamics, 1 paper-literal, "
+                             "2 LOS, 3 integral LOS, 4 adaptive LOS"));
   const PaperScenario& paper = paper_scenario();
   info.add(real_parameter("kp", paper.kp[0], "1/s2", "Proportional gain K_P (every axis)"));
   info.add(real_parameter("kd", paper.kd[0], "1/s", "Derivative gain K_D (every axis)"));
@@ -177,6 +204,33 @@ void add_controller_parameters(ModelInfo& info) {
                           "Look-ahead distance L (controller 0 only)"));
   info.add(real_parameter("F_u_max", 0.0, "N", "Surge force limit |F_u| (0 = unlimited)"));
   info.add(real_parameter("F_r_max", 0.0, "N.m", "Yaw torque limit |F_r| (0 = unlimited)"));
+  const LOSGains g;
+  const char* los = " (controllers 2-4)";
+  info.add(real_parameter("lookahead_distance", 5.0, "m",
+                          std::string("Line-of-sight look-ahead distance Delta") + los));
+  info.add(real_parameter("U_d", 0.0, "m/s",
+                          std::string("Desired speed U_d (0 = the path speed)") + los));
+  const struct {
+    const char* name;
+    double value;
+    const char* unit;
+    const char* description;
+  } gains[] = {
+      {"omega_f", g.omega_f, "rad/s", "Heading reference-filter natural frequency"},
+      {"kp_psi", g.kp_psi, "1/s2", "Heading proportional gain"},
+      {"kd_psi", g.kd_psi, "1/s", "Heading derivative gain"},
+      {"ki_psi", g.ki_psi, "1/s3", "Heading integral gain"},
+      {"k_u", g.k_u, "1/s", "Surge-speed proportional gain"},
+      {"ki_u", g.ki_u, "1/s2", "Surge-speed integral gain"},
+      {"sigma", g.sigma, "m/s", "Integral LOS gain (controller 3)"},
+      {"gamma_a", g.gamma_a, "rad/(m.s)", "Adaptive LOS adaptation gain (controller 4)"},
+      {"k_tau", g.k_tau, "1/s", "Closest-point correction gain"},
+  };
+  for (const auto& x : gains) {
+    std::string d = x.description;
+    if (d.find("(controller") == std::string::npos) d += los;
+    info.add(real_parameter(x.name, x.value, x.unit, d));
+  }
 }
 
 void add_disturbance_inputs(ModelInfo& info) {
@@ -257,6 +311,60 @@ void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependen
     const SampleSignal& s = sample_signal(name);
     info.add(table_output(name, s.unit, s.description, dependencies));
   }
+}
+
+namespace {
+/// Units and descriptions of the line-of-sight controllers' internal states
+/// (docs/guidance.md#line-of-sight-guidance).
+struct StateSignal {
+  const char* name;
+  const char* unit;
+  const char* description;
+};
+constexpr StateSignal kLOSStates[] = {
+    {"tau", "s", "path time of the closest point"},
+    {"psi_f", "rad", "filtered desired heading (continuous)"},
+    {"r_f", "rad/s", "filtered desired yaw rate"},
+    {"r_f_dot", "rad/s2", "filtered desired yaw acceleration"},
+    {"z_psi", "rad.s", "integral of the heading error"},
+    {"z_u", "m", "integral of the surge-speed error"},
+    {"y_int", "s", "integral LOS state (controller 3)"},
+    {"beta_hat", "rad", "adaptive LOS crab-angle estimate (controller 4)"},
+};
+
+/// The union of LOSController::state_names() over the modes, in first-seen order.
+std::vector<std::string> los_state_names() {
+  std::vector<std::string> names;
+  for (LOSMode mode : {LOSMode::LOS, LOSMode::ILOS, LOSMode::ALOS}) {
+    const LOSController c(VehicleParams::paper(), std::make_shared<StraightLine>(), mode);
+    for (const auto& n : c.state_names())
+      if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
+  }
+  return names;
+}
+}  // namespace
+
+void add_controller_state_outputs(ModelInfo& info, const std::vector<std::string>& dependencies) {
+  for (const auto& name : los_state_names()) {
+    const auto* s = std::find_if(std::begin(kLOSStates), std::end(kLOSStates),
+                                 [&](const StateSignal& x) { return name == x.name; });
+    if (s == std::end(kLOSStates))
+      throw std::logic_error("no unit and description for the LOS controller state " + name);
+    info.add(real_output("controller_" + name, s->unit,
+                         sentence(std::string("LOS controller state: ") + s->description +
+                                  " (0 for controllers 0, 1)"),
+                         dependencies));
+  }
+}
+
+ControllerStateWriter::ControllerStateWriter(const ModelInfo& info, const Controller& controller) {
+  for (const auto& name : los_state_names()) all_.push_back(info.vr("controller_" + name));
+  for (const auto& name : controller.state_names()) mine_.push_back(info.vr("controller_" + name));
+}
+
+void ControllerStateWriter::write(const std::vector<double>& states, Values& v) const {
+  for (unsigned vr : all_) v[vr] = 0.0;
+  for (std::size_t i = 0; i < mine_.size() && i < states.size(); ++i) v[mine_[i]] = states[i];
 }
 
 void add_reference_outputs(ModelInfo& info) {
@@ -356,11 +464,18 @@ SimulationSetup simulation_setup(const Values& v, const Experiment& ex) {
 PathPtr make_path(const Values& v) {
   const Eigen::Vector2d origin(v.real("path_x0"), v.real("path_y0"));
   const std::map<std::string, std::string> names = {
-      {"radius", "path_radius"},      {"rate", "path_rate"},        {"amplitude", "path_amplitude"},
-      {"phase", "path_phase"},        {"speed", "path_speed"},      {"heading", "path_heading"},
-      {"center", "path_x0, path_y0"}, {"start", "path_x0, path_y0"}};
+      {"radius", "path_radius"},       {"rate", "path_rate"},
+      {"amplitude", "path_amplitude"}, {"phase", "path_phase"},
+      {"speed", "path_speed"},         {"heading", "path_heading"},
+      {"center", "path_x0, path_y0"},  {"start", "path_x0, path_y0"},
+      {"degree", "waypoint_degree"},   {"closed", "waypoint_closed"}};
   const int type = v.integer("path_type");
   try {
+    if (type == 3) {
+      const WaypointPath::Waypoints points = parse_waypoints(v.string("waypoints"));
+      return std::make_shared<WaypointPath>(
+          points, v.real("path_speed"), v.boolean("waypoint_closed"), v.integer("waypoint_degree"));
+    }
     switch (type) {
       case 0:
         return std::make_shared<Circle>(v.real("path_radius"), v.real("path_rate"), origin,
@@ -372,8 +487,8 @@ PathPtr make_path(const Values& v) {
                                              v.real("path_phase"));
       default:
         throw InvalidArgument("path_type",
-                              "must be 0 (circle), 1 (straight line) or 2 "
-                              "(figure-eight), got " +
+                              "must be 0 (circle), 1 (straight line), 2 (figure-eight) or 3 "
+                              "(waypoints), got " +
                                   std::to_string(type));
     }
   } catch (const InvalidArgument& e) {
@@ -381,7 +496,54 @@ PathPtr make_path(const Values& v) {
   }
 }
 
-ControllerPtr make_controller(const Values& v, const VehicleParams& params) {
+namespace {
+std::string trimmed(const std::string& s) {
+  const auto blank = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
+  std::size_t a = 0, b = s.size();
+  while (a < b && blank(s[a])) ++a;
+  while (b > a && blank(s[b - 1])) --b;
+  return s.substr(a, b - a);
+}
+
+/// The finite number that is all of `text`, or nothing.
+std::optional<double> finite_number(const std::string& text) {
+  double x = 0;
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, x);
+  if (text.empty() || r.ec != std::errc() || r.ptr != end || !std::isfinite(x)) return {};
+  return x;
+}
+}  // namespace
+
+WaypointPath::Waypoints parse_waypoints(const std::string& text) {
+  std::vector<std::string> items;
+  for (std::size_t a = 0;;) {
+    const std::size_t b = text.find(';', a);
+    items.push_back(text.substr(a, b == std::string::npos ? std::string::npos : b - a));
+    if (b == std::string::npos) break;
+    a = b + 1;
+  }
+  WaypointPath::Waypoints points(static_cast<Eigen::Index>(items.size()), 2);
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const std::string& item = items[i];
+    const std::size_t comma = item.find(',');
+    std::optional<double> x, y;
+    if (comma != std::string::npos) {
+      x = finite_number(trimmed(item.substr(0, comma)));
+      y = finite_number(trimmed(item.substr(comma + 1)));
+    }
+    if (!x || !y)
+      throw InvalidArgument("waypoints", "row " + std::to_string(i) + " \"" + item +
+                                             "\" is not \"x,y\" with two finite numbers (rows "
+                                             "counted from 0; the syntax is "
+                                             "\"x1,y1;x2,y2;...\")");
+    points(static_cast<Eigen::Index>(i), 0) = *x;
+    points(static_cast<Eigen::Index>(i), 1) = *y;
+  }
+  return points;
+}
+
+ControllerPtr make_controller(const Values& v, const VehicleParams& params, const PathPtr& path) {
   ActuatorLimits limits;  // 0 = unlimited
   for (const char* name : {"F_u_max", "F_r_max"}) {
     const double f = v.real(name);
@@ -400,10 +562,32 @@ ControllerPtr make_controller(const Values& v, const VehicleParams& params) {
     case 1:
       return std::make_shared<PaperInverseDynamicsController>(params, Vector3::Constant(kp),
                                                               Vector3::Constant(kd), limits);
+    case 2:
+    case 3:
+    case 4: {
+      const LOSMode mode = type == 2 ? LOSMode::LOS : type == 3 ? LOSMode::ILOS : LOSMode::ALOS;
+      const double U_d = v.real("U_d");
+      if (!(std::isfinite(U_d) && U_d >= 0.0))
+        throw InvalidArgument(
+            "U_d", "must be > 0, or 0 for the path speed (got " + fmi2::format_real(U_d) + ")");
+      LOSGains g;
+      g.omega_f = v.real("omega_f");
+      g.kp_psi = v.real("kp_psi");
+      g.kd_psi = v.real("kd_psi");
+      g.ki_psi = v.real("ki_psi");
+      g.k_u = v.real("k_u");
+      g.ki_u = v.real("ki_u");
+      g.sigma = v.real("sigma");
+      g.gamma_a = v.real("gamma_a");
+      g.k_tau = v.real("k_tau");
+      return std::make_shared<LOSController>(params, path, mode, v.real("lookahead_distance"),
+                                             U_d == 0.0 ? std::nullopt : std::optional<double>(U_d),
+                                             g, limits);
+    }
     default:
       throw InvalidArgument("controller",
-                            "must be 0 (look-ahead inverse dynamics) or 1 "
-                            "(paper-literal), got " +
+                            "must be 0 (look-ahead inverse dynamics), 1 (paper-literal), 2 (LOS), "
+                            "3 (integral LOS) or 4 (adaptive LOS), got " +
                                 std::to_string(type));
   }
 }

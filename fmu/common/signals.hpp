@@ -60,6 +60,7 @@ fmi2::Variable real_parameter(std::string name, double start, std::string unit,
                               std::string description);
 fmi2::Variable integer_parameter(std::string name, int start, std::string description);
 fmi2::Variable boolean_parameter(std::string name, bool start, std::string description);
+fmi2::Variable string_parameter(std::string name, std::string start, std::string description);
 fmi2::Variable real_input(std::string name, double start, std::string unit,
                           std::string description);
 fmi2::Variable real_output(std::string name, std::string unit, std::string description,
@@ -69,9 +70,10 @@ fmi2::Variable real_output(std::string name, std::string unit, std::string descr
 void add_vehicle_parameters(ModelInfo& info);
 void add_solver_parameters(ModelInfo& info);
 /// path_type, path_radius, path_rate, path_amplitude, path_phase, path_speed, path_heading,
-/// path_x0, path_y0.
+/// path_x0, path_y0, waypoints, waypoint_closed, waypoint_degree.
 void add_path_parameters(ModelInfo& info);
-/// controller, kp, kd, lookahead, F_u_max, F_r_max.
+/// controller, kp, kd, lookahead, F_u_max, F_r_max, and the line-of-sight controllers'
+/// lookahead_distance, U_d and gains (LOSGains: omega_f ... k_tau).
 void add_controller_parameters(ModelInfo& info);
 /// X_ext, Y_ext, N_ext (body-frame disturbance inputs, default 0).
 void add_disturbance_inputs(ModelInfo& info);
@@ -93,6 +95,10 @@ void add_water_outputs(ModelInfo& info, bool with_current, const Dependencies& d
 void add_state_outputs(ModelInfo& info, const std::string& prefix,
                        const Dependencies& dependencies = {});
 void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);
+/// Outputs controller_<name> for every internal state of the line-of-sight controllers
+/// (the union of LOSController::state_names() over the modes: tau, psi_f, r_f, r_f_dot,
+/// z_psi, z_u, y_int, beta_hat); 0 where the selected controller has no such state.
+void add_controller_state_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);
 void add_reference_outputs(ModelInfo& info);
 void add_error_outputs(ModelInfo& info, bool errors_depend_on_state);
 
@@ -101,7 +107,11 @@ VehicleParams vehicle_params(const Values& v);
 SolverOptions solver_options(const Values& v, const Experiment& ex);
 SimulationSetup simulation_setup(const Values& v, const Experiment& ex);
 PathPtr make_path(const Values& v);
-ControllerPtr make_controller(const Values& v, const VehicleParams& params);
+/// The points of a `waypoints` string "x1,y1;x2,y2;..." (blanks around the numbers are
+/// allowed); throws InvalidArgument("waypoints", ...) naming the offending item.
+WaypointPath::Waypoints parse_waypoints(const std::string& text);
+/// The controller of the controller_* parameters; a line-of-sight one follows `path`.
+ControllerPtr make_controller(const Values& v, const VehicleParams& params, const PathPtr& path);
 /// The six values named x, y, psi, u, v, r (+ suffix, e.g. "0" for x0 ... r0).
 State read_state(const Values& v, const std::string& suffix = "");
 Vector3 read_disturbance(const Values& v);
@@ -125,6 +135,17 @@ class SampleWriter {
 
  private:
   std::vector<unsigned> state_, forces_, reference_, errors_, water_;
+};
+
+/// Writes a controller's internal states to the outputs controller_<name>.
+class ControllerStateWriter {
+ public:
+  ControllerStateWriter(const ModelInfo& info, const Controller& controller);
+  /// `states`: Controller::state_names() order (Sample::controller_state).
+  void write(const std::vector<double>& states, Values& v) const;
+
+ private:
+  std::vector<unsigned> all_, mine_;  ///< every such output; the controller's, in order
 };
 
 /// Flatten / unflatten fixed-size Eigen vectors into FMU-state numbers.

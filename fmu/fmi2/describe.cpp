@@ -84,6 +84,7 @@ std::string unknown(const ModelInfo& info, unsigned vr, bool with_dependencies) 
 }
 
 std::string start_text(const Variable& v) {
+  if (v.string_start) return *v.string_start;
   if (!v.start) return "";
   switch (v.type) {
     case Type::Integer:
@@ -91,6 +92,7 @@ std::string start_text(const Variable& v) {
     case Type::Boolean:
       return *v.start != 0.0 ? "true" : "false";
     case Type::Real:
+    case Type::String:
       break;
   }
   return format_real(*v.start);
@@ -162,7 +164,7 @@ std::string model_description(const ModelInfo& info) {
     o << ">\n      <" << to_string(v.type);
     if (!v.unit.empty()) o << " unit=\"" << xml_escape(v.unit) << "\"";
     if (v.nominal) o << " nominal=\"" << format_real(*v.nominal) << "\"";
-    if (v.start) o << " start=\"" << start_text(v) << "\"";
+    if (v.start || v.string_start) o << " start=\"" << xml_escape(start_text(v)) << "\"";
     if (!v.derivative_of.empty()) o << " derivative=\"" << info.vr(v.derivative_of) + 1 << "\"";
     o << "/>\n    </ScalarVariable>\n";
   }
@@ -205,7 +207,9 @@ std::string model_description(const ModelInfo& info) {
 }
 
 std::string unit_or_dash(const Variable& v) { return v.unit.empty() ? "-" : v.unit; }
-std::string start_or_dash(const Variable& v) { return v.start ? start_text(v) : "-"; }
+std::string start_or_dash(const Variable& v) {
+  return v.start || v.string_start ? start_text(v) : "-";
+}
 
 std::string variables_html(const ModelInfo& info) {
   std::ostringstream o;
@@ -215,7 +219,7 @@ std::string variables_html(const ModelInfo& info) {
     const Variable& v = info.at(vr);
     o << "<tr><td><code>" << xml_escape(v.name) << "</code></td><td>" << vr << "</td><td>"
       << to_string(v.causality) << "</td><td>" << to_string(v.variability) << "</td><td>"
-      << to_string(v.type) << "</td><td>" << start_or_dash(v) << "</td><td>"
+      << to_string(v.type) << "</td><td>" << xml_escape(start_or_dash(v)) << "</td><td>"
       << xml_escape(unit_or_dash(v)) << "</td><td>" << xml_escape(v.description) << "</td></tr>\n";
   }
   o << "</table>\n";
@@ -229,8 +233,9 @@ std::string variables_markdown(const ModelInfo& info) {
   for (unsigned vr = 0; vr < info.size(); ++vr) {
     const Variable& v = info.at(vr);
     o << "| `" << v.name << "` | " << vr << " | " << to_string(v.causality) << " | "
-      << to_string(v.variability) << " | " << to_string(v.type) << " | " << start_or_dash(v)
-      << " | " << md_escape(unit_or_dash(v)) << " | " << md_escape(v.description) << " |\n";
+      << to_string(v.variability) << " | " << to_string(v.type) << " | "
+      << md_escape(start_or_dash(v)) << " | " << md_escape(unit_or_dash(v)) << " | "
+      << md_escape(v.description) << " |\n";
   }
   return o.str();
 }

@@ -65,16 +65,6 @@ fmi2Status no_status(fmi2Component c, const char* function, fmi2StatusKind s, co
   });
 }
 
-/// String variables: the FMUs have none, so only empty calls succeed.
-fmi2Status no_variables(fmi2Component c, const char* function, unsigned allowed,
-                        const fmi2ValueReference vr[], size_t nvr, const char* type) {
-  return call(c, function, allowed, [&]() -> fmi2Status {
-    if (nvr == 0) return fmi2OK;
-    throw CallError(std::string(function) + ": the FMU has no " + type +
-                    " variables (value reference " + std::to_string(vr ? vr[0] : 0) + ")");
-  });
-}
-
 }  // namespace
 
 extern "C" {
@@ -189,8 +179,8 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
-  (void)value;
-  return no_variables(c, "fmi2GetString", kGet, vr, nvr, "String");
+  return call(c, "fmi2GetString", kGet,
+              [&] { return Instance::from(c)->get_string(vr, nvr, value); });
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -213,8 +203,8 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
-  (void)value;
-  return no_variables(c, "fmi2SetString", kSetDiscrete, vr, nvr, "String");
+  return call(c, "fmi2SetString", kSetDiscrete,
+              [&] { return Instance::from(c)->set_string(vr, nvr, value); });
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {

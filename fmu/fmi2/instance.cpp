@@ -49,8 +49,9 @@ bool is_calculated(const Variable& v) {
 constexpr char kSerialMagic[8] = {'A', 'U', 'V', 'F', 'M', 'U', '2', '\0'};
 constexpr std::size_t kGuidBytes = 40;
 constexpr std::size_t kSerialHead = sizeof kSerialMagic + kGuidBytes + sizeof(std::uint64_t);
-/// No auvtrack FMU state holds more numbers than this (they hold about 100).
-constexpr std::uint64_t kMaxStateNumbers = 1u << 16;
+/// No auvtrack FMU state holds more numbers than this (they hold about 100, plus a sixth
+/// of the length of their String parameters).
+constexpr std::uint64_t kMaxStateNumbers = 1u << 20;
 constexpr double kFormatVersion = 1.0;
 
 /// The GUID as stored in a serialized state: fixed width, NUL padded.
@@ -105,6 +106,8 @@ std::string set_away_from_defaults(const Values& values) {
   std::string out;
   for (unsigned i = 0; i < values.size(); ++i) {
     const Variable& v = values.info().at(i);
+    if (v.string_start && values.string_at(i) != *v.string_start)
+      out += (out.empty() ? "" : ", ") + v.name + " = \"" + values.string_at(i) + '"';
     if (is_calculated(v) || !v.start || values[i] == *v.start) continue;
     out += (out.empty() ? "" : ", ") + v.name + " = " + number(values[i]);
   }
@@ -393,6 +396,29 @@ fmi2Status Instance::set_values(Type type, const char* function, const fmi2Value
   return fmi2OK;
 }
 
+fmi2Status Instance::get_string(const fmi2ValueReference vr[], std::size_t n, fmi2String value[]) {
+  if (n == 0) return fmi2OK;
+  if (!vr || !value) throw CallError("fmi2GetString: NULL argument");
+  for (std::size_t i = 0; i < n; ++i) variable(vr[i], Type::String, "fmi2GetString");
+  for (std::size_t i = 0; i < n; ++i) value[i] = values_.string_at(vr[i]).c_str();
+  return fmi2OK;
+}
+
+fmi2Status Instance::set_string(const fmi2ValueReference vr[], std::size_t n,
+                                const fmi2String value[]) {
+  if (n == 0) return fmi2OK;
+  if (!vr || !value) throw CallError("fmi2SetString: NULL argument");
+  for (std::size_t i = 0; i < n; ++i) {  // all or nothing
+    const Variable& v = variable(vr[i], Type::String, "fmi2SetString");
+    check_settable(v, mode_, 0.0, "fmi2SetString");
+    if (!value[i]) throw CallError("fmi2SetString: the value of " + v.name + " is NULL");
+  }
+  for (std::size_t i = 0; i < n; ++i) values_.set_string(vr[i], value[i]);
+  parameters_changed_ = true;  // String variables are parameters
+  outputs_stale_ = true;
+  return fmi2OK;
+}
+
 fmi2Status Instance::set_real(const fmi2ValueReference vr[], std::size_t n,
                               const fmi2Real value[]) {
   return set_values(Type::Real, "fmi2SetReal", vr, n, value);
@@ -410,12 +436,56 @@ fmi2Status Instance::set_boolean(const fmi2ValueReference vr[], std::size_t n,
 
 // ---------------------------------------------------------------- FMU state
 
+namespace {
+/// String values in FMU-state numbers: the length, then the bytes packed six to a number
+/// (an integer below 2^48, exact in a double), first byte lowest.
+constexpr std::size_t kBytesPerNumber = 6;
+
+void append_string(std::vector<double>& n, const std::string& text) {
+  n.push_back(static_cast<double>(text.size()));
+  for (std::size_t i = 0; i < text.size(); i += kBytesPerNumber) {
+    std::uint64_t packed = 0;
+    for (std::size_t k = 0; k < kBytesPerNumber && i + k < text.size(); ++k)
+      packed |= std::uint64_t(static_cast<unsigned char>(text[i + k])) << (8 * k);
+    n.push_back(static_cast<double>(packed));
+  }
+}
+
+/// The string at n[pos] (advancing pos), or an explanation in `problem`.
+std::string take_string(const std::vector<double>& n, std::size_t& pos, std::string& problem) {
+  if (pos >= n.size()) return problem = "it is truncated", "";
+  const double length = n[pos++];
+  const double room = static_cast<double>(n.size() - pos) * kBytesPerNumber;
+  if (!(length >= 0 && length == std::trunc(length) && length <= room))
+    return problem = "a string length of " + number(length) + " does not fit", "";
+  const auto size = static_cast<std::size_t>(length);
+  std::string text;
+  for (std::size_t i = 0; i < size; i += kBytesPerNumber) {
+    const double x = n[pos++];
+    if (!(x >= 0 && x < 281474976710656.0 && x == std::trunc(x)))  // 2^48
+      return problem = "a string holds " + number(x) + ", not six packed bytes", "";
+    const auto packed = static_cast<std::uint64_t>(x);
+    const std::size_t k_end = std::min(kBytesPerNumber, size - i);
+    if (k_end < kBytesPerNumber && (packed >> (8 * k_end)) != 0)
+      return problem = "a string's last number holds bytes beyond its length", "";
+    for (std::size_t k = 0; k < k_end; ++k) {
+      const auto byte = static_cast<char>((packed >> (8 * k)) & 0xff);
+      if (byte == '\0') return problem = "a string holds a NUL byte", "";
+      text += byte;
+    }
+  }
+  return text;
+}
+}  // namespace
+
 std::vector<double> Instance::save_numbers() const {
   std::vector<double> n = {kFormatVersion,         static_cast<double>(mode_),
                            experiment_.start_time, experiment_.tolerance_defined ? 1.0 : 0.0,
                            experiment_.tolerance,  experiment_.stop_time_defined ? 1.0 : 0.0,
                            experiment_.stop_time,  static_cast<double>(values_.size())};
   n.insert(n.end(), values_.data().begin(), values_.data().end());
+  // The String parameters (an FMU without any has no such part).
+  for (unsigned vr : info().strings()) append_string(n, values_.string_at(vr));
   // In initialization mode the model is provisional: it is rebuilt from the values.
   const bool with_model = model_ && mode_ != kInitializationMode;
   n.push_back(with_model ? 1.0 : 0.0);
@@ -446,7 +516,8 @@ bool mode_of(Interface kind, double m, unsigned& mode) {
 Instance::Decoded Instance::decode_state(const std::vector<double>& n, const char* function) const {
   const std::string invalid = std::string(function) + ": the FMU state is invalid: ";
   const auto refuse = [&](const std::string& why) { return Refused(invalid + why); };
-  // Layout: version, mode, experiment (5), count, values (count), with_model,
+  // Layout: version, mode, experiment (5), count, values (count), the String parameters
+  // (each its length and packed bytes; none without String variables), with_model,
   // [model count, model numbers].
   constexpr std::size_t head = 8;
   const std::size_t count = values_.size();
@@ -479,21 +550,30 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n, const cha
       throw refuse(v.name + " must be an Integer (got " + number(x) + ")");
     if (v.type == Type::Boolean && x != 0.0 && x != 1.0)
       throw refuse(v.name + " must be a Boolean, 0 or 1 (got " + number(x) + ")");
+    if (v.type == Type::String) continue;  // its slot stays 0; the text follows
     d.values[i] = x;  // Real parameters: checked when the model is built from them
   }
-  const bool with_model = flag(n[head + count], "the model flag");
+  std::size_t pos = head + count;  // the String parameters, then the model flag
+  for (unsigned vr : info().strings()) {
+    std::string problem;
+    std::string text = take_string(n, pos, problem);
+    if (!problem.empty()) throw refuse(info().at(vr).name + ": " + problem);
+    d.values.set_string(vr, std::move(text));
+  }
+  if (pos >= n.size()) throw refuse("it is truncated");
+  const bool with_model = flag(n[pos], "the model flag");
   const bool needs_model = d.mode != kInstantiated && d.mode != kInitializationMode;
   if (with_model != needs_model && d.mode != kError)
     throw refuse(std::string(with_model ? "a model" : "no model") + " in state " +
                  mode_name(d.mode));
   if (!with_model) {
-    if (n.size() != head + count + 1) throw refuse("numbers follow its end");
+    if (n.size() != pos + 1) throw refuse("numbers follow its end");
     return d;
   }
-  if (n.size() < head + count + 2) throw refuse("it is truncated");
-  const std::size_t m = n.size() - (head + count + 2);
-  if (n[head + count + 1] != static_cast<double>(m))
-    throw refuse("the model part declares " + number(n[head + count + 1]) + " numbers, " +
+  if (n.size() < pos + 2) throw refuse("it is truncated");
+  const std::size_t m = n.size() - (pos + 2);
+  if (n[pos + 1] != static_cast<double>(m))
+    throw refuse("the model part declares " + number(n[pos + 1]) + " numbers, " +
                  std::to_string(m) + " follow");
   const std::vector<double> model_numbers(n.end() - static_cast<long>(m), n.end());
   for (double x : model_numbers)

@@ -109,6 +109,9 @@ class Instance {
   fmi2Status set_integer(const fmi2ValueReference vr[], std::size_t n, const fmi2Integer value[]);
   fmi2Status get_boolean(const fmi2ValueReference vr[], std::size_t n, fmi2Boolean value[]);
   fmi2Status set_boolean(const fmi2ValueReference vr[], std::size_t n, const fmi2Boolean value[]);
+  /// The pointers stay valid until the string is set again or the instance is freed.
+  fmi2Status get_string(const fmi2ValueReference vr[], std::size_t n, fmi2String value[]);
+  fmi2Status set_string(const fmi2ValueReference vr[], std::size_t n, const fmi2String value[]);
   fmi2Status get_state(fmi2FMUstate* state);
   fmi2Status set_state(fmi2FMUstate state);
   fmi2Status free_state(fmi2FMUstate* state);

@@ -21,6 +21,8 @@ const char* to_string(Type t) {
       return "Integer";
     case Type::Boolean:
       return "Boolean";
+    case Type::String:
+      return "String";
   }
   return "?";
 }
@@ -99,6 +101,13 @@ std::vector<unsigned> ModelInfo::derivatives() const {
   return out;
 }
 
+std::vector<unsigned> ModelInfo::strings() const {
+  std::vector<unsigned> out;
+  for (unsigned i = 0; i < variables_.size(); ++i)
+    if (variables_[i].type == Type::String) out.push_back(i);
+  return out;
+}
+
 std::vector<unsigned> ModelInfo::states() const {
   std::vector<unsigned> out;
   for (unsigned d : derivatives()) out.push_back(vr(variables_[d].derivative_of));
@@ -118,6 +127,14 @@ void ModelInfo::check() const {
     if (v.type == Type::Boolean && !v.unit.empty()) fail(v, "a Boolean has no unit");
     if (v.type == Type::Boolean && v.start && *v.start != 0.0 && *v.start != 1.0)
       fail(v, "a Boolean starts at 0 (false) or 1 (true)");
+    if (v.type == Type::String) {
+      if (v.causality != Causality::Parameter) fail(v, "a String must be a parameter");
+      if (!v.unit.empty()) fail(v, "a String has no unit");
+      if (v.start || !v.string_start) fail(v, "a String starts at its string_start");
+      if (v.string_start->find('\0') != std::string::npos) fail(v, "a String holds no NUL");
+    } else if (v.string_start) {
+      fail(v, "only a String has a string_start");
+    }
     switch (v.causality) {
       case Causality::Parameter:
         if (v.variability != Variability::Fixed && v.variability != Variability::Tunable)
@@ -138,9 +155,10 @@ void ModelInfo::check() const {
           fail(v, "an output is continuous or discrete");
         break;
     }
-    if ((v.initial == Initial::Exact || v.initial == Initial::Approx) && !v.start)
+    const bool has_start = v.start || v.string_start;
+    if ((v.initial == Initial::Exact || v.initial == Initial::Approx) && !has_start)
       fail(v, "initial exact/approx needs a start value");
-    if (v.initial == Initial::Calculated && v.start) fail(v, "calculated has no start value");
+    if (v.initial == Initial::Calculated && has_start) fail(v, "calculated has no start value");
     if (!v.unit.empty() && !find_unit(v.unit)) fail(v, "unknown unit " + v.unit);
     for (const auto& d : v.dependencies)
       if (!has(d)) fail(v, "unknown dependency " + d);
@@ -163,8 +181,10 @@ std::string ModelInfo::canonical_text() const {
     const auto& v = variables_[i];
     o << i << '|' << v.name << '|' << to_string(v.type) << '|' << to_string(v.causality) << '|'
       << to_string(v.variability) << '|' << to_string(v.initial) << '|'
-      << (v.start ? format_real(*v.start) : std::string("-")) << '|' << v.unit << '|'
-      << v.description << '|' << v.dependencies_known << '|';
+      << (v.start          ? format_real(*v.start)
+          : v.string_start ? '"' + *v.string_start + '"'
+                           : std::string("-"))
+      << '|' << v.unit << '|' << v.description << '|' << v.dependencies_known << '|';
     for (const auto& d : v.dependencies) o << d << ',';
     o << '|' << v.derivative_of << '|' << (v.nominal ? format_real(*v.nominal) : "-") << '\n';
   }
@@ -204,6 +224,9 @@ const std::vector<Unit>& ModelInfo::units() {
       {"rad/s2", 0, 0, -2, 1, "radian per second squared"},
       {"1/s", 0, 0, -1, 0, "per second (derivative gain)"},
       {"1/s2", 0, 0, -2, 0, "per second squared (proportional gain)"},
+      {"1/s3", 0, 0, -3, 0, "per second cubed (integral gain)"},
+      {"rad/(m.s)", 0, -1, -1, 1, "radian per metre second (adaptation gain)"},
+      {"rad.s", 0, 0, 1, 1, "radian second (integral of an angle)"},
       {"kg", 1, 0, 0, 0, "kilogram"},
       {"kg.m2", 1, 2, 0, 0, "kilogram square metre (inertia; quadratic yaw drag)"},
       {"kg/s", 1, 0, -1, 0, "kilogram per second (linear drag)"},
@@ -235,9 +258,11 @@ const std::vector<LogCategory>& ModelInfo::log_categories() {
   return table;
 }
 
-Values::Values(const ModelInfo& info) : info_(&info), v_(info.size(), 0.0) {
-  for (unsigned i = 0; i < info.size(); ++i)
+Values::Values(const ModelInfo& info) : info_(&info), v_(info.size(), 0.0), s_(info.size()) {
+  for (unsigned i = 0; i < info.size(); ++i) {
     if (info.at(i).start) v_[i] = *info.at(i).start;
+    if (info.at(i).string_start) s_[i] = *info.at(i).string_start;
+  }
 }
 
 int Values::integer(const std::string& name) const { return static_cast<int>(v_[info_->vr(name)]); }

@@ -10,7 +10,8 @@
 ///
 /// Value references are the positions in the table (0, 1, ...), one space for all types.
 /// Integer and Boolean variables are stored as doubles in Values (exact for |n| < 2^53;
-/// a Boolean is 0 or 1).
+/// a Boolean is 0 or 1). String variables (parameters only) are kept in a separate
+/// string store of Values; their slot among the doubles stays 0.
 ///
 /// This header does not include the FMI headers: the XML generator (a host program) and
 /// the model files use it without fmpy's c-code.
@@ -25,7 +26,7 @@
 
 namespace auvtrack::fmi2 {
 
-enum class Type { Real, Integer, Boolean };
+enum class Type { Real, Integer, Boolean, String };
 enum class Causality { Parameter, Input, Output, Local };
 enum class Variability { Fixed, Tunable, Discrete, Continuous };
 /// Initial attribute; None = not written (inputs: FMI 2.0 forbids it there).
@@ -55,8 +56,10 @@ struct Variable {
   Causality causality = Causality::Local;
   Variability variability = Variability::Continuous;
   Initial initial = Initial::None;
-  std::optional<double> start;  ///< required for parameters and inputs
-  std::string unit;             ///< "" = dimensionless / none; else a Unit name
+  std::optional<double> start;  ///< required for parameters and inputs (not String ones)
+  /// A String variable's start value (required: String variables are parameters).
+  std::optional<std::string> string_start;
+  std::string unit;  ///< "" = dimensionless / none; else a Unit name
   std::string description;
   /// Direct dependencies, by name (ModelStructure: outputs on inputs/states, derivatives
   /// on states/inputs). Empty with `dependencies_known` = depends on none.
@@ -105,6 +108,8 @@ class ModelInfo {
   std::vector<unsigned> states() const;
   std::vector<unsigned> derivatives() const;
   std::size_t number_of_continuous_states() const { return derivatives().size(); }
+  /// The String variables' value references, ascending.
+  std::vector<unsigned> strings() const;
 
   /// Throws std::logic_error if the table is inconsistent (missing start values, unknown
   /// units or dependencies, illegal causality/variability/initial combinations).
@@ -134,6 +139,10 @@ class Values {
   int integer(const std::string& name) const;
   /// A Boolean variable's value.
   bool boolean(const std::string& name) const { return v_[info_->vr(name)] != 0.0; }
+  /// A String variable's value (by name or value reference; "" for other types).
+  const std::string& string(const std::string& name) const { return s_[info_->vr(name)]; }
+  const std::string& string_at(unsigned vr) const { return s_[vr]; }
+  void set_string(unsigned vr, std::string text) { s_[vr] = std::move(text); }
   std::size_t size() const noexcept { return v_.size(); }
   const std::vector<double>& data() const noexcept { return v_; }
   std::vector<double>& data() noexcept { return v_; }
@@ -142,6 +151,7 @@ class Values {
  private:
   const ModelInfo* info_;
   std::vector<double> v_;
+  std::vector<std::string> s_;  ///< the String variables' values (by vr; "" elsewhere)
 };
 
 /// What fmi2SetupExperiment said.

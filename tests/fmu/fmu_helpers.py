@@ -91,13 +91,15 @@ class Instance:
         self.fmu.exitInitializationMode()
         return self
 
-    def set(self, **values: float) -> None:
+    def set(self, **values) -> None:
         for name, value in values.items():
             v = self.vars[name]
             if v.type == "Integer":
                 self.fmu.setInteger([v.valueReference], [int(value)])
             elif v.type == "Boolean":
                 self.fmu.setBoolean([v.valueReference], [bool(value)])
+            elif v.type == "String":
+                self.fmu.setString([v.valueReference], [value])
             else:
                 self.fmu.setReal([v.valueReference], [float(value)])
 
@@ -143,7 +145,14 @@ def outputs(filename: str) -> List[str]:
 
 
 def python_signal(res, name: str) -> np.ndarray:
-    """A SimulationResult column named as the FMU outputs are (x_R -> reference.x)."""
+    """A SimulationResult column named as the FMU outputs are (x_R -> reference.x;
+    controller_tau -> controller_state["tau"], zeros where the controller has no such
+    state, as the FMUs output)."""
+    if name.startswith("controller_"):
+        state = name[len("controller_"):]
+        if state in res.controller_state:
+            return np.asarray(res.controller_state[state])
+        return np.zeros_like(np.asarray(res.t))
     if name.endswith("_R"):
         return np.asarray(getattr(res.reference, name[:-2]))
     return np.asarray(getattr(res, name))

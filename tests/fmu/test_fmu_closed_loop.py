@@ -30,7 +30,9 @@ def test_default_equals_paper_scenario(fmus):
     res = at.Scenario.paper().run(t_end=T_END, dt=DT)
     assert len(f) == len(res.t) == 6001
     worst = compare_closed_loop(f, res, outputs(fmus["AUVClosedLoop"]))
-    assert len(worst) == 24  # state, forces, reference, errors, u_r, v_r, V_cx, V_cy
+    # state, forces, reference, errors, u_r, v_r, V_cx, V_cy; the 8 LOS controller
+    # states (0 for this controller)
+    assert len(worst) == 24 + 8
     # The FMU really runs the paper scenario (docs/paper.md#paper-scenario): kN peaks (at
     # t = 0), then convergence.
     s = PAPER_SCENARIO

@@ -83,6 +83,9 @@ def test_model_structure_declares_the_feedthrough(fmus):
     assert deps["F_u"] == deps["F_r"] == set(STATE)
     assert all(deps[n] == set() for n in REF)
     assert all(deps[e] == {s} for e, s in zip(ERR, STATE))
+    # the LOS controller states: at the start time they follow the inputs
+    los = [n for n in deps if n.startswith("controller_")]
+    assert len(los) == 8 and all(deps[n] == set(STATE) for n in los)
     # AUVClosedLoop: no output depends directly on the disturbance inputs.
     md = read_model_description(fmus["AUVClosedLoop"])
     assert all(u.dependencies == [] for u in md.outputs)

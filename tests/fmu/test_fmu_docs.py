@@ -33,8 +33,8 @@ def test_docs_variable_tables_match_the_fmus(fmus, name):
         assert (int(vr), causality, variability, type_) == (
             v.valueReference, v.causality, v.variability, v.type), v.name
         assert (start == "-") == (v.start is None), v.name
-        if v.type == "Boolean":
-            assert start == v.start, v.name  # "true" / "false"
+        if v.type in ("Boolean", "String"):
+            assert start == v.start, v.name  # "true" / "false", the text as is
         elif v.start is not None:
             assert float(start) == float(v.start), v.name
         assert unit == (v.unit or "-"), v.name

@@ -152,7 +152,14 @@ BAD = [
     ("AUVTracker", dict(path_type=2, path_rate=0.0), ["path_rate"]),
     ("AUVClosedLoop", dict(path_type=7), ["path_type", "7"]),
     ("AUVTracker", dict(path_type=7), ["path_type"]),
-    ("AUVClosedLoop", dict(controller=2), ["controller"]),
+    ("AUVClosedLoop", dict(controller=7), ["controller", "7"]),
+    ("AUVTracker", dict(controller=5), ["controller", "5"]),
+    ("AUVClosedLoop", dict(controller=2, lookahead_distance=0.0), ["lookahead_distance"]),
+    ("AUVTracker", dict(controller=3, sigma=-1.0), ["sigma"]),
+    ("AUVClosedLoop", dict(controller=4, U_d=-0.1), ["U_d", "0 for the path speed"]),
+    ("AUVClosedLoop", dict(path_type=3, waypoint_degree=6), ["waypoint_degree", "odd"]),
+    ("AUVTracker", dict(path_type=3, waypoint_degree=17), ["waypoint_degree"]),
+    ("AUVClosedLoop", dict(path_type=3, path_speed=0.0), ["path_speed"]),
     ("AUVClosedLoop", dict(F_u_max=-5.0), ["F_u_max"]),
     ("AUVClosedLoop", dict(path_radius=float("nan")), ["path_radius"]),
     ("AUVPlant", dict(Xu=-1.0), ["Xu"]),
@@ -213,6 +220,9 @@ def test_illegal_calls_and_unsupported_functions_are_errors_with_a_reason(fmus):
         (lambda: inst.fmu.getReal([9999]), "unknown value reference"),
         (lambda: inst.fmu.getInteger([0]), "is a Real variable"),
         (lambda: inst.fmu.getBoolean([0]), "is a Real variable"),
+        (lambda: inst.fmu.getString([0]), "is a Real variable"),
+        (lambda: inst.fmu.setString([inst.vr(["waypoints"])[0]], ["0,0;1,1"]),
+         "fixed parameter"),
         (lambda: inst.fmu.getDirectionalDerivative([0], [1], [1.0]), "not supported"),
         (lambda: inst.fmu.getRealOutputDerivatives([0], [1]), "not supported"),
         (lambda: inst.fmu.cancelStep(), "not supported"),
@@ -224,13 +234,16 @@ def test_illegal_calls_and_unsupported_functions_are_errors_with_a_reason(fmus):
         assert e.value.status == FMI2_ERROR
         assert reason in inst.log.messages[-1][2], (reason, inst.log.messages[-1])
     inst.free()
-    # The FMUs without Boolean variables say so.
-    for name in ("AUVPlant", "AUVTracker"):
-        inst = Instance(fmus[name]).initialize()
+    # An FMU without Boolean (String) variables says so: AUVPlant (AUVTracker has the
+    # Boolean waypoint_closed and the String waypoints).
+    for call, type_ in [(lambda fmu: fmu.getBoolean([0]), "Boolean"),
+                        (lambda fmu: fmu.getString([0]), "String"),
+                        (lambda fmu: fmu.setString([0], ["x"]), "String")]:
+        inst = Instance(fmus["AUVPlant"]).initialize()
         with pytest.raises(FMICallException) as e:
-            inst.fmu.getBoolean([0])
+            call(inst.fmu)
         assert e.value.status == FMI2_ERROR
-        assert "no Boolean variables" in inst.log.messages[-1][2], inst.log.messages[-1]
+        assert f"no {type_} variables" in inst.log.messages[-1][2], inst.log.messages[-1]
         inst.free()
 
 

@@ -16,11 +16,18 @@ from fmu_helpers import PAPER_SCENARIO
 VEHICLE = ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")
 SOLVER = ("rtol", "atol")
 PATH = ("path_type", "path_radius", "path_rate", "path_amplitude", "path_phase",
-        "path_speed", "path_heading", "path_x0", "path_y0")
-CONTROLLER = ("controller", "kp", "kd", "lookahead", "F_u_max", "F_r_max")
+        "path_speed", "path_heading", "path_x0", "path_y0", "waypoints", "waypoint_closed",
+        "waypoint_degree")
+LOS_GAINS = ("omega_f", "kp_psi", "kd_psi", "ki_psi", "k_u", "ki_u", "sigma", "gamma_a",
+             "k_tau")
+CONTROLLER = (("controller", "kp", "kd", "lookahead", "F_u_max", "F_r_max",
+               "lookahead_distance", "U_d") + LOS_GAINS)
 STATE = ("x", "y", "psi", "u", "v", "r")
 REF = tuple(s + "_R" for s in STATE)
 ERR = tuple(s + "_e" for s in STATE)
+#: The line-of-sight controllers' internal states (LOSController.state_names, all modes).
+CONTROLLER_STATES = tuple("controller_" + n for n in (
+    "tau", "psi_f", "r_f", "r_f_dot", "z_psi", "z_u", "y_int", "beta_hat"))
 CURRENT = ("current_model", "current_speed", "current_direction", "current_gm_mu_speed",
            "current_gm_sigma_speed", "current_gm_mu_direction", "current_gm_sigma_direction",
            "current_gm_speed_min", "current_gm_speed_max", "current_gm_sample_interval",
@@ -32,7 +39,8 @@ EXPECTED = {
         parameter=(VEHICLE + SOLVER + PATH + CONTROLLER
                    + ("x_e0", "y_e0", "psi_e0", "u0", "v0", "r0") + CURRENT),
         input=("X_ext", "Y_ext", "N_ext"),
-        output=STATE + ("F_u", "F_r") + REF + ERR + ("u_r", "v_r", "V_cx", "V_cy")),
+        output=(STATE + ("F_u", "F_r") + REF + ERR + ("u_r", "v_r", "V_cx", "V_cy")
+                + CONTROLLER_STATES)),
     "AUVPlant": dict(
         parameter=VEHICLE + SOLVER + ("x0", "y0", "psi0", "u0", "v0", "r0"),
         input=("F_u", "F_r", "X_ext", "Y_ext", "N_ext", "V_cx", "V_cy"),
@@ -40,7 +48,7 @@ EXPECTED = {
     "AUVTracker": dict(
         parameter=VEHICLE + SOLVER + PATH + CONTROLLER,
         input=STATE,
-        output=("F_u", "F_r") + REF + ERR),
+        output=("F_u", "F_r") + REF + ERR + CONTROLLER_STATES),
 }
 
 PAPER = at.VehicleParams.paper()
@@ -53,7 +61,10 @@ DEFAULTS = dict(
     current_model=0, current_speed=0, current_direction=0, current_gm_mu_speed=0.01,
     current_gm_sigma_speed=0.005, current_gm_mu_direction=0.01, current_gm_sigma_direction=0.01,
     current_gm_speed_min=0, current_gm_speed_max=0, current_gm_sample_interval=1,
-    current_seed=0)
+    current_seed=0, waypoint_degree=5, lookahead_distance=5, U_d=0,
+    # the line-of-sight gains: LOSController's defaults (docs/guidance.md)
+    omega_f=0.5, kp_psi=1.92, kd_psi=2.4, ki_psi=0.512, k_u=0.4, ki_u=0.04, sigma=0.05,
+    gamma_a=0.005, k_tau=0.5)
 PAPER_STATE = PAPER_SCENARIO["initial_state"]
 
 
@@ -81,8 +92,13 @@ def test_variables_causality_and_defaults(fmus, name):
             assert float(v.start) == pytest.approx(DEFAULTS[n], rel=1e-15, abs=0), n
         if v.causality == "parameter":
             assert (v.variability, v.initial) == ("fixed", "exact"), n
-        if n in ("path_type", "controller", "current_model", "current_seed"):
+        if n in ("path_type", "controller", "current_model", "current_seed", "waypoint_degree"):
             assert v.type == "Integer"
+    if name != "AUVPlant":  # the waypoints: a String, a Boolean; a lawnmower by default
+        assert (vars_["waypoints"].type, vars_["waypoints"].start) == (
+            "String", "0,0;40,0;40,20;0,20;0,40;40,40")
+        assert (vars_["waypoint_closed"].type, vars_["waypoint_closed"].start) == (
+            "Boolean", "false")
     if name == "AUVClosedLoop":  # the controller does not know the current by default
         assert (vars_["current_known"].type, vars_["current_known"].start) == ("Boolean", "false")
     # value references are unique and the table positions
