@@ -550,7 +550,11 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n, const cha
       throw refuse(v.name + " must be an Integer (got " + number(x) + ")");
     if (v.type == Type::Boolean && x != 0.0 && x != 1.0)
       throw refuse(v.name + " must be a Boolean, 0 or 1 (got " + number(x) + ")");
-    if (v.type == Type::String) continue;  // its slot stays 0; the text follows
+    if (v.type == Type::String) {  // its slot is 0; the text follows the values
+      if (x != 0.0)
+        throw refuse(v.name + " is a String: its number must be 0 (got " + number(x) + ")");
+      continue;
+    }
     d.values[i] = x;  // Real parameters: checked when the model is built from them
   }
   std::size_t pos = head + count;  // the String parameters, then the model flag

@@ -12,8 +12,10 @@ child process (a crash is a failure naming the case).
 The serialized layout the crafted cases edit (little-endian): 8 bytes magic, 40 bytes
 GUID, a uint64 count, then that many doubles: format version, mode, startTime,
 toleranceDefined, tolerance, stopTimeDefined, stopTime, the number of variables, one
-value per variable (by value reference), the model flag, and with a model the count of
-the model's numbers and the numbers (time first).
+value per variable (by value reference; 0 for a String), then for each String variable
+(AUVClosedLoop's and AUVTracker's `waypoints`) its length in bytes and the bytes packed
+six to a number (first byte lowest), the model flag, and with a model the count of the
+model's numbers and the numbers (time first).
 """
 
 from __future__ import annotations
@@ -82,7 +84,12 @@ def _crafted(data: bytes, inst: Fmu):
                                                           data[HEAD:]))
     n_vars = int(numbers[7])
     assert n_vars == len(inst.md.modelVariables)
-    flag_at = 8 + n_vars
+    flag_at = 8 + n_vars  # after the String parameters
+    strings = []  # (position of the length, length)
+    for v in inst.md.modelVariables:
+        if v.type == "String":
+            strings.append((flag_at, int(numbers[flag_at])))
+            flag_at += 1 + -(-strings[-1][1] // 6)
     calculated = {8 + v.valueReference for v in inst.md.modelVariables
                   if v.causality in ("output", "local")}
     cases = [("valid", data, False)]
@@ -130,6 +137,18 @@ def _crafted(data: bytes, inst: Fmu):
     if inst.kind == "CoSimulation":
         edit("time before startTime", **{f"p{time_at}": -1.0})
         edit("time after stopTime", p5=1.0, p6=0.5)
+    for at_length, length in strings:
+        first = at_length + 1
+        edit("string length + 1", **{f"p{at_length}": length + 1.0})
+        edit("string length - 1", **{f"p{at_length}": length - 1.0})
+        edit("string length 2^61", **{f"p{at_length}": 2.0 ** 61})
+        edit("string length -1", **{f"p{at_length}": -1.0})
+        edit("string length 0.5", **{f"p{at_length}": 0.5})
+        edit("string bytes 2^48", **{f"p{first}": 2.0 ** 48})
+        edit("string bytes -1", **{f"p{first}": -1.0})
+        edit("string bytes 0.5", **{f"p{first}": 0.5})
+        edit("string with a NUL byte", **{f"p{first}": numbers[first] - numbers[first] % 256})
+        edit("string slot among the values not 0", **{f"p{8 + inst.vr('waypoints')}": 1.0})
     for pname, bad in (("m11", -1.0), ("m33", 0.0), ("Xu", -5.0), ("atol", 0.0),
                        ("path_type", 7.0), ("path_type", 0.5), ("controller", 1e10),
                        ("path_rate", 0.0), ("kp", -1.0), ("lookahead", 0.0)):
