@@ -451,26 +451,30 @@ void append_string(std::vector<double>& n, const std::string& text) {
   }
 }
 
-/// The string at n[pos] (advancing pos), or an explanation in `problem`.
-std::string take_string(const std::vector<double>& n, std::size_t& pos, std::string& problem) {
-  if (pos >= n.size()) return problem = "it is truncated", "";
+/// The string at n[pos] (advancing pos); Refused (`invalid` + what is wrong) for
+/// numbers that are not a length and its packed bytes.
+std::string take_string(const std::vector<double>& n, std::size_t& pos,
+                        const std::string& invalid) {
+  const auto refuse = [&](const std::string& why) { return Refused(invalid + why); };
+  if (pos >= n.size()) throw refuse("it is truncated");
   const double length = n[pos++];
   const double room = static_cast<double>(n.size() - pos) * kBytesPerNumber;
   if (!(length >= 0 && length == std::trunc(length) && length <= room))
-    return problem = "a string length of " + number(length) + " does not fit", "";
+    throw refuse("a string length of " + number(length) + " does not fit");
   const auto size = static_cast<std::size_t>(length);
+  const auto limit = static_cast<double>(std::uint64_t(1) << (8 * kBytesPerNumber));
   std::string text;
   for (std::size_t i = 0; i < size; i += kBytesPerNumber) {
     const double x = n[pos++];
-    if (!(x >= 0 && x < 281474976710656.0 && x == std::trunc(x)))  // 2^48
-      return problem = "a string holds " + number(x) + ", not six packed bytes", "";
+    if (!(x >= 0 && x < limit && x == std::trunc(x)))
+      throw refuse("the string holds " + number(x) + ", not six packed bytes");
     const auto packed = static_cast<std::uint64_t>(x);
-    const std::size_t k_end = std::min(kBytesPerNumber, size - i);
-    if (k_end < kBytesPerNumber && (packed >> (8 * k_end)) != 0)
-      return problem = "a string's last number holds bytes beyond its length", "";
-    for (std::size_t k = 0; k < k_end; ++k) {
+    const std::size_t bytes = std::min(kBytesPerNumber, size - i);
+    if (bytes < kBytesPerNumber && (packed >> (8 * bytes)) != 0)
+      throw refuse("the string's last number holds bytes beyond its length");
+    for (std::size_t k = 0; k < bytes; ++k) {
       const auto byte = static_cast<char>((packed >> (8 * k)) & 0xff);
-      if (byte == '\0') return problem = "a string holds a NUL byte", "";
+      if (byte == '\0') throw refuse("the string holds a NUL byte");
       text += byte;
     }
   }
@@ -558,12 +562,8 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n, const cha
     d.values[i] = x;  // Real parameters: checked when the model is built from them
   }
   std::size_t pos = head + count;  // the String parameters, then the model flag
-  for (unsigned vr : info().strings()) {
-    std::string problem;
-    std::string text = take_string(n, pos, problem);
-    if (!problem.empty()) throw refuse(info().at(vr).name + ": " + problem);
-    d.values.set_string(vr, std::move(text));
-  }
+  for (unsigned vr : info().strings())
+    d.values.set_string(vr, take_string(n, pos, invalid + info().at(vr).name + ": "));
   if (pos >= n.size()) throw refuse("it is truncated");
   const bool with_model = flag(n[pos], "the model flag");
   const bool needs_model = d.mode != kInstantiated && d.mode != kInitializationMode;
