@@ -1,7 +1,7 @@
 /// @file metrics.cpp
 /// Python side of metrics.hpp: the metrics of a stored SimulationResult (the arrays fed to
-/// the C++ MetricsAccumulator), their keys and units. auvtrack.metrics() (metrics.py)
-/// takes the controller's lookahead and limits from the result.
+/// the C++ MetricsAccumulator), their keys and units. auvtrack.metrics() (result.py)
+/// takes the controller's lookahead and limits and the path from the result.
 #include "common.hpp"
 
 namespace auvtrack::python {
@@ -54,14 +54,35 @@ Array column(const py::object& owner, const char* name, const std::string& label
   return a;
 }
 
+/// Where each array of MetricsArrays comes from: result.<name>, or result.reference.<name>.
+struct ResultColumn {
+  const double* MetricsArrays::* array;
+  bool reference;
+  const char* name;
+};
+constexpr std::array<ResultColumn, 11> kResultColumns = {{
+    {&MetricsArrays::x, false, "x"},
+    {&MetricsArrays::y, false, "y"},
+    {&MetricsArrays::psi, false, "psi"},
+    {&MetricsArrays::psi_e, false, "psi_e"},
+    {&MetricsArrays::F_u, false, "F_u"},
+    {&MetricsArrays::F_r, false, "F_r"},
+    {&MetricsArrays::x_R, true, "x"},
+    {&MetricsArrays::y_R, true, "y"},
+    {&MetricsArrays::psi_R, true, "psi"},
+    {&MetricsArrays::x_dot_R, true, "x_dot"},
+    {&MetricsArrays::y_dot_R, true, "y_dot"},
+}};
+
 py::dict result_metrics(const py::object& result, const py::object& window, const py::object& band,
                         double lookahead, std::optional<double> F_u_max,
-                        std::optional<double> F_r_max) {
+                        std::optional<double> F_r_max, std::shared_ptr<Path> path) {
   MetricsOptions o;
   o.window = parse_window(window);
   parse_band(band, o);
   o.lookahead = lookahead;
   o.limits = ActuatorLimits{F_u_max, F_r_max};
+  o.path = std::move(path);
   o.validate();
 
   const Array t = column(result, "t", "t", -1);
@@ -69,27 +90,16 @@ py::dict result_metrics(const py::object& result, const py::object& window, cons
   if (!py::hasattr(result, "reference"))
     throw InvalidArgument("result", "has no reference (a SimulationResult is needed)");
   const py::object ref = result.attr("reference");
-  const Array x = column(result, "x", "x", n), y = column(result, "y", "y", n),
-              psi = column(result, "psi", "psi", n), psi_e = column(result, "psi_e", "psi_e", n),
-              F_u = column(result, "F_u", "F_u", n), F_r = column(result, "F_r", "F_r", n),
-              x_R = column(ref, "x", "reference.x", n), y_R = column(ref, "y", "reference.y", n),
-              psi_R = column(ref, "psi", "reference.psi", n),
-              x_dot_R = column(ref, "x_dot", "reference.x_dot", n),
-              y_dot_R = column(ref, "y_dot", "reference.y_dot", n);
   MetricsArrays a;
   a.n = static_cast<std::size_t>(n);
   a.t = t.data();
-  a.x = x.data();
-  a.y = y.data();
-  a.psi = psi.data();
-  a.psi_e = psi_e.data();
-  a.F_u = F_u.data();
-  a.F_r = F_r.data();
-  a.x_R = x_R.data();
-  a.y_R = y_R.data();
-  a.psi_R = psi_R.data();
-  a.x_dot_R = x_dot_R.data();
-  a.y_dot_R = y_dot_R.data();
+  std::vector<Array> arrays;  // keeps the (converted) arrays alive while a points into them
+  arrays.reserve(kResultColumns.size());
+  for (const ResultColumn& c : kResultColumns) {
+    const std::string label = c.reference ? std::string("reference.") + c.name : c.name;
+    arrays.push_back(column(c.reference ? ref : result, c.name, label, n));
+    a.*c.array = arrays.back().data();
+  }
   const Metrics m = compute_metrics(a, o);
   py::dict d;
   for (const auto& [key, value] : m) d[py::str(key)] = value;
@@ -109,13 +119,16 @@ void bind_metrics(py::module_& m) {
   m.attr("METRIC_SIGNALS") = signals;
   m.def("result_metrics", &result_metrics, "result"_a, "window"_a = py::none(), "band"_a = 0.01,
         "lookahead"_a = 1.0, "F_u_max"_a = py::none(), "F_r_max"_a = py::none(),
+        "path"_a = py::none(),
         "The tracking metrics of a SimulationResult as a flat dict (keys METRIC_UNITS, in "
         "order), computed by the C++ metrics accumulator on its arrays "
         "(docs/guidance.md#metrics). window: None (the whole run) or (t_a, t_b) [s] inside "
         "the run; band: the settling band [m or rad], one number or {signal: band}; "
         "lookahead: L [m] > 0 of e_L; F_u_max [N], F_r_max [N m]: the controller's limits "
-        "(None: unlimited). auvtrack.metrics() takes lookahead and the limits from the "
-        "result. Raises ValueError naming the bad argument.");
+        "(None: unlimited); path: the run's path, whose closest point gives path_error "
+        "(None, or a path without closest_point such as a CustomPath: the path_error "
+        "values are NaN). auvtrack.metrics() takes lookahead, the limits and the path from "
+        "the result. Raises ValueError naming the bad argument.");
 }
 
 }  // namespace auvtrack::python

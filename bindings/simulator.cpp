@@ -123,9 +123,10 @@ class ResultColumns {
       block_.row(kControllerRow + k)[i] = s.controller_state[k];
   }
 
-  /// The SimulationResult; it keeps the controller's look-ahead distance and limits (what
-  /// its metrics need).
-  py::object result(const SolverStats& stats, const Controller& controller) const {
+  /// The SimulationResult; it keeps the controller's look-ahead distance and limits and the
+  /// path (what its metrics need).
+  py::object result(const SolverStats& stats, const Controller& controller,
+                    const std::shared_ptr<Path>& path) const {
     using namespace py::literals;
     block_.require_complete();
     py::dict signals, internal;
@@ -137,7 +138,7 @@ class ResultColumns {
         signals, result_class("ReferenceTrajectory")(**block_.reference_views(kNumSampleFields)),
         stats_dict(stats), "lookahead"_a = point_lookahead(controller),
         "F_u_max"_a = controller.limits().F_u_max, "F_r_max"_a = controller.limits().F_r_max,
-        "controller_state"_a = internal);
+        "controller_state"_a = internal, "path"_a = path);
   }
 
  private:
@@ -252,8 +253,8 @@ or a callable t -> (V_cx, V_cy) [m/s]. The initial condition and the results' x,
 u, v, r are over ground; u_r, v_r are relative to the water, V_cx, V_cy the current.
 known_current: the current the reference generator and the controller are told: None
 (none), "exact" (the plant's current), or a current / callable (an estimate).
-The result records the controller's lookahead and limits (what its metrics() needs,
-docs/guidance.md#metrics).
+The result records the controller's lookahead and limits and the path (what its
+metrics() needs, docs/guidance.md#metrics).
 The GIL is released while the C++ core runs; Ctrl-C (KeyboardInterrupt) is honoured
 every 2000 output points and at least every 0.1 s. Raises ValueError (bad argument),
 auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";
@@ -314,7 +315,7 @@ void bind_simulator(py::module_& m) {
           stats = simulate([&columns](const Sample& s) { columns.write(s); }, plant, p, c, t_end,
                            dt, ic, setup, dist);
         }
-        return columns.result(stats, *c);
+        return columns.result(stats, *c, path);
       },
       "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a, "initial_error"_a = py::none(),
       "initial_velocity"_a = "rest", "initial_state"_a = py::none(), "disturbance"_a = py::none(),

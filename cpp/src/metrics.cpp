@@ -10,14 +10,16 @@ namespace auvtrack {
 namespace {
 
 constexpr std::array<MetricSignal, kNumMetricSignals> kSignals = {
-    MetricSignal::e_p, MetricSignal::e_L, MetricSignal::along_track, MetricSignal::cross_track,
-    MetricSignal::psi_e};
+    MetricSignal::e_p,         MetricSignal::e_L,        MetricSignal::along_track,
+    MetricSignal::cross_track, MetricSignal::path_error, MetricSignal::psi_e};
 constexpr std::array<const char*, 7> kErrorStatistics = {"iae", "ise",   "itae",    "rms",
                                                          "max", "final", "settling"};
 constexpr std::array<const char*, 5> kEffortStatistics = {"abs_int", "sq_int", "tv", "peak",
                                                           "saturated_fraction"};
 constexpr std::array<const char*, 2> kEfforts = {"F_u", "F_r"};
 constexpr std::size_t kPsiE = static_cast<std::size_t>(MetricSignal::psi_e);
+constexpr std::size_t kPathError = static_cast<std::size_t>(MetricSignal::path_error);
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 std::string number(double v) {
   std::ostringstream os;
@@ -44,6 +46,8 @@ const char* to_string(MetricSignal s) {
       return "along_track";
     case MetricSignal::cross_track:
       return "cross_track";
+    case MetricSignal::path_error:
+      return "path_error";
     case MetricSignal::psi_e:
       return "psi_e";
   }
@@ -99,9 +103,15 @@ void MetricsOptions::validate() const {
 
 MetricsOptions MetricsOptions::for_controller(const Controller& controller,
                                               double default_lookahead) {
+  return for_controller(controller, nullptr, default_lookahead);
+}
+
+MetricsOptions MetricsOptions::for_controller(const Controller& controller, PathPtr path,
+                                              double default_lookahead) {
   MetricsOptions o;
   o.limits = controller.limits();
   o.lookahead = point_lookahead(controller).value_or(default_lookahead);
+  o.path = std::move(path);
   return o;
 }
 
@@ -135,11 +145,32 @@ const std::vector<std::pair<std::string, std::string>>& metric_units() {
 
 // ------------------------------------------------------------------ accumulator
 
-MetricsAccumulator::MetricsAccumulator(const MetricsOptions& options) : options_(options) {
+MetricsAccumulator::MetricsAccumulator(const MetricsOptions& options)
+    : options_(options), has_closest_point_(options.path != nullptr) {
   options_.validate();
 }
 
-MetricsAccumulator::Point MetricsAccumulator::point_of(const MetricsInput& in) const {
+double MetricsAccumulator::path_error(double x, double y) {
+  if (!has_closest_point_) return kNaN;
+  ClosestPoint c;
+  if (path_s_) {
+    c = options_.path->closest_point(x, y, *path_s_);
+  } else {
+    try {
+      c = options_.path->closest_point(x, y);
+    } catch (const InvalidArgument& e) {
+      // Path's default closest_point: a path without one (FunctionPath). Any other error
+      // (a bad query point) is the caller's.
+      if (e.parameter() != "path") throw;
+      has_closest_point_ = false;
+      return kNaN;
+    }
+  }
+  path_s_ = c.s;
+  return c.cross_track;
+}
+
+MetricsAccumulator::Point MetricsAccumulator::point_of(const MetricsInput& in) {
   const double L = options_.lookahead;
   const double dx = in.x - in.x_R, dy = in.y - in.y_R;
   const double b = std::atan2(in.y_dot_R, in.x_dot_R);
@@ -152,6 +183,7 @@ MetricsAccumulator::Point MetricsAccumulator::point_of(const MetricsInput& in) c
   p.v[static_cast<std::size_t>(MetricSignal::e_L)] = std::hypot(lx, ly);
   p.v[static_cast<std::size_t>(MetricSignal::along_track)] = dx * cb + dy * sb;
   p.v[static_cast<std::size_t>(MetricSignal::cross_track)] = -dx * sb + dy * cb;
+  p.v[kPathError] = path_error(in.x, in.y);
   p.v[kPsiE] = in.psi_e;
   p.v[kNumMetricSignals] = in.F_u;
   p.v[kNumMetricSignals + 1] = in.F_r;
@@ -179,12 +211,16 @@ void MetricsAccumulator::add(const MetricsInput& in) {
                           "the output points must be added in strictly increasing time "
                           "order, got t = " +
                               number(in.t) + " after t = " + number(last_.t));
+  if (window_done_) {  // past t_b: only the time is still needed (order, result()'s range)
+    ++added_;
+    last_.t = in.t;
+    return;
+  }
   const Point p = point_of(in);
   if (added_ == 0) first_t_ = p.t;
   ++added_;
   const Point previous = last_;
   last_ = p;
-  if (window_done_) return;
   if (!options_.window) {
     feed(p);
     return;
@@ -256,19 +292,19 @@ Metrics MetricsAccumulator::result() const {
                                           number(last_.t) + "] s");
   }
   const double length = last_fed_.t - t_start_;
-  const double nan = std::numeric_limits<double>::quiet_NaN();
   Metrics m;
   m.reserve(metric_units().size());
   for (std::size_t i = 0; i < kNumMetricSignals; ++i) {
     const ErrorStats& s = errors_[i];
     const std::string name = to_string(kSignals[i]);
-    const std::array<double, 7> values = {s.iae,
-                                          s.ise,
-                                          s.itae,
-                                          std::sqrt(s.ise / length),
-                                          s.max,
-                                          s.final,
-                                          s.outside ? nan : s.settling};
+    std::array<double, 7> values = {s.iae,
+                                    s.ise,
+                                    s.itae,
+                                    std::sqrt(s.ise / length),
+                                    s.max,
+                                    s.final,
+                                    s.outside ? kNaN : s.settling};
+    if (i == kPathError && !has_closest_point_) values.fill(kNaN);  // no path to measure
     for (std::size_t k = 0; k < values.size(); ++k)
       m.emplace_back(name + "_" + kErrorStatistics[k], values[k]);
   }
@@ -283,22 +319,33 @@ Metrics MetricsAccumulator::result() const {
 
 // ------------------------------------------------------------------ stored arrays
 
+namespace {
+/// Each field of MetricsInput with the array of MetricsArrays that holds it.
+struct ArrayField {
+  double MetricsInput::* input;
+  const double* MetricsArrays::* array;
+};
+constexpr std::array<ArrayField, 12> kArrayFields = {{
+    {&MetricsInput::t, &MetricsArrays::t},
+    {&MetricsInput::x, &MetricsArrays::x},
+    {&MetricsInput::y, &MetricsArrays::y},
+    {&MetricsInput::psi, &MetricsArrays::psi},
+    {&MetricsInput::psi_e, &MetricsArrays::psi_e},
+    {&MetricsInput::F_u, &MetricsArrays::F_u},
+    {&MetricsInput::F_r, &MetricsArrays::F_r},
+    {&MetricsInput::x_R, &MetricsArrays::x_R},
+    {&MetricsInput::y_R, &MetricsArrays::y_R},
+    {&MetricsInput::psi_R, &MetricsArrays::psi_R},
+    {&MetricsInput::x_dot_R, &MetricsArrays::x_dot_R},
+    {&MetricsInput::y_dot_R, &MetricsArrays::y_dot_R},
+}};
+}  // namespace
+
 Metrics compute_metrics(const MetricsArrays& a, const MetricsOptions& options) {
   MetricsAccumulator acc(options);
   for (std::size_t i = 0; i < a.n; ++i) {
     MetricsInput in;
-    in.t = a.t[i];
-    in.x = a.x[i];
-    in.y = a.y[i];
-    in.psi = a.psi[i];
-    in.psi_e = a.psi_e[i];
-    in.F_u = a.F_u[i];
-    in.F_r = a.F_r[i];
-    in.x_R = a.x_R[i];
-    in.y_R = a.y_R[i];
-    in.psi_R = a.psi_R[i];
-    in.x_dot_R = a.x_dot_R[i];
-    in.y_dot_R = a.y_dot_R[i];
+    for (const ArrayField& f : kArrayFields) in.*f.input = (a.*f.array)[i];
     acc.add(in);
   }
   return acc.result();

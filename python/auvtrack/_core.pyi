@@ -608,9 +608,11 @@ def result_metrics(
     lookahead: float = 1.0,
     F_u_max: Optional[float] = None,
     F_r_max: Optional[float] = None,
+    path: Optional[Path] = None,
 ) -> Dict[str, float]:
-    """The tracking metrics of a SimulationResult (auvtrack.metrics takes lookahead and the
-    limits from the result)."""
+    """The tracking metrics of a SimulationResult (auvtrack.metrics takes lookahead, the
+    limits and the path from the result; without a path, or with a path that has no
+    closest_point, the path_error values are NaN)."""
 
 # ----------------------------------------------------------------- simulation (simulator.cpp)
 

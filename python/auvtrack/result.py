@@ -122,14 +122,18 @@ class SimulationResult:
 
     The names are :data:`SIGNALS`; ``state`` and ``errors`` stack them as (N, 6) arrays.
 
-    What :meth:`metrics` needs of the controller, set by :func:`simulate`: ``lookahead``
-    (its look-ahead distance L [m]; None for a controller without one) and its actuator
-    limits ``F_u_max`` [N], ``F_r_max`` [N m] (None: unlimited). They default to None.
+    What :meth:`metrics` needs of the run, set by :func:`simulate`: the controller's
+    ``lookahead`` (its look-ahead distance L [m]; None for a controller without one) and
+    its actuator limits ``F_u_max`` [N], ``F_r_max`` [N m] (None: unlimited), and the
+    ``path`` of the run (its closest point gives ``path_error``). They default to None.
+    A :class:`auvtrack.CustomPath` has no closest point, so it is not pickled with the
+    result (its callable may not be picklable; the metrics are the same without it).
     """
 
     lookahead: Optional[float] = None
     F_u_max: Optional[float] = None
     F_r_max: Optional[float] = None
+    path: Optional[Any] = None
 
     def __init__(
         self,
@@ -141,6 +145,7 @@ class SimulationResult:
         lookahead: Optional[float] = None,
         F_u_max: Optional[float] = None,
         F_r_max: Optional[float] = None,
+        path: Optional[Any] = None,
     ):
         for name, values in _arrays(signals, SIGNALS, "SimulationResult").items():
             setattr(self, name, values)
@@ -155,6 +160,10 @@ class SimulationResult:
         for name, value in (("lookahead", lookahead), ("F_u_max", F_u_max), ("F_r_max", F_r_max)):
             if value is not None:
                 setattr(self, name, float(value))
+        if path is not None:
+            if not isinstance(path, _core.Path):
+                raise ValueError(f"SimulationResult: path must be a Path, got {path!r}")
+            self.path = path
         self.controller_state: Dict[str, np.ndarray] = {}
         for name, values in (controller_state or {}).items():
             a = np.asarray(values, dtype=float)
@@ -167,6 +176,12 @@ class SimulationResult:
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def __getstate__(self) -> Dict[str, Any]:
+        state = dict(self.__dict__)
+        if isinstance(state.get("path"), _core.CustomPath):
+            del state["path"]
+        return state
 
     @property
     def state(self) -> np.ndarray:
@@ -265,7 +280,7 @@ def _grid_repr(cls: str, t: np.ndarray, stats: Mapping[str, Any] = None) -> str:
 
 
 #: The error signals of the metrics, in key order: ``e_p, e_L, along_track, cross_track,
-#: psi_e``.
+#: path_error, psi_e``.
 METRIC_SIGNALS: Tuple[str, ...] = tuple(_core.METRIC_SIGNALS)
 
 #: SI unit of every metric key, in key order (e.g. ``METRIC_UNITS["e_p_iae"] == "m s"``,
@@ -289,8 +304,13 @@ def metrics(
     interpolation there. ``band``: the settling band, one number [m for distances, rad for
     ``psi_e``] for every signal or a dict ``{signal: band}`` for some of them (the others
     keep 0.01). ``lookahead``: L [m] of ``e_L``; default the controller's (the result's
-    ``lookahead``), else 1 m. The saturation level of the effort metrics is the
-    controller's limits (the result's ``F_u_max``, ``F_r_max``).
+    ``lookahead``), else 1 m (a controller without a look-ahead point, such as
+    :class:`auvtrack.PaperInverseDynamicsController` or :class:`auvtrack.LOSController`).
+    The saturation level of the effort metrics is the controller's limits (the result's
+    ``F_u_max``, ``F_r_max``). ``path_error`` is the signed distance to the result's
+    ``path`` by its closest point, tracked from each output point to the next; its keys are
+    NaN when the result has no path or the path has no closest point (a
+    :class:`auvtrack.CustomPath`).
 
     Keys ``<signal>_<statistic>`` in :data:`METRIC_UNITS` order; ``*_settling`` is the
     time [s] from which on the value stays inside the band, NaN when it never does.
@@ -307,4 +327,5 @@ def metrics(
         lookahead=lookahead,
         F_u_max=getattr(result, "F_u_max", None),
         F_r_max=getattr(result, "F_r_max", None),
+        path=getattr(result, "path", None),
     )

@@ -13,7 +13,15 @@
 ///                  with b = atan2(y_R', x_R') the path direction at the reference point
 ///                  (over ground; not the reference's beta, which is over the water when
 ///                  a current is known)
+///   path_error   = the signed distance from p to the path by its closest point,
+///                  ClosestPoint::cross_track, positive to the left of the direction of
+///                  travel                                           [m]
 ///   e_L          = |p + L (cos psi, sin psi) - p_R - L (cos psi_R, sin psi_R)|     [m]
+///                  with L the controller's look-ahead distance; L = 1 m (or the
+///                  MetricsOptions::lookahead given) for a controller without a look-ahead
+///                  point (PaperInverseDynamicsController, LOSController: its lookahead
+///                  distance Delta is a guidance parameter along the path, not a point on
+///                  the vehicle)
 ///   psi_e        = wrap(psi - psi_R)                                [rad]
 /// Statistics of each signal's absolute value over the window [t_a, t_b] (trapezoid rule
 /// on the output points in the window; a window end between two output points gets the
@@ -25,9 +33,15 @@
 /// (total variation over the points), peak (max |F|), saturated_fraction (the time with
 /// |F| at the controller's limit over t_b - t_a; 0 without a limit).
 ///
-/// The signed distance to the path (path_error) needs the closest point of the path; the
-/// Path interface does not offer it yet, so its keys are not produced (MetricSignal lists
-/// the signals that are).
+/// path_error follows the closest point along the path: the first output point takes the
+/// global closest point (Path::closest_point without a guess), every later one the local
+/// closest point nearest to the previous point's arc length s (s_guess), so on a
+/// self-crossing path (FigureEight) it stays on the branch being travelled instead of
+/// jumping to the other one where that is nearer. Every output point is tracked, also
+/// those before the window. On an open WaypointPath the closest point may be an end, where
+/// cross_track is the offset normal to the end tangent. Without a path
+/// (MetricsOptions::path null) or with a path that has no closest_point (FunctionPath), the
+/// path_error keys are present with NaN values, so the key set is always the same.
 
 #include <auvtrack/controller.hpp>
 #include <auvtrack/simulator.hpp>
@@ -42,9 +56,9 @@
 namespace auvtrack {
 
 /// The error signals of the metrics, in key order.
-enum class MetricSignal { e_p, e_L, along_track, cross_track, psi_e };
-constexpr std::size_t kNumMetricSignals = 5;
-/// "e_p", "e_L", "along_track", "cross_track", "psi_e".
+enum class MetricSignal { e_p, e_L, along_track, cross_track, path_error, psi_e };
+constexpr std::size_t kNumMetricSignals = 6;
+/// "e_p", "e_L", "along_track", "cross_track", "path_error", "psi_e".
 const char* to_string(MetricSignal s);
 
 /// The numbers one output point contributes (a Sample holds them all).
@@ -59,8 +73,8 @@ struct MetricsInput {
   static MetricsInput of(const Sample& s);
 };
 
-/// The look-ahead distance L [m] of a controller that has one (InverseDynamicsController),
-/// else none.
+/// The look-ahead distance L [m] of a controller that has a look-ahead point
+/// (InverseDynamicsController), else none (PaperInverseDynamicsController, LOSController).
 std::optional<double> point_lookahead(const Controller& controller);
 
 struct MetricsOptions {
@@ -70,8 +84,11 @@ struct MetricsOptions {
   double lookahead = 1.0;
   /// The controller's limits: the saturation level of the effort metrics.
   ActuatorLimits limits{};
+  /// The path of the run, for path_error (null, or a path without closest_point: the
+  /// path_error keys are NaN).
+  PathPtr path;
   /// Band [m or rad] > 0 of the settling time, per MetricSignal (default 0.01 m, 0.01 rad).
-  std::array<double, kNumMetricSignals> bands{0.01, 0.01, 0.01, 0.01, 0.01};
+  std::array<double, kNumMetricSignals> bands{0.01, 0.01, 0.01, 0.01, 0.01, 0.01};
 
   /// The same band for every signal.
   void set_band(double band);
@@ -81,8 +98,11 @@ struct MetricsOptions {
   void validate() const;
 
   /// The lookahead and the limits of `controller`: point_lookahead(controller), else
-  /// `default_lookahead` [m].
+  /// `default_lookahead` [m]; no path (the path_error keys are NaN).
   static MetricsOptions for_controller(const Controller& controller,
+                                       double default_lookahead = 1.0);
+  /// The same with the path of the run (for path_error).
+  static MetricsOptions for_controller(const Controller& controller, PathPtr path,
                                        double default_lookahead = 1.0);
 };
 
@@ -101,7 +121,8 @@ class MetricsAccumulator {
   /// Throws InvalidArgument for invalid options (MetricsOptions::validate).
   explicit MetricsAccumulator(const MetricsOptions& options = {});
 
-  /// Throws InvalidArgument("t", ...) unless t is finite and later than the previous point.
+  /// Throws InvalidArgument("t", ...) unless t is finite and later than the previous point;
+  /// an error of the path's closest_point (other than a path without one) propagates.
   void add(const MetricsInput& in);
   void add(const Sample& s) { add(MetricsInput::of(s)); }
   /// The metrics of the points so far. Throws InvalidArgument("window", ...) when the
@@ -125,7 +146,9 @@ class MetricsAccumulator {
     double abs_int = 0, sq_int = 0, tv = 0, peak = 0, saturated = 0;
   };
 
-  Point point_of(const MetricsInput& in) const;
+  Point point_of(const MetricsInput& in);
+  /// path_error of (x, y), tracking the closest point from the previous point's s.
+  double path_error(double x, double y);
   void feed(const Point& p);
 
   MetricsOptions options_;
@@ -137,6 +160,8 @@ class MetricsAccumulator {
   double first_t_ = 0, t_start_ = 0;
   std::array<ErrorStats, kNumMetricSignals> errors_{};
   std::array<EffortStats, 2> effort_{};
+  bool has_closest_point_ = false;  ///< a path with closest_point (known after the first add)
+  std::optional<double> path_s_;    ///< arc length [m] of the previous point's closest point
 };
 
 /// Stored arrays of n output points, one pointer per signal (all of length n).
