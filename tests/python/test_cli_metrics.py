@@ -67,6 +67,14 @@ def test_metrics_prints_every_metric_sorted_with_its_unit():
     # The summary comes first, unchanged.
     assert out.startswith("circle path, lookahead controller, t = 0 .. 60 s")
     assert float(table["F_u_peak"][0]) == 2000.0  # the limit is hit at the start
+    # path_error of the circle: every statistic printed, measured (not NaN), in metres.
+    path_error = {name: cell for name, cell in table.items() if name.startswith("path_error_")}
+    assert sorted(path_error) == sorted(
+        f"path_error_{s}" for s in ("iae", "ise", "itae", "rms", "max", "final", "settling")
+    )
+    assert all(text != "nan" for text, _ in path_error.values())
+    assert path_error["path_error_iae"][1] == "m s" and path_error["path_error_max"][1] == "m"
+    assert float(path_error["path_error_max"][0]) == float(f"{expected['path_error_max']:.5g}")
 
 
 def test_quiet_still_prints_the_requested_metrics():
@@ -97,6 +105,7 @@ def test_metrics_json_writes_the_api_values(tmp_path):
         else:
             assert written[name] == value, name  # JSON keeps every digit of a double
     assert "NaN" not in text
+    assert isinstance(written["path_error_iae"], float) and written["path_error_iae"] > 0
     assert [p.name for p in target.parent.iterdir()] == ["m.json"]  # no temporary left
 
 

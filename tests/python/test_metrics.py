@@ -5,7 +5,11 @@ controller.
 
 Tolerance: the C++ accumulator sums sequentially and numpy pairwise, and the two may use
 different sin/cos implementations (1 ulp); over a few thousand terms the relative
-difference stays below n * eps ~ 1e-12, so rtol = 1e-11.
+difference stays below n * eps ~ 1e-12, so rtol = 1e-11. path_error is computed here in
+closed form (a circle: the radial offset; a line: the perpendicular offset), the C++ side
+by the path's closest point: the two differ by the rounding of the coordinates (~1e-14 m
+at 10 m), which only matters for values near zero, hence an absolute 1e-13 for the
+path_error keys.
 """
 
 from __future__ import annotations
@@ -19,7 +23,9 @@ import pytest
 import auvtrack as at
 
 RTOL = 1e-11
-SIGNALS = ("e_p", "e_L", "along_track", "cross_track", "psi_e")
+SIGNALS = ("e_p", "e_L", "along_track", "cross_track", "path_error", "psi_e")
+STATISTICS = ("iae", "ise", "itae", "rms", "max", "final", "settling")
+PATH_ERROR_KEYS = tuple(k for k in at.METRIC_UNITS if k.startswith("path_error_"))
 
 
 # --------------------------------------------------------------------------------------
@@ -27,6 +33,22 @@ SIGNALS = ("e_p", "e_L", "along_track", "cross_track", "psi_e")
 # --------------------------------------------------------------------------------------
 def trapezoid(y, t):
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+def path_error_of(res):
+    """The signed distance to the result's path, positive to the left of the travel, in
+    closed form; NaN for a path without a closest point (or none)."""
+    path, x, y = res.path, np.asarray(res.x), np.asarray(res.y)
+    if isinstance(path, at.Circle):
+        cx, cy = path.center
+        outward = np.hypot(x - cx, y - cy) - path.radius
+        # rate > 0 travels clockwise: the left of the travel is outwards.
+        return outward if path.rate > 0 else -outward
+    if isinstance(path, at.StraightLine):
+        (x0, y0), h = path.start, path.heading
+        return -(x - x0) * np.sin(h) + (y - y0) * np.cos(h)
+    assert path is None or isinstance(path, at.CustomPath)
+    return np.full_like(x, math.nan)
 
 
 def signals_of(res, L):
@@ -40,6 +62,7 @@ def signals_of(res, L):
         "e_L": np.hypot(lx, ly),
         "along_track": dx * np.cos(b) + dy * np.sin(b),
         "cross_track": -dx * np.sin(b) + dy * np.cos(b),
+        "path_error": path_error_of(res),
         "psi_e": np.asarray(res.psi_e),
         "F_u": np.asarray(res.F_u),
         "F_r": np.asarray(res.F_r),
@@ -67,6 +90,9 @@ def independent(res, window=None, band=0.01, L=1.0, F_u_max=None, F_r_max=None):
     out = {}
     for name in SIGNALS:
         a = np.abs(sig[name])
+        if np.all(np.isnan(a)):  # path_error without a closest point: every key NaN
+            out.update({f"{name}_{s}": math.nan for s in STATISTICS})
+            continue
         ise = trapezoid(a**2, t)
         outside = np.flatnonzero(a > bands[name])
         if len(outside) and outside[-1] == len(a) - 1:
@@ -106,7 +132,8 @@ def assert_metrics_equal(got, expected):
         if math.isnan(value):
             assert math.isnan(got[key]), key
         else:
-            assert got[key] == pytest.approx(value, rel=RTOL, abs=0.0), key
+            atol = 1e-13 if key in PATH_ERROR_KEYS else 0.0
+            assert got[key] == pytest.approx(value, rel=RTOL, abs=atol), key
 
 
 # --------------------------------------------------------------------------------------
@@ -196,14 +223,14 @@ def test_paper_scenario_values(paper_result):
 # --------------------------------------------------------------------------------------
 # constructed signals: settling, bands
 # --------------------------------------------------------------------------------------
-def with_position_error(res, e):
+def with_position_error(res, e, path=None):
     """A copy of res whose centre is e(t) to the right of the reference point."""
     signals = {name: np.array(v) for name, v in res.as_dict().items()}
     ref = res.reference
     direction = np.arctan2(ref.y_dot, ref.x_dot)
     signals["x"] = ref.x + e * np.sin(direction)
     signals["y"] = ref.y - e * np.cos(direction)
-    return at.SimulationResult(signals, ref, res.stats)
+    return at.SimulationResult(signals, ref, res.stats, path=path)
 
 
 def test_settling_time_on_constructed_signals(paper_result):
@@ -218,6 +245,13 @@ def test_settling_time_on_constructed_signals(paper_result):
     wide = at.metrics(with_position_error(paper_result, e), band={"cross_track": 0.05})
     assert wide["cross_track_settling"] == t[np.flatnonzero(t >= 100.0)[0]]
     assert wide["e_p_settling"] == expected
+    # With the circle: the right of the clockwise travel is inwards, |path_error| = e too.
+    on_circle = at.metrics(
+        with_position_error(paper_result, e, paper_result.path), band={"path_error": 0.05}
+    )
+    assert on_circle["path_error_settling"] == wide["cross_track_settling"]
+    assert on_circle["path_error_max"] == pytest.approx(1.0, rel=1e-12)
+    assert on_circle["e_p_settling"] == expected
     # Never settles: outside at the last point.
     e[-1] = 0.5
     never = at.metrics(with_position_error(paper_result, e))
@@ -232,13 +266,27 @@ def test_settling_time_on_constructed_signals(paper_result):
 def test_a_result_built_without_controller_information(paper_result):
     signals = {name: np.array(v) for name, v in paper_result.as_dict().items()}
     res = at.SimulationResult(signals, paper_result.reference, paper_result.stats)
-    assert (res.lookahead, res.F_u_max, res.F_r_max) == (None, None, None)
-    assert res.metrics() == paper_result.metrics()  # L = 1 m either way
+    assert (res.lookahead, res.F_u_max, res.F_r_max, res.path) == (None, None, None, None)
+    got, full = res.metrics(), paper_result.metrics()
+    assert list(got) == list(full)
+    # L = 1 m either way; without a path, path_error is NaN.
+    assert {k: v for k, v in got.items() if k not in PATH_ERROR_KEYS} == {
+        k: v for k, v in full.items() if k not in PATH_ERROR_KEYS
+    }
+    assert all(math.isnan(got[k]) for k in PATH_ERROR_KEYS)
+    assert not any(math.isnan(full[k]) for k in PATH_ERROR_KEYS)
+    with_path = at.SimulationResult(
+        signals, paper_result.reference, paper_result.stats, path=paper_result.path
+    )
+    assert with_path.metrics() == full
+    with pytest.raises(ValueError, match="path"):
+        at.SimulationResult(signals, paper_result.reference, paper_result.stats, path="circle")
 
 
 def test_result_keeps_the_controller_information_through_pickle(limited_result):
     res = pickle.loads(pickle.dumps(limited_result))
     assert (res.lookahead, res.F_u_max, res.F_r_max) == (0.7, 2000.0, 800.0)
+    assert repr(res.path) == repr(limited_result.path)
     assert res.metrics() == limited_result.metrics()
     assert repr(res) == repr(limited_result)
     assert repr(res).startswith("<SimulationResult: 1501 points")
@@ -277,3 +325,60 @@ def test_whole_run_window_equals_the_default(paper_result):
 def test_bad_arguments_raise_value_error_naming_them(paper_result, kwargs, name):
     with pytest.raises(ValueError, match=name):
         paper_result.metrics(**kwargs)
+
+
+# --------------------------------------------------------------------------------------
+# path_error
+# --------------------------------------------------------------------------------------
+def test_simulate_records_the_path(paper_result, limited_result, circle):
+    assert isinstance(paper_result.path, at.Circle)
+    assert limited_result.path is circle
+
+
+def test_path_error_of_a_straight_line_run_matches_numpy(params, lookahead):
+    line = at.StraightLine(start=(2.0, -1.0), heading=0.4, speed=0.3)
+    res = at.simulate(params, line, lookahead, t_end=80.0, dt=0.1, initial_error=(0.3, -1.5, 0.5))
+    assert res.path is line
+    m = res.metrics()
+    assert_metrics_equal(m, independent(res, L=1.0))
+    # The start: the initial error (x_e, y_e) = (0.3, -1.5) from a point on the line,
+    # 1.498 m to its right.
+    start = -0.3 * math.sin(0.4) - 1.5 * math.cos(0.4)
+    assert m["path_error_max"] >= abs(start) - 1e-12
+    assert m["path_error_final"] < 1e-3 and m["path_error_settling"] < 80.0
+    window = (5.0, 55.55)
+    assert_metrics_equal(res.metrics(window=window), independent(res, window, L=1.0))
+
+
+def test_path_error_band_by_name(paper_result):
+    default = paper_result.metrics()
+    wide = paper_result.metrics(band={"path_error": 0.2})
+    assert wide["path_error_settling"] < default["path_error_settling"]
+    assert wide["e_p_settling"] == default["e_p_settling"]
+    assert_metrics_equal(wide, independent(paper_result, band={"path_error": 0.2}, L=1.0))
+
+
+def test_a_custom_path_has_nan_path_error_and_still_pickles(params, circle, lookahead):
+    custom = at.CustomPath(lambda t: circle.evaluate(t))
+    kwargs = dict(t_end=40.0, dt=0.1, initial_error=(0.5, 1.0, 1.0))
+    res = at.simulate(params, custom, lookahead, **kwargs)
+    assert res.path is custom
+    m = res.metrics()
+    assert list(m) == list(at.METRIC_UNITS)
+    assert all(math.isnan(m[k]) for k in PATH_ERROR_KEYS)
+    assert_metrics_equal(m, independent(res, L=1.0))
+    # The same run on the Circle itself: the other keys agree, path_error is measured.
+    on_circle = at.simulate(params, circle, lookahead, **kwargs).metrics()
+    for key, value in m.items():
+        if key in PATH_ERROR_KEYS:
+            continue
+        if math.isnan(value):
+            assert math.isnan(on_circle[key]), key
+        else:
+            assert on_circle[key] == pytest.approx(value, rel=1e-9), key
+    assert on_circle["path_error_max"] == pytest.approx(math.hypot(0.5, 11.0) - 10.0, rel=1e-12)
+    # A lambda cannot be pickled: the result drops its CustomPath (no closest point, so
+    # the metrics are the same without it).
+    copy = pickle.loads(pickle.dumps(res))
+    assert copy.path is None and res.path is custom
+    assert all(math.isnan(copy.metrics()[k]) for k in PATH_ERROR_KEYS)
