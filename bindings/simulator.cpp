@@ -100,6 +100,18 @@ ControllerPtr as_controller(const std::shared_ptr<Controller>& c) {
 
 // ------------------------------------------------------------------ output signals
 
+/// `path` if it has a closest point (the built-in paths), else None (Path's default
+/// closest_point throws InvalidArgument("path"), as for a CustomPath).
+py::object metrics_path(const std::shared_ptr<Path>& path) {
+  try {
+    (void)path->closest_point(0.0, 0.0);
+  } catch (const InvalidArgument& e) {
+    if (e.parameter() != "path") throw;
+    return py::none();
+  }
+  return py::cast(path);
+}
+
 // The closed-loop signals of a SimulationResult, in order (auvtrack.SIGNALS): the signal
 // table of signals.hpp.
 const std::vector<SampleSignal>& kSampleFields = sample_signals();
@@ -124,7 +136,8 @@ class ResultColumns {
   }
 
   /// The SimulationResult; it keeps the controller's look-ahead distance and limits and the
-  /// path (what its metrics need).
+  /// path (what its metrics need): only a path with a closest point, since path_error
+  /// needs one; a CustomPath is not kept (nor, through it, its Python callable).
   py::object result(const SolverStats& stats, const Controller& controller,
                     const std::shared_ptr<Path>& path) const {
     using namespace py::literals;
@@ -138,7 +151,7 @@ class ResultColumns {
         signals, result_class("ReferenceTrajectory")(**block_.reference_views(kNumSampleFields)),
         stats_dict(stats), "lookahead"_a = point_lookahead(controller),
         "F_u_max"_a = controller.limits().F_u_max, "F_r_max"_a = controller.limits().F_r_max,
-        "controller_state"_a = internal, "path"_a = path);
+        "controller_state"_a = internal, "path"_a = metrics_path(path));
   }
 
  private:
@@ -253,8 +266,9 @@ or a callable t -> (V_cx, V_cy) [m/s]. The initial condition and the results' x,
 u, v, r are over ground; u_r, v_r are relative to the water, V_cx, V_cy the current.
 known_current: the current the reference generator and the controller are told: None
 (none), "exact" (the plant's current), or a current / callable (an estimate).
-The result records the controller's lookahead and limits and the path (what its
-metrics() needs, docs/guidance.md#metrics).
+The result records the controller's lookahead and limits and the path (a path with a
+closest point; None for a CustomPath), what its metrics() needs
+(docs/guidance.md#metrics).
 The GIL is released while the C++ core runs; Ctrl-C (KeyboardInterrupt) is honoured
 every 2000 output points and at least every 0.1 s. Raises ValueError (bad argument),
 auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";

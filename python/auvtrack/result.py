@@ -125,9 +125,9 @@ class SimulationResult:
     What :meth:`metrics` needs of the run, set by :func:`simulate`: the controller's
     ``lookahead`` (its look-ahead distance L [m]; None for a controller without one) and
     its actuator limits ``F_u_max`` [N], ``F_r_max`` [N m] (None: unlimited), and the
-    ``path`` of the run (its closest point gives ``path_error``). They default to None.
-    A :class:`auvtrack.CustomPath` has no closest point, so it is not pickled with the
-    result (its callable may not be picklable; the metrics are the same without it).
+    ``path`` of the run when it has a closest point (its closest point gives
+    ``path_error``; a :class:`auvtrack.CustomPath` has none, so :func:`simulate` does not
+    keep it, nor its callable). They default to None.
     """
 
     lookahead: Optional[float] = None
@@ -176,12 +176,6 @@ class SimulationResult:
 
     def __len__(self) -> int:
         return len(self.t)
-
-    def __getstate__(self) -> Dict[str, Any]:
-        state = dict(self.__dict__)
-        if isinstance(state.get("path"), _core.CustomPath):
-            del state["path"]
-        return state
 
     @property
     def state(self) -> np.ndarray:

@@ -362,7 +362,7 @@ def test_a_custom_path_has_nan_path_error_and_still_pickles(params, circle, look
     custom = at.CustomPath(lambda t: circle.evaluate(t))
     kwargs = dict(t_end=40.0, dt=0.1, initial_error=(0.5, 1.0, 1.0))
     res = at.simulate(params, custom, lookahead, **kwargs)
-    assert res.path is custom
+    assert res.path is None  # no closest point: not kept (nor its callable)
     m = res.metrics()
     assert list(m) == list(at.METRIC_UNITS)
     assert all(math.isnan(m[k]) for k in PATH_ERROR_KEYS)
@@ -377,8 +377,12 @@ def test_a_custom_path_has_nan_path_error_and_still_pickles(params, circle, look
         else:
             assert on_circle[key] == pytest.approx(value, rel=1e-9), key
     assert on_circle["path_error_max"] == pytest.approx(math.hypot(0.5, 11.0) - 10.0, rel=1e-12)
-    # A lambda cannot be pickled: the result drops its CustomPath (no closest point, so
-    # the metrics are the same without it).
+    # The lambda is not in the result: it pickles. Given a CustomPath, the metrics are
+    # the same (NaN path_error).
     copy = pickle.loads(pickle.dumps(res))
-    assert copy.path is None and res.path is custom
+    assert copy.path is None
     assert all(math.isnan(copy.metrics()[k]) for k in PATH_ERROR_KEYS)
+    signals = {name: np.array(v) for name, v in res.as_dict().items()}
+    given = at.SimulationResult(signals, res.reference, res.stats, path=custom)
+    assert all(math.isnan(given.metrics()[k]) for k in PATH_ERROR_KEYS)
+    assert_metrics_equal(given.metrics(), independent(res, L=1.0))

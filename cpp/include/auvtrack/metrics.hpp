@@ -37,9 +37,9 @@
 /// global closest point (Path::closest_point without a guess), every later one the local
 /// closest point nearest to the previous point's arc length s (s_guess), so on a
 /// self-crossing path (FigureEight) it stays on the branch being travelled instead of
-/// jumping to the other one where that is nearer. Every output point is tracked, also
-/// those before the window. On an open WaypointPath the closest point may be an end, where
-/// cross_track is the offset normal to the end tangent. Without a path
+/// jumping to the other one where that is nearer. Every output point up to the window's
+/// end is tracked, also those before its start. On an open WaypointPath the closest point
+/// may be an end, where cross_track is the offset normal to the end tangent. Without a path
 /// (MetricsOptions::path null) or with a path that has no closest_point (FunctionPath), the
 /// path_error keys are present with NaN values, so the key set is always the same.
 
