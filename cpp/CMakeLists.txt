@@ -13,6 +13,7 @@ add_library(auvtrack STATIC
   src/reference.cpp
   src/controller.cpp
   src/los.cpp
+  src/adaptive.cpp
   src/simulator.cpp
   src/scenario.cpp
   src/signals.cpp

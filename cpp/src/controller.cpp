@@ -63,21 +63,6 @@ constexpr RefField kRefFields[] = {
     {"ref_point.V_cy_dot", &ReferencePoint::V_cy_dot},
 };
 
-/// The known current of a reference point seen from the body at heading psi (cos c, sin sn):
-/// (u_k, v_k) = R(psi)^T V_k and the commanded body rate (u_k, v_k)' = (r v_k, -r u_k) +
-/// R(psi)^T V_k'. Without a known current (all four fields zero) every member is +0, so that
-/// subtracting them leaves the still-water arithmetic bit for bit.
-struct BodyCurrent {
-  double u_k = 0.0, v_k = 0.0, u_k_dot = 0.0, v_k_dot = 0.0;
-  BodyCurrent(const ReferencePoint& ref, double c, double sn, double r) {
-    if (ref.V_cx == 0.0 && ref.V_cy == 0.0 && ref.V_cx_dot == 0.0 && ref.V_cy_dot == 0.0) return;
-    u_k = c * ref.V_cx + sn * ref.V_cy;
-    v_k = -sn * ref.V_cx + c * ref.V_cy;
-    u_k_dot = r * v_k + (c * ref.V_cx_dot + sn * ref.V_cy_dot);
-    v_k_dot = -r * u_k + (-sn * ref.V_cx_dot + c * ref.V_cy_dot);
-  }
-};
-
 /// Called when a result computed from (state, ref) is not finite: names the first
 /// non-finite argument, else reports the overflow of `function`.
 [[noreturn]] void diagnose(const char* function, const State& s, const ReferencePoint& ref) {
@@ -91,7 +76,29 @@ Forces checked(const Forces& f, const char* function, const State& s, const Refe
   if (!(std::isfinite(f.F_u) && std::isfinite(f.F_r))) diagnose(function, s, ref);
   return f;
 }
+using detail::BodyCurrent;
 }  // namespace
+
+void detail::diagnose_controller(const char* function, const State& s, const ReferencePoint& ref) {
+  diagnose(function, s, ref);
+}
+
+detail::LookAheadPoint detail::look_ahead_point(const State& s, const ReferencePoint& ref, double L,
+                                                double c, double sn) {
+  const double u = s[3], v = s[4], r = s[5];
+  const double cR = std::cos(ref.psi), sR = std::sin(ref.psi);
+  LookAheadPoint P;
+  // Look-ahead point of the vehicle and its velocity.
+  P.p = Vector2(s[0] + L * c, s[1] + L * sn);
+  const double bv = v + L * r;
+  P.p_dot = Vector2(u * c - bv * sn, u * sn + bv * c);
+  // The same point on the reference, with two derivatives.
+  P.p_R = Vector2(ref.x + L * cR, ref.y + L * sR);
+  P.p_R_dot = Vector2(ref.x_dot - L * ref.r * sR, ref.y_dot + L * ref.r * cR);
+  P.p_R_ddot = Vector2(ref.x_ddot - L * ref.r_dot * sR - L * ref.r * ref.r * cR,
+                       ref.y_ddot + L * ref.r_dot * cR - L * ref.r * ref.r * sR);
+  return P;
+}
 
 double wrap_angle(double a) {
   detail::require_finite("angle", a);
@@ -171,18 +178,11 @@ Forces InverseDynamicsController::unlimited_forces(const State& s,
                                                    const ReferencePoint& ref) const {
   const double psi = s[2], u = s[3], v = s[4], r = s[5];
   const double c = std::cos(psi), sn = std::sin(psi);
-  const double cR = std::cos(ref.psi), sR = std::sin(ref.psi);
   const double L = L_;
-  // Look-ahead point of the vehicle and its velocity.
-  const Vector2 p(s[0] + L * c, s[1] + L * sn);
+  const detail::LookAheadPoint P = detail::look_ahead_point(s, ref, L, c, sn);
   const double bv = v + L * r;
-  const Vector2 p_dot(u * c - bv * sn, u * sn + bv * c);
-  // The same point on the reference, with two derivatives.
-  const Vector2 pR(ref.x + L * cR, ref.y + L * sR);
-  const Vector2 pR_dot(ref.x_dot - L * ref.r * sR, ref.y_dot + L * ref.r * cR);
-  const Vector2 pR_ddot(ref.x_ddot - L * ref.r_dot * sR - L * ref.r * ref.r * cR,
-                        ref.y_ddot + L * ref.r_dot * cR - L * ref.r * ref.r * sR);
-  const Vector2 a = pR_ddot + kd_.cwiseProduct(pR_dot - p_dot) + kp_.cwiseProduct(pR - p);
+  const Vector2 a =
+      P.p_R_ddot + kd_.cwiseProduct(P.p_R_dot - P.p_dot) + kp_.cwiseProduct(P.p_R - P.p);
   const double a1 = c * a[0] + sn * a[1];
   const double a2 = -sn * a[0] + c * a[1];
   // p'' = a needs the over-ground body accelerations u' = a1 + r (v + L r) and

@@ -1,3 +1,4 @@
+#include <auvtrack/adaptive.hpp>
 #include <auvtrack/errors.hpp>
 #include <auvtrack/metrics.hpp>
 
@@ -107,6 +108,8 @@ MetricsOptions MetricsOptions::for_controller(const Controller& controller,
 
 std::optional<double> point_lookahead(const Controller& controller) {
   if (const auto* c = dynamic_cast<const InverseDynamicsController*>(&controller))
+    return c->lookahead();
+  if (const auto* c = dynamic_cast<const AdaptiveInverseDynamicsController*>(&controller))
     return c->lookahead();
   return std::nullopt;
 }

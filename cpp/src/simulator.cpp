@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <string>
 
 namespace auvtrack {
@@ -147,7 +148,25 @@ Disturbance::Disturbance(DisturbanceFunction fn) : fn_(std::move(fn)) {
   if (!fn_) throw InvalidArgument("disturbance", "must be callable");
 }
 
-Vector3 Disturbance::at(double t) const {
+Vector3 InertialForce::body(double psi) const {
+  const double c = std::cos(psi), sn = std::sin(psi);
+  return Vector3(c * X + sn * Y, -sn * X + c * Y, 0.0);
+}
+
+std::string InertialForce::repr() const {
+  std::ostringstream os;
+  os.precision(17);
+  os << "InertialForce(X=" << X << ", Y=" << Y << ")";
+  return os.str();
+}
+
+Disturbance::Disturbance(const InertialForce& force) : inertial_(force) {
+  detail::require_finite("disturbance.X", force.X);
+  detail::require_finite("disturbance.Y", force.Y);
+}
+
+Vector3 Disturbance::at(double t, double psi) const {
+  if (inertial_) return inertial_->body(psi);
   if (!fn_) return constant_;
   const Vector3 d = fn_(t);
   if (!d.allFinite())
@@ -231,7 +250,7 @@ void ClosedLoopStepper::rhs(double t, const double* y, double* ydot) const {
     // Still water: the integrated state is over ground (the old path, bit for bit).
     const State s = Y.head<6>();
     const Forces f = controller_->forces(t, s, ref, xc);
-    D.head<6>() = plant_.derivatives(s, f, disturbance_.at(t));
+    D.head<6>() = plant_.derivatives(s, f, disturbance_.at(t, s[2]));
     controller_->state_derivatives(t, s, ref, xc, ydot + kSize);
   } else {
     // The controller measures over ground; the plant integrates relative to the water.
@@ -239,7 +258,7 @@ void ClosedLoopStepper::rhs(double t, const double* y, double* ydot) const {
     const Vector2 V_c = current_->velocity(t);
     const State s = over_ground_state(s_r, V_c);
     const Forces f = controller_->forces(t, s, ref, xc);
-    D.head<6>() = plant_.derivatives_in_current(s_r, f, disturbance_.at(t), V_c);
+    D.head<6>() = plant_.derivatives_in_current(s_r, f, disturbance_.at(t, s_r[2]), V_c);
     controller_->state_derivatives(t, s, ref, xc, ydot + kSize);
   }
   D.tail<2>() = z_dot;
@@ -255,7 +274,7 @@ Sample ClosedLoopStepper::sample_at(double t, const Eigen::VectorXd& y) const {
   out.controller_state = as_vector(y, kSize);
   out.forces = controller_->forces(t, out.state, out.reference, y.data() + kSize);
   out.errors = tracking_errors(out.state, out.reference);
-  out.disturbance = disturbance_.at(t);
+  out.disturbance = disturbance_.at(t, out.state[2]);
   return out;
 }
 
@@ -342,13 +361,20 @@ void ClosedLoopStepper::advance_to(double t) {
 }
 
 void ClosedLoopStepper::set_disturbance(const Vector3& d) {
-  if (!disturbance_.is_function() && d == disturbance_.constant()) return;
+  if (!disturbance_.is_function() && !disturbance_.is_inertial() && d == disturbance_.constant())
+    return;
   disturbance_ = Disturbance(d);
   integrator_->reset(t_, y_.data());
 }
 
 void ClosedLoopStepper::set_disturbance(DisturbanceFunction fn) {
   disturbance_ = Disturbance(std::move(fn));
+  integrator_->reset(t_, y_.data());
+}
+
+void ClosedLoopStepper::set_disturbance(const InertialForce& f) {
+  if (disturbance_.inertial() == f) return;
+  disturbance_ = Disturbance(f);
   integrator_->reset(t_, y_.data());
 }
 
@@ -377,7 +403,8 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
   if (s.t > stop_time_)
     throw InvalidArgument("snapshot.t", "must be <= the stop time " + number(stop_time_) +
                                             " (got " + number(s.t) + ")");
-  if (!disturbance_.is_function()) disturbance_ = Disturbance(s.disturbance);
+  if (!disturbance_.is_function() && !disturbance_.is_inertial())
+    disturbance_ = Disturbance(s.disturbance);
   t_ = s.t;
   y_.head<kSize>() = s.y;
   std::copy(s.controller.begin(), s.controller.end(), y_.data() + kSize);

@@ -28,6 +28,7 @@ set(AUVTRACK_CPP_TESTS
   test_current_physics
   test_metrics
   test_los
+  test_adaptive
 )
 
 # Per-test limit: the unoptimized sanitizer build runs the solver-heavy tests (an

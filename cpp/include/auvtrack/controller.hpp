@@ -142,6 +142,37 @@ class PaperInverseDynamicsController final : public Controller {
 /// Angle wrapped to (-pi, pi].
 double wrap_angle(double a);
 
+namespace detail {
+/// The look-ahead point of the vehicle at heading psi (c = cos psi, sn = sin psi) and of
+/// the reference, with the derivatives the point laws use (formulas above):
+/// p, p' and p_R, p_R', p_R''.
+struct LookAheadPoint {
+  Vector2 p, p_dot, p_R, p_R_dot, p_R_ddot;
+};
+LookAheadPoint look_ahead_point(const State& s, const ReferencePoint& ref, double L, double c,
+                                double sn);
+
+/// The known current of a reference point seen from the body at heading psi (cos c, sin sn):
+/// (u_k, v_k) = R(psi)^T V_k and the commanded body rate (u_k, v_k)' = (r v_k, -r u_k) +
+/// R(psi)^T V_k'. Without a known current (all four fields zero) every member is +0, so that
+/// subtracting them leaves the still-water arithmetic bit for bit.
+struct BodyCurrent {
+  double u_k = 0.0, v_k = 0.0, u_k_dot = 0.0, v_k_dot = 0.0;
+  BodyCurrent(const ReferencePoint& ref, double c, double sn, double r) {
+    if (ref.V_cx == 0.0 && ref.V_cy == 0.0 && ref.V_cx_dot == 0.0 && ref.V_cy_dot == 0.0) return;
+    u_k = c * ref.V_cx + sn * ref.V_cy;
+    v_k = -sn * ref.V_cx + c * ref.V_cy;
+    u_k_dot = r * v_k + (c * ref.V_cx_dot + sn * ref.V_cy_dot);
+    v_k_dot = -r * u_k + (-sn * ref.V_cx_dot + c * ref.V_cy_dot);
+  }
+};
+
+/// Throws NonFiniteValue naming the first non-finite argument of (state, ref), else
+/// reporting the overflow of `function`: for a controller whose result is not finite.
+[[noreturn]] void diagnose_controller(const char* function, const State& s,
+                                      const ReferencePoint& ref);
+}  // namespace detail
+
 /// Tracking errors (paper eq. 25): (x_e, y_e, psi_e, u_e, v_e, r_e), psi_e wrapped; with a
 /// known current in the reference point u_e = (u - u_k) - u_R, v_e = (v - v_k) - v_R.
 State tracking_errors(const State& s, const ReferencePoint& ref);

@@ -59,8 +59,8 @@ struct MetricsInput {
   static MetricsInput of(const Sample& s);
 };
 
-/// The look-ahead distance L [m] of a controller that has one (InverseDynamicsController),
-/// else none.
+/// The look-ahead distance L [m] of a controller that has one (InverseDynamicsController,
+/// AdaptiveInverseDynamicsController), else none.
 std::optional<double> point_lookahead(const Controller& controller);
 
 struct MetricsOptions {

@@ -31,6 +31,7 @@
 #include <functional>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace auvtrack {
@@ -131,19 +132,39 @@ Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_
                               const DisturbanceFunction& disturbance = nullptr,
                               const SolverOptions& options = {}, CurrentPtr current = nullptr);
 
-/// Disturbance: constant (held; a change reinitializes the solver) or a function of t.
+/// A constant force (X [N], Y [N]) fixed in the inertial frame (a steady push of wind or
+/// waves, a towed load): in body axes it turns with the vehicle,
+/// (X_ext, Y_ext) = R(psi)^T (X, Y), N_ext = 0.
+struct InertialForce {
+  double X = 0.0;  ///< [N] along the inertial x axis
+  double Y = 0.0;  ///< [N] along the inertial y axis
+  /// The body-frame disturbance (X_ext, Y_ext, N_ext) at heading psi [rad].
+  Vector3 body(double psi) const;
+  bool operator==(const InertialForce& o) const { return X == o.X && Y == o.Y; }
+  bool operator!=(const InertialForce& o) const { return !(*this == o); }
+  std::string repr() const;
+};
+
+/// Disturbance: constant body-frame (held; a change reinitializes the solver), a function
+/// of t, or an InertialForce (its body components depend on the heading).
 class Disturbance {
  public:
   Disturbance() = default;
   explicit Disturbance(const Vector3& constant);
   explicit Disturbance(DisturbanceFunction fn);
-  Vector3 at(double t) const;
+  explicit Disturbance(const InertialForce& force);  ///< finite X, Y
+  /// The body-frame (X_ext, Y_ext, N_ext) at time t [s] and heading psi [rad].
+  Vector3 at(double t, double psi) const;
   bool is_function() const noexcept { return static_cast<bool>(fn_); }
+  bool is_inertial() const noexcept { return inertial_.has_value(); }
+  /// The held body-frame value (zero for a function or an inertial force).
   const Vector3& constant() const noexcept { return constant_; }
+  const std::optional<InertialForce>& inertial() const noexcept { return inertial_; }
 
  private:
   Vector3 constant_ = Vector3::Zero();
   DisturbanceFunction fn_;
+  std::optional<InertialForce> inertial_;
 };
 
 /// The closed loop advanced piecewise.
@@ -192,9 +213,12 @@ class ClosedLoopStepper {
   void set_disturbance(const Vector3& d);
   /// A time-varying disturbance from now on (reinitializes).
   void set_disturbance(DisturbanceFunction fn);
+  /// A constant inertial-frame force from now on; reinitializes only if it changed.
+  void set_disturbance(const InertialForce& f);
 
   Snapshot save() const;
-  /// Continue from a snapshot (reinitializes the solver; a function disturbance is kept).
+  /// Continue from a snapshot (reinitializes the solver; a function or inertial-force
+  /// disturbance is kept, a held body-frame one is the snapshot's).
   /// Its y is the integrated vector: with a current, (u_r, v_r) relative to the plant's
   /// water, not the over-ground (u, v) of state().
   /// Throws InvalidArgument for a snapshot of the other reference formulation, or whose
