@@ -25,6 +25,7 @@ pybind11_add_module(_core MODULE
   current.cpp
   reference.cpp
   controller.cpp
+  adaptive.cpp
   simulator.cpp
   metrics.cpp
   scenario.cpp

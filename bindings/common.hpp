@@ -2,7 +2,7 @@
 /// @file common.hpp
 /// Private helpers shared by the pybind11 binding files (one binding file per public C++
 /// header: errors.cpp, vehicle.cpp, path.cpp, current.cpp, reference.cpp, controller.cpp,
-/// simulator.cpp, metrics.cpp; module.cpp assembles the `auvtrack._core` module).
+/// adaptive.cpp, simulator.cpp, metrics.cpp; module.cpp assembles the `auvtrack._core` module).
 ///
 /// Conventions:
 /// - Arguments that are vectors (center, state, disturbance, ...) are taken as Python
@@ -39,6 +39,7 @@ void bind_path(py::module_& m);
 void bind_current(py::module_& m);
 void bind_reference(py::module_& m);
 void bind_controller(py::module_& m);
+void bind_adaptive(py::module_& m);
 void bind_simulator(py::module_& m);
 void bind_scenario(py::module_& m);
 void bind_metrics(py::module_& m);
@@ -90,6 +91,26 @@ template <class V>
 py::array_t<double> to_numpy(const V& v) {
   return to_numpy(v.data(), static_cast<py::ssize_t>(v.size()));
 }
+
+/// Controller gains: a number (the same on every axis) or one value per axis `axes`.
+template <int N>
+Eigen::Matrix<double, N, 1> gains_arg(py::handle obj, const char* name, const char* axes) {
+  auto a = as_float_array(obj, name);
+  if (a.ndim() == 0) return Eigen::Matrix<double, N, 1>::Constant(*a.data());
+  const std::string entries = std::string("(one per axis ") + axes + ") or a single number";
+  return to_fixed<N>(obj, name, entries.c_str());
+}
+
+/// The entries of an Eigen vector as a Python tuple.
+template <class V>
+py::tuple vector_tuple(const V& v) {
+  py::tuple t(v.size());
+  for (Eigen::Index i = 0; i < v.size(); ++i) t[i] = v[i];
+  return t;
+}
+
+/// Validated actuator limits (None: unlimited); controller.cpp.
+ActuatorLimits limits_arg(std::optional<double> F_u_max, std::optional<double> F_r_max);
 
 /// __eq__ (same type and equal state) and __hash__ of an immutable value class, from a
 /// function giving its state as a tuple (the pickle state).

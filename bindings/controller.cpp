@@ -1,32 +1,18 @@
 /// @file controller.cpp
 /// Python side of controller.hpp and los.hpp: the two inverse-dynamics tracking controllers,
-/// the line-of-sight controller, and the internal-state interface.
+/// the line-of-sight controller, and the internal-state interface (the adaptive controller
+/// is in adaptive.cpp).
 #include "common.hpp"
 
 namespace auvtrack::python {
-namespace {
-
-/// Gains: a number (the same on every axis) or one value per axis.
-template <int N>
-Eigen::Matrix<double, N, 1> gains_arg(py::handle obj, const char* name, const char* axes) {
-  auto a = as_float_array(obj, name);
-  if (a.ndim() == 0) return Eigen::Matrix<double, N, 1>::Constant(*a.data());
-  const std::string entries = std::string("(one per axis ") + axes + ") or a single number";
-  return to_fixed<N>(obj, name, entries.c_str());
-}
-
-template <class V>
-py::tuple vector_tuple(const V& v) {
-  py::tuple t(v.size());
-  for (Eigen::Index i = 0; i < v.size(); ++i) t[i] = v[i];
-  return t;
-}
 
 ActuatorLimits limits_arg(std::optional<double> F_u_max, std::optional<double> F_r_max) {
   ActuatorLimits l{F_u_max, F_r_max};
   l.validate();
   return l;
 }
+
+namespace {
 
 State state_arg(py::handle obj) { return to_fixed<6>(obj, "state", "(x, y, psi, u, v, r)"); }
 

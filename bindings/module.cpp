@@ -230,6 +230,7 @@ PYBIND11_MODULE(_core, m) {
   ap::bind_current(m);
   ap::bind_reference(m);
   ap::bind_controller(m);
+  ap::bind_adaptive(m);
   ap::bind_simulator(m);
   ap::bind_metrics(m);
   ap::refuse_uninitialised(m);

@@ -100,6 +100,16 @@ ControllerPtr as_controller(const std::shared_ptr<Controller>& c) {
 
 // ------------------------------------------------------------------ output signals
 
+/// The names of the controller's parameter estimates among its states (the adaptive
+/// controller's theta entries; empty for the others): SimulationResult.theta_hat.
+py::tuple theta_names(const Controller& c) {
+  if (!dynamic_cast<const AdaptiveInverseDynamicsController*>(&c)) return py::tuple();
+  const auto& names = AdaptiveInverseDynamicsController::theta_names();
+  py::tuple t(names.size());
+  for (std::size_t i = 0; i < names.size(); ++i) t[i] = names[i];
+  return t;
+}
+
 // The closed-loop signals of a SimulationResult, in order (auvtrack.SIGNALS): the signal
 // table of signals.hpp.
 const std::vector<SampleSignal>& kSampleFields = sample_signals();
@@ -137,7 +147,7 @@ class ResultColumns {
         signals, result_class("ReferenceTrajectory")(**block_.reference_views(kNumSampleFields)),
         stats_dict(stats), "lookahead"_a = point_lookahead(controller),
         "F_u_max"_a = controller.limits().F_u_max, "F_r_max"_a = controller.limits().F_r_max,
-        "controller_state"_a = internal);
+        "controller_state"_a = internal, "theta_names"_a = theta_names(controller));
   }
 
  private:
@@ -241,8 +251,9 @@ Initial condition, at most one form (none: exactly on the reference):
   0), "reference" or a given (u, v, r) [m/s, m/s, rad/s];
   initial_error=(x_e, y_e, psi_e, u_e, v_e, r_e);
   initial_state=(x, y, psi, u, v, r).
-disturbance: None, (X_ext [N], Y_ext [N], N_ext [N m]) held constant, or a callable of
-t [s] returning those three (called with the GIL held).
+disturbance: None, (X_ext [N], Y_ext [N], N_ext [N m]) held constant, a callable of
+t [s] returning those three (called with the GIL held), or an InertialForce(X, Y) (a
+constant force in the inertial frame; its body components turn with psi).
 rtol, atol: CVODE tolerances; method "adams" or "bdf"; formulation "sideslip" or
 "paper" (reference generator, see ReferenceGenerator); t0 [s] start time; gamma0 [rad]
 or u_R0 [m/s]: start of the reference (default: quasi-steady).
@@ -278,6 +289,38 @@ solver, so a re-run reproduces the original to the solver tolerance).)doc";
 
 void bind_simulator(py::module_& m) {
   using namespace py::literals;
+
+  py::class_<InertialForce> inertial(
+      m, "InertialForce",
+      R"doc(A constant force fixed in the inertial frame, as a disturbance (docs/theory.md#adaptive-inverse-dynamics).
+
+InertialForce(X, Y)
+
+X, Y [N]: the force along the inertial x and y axes (finite). In body axes it turns with
+the vehicle: (X_ext, Y_ext) = R(psi)^T (X, Y), N_ext = 0. Accepted as the disturbance
+of simulate(), Stepper (and Stepper.set_disturbance) and Scenario beside the body-frame
+forms. Immutable, picklable, compared by value.)doc");
+  const auto inertial_state = [](const InertialForce& f) { return py::make_tuple(f.X, f.Y); };
+  const auto make_inertial = [](double X, double Y) {
+    detail::require_finite("X", X);
+    detail::require_finite("Y", Y);
+    return InertialForce{X, Y};
+  };
+  inertial.def(py::init(make_inertial), "X"_a, "Y"_a)
+      .def_property_readonly(
+          "X", [](const InertialForce& f) { return f.X; }, "force along the inertial x axis [N]")
+      .def_property_readonly(
+          "Y", [](const InertialForce& f) { return f.Y; }, "force along the inertial y axis [N]")
+      .def(
+          "body", [](const InertialForce& f, double psi) { return to_numpy(f.body(psi)); }, "psi"_a,
+          "The body-frame disturbance (X_ext [N], Y_ext [N], N_ext [N m]) at heading psi "
+          "[rad], shape (3,).")
+      .def("__repr__", &InertialForce::repr)
+      .def(py::pickle(inertial_state, [make_inertial](const py::tuple& state) {
+        const StateTuple t(state, 2, "InertialForce");
+        return make_inertial(t.number(0, "X"), t.number(1, "Y"));
+      }));
+  value_semantics<InertialForce>(inertial, inertial_state);
 
   py::tuple names(kNumSampleFields);
   py::dict units, descriptions;
@@ -493,6 +536,16 @@ void bind_simulator(py::module_& m) {
       .def(
           "set_disturbance",
           [](PyStepper& s, const py::object& X, const py::object& Y, const py::object& N) {
+            if (py::isinstance<InertialForce>(X)) {
+              if (!Y.is_none() || !N.is_none())
+                throw InvalidArgument("set_disturbance",
+                                      "takes (X, Y, N) numbers, a single callable of t or a "
+                                      "single InertialForce");
+              const InertialForce f = X.cast<InertialForce>();
+              s.locked("Stepper.set_disturbance",
+                       [&f](ClosedLoopStepper& st) { st.set_disturbance(f); });
+              return;
+            }
             if (PyCallable_Check(X.ptr())) {
               if (!Y.is_none() || !N.is_none())
                 throw InvalidArgument("set_disturbance",
@@ -513,7 +566,7 @@ void bind_simulator(py::module_& m) {
           "X"_a, "Y"_a = py::none(), "N"_a = py::none(),
           "Hold the disturbance (X_ext [N], Y_ext [N], N_ext [N m]) from now on (the solver "
           "is reinitialized only if it changes), or pass one callable of t [s] returning "
-          "those three.")
+          "those three, or one InertialForce (held in the inertial frame).")
       .def(
           "save",
           [](PyStepper& s) {
@@ -526,8 +579,8 @@ void bind_simulator(py::module_& m) {
             s.locked("Stepper.restore", [&snap](ClosedLoopStepper& st) { st.restore(snap); });
           },
           "snapshot"_a,
-          "Continue from a StepperSnapshot (reinitializes the solver; a callable "
-          "disturbance is kept).")
+          "Continue from a StepperSnapshot (reinitializes the solver; a callable or "
+          "InertialForce disturbance is kept).")
       .def("__reduce_ex__",
            [](const PyStepper&, const py::object&) -> py::object { refuse_copy(); })
       .def("__copy__", [](const PyStepper&) -> py::object { refuse_copy(); })

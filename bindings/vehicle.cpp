@@ -87,8 +87,10 @@ DisturbanceFunction disturbance_function(const py::object& obj, const std::strin
 
 Disturbance to_disturbance(const py::object& obj, const std::string& name) {
   if (obj.is_none()) return Disturbance();
+  if (py::isinstance<InertialForce>(obj)) return Disturbance(obj.cast<InertialForce>());
   if (PyCallable_Check(obj.ptr())) return Disturbance(disturbance_function(obj, name));
-  return Disturbance(to_fixed<3>(obj, name, "(X_ext, Y_ext, N_ext) or a callable of t"));
+  return Disturbance(
+      to_fixed<3>(obj, name, "(X_ext, Y_ext, N_ext), a callable of t or an InertialForce"));
 }
 
 void bind_vehicle(py::module_& m) {

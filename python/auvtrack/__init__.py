@@ -26,7 +26,10 @@ Ocean currents (docs/theory.md#ocean-current): :class:`ConstantCurrent`,
 controller are told: None, a current, or "exact").
 Control and simulation: :class:`InverseDynamicsController`,
 :class:`PaperInverseDynamicsController`, :class:`LOSController` (line-of-sight path
-following, docs/guidance.md#line-of-sight-guidance), :func:`simulate`
+following, docs/guidance.md#line-of-sight-guidance),
+:class:`AdaptiveInverseDynamicsController` (docs/theory.md#adaptive-inverse-dynamics;
+estimates in ``result.theta_hat``), :class:`InertialForce` (a disturbance fixed in the
+inertial frame), :func:`simulate`
 (:class:`SimulationResult`),
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
 Metrics (docs/guidance.md#metrics): :func:`metrics` / :meth:`SimulationResult.metrics`,
@@ -39,6 +42,7 @@ Long C++ work runs with the GIL released.
 
 from . import _core
 from ._core import (
+    AdaptiveInverseDynamicsController,
     Circle,
     ConstantCurrent,
     Controller,
@@ -47,6 +51,7 @@ from ._core import (
     CustomPath,
     FigureEight,
     GaussMarkovCurrent,
+    InertialForce,
     InfeasibleReferenceError,
     InverseDynamicsController,
     LOSController,
@@ -103,6 +108,8 @@ __all__ = [
     "InverseDynamicsController",
     "PaperInverseDynamicsController",
     "LOSController",
+    "AdaptiveInverseDynamicsController",
+    "InertialForce",
     "simulate",
     "SimulationResult",
     "Stepper",
@@ -123,6 +130,7 @@ __all__ = [
 
 # The compiled classes present themselves (repr, help, pickle) as auvtrack.<name>.
 for _obj in (
+    AdaptiveInverseDynamicsController,
     Circle,
     ConstantCurrent,
     Controller,
@@ -131,6 +139,7 @@ for _obj in (
     CustomPath,
     FigureEight,
     GaussMarkovCurrent,
+    InertialForce,
     InverseDynamicsController,
     LOSController,
     PaperInverseDynamicsController,

@@ -30,7 +30,7 @@ REFERENCE_DESCRIPTIONS: Dict[str, str]
 
 _Vector = Union[Sequence[float], npt.NDArray[np.float64]]
 _Gains = Union[float, Sequence[float], npt.NDArray[np.float64]]
-_Disturbance = Union[None, _Vector, Callable[[float], _Vector]]
+_Disturbance = Union[None, _Vector, Callable[[float], _Vector], "InertialForce"]
 _Array = npt.NDArray[np.float64]
 _CurrentArg = Union[None, "Current", Callable[[float], _Vector]]
 _KnownCurrentArg = Union[None, str, "Current", Callable[[float], _Vector]]
@@ -588,6 +588,58 @@ class LOSController(Controller):
     def __eq__(self, other: object) -> bool: ...
     def __hash__(self) -> int: ...
 
+# ----------------------------------------------------------------- adaptive (adaptive.cpp)
+
+class AdaptiveInverseDynamicsController(Controller):
+    """Adaptive inverse dynamics on the look-ahead point (Slotine-Li, projection)."""
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        kp: _Gains,
+        kd: _Gains,
+        lookahead: float = 1.0,
+        gamma: Optional[_Vector] = None,
+        bounds: Optional[Union[Sequence[_Vector], _Array]] = None,
+        F_u_max: Optional[float] = None,
+        F_r_max: Optional[float] = None,
+    ) -> None: ...
+    @staticmethod
+    def theta_of(params: VehicleParams, inertial_force: _Vector = (0.0, 0.0)) -> _Array:
+        """theta of a model and a constant inertial force (X_I, Y_I) [N], shape (15,)."""
+    @staticmethod
+    def default_gamma(params: VehicleParams) -> _Array:
+        """The default diagonal of Gamma, shape (15,)."""
+    @staticmethod
+    def default_bounds(params: VehicleParams) -> _Array:
+        """The default (lower, upper) bounds, shape (2, 15)."""
+    @staticmethod
+    def point_mass(params: VehicleParams, lookahead: float, psi: float) -> _Array:
+        """M_p = R diag(m11, m33/L) R^T, shape (2, 2)."""
+    @staticmethod
+    def point_mass_rate(params: VehicleParams, lookahead: float, psi: float, r: float) -> _Array:
+        """M_p' at yaw rate r, shape (2, 2)."""
+    def regression(self, state: _Vector, ref_point: ReferencePoint) -> Dict[str, _Array]:
+        """Y (2, 15), s, sigma, e_L, e_L_dot and damping at (state, ref_point)."""
+    @property
+    def kp(self) -> Tuple[float, float]: ...
+    @property
+    def kd(self) -> Tuple[float, float]: ...
+    @property
+    def lookahead(self) -> float: ...
+    @property
+    def gamma(self) -> _Array: ...
+    @property
+    def bounds(self) -> _Array: ...
+    @property
+    def theta_names(self) -> Tuple[str, ...]: ...
+    @property
+    def lambda_(self) -> Tuple[float, float]: ...
+    @property
+    def k_s(self) -> Tuple[float, float]: ...
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
 def wrap_angle(angle: float) -> float:
     """The angle [rad] wrapped to (-pi, pi]."""
 
@@ -636,6 +688,19 @@ def simulate(
     known_current: _KnownCurrentArg = None,
 ) -> SimulationResult:
     """Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (GIL released)."""
+
+class InertialForce:
+    """A constant force (X, Y) [N] fixed in the inertial frame, as a disturbance."""
+
+    def __init__(self, X: float, Y: float) -> None: ...
+    @property
+    def X(self) -> float: ...
+    @property
+    def Y(self) -> float: ...
+    def body(self, psi: float) -> _Array:
+        """(X_ext, Y_ext, N_ext) at heading psi, shape (3,)."""
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
 
 class StepperSnapshot:
     """A saved Stepper state (picklable)."""
@@ -705,7 +770,7 @@ class Stepper:
     def stats(self) -> Dict[str, Union[int, float]]: ...
     def set_disturbance(
         self,
-        X: Union[float, Callable[[float], _Vector]],
+        X: Union[float, Callable[[float], _Vector], InertialForce],
         Y: Optional[float] = None,
         N: Optional[float] = None,
     ) -> None: ...

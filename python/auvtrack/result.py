@@ -116,6 +116,10 @@ class SimulationResult:
       ``{name: array}`` in the order of ``controller.state_names`` (e.g. ``tau``,
       ``psi_f``, ... of an :class:`auvtrack.LOSController`; empty for a stateless
       controller);
+    * ``theta_hat``: the parameter estimates of an
+      :class:`auvtrack.AdaptiveInverseDynamicsController` on the same grid, ``{name:
+      array}`` in the order of its ``theta_names`` (the rows of ``controller_state`` that
+      are estimates; empty for other controllers);
     * ``stats``: solver counters (``steps``, ``rhs_evaluations``, ``error_test_failures``,
       ``nonlinear_iterations``, ``nonlinear_failures``, ``jacobian_evaluations``,
       ``linear_solver_setups``, ``restarts``, ``last_step`` [s]).
@@ -130,6 +134,8 @@ class SimulationResult:
     lookahead: Optional[float] = None
     F_u_max: Optional[float] = None
     F_r_max: Optional[float] = None
+    #: The names of the controller states that are parameter estimates (theta_hat).
+    theta_names: Tuple[str, ...] = ()
 
     def __init__(
         self,
@@ -141,6 +147,7 @@ class SimulationResult:
         lookahead: Optional[float] = None,
         F_u_max: Optional[float] = None,
         F_r_max: Optional[float] = None,
+        theta_names: Optional[Tuple[str, ...]] = None,
     ):
         for name, values in _arrays(signals, SIGNALS, "SimulationResult").items():
             setattr(self, name, values)
@@ -164,6 +171,19 @@ class SimulationResult:
                     f"expected {self.t.shape}"
                 )
             self.controller_state[name] = a
+        if theta_names:
+            missing = [n for n in theta_names if n not in self.controller_state]
+            if missing:
+                raise ValueError(
+                    f"SimulationResult: theta_names {missing} are not controller states"
+                )
+            self.theta_names = tuple(str(n) for n in theta_names)
+
+    @property
+    def theta_hat(self) -> Dict[str, np.ndarray]:
+        """The parameter estimates ``{name: array}`` (``theta_names`` order; empty unless
+        the controller is an :class:`auvtrack.AdaptiveInverseDynamicsController`)."""
+        return {name: self.controller_state[name] for name in self.theta_names}
 
     def __len__(self) -> int:
         return len(self.t)

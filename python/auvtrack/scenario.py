@@ -45,15 +45,17 @@ class Scenario:
         plant_params: :class:`VehicleParams` of the simulated vehicle (the controller
             carries its own, which build the reference: model-mismatch studies).
         path: a :class:`Path` (Circle, FigureEight, StraightLine, CustomPath).
-        controller: :class:`InverseDynamicsController` or
-            :class:`PaperInverseDynamicsController`.
+        controller: any :class:`Controller` (:class:`InverseDynamicsController`,
+            :class:`PaperInverseDynamicsController`, :class:`LOSController`,
+            :class:`AdaptiveInverseDynamicsController`).
         t_end: horizon [s] (the last output time); dt: output step [s].
         initial_error: (x_e, y_e, psi_e) [m, m, rad] or all six errors, or None.
         initial_velocity: "rest", "reference" or (u, v, r) [m/s, m/s, rad/s]; only
             with a 3-value initial_error.
         initial_state: absolute (x, y, psi, u, v, r), or None. At most one of
             initial_error and initial_state; neither starts on the reference.
-        disturbance: None, (X_ext [N], Y_ext [N], N_ext [N m]), or a callable of t.
+        disturbance: None, (X_ext [N], Y_ext [N], N_ext [N m]), a callable of t, or an
+            :class:`InertialForce` (a constant force in the inertial frame).
         rtol, atol: CVODE tolerances; method: "adams" or "bdf";
         formulation: "sideslip" or "paper" (reference generator);
         t0: start time [s]; gamma0 [rad] / u_R0 [m/s]: start of the reference.
@@ -76,7 +78,7 @@ class Scenario:
     initial_error: Optional[Vector] = None
     initial_velocity: Union[str, Vector] = "rest"
     initial_state: Optional[Vector] = None
-    disturbance: Union[None, Vector, Callable[[float], Sequence[float]]] = None
+    disturbance: Union[None, Vector, _core.InertialForce, Callable[[float], Sequence[float]]] = None
     rtol: float = 1e-8
     atol: float = 1e-10
     method: str = "adams"
@@ -95,7 +97,11 @@ class Scenario:
         set_(self, "initial_state", _floats(self.initial_state, "initial_state"))
         if not isinstance(self.initial_velocity, str):
             set_(self, "initial_velocity", _floats(self.initial_velocity, "initial_velocity"))
-        if self.disturbance is not None and not callable(self.disturbance):
+        if (
+            self.disturbance is not None
+            and not callable(self.disturbance)
+            and not isinstance(self.disturbance, _core.InertialForce)
+        ):
             set_(self, "disturbance", _floats(self.disturbance, "disturbance"))
         for name, expected in (
             ("plant_params", _core.VehicleParams),
