@@ -255,10 +255,11 @@ void Adaptive::state_derivatives(double, const State& s, const ReferencePoint& r
   const Theta w = -gamma_.cwiseProduct(g.Y.transpose() * g.sigma);
   for (int i = 0; i < kThetaSize; ++i) {
     const double lo = bounds_.lower[i], hi = bounds_.upper[i];
-    const double eps = kBoundaryLayer * (hi - lo);
+    // The layer [hi - eps, hi]; the outward rate vanishes at depth (1 - kBoundaryMargin) eps.
+    const double eps = kBoundaryLayer * (hi - lo), ramp = (1.0 - kBoundaryMargin) * eps;
     double scale = 1.0;
-    if (w[i] > 0.0 && xc[i] > hi - eps) scale = 1.0 - (xc[i] - (hi - eps)) / eps;
-    if (w[i] < 0.0 && xc[i] < lo + eps) scale = 1.0 - ((lo + eps) - xc[i]) / eps;
+    if (w[i] > 0.0 && xc[i] > hi - eps) scale = 1.0 - (xc[i] - (hi - eps)) / ramp;
+    if (w[i] < 0.0 && xc[i] < lo + eps) scale = 1.0 - ((lo + eps) - xc[i]) / ramp;
     xc_dot[i] = scale * w[i];
   }
 }

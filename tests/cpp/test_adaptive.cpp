@@ -42,17 +42,25 @@ double lyapunov(const Adaptive& c, const Sample& smp, const VehicleParams& truth
   return 0.5 * s.dot(M * s) + 0.5 * e.cwiseProduct(c.gamma().cwiseInverse()).dot(e);
 }
 
-/// Every estimate inside its box, to the solver tolerance: the projection keeps the exact
-/// solution inside, the integrated one is off by the global error, up to ~100 local
-/// tolerances rtol |theta| (while an estimate rests on a bound, e.g. in the start-up
-/// transient).
-bool inside_bounds(const Adaptive& c, const std::vector<double>& theta_hat, double rtol = 1e-8) {
-  for (int i = 0; i < Adaptive::kThetaSize; ++i) {
-    const double lo = c.bounds().lower[i], hi = c.bounds().upper[i];
-    const double tol = 100.0 * rtol * std::max(std::abs(lo), std::abs(hi));
-    if (!(theta_hat[i] >= lo - tol && theta_hat[i] <= hi + tol)) return false;
-  }
+/// Every estimate inside its box. The projection stops an outward motion 1e-4 of the box
+/// width inside a bound; the solver's error (~rtol |theta|, 1e-8 relative) is far smaller,
+/// so no tolerance is needed.
+bool inside_bounds(const Adaptive& c, const std::vector<double>& theta_hat) {
+  for (int i = 0; i < Adaptive::kThetaSize; ++i)
+    if (!(theta_hat[i] >= c.bounds().lower[i] && theta_hat[i] <= c.bounds().upper[i])) return false;
   return true;
+}
+
+/// Whether an estimate came within the boundary layer of a bound somewhere in the run
+/// (the projection acted).
+bool projection_acted(const Adaptive& c, const SimulationResult& res) {
+  for (const Sample& smp : res.samples)
+    for (int i = 0; i < Adaptive::kThetaSize; ++i) {
+      const double lo = c.bounds().lower[i], hi = c.bounds().upper[i];
+      const double eps = Adaptive::kBoundaryLayer * (hi - lo);
+      if (smp.controller_state[i] < lo + eps || smp.controller_state[i] > hi - eps) return true;
+    }
+  return false;
 }
 
 }  // namespace
@@ -146,11 +154,13 @@ TEST(AdaptiveController, LyapunovFunctionNeverIncreases) {
     const double V = lyapunov(*c, smp, truth, theta_true);
     max_increase = std::max(max_increase, V - V_prev);
     EXPECT_LE(V, V_prev + tol) << "t = " << smp.t;
-    EXPECT_TRUE(inside_bounds(*c, smp.controller_state, setup.solver.rtol)) << "t = " << smp.t;
+    EXPECT_TRUE(inside_bounds(*c, smp.controller_state)) << "t = " << smp.t;
     V_prev = V;
   }
-  // The run dissipates: V falls well below its start (s and the mismatch decay).
+  // The run dissipates: V falls well below its start (s and the mismatch decay); the
+  // projection took part (the start-up transient drives estimates into the layer).
   EXPECT_LT(V_prev, 0.9 * V0);
+  EXPECT_TRUE(projection_acted(*c, res));
   std::printf("Lyapunov: V0 = %.6g, V(400) = %.6g, largest step change %.3g\n", V0, V_prev,
               max_increase);
 }

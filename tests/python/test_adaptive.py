@@ -156,16 +156,15 @@ def test_paper_circle_goal(circle_runs):
     assert adaptive.lookahead == 1.0
     assert e_fixed > 1e-3
     assert e_adapt <= e_fixed / 5.0, (e_adapt, e_fixed, e_adapt / e_fixed)
-    # The estimates: named rows, inside their bounds to the solver tolerance (see
-    # tests/cpp/test_adaptive.cpp: ~100 local tolerances of the bound).
+    # The estimates: named rows, inside their bounds (the projection stops an outward
+    # motion 1e-4 of the box width inside a bound, far more than the solver's error).
     assert tuple(adaptive.theta_hat) == NAMES
     assert adaptive.theta_names == NAMES
     lo, hi = c.bounds
     for i, name in enumerate(NAMES):
         est = adaptive.theta_hat[name]
         assert est is adaptive.controller_state[name]
-        tol = 100 * 1e-8 * max(abs(lo[i]), abs(hi[i]))
-        assert est.min() >= lo[i] - tol and est.max() <= hi[i] + tol, name
+        assert est.min() >= lo[i] and est.max() <= hi[i], name
     # A stateless controller has no estimates.
     assert fixed.theta_hat == {} and fixed.theta_names == ()
 

@@ -42,9 +42,10 @@
 /// Projection (smooth). Each estimate has a box [lo_i, hi_i] and a boundary layer
 /// eps_i = 0.1 (hi_i - lo_i). With w = -Gamma Y^T sigma, an outward component (w_i > 0
 /// above hi_i - eps_i, w_i < 0 below lo_i + eps_i) is scaled by 1 - g_i,
-/// g_i = (theta_hat_i - (hi_i - eps_i)) / eps_i (resp. ((lo_i + eps_i) - theta_hat_i) /
-/// eps_i), not clipped: at the bound the outward rate is zero and beyond it it points back,
-/// so the estimates stay in the box (to the solver tolerance). The right-hand side is
+/// g_i = (theta_hat_i - (hi_i - eps_i)) / eps'_i (resp. ((lo_i + eps_i) - theta_hat_i) /
+/// eps'_i) with eps'_i = (1 - 1e-3) eps_i, not clipped: the outward rate is zero 1e-4 of
+/// the box width inside the bound and beyond that it points back, so the estimates stay
+/// in the box (the margin is far larger than the solver's error). The right-hand side is
 /// Lipschitz (no switching for CVODE) and, for a true theta inside the inner box
 /// [lo + eps, hi - eps], each change has the sign that keeps V' <= -s^T K_s s.
 ///
@@ -78,6 +79,9 @@ class AdaptiveInverseDynamicsController final : public Controller {
   static constexpr double kDefaultAdaptationRate = 30.0;
   /// Boundary layer of the projection as a fraction of the box width.
   static constexpr double kBoundaryLayer = 0.1;
+  /// Where in the layer the outward rate vanishes, as a fraction of the layer from the
+  /// bound (1e-4 of the box width inside it: a margin for the solver's error).
+  static constexpr double kBoundaryMargin = 1e-3;
 
   struct Bounds {
     Theta lower = Theta::Zero();
