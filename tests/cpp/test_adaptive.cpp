@@ -268,3 +268,27 @@ TEST(AdaptiveController, SnapshotRestoreContinuesIdentically) {
   // The estimates moved: the snapshot carried something.
   EXPECT_NE(a.controller_state(), snap.controller);
 }
+
+TEST(AdaptiveController, ExactModelAndKnownCurrentStayOnTheReference) {
+  // Started on the reference with the exact parameters and the exact current known, the
+  // regressor (with the current's relative velocities and body rate) cancels the dynamics:
+  // s stays at the solver's error and the estimates do not move. Bounds: positions ~10 m
+  // with rtol 1e-8 give ~1e-7 m per step; 1e-6 m and 1e-6 relative leave room for the
+  // accumulated error of 600 s and nothing for a wrong current term (which would leave
+  // errors of order V_c / kp ~ 1e-2 m).
+  const auto c = adaptive(1.0, 2.0);
+  SimulationSetup setup;
+  setup.current = std::make_shared<ConstantCurrent>(0.05, 1.0);
+  setup.known_current = setup.current;
+  const SimulationResult res =
+      simulate(kPaper, circle(), c, 600.0, 1.0, InitialCondition::on_reference(), setup);
+  const Adaptive::Theta th0 = Adaptive::theta(kPaper);
+  const Adaptive::Bounds box = Adaptive::default_bounds(kPaper);
+  for (const Sample& smp : res.samples) {
+    EXPECT_LT(c->regression(smp.state, smp.reference).e_L.norm(), 1e-6) << "t = " << smp.t;
+    for (int i = 0; i < Adaptive::kThetaSize; ++i) {
+      const double scale = i >= 11 ? box.upper[i] : th0[i];  // the force entries start at 0
+      EXPECT_NEAR(smp.controller_state[i], th0[i], 1e-6 * std::abs(scale)) << i;
+    }
+  }
+}
