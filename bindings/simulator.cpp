@@ -242,9 +242,10 @@ simulate(plant_params, path, controller, t_end, dt, initial_error=None,
 
 plant_params: VehicleParams of the simulated vehicle (may differ from the controller's,
 which build the reference). path: a Path. controller: InverseDynamicsController,
-PaperInverseDynamicsController or LOSController (its internal states are integrated
-with the vehicle and the reference; the result's controller_state maps each of its
-state_names to an array on the grid). t_end [s] > t0 (always the last output point),
+PaperInverseDynamicsController, LOSController or AdaptiveInverseDynamicsController (its
+internal states are integrated with the vehicle and the reference; the result's
+controller_state maps each of its state_names to an array on the grid, theta_hat the
+adaptive controller's estimates). t_end [s] > t0 (always the last output point),
 dt [s] in (0, t_end - t0].
 Initial condition, at most one form (none: exactly on the reference):
   initial_error=(x_e, y_e, psi_e) [m, m, rad] with initial_velocity "rest" (u = v = r =
