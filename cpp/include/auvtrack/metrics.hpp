@@ -74,7 +74,8 @@ struct MetricsInput {
 };
 
 /// The look-ahead distance L [m] of a controller that has a look-ahead point
-/// (InverseDynamicsController), else none (PaperInverseDynamicsController, LOSController).
+/// (InverseDynamicsController, AdaptiveInverseDynamicsController), else none
+/// (PaperInverseDynamicsController, LOSController).
 std::optional<double> point_lookahead(const Controller& controller);
 
 struct MetricsOptions {
