@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import functools
 import math
-from typing import Any, Dict, Sequence, Tuple
+from typing import Any, Dict, Optional, Sequence, Tuple
 
 from .. import _core
 from ..scenario import Scenario
@@ -368,7 +368,9 @@ def params_from_args(args: argparse.Namespace) -> Tuple[Any, Any]:
 # --------------------------------------------------------------------------- controller
 
 #: --controller values of the inverse-dynamics (trajectory-tracking) controllers.
-INVERSE_DYNAMICS = ("lookahead", "paper")
+INVERSE_DYNAMICS = ("lookahead", "paper", "adaptive")
+#: The --controller value of the AdaptiveInverseDynamicsController.
+ADAPTIVE = "adaptive"
 #: --controller values of the LOSController (path following), its modes.
 LOS_MODES = ("los", "ilos", "alos")
 #: The LOS gains --los-gain sets, with their units (docs/guidance.md#line-of-sight-guidance).
@@ -392,6 +394,19 @@ _LOS_ONLY = (
     ("--U-d", "U_d"),
     ("--los-gain", "los_gain"),
 )
+_ADAPTIVE_ONLY = (
+    ("--adaptation-gain", "adaptation_gain"),
+    ("--adaptation-scale", "adaptation_scale"),
+    ("--adaptation-bounds", "adaptation_bounds"),
+)
+
+
+@functools.lru_cache(maxsize=1)
+def theta_names() -> Tuple[str, ...]:
+    """The names of the adaptive controller's estimates theta, in order."""
+    return tuple(
+        _core.AdaptiveInverseDynamicsController(paper().plant_params, 1.0, 1.0).theta_names
+    )
 
 
 @functools.lru_cache(maxsize=1)
@@ -408,30 +423,33 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
         "--controller",
         choices=INVERSE_DYNAMICS + LOS_MODES,
         default="lookahead",
-        help="trajectory tracking: InverseDynamicsController (lookahead) or "
-        "PaperInverseDynamicsController (paper-literal); path following: LOSController "
-        "in mode los, ilos (integral) or alos (adaptive)",
+        help="trajectory tracking: InverseDynamicsController (lookahead), "
+        "PaperInverseDynamicsController (paper-literal) or AdaptiveInverseDynamicsController "
+        "(adaptive); path following: LOSController in mode los, ilos (integral) or alos "
+        "(adaptive crab angle)",
     )
     g.add_argument(
         "--kp",
         type=POSITIVE,
         nargs="+",
         metavar="KP",
-        help="K_P [1/s^2] of lookahead/paper: one value or the diagonal (x y for lookahead, "
-        f"x y psi for paper) (default {_g(ctrl.kp[0])})",
+        help="K_P [1/s^2] of lookahead/paper/adaptive: one value or the diagonal (x y for "
+        f"lookahead and adaptive, x y psi for paper) (default {_g(ctrl.kp[0])})",
     )
     g.add_argument(
         "--kd",
         type=POSITIVE,
         nargs="+",
         metavar="KD",
-        help=f"K_D [1/s] of lookahead/paper: one value or the diagonal (default {_g(ctrl.kd[0])})",
+        help="K_D [1/s] of lookahead/paper/adaptive: one value or the diagonal "
+        f"(default {_g(ctrl.kd[0])})",
     )
     g.add_argument(
         "--lookahead",
         type=POSITIVE,
         metavar="L",
-        help=f"look-ahead distance L [m] (lookahead controller; default {_g(ctrl.lookahead)})",
+        help="look-ahead distance L [m] (lookahead and adaptive controllers; "
+        f"default {_g(ctrl.lookahead)})",
     )
     g.add_argument(
         "--F-u-max",
@@ -474,6 +492,36 @@ def add_controller_options(p: argparse.ArgumentParser) -> None:
         action="append",
         metavar="NAME=VALUE",
         help=f"set one LOS gain (> 0), e.g. sigma=0.03 (repeatable); defaults: {defaults}",
+    )
+    _add_adaptive_options(p)
+
+
+def _add_adaptive_options(p: argparse.ArgumentParser) -> None:
+    """The options of --controller adaptive: Gamma and the bounds of the estimates."""
+    names = ", ".join(theta_names())
+    g = p.add_argument_group(
+        "adaptive inverse dynamics (--controller adaptive; "
+        "docs/theory.md#adaptive-inverse-dynamics)"
+    )
+    g.add_argument(
+        "--adaptation-scale",
+        type=POSITIVE,
+        metavar="FACTOR",
+        help="multiply the default adaptation gain Gamma (every entry) by FACTOR (default 1)",
+    )
+    g.add_argument(
+        "--adaptation-gain",
+        action="append",
+        metavar="NAME=VALUE",
+        help="set one diagonal entry Gamma_NAME (> 0) [(unit of the estimate)^2/J], e.g. "
+        f"X_I=1e4 (repeatable; replaces the scaled default); names: {names}",
+    )
+    g.add_argument(
+        "--adaptation-bounds",
+        action="append",
+        metavar="NAME=LOW,HIGH",
+        help="set the box [LOW, HIGH] of one estimate, e.g. m11=150,400 (repeatable; it must "
+        "contain the nominal value; default: theta0/3 .. 3 theta0, the forces +-m11 x 1 m/s^2)",
     )
 
 
@@ -518,8 +566,14 @@ def build_controller(args: argparse.Namespace, params: Any, path: Any) -> Any:
     """The controller of --controller with the given gains, limits and ``params`` (the
     controller's own vehicle model); an LOS controller follows ``path``."""
     limits = {"F_u_max": args.F_u_max, "F_r_max": args.F_r_max}
+    if args.controller != ADAPTIVE:
+        _reject(args, _ADAPTIVE_ONLY, f"--controller {ADAPTIVE}")
     if args.controller in LOS_MODES:
-        _reject(args, _INVERSE_DYNAMICS_ONLY, "the inverse-dynamics controllers (lookahead, paper)")
+        _reject(
+            args,
+            _INVERSE_DYNAMICS_ONLY,
+            "the inverse-dynamics controllers (" + ", ".join(INVERSE_DYNAMICS) + ")",
+        )
         kwargs = los_gains(args)
         if args.lookahead_distance is not None:
             kwargs["lookahead_distance"] = args.lookahead_distance
@@ -530,7 +584,7 @@ def build_controller(args: argparse.Namespace, params: Any, path: Any) -> Any:
     ctrl = paper().controller
     kp_values = [ctrl.kp[0]] if args.kp is None else args.kp
     kd_values = [ctrl.kd[0]] if args.kd is None else args.kd
-    axes = 2 if args.controller == "lookahead" else 3
+    axes = 3 if args.controller == "paper" else 2
     for option, values in (("--kp", kp_values), ("--kd", kd_values)):
         if len(values) not in (1, axes):
             raise UsageError(
@@ -538,12 +592,129 @@ def build_controller(args: argparse.Namespace, params: Any, path: Any) -> Any:
                 f"--controller {args.controller}, got {len(values)}"
             )
     kp, kd = _gain(kp_values), _gain(kd_values)
-    if args.controller == "lookahead":
-        lookahead = ctrl.lookahead if args.lookahead is None else args.lookahead
-        return _core.InverseDynamicsController(params, kp=kp, kd=kd, lookahead=lookahead, **limits)
-    if args.lookahead is not None:
-        raise UsageError("--lookahead applies to --controller lookahead only")
-    return _core.PaperInverseDynamicsController(params, kp=kp, kd=kd, **limits)
+    if args.controller == "paper":
+        if args.lookahead is not None:
+            raise UsageError(
+                "--lookahead applies to --controller lookahead and adaptive only, "
+                "not to --controller paper"
+            )
+        return _core.PaperInverseDynamicsController(params, kp=kp, kd=kd, **limits)
+    lookahead = ctrl.lookahead if args.lookahead is None else args.lookahead
+    if args.controller == ADAPTIVE:
+        return _adaptive_controller(args, params, kp, kd, lookahead, limits)
+    return _core.InverseDynamicsController(params, kp=kp, kd=kd, lookahead=lookahead, **limits)
+
+
+def _theta_name(option: str, name: str) -> int:
+    """The index of the estimate ``name``; UsageError naming ``option`` if there is none."""
+    if name not in theta_names():
+        raise UsageError(
+            f"{option}: unknown estimate {shown(name)} (allowed: {', '.join(theta_names())})"
+        )
+    return theta_names().index(name)
+
+
+def adaptation_gain(args: argparse.Namespace, params: Any) -> Any:
+    """Gamma's diagonal of --adaptation-scale and --adaptation-gain (None: neither given,
+    the library's default); UsageError naming the option and the entry otherwise."""
+    scale, gains = args.adaptation_scale, assignments(args.adaptation_gain, "--adaptation-gain")
+    if scale is None and not gains:
+        return None
+    gamma = [float(v) for v in _core.AdaptiveInverseDynamicsController.default_gamma(params)]
+    if scale is not None:
+        for i, default in enumerate(gamma):
+            gamma[i] = scale * default
+            if not (math.isfinite(gamma[i]) and gamma[i] > 0.0):
+                raise UsageError(
+                    f"--adaptation-scale {scale:g}: Gamma_{theta_names()[i]} = {scale:g} x "
+                    f"{default:g} must be a finite number > 0"
+                )
+    for name, value in gains.items():
+        i = _theta_name("--adaptation-gain", name)
+        try:
+            gamma[i] = POSITIVE.check(value)
+        except BadValue as exc:
+            raise UsageError(f"--adaptation-gain {name}: {exc}") from None
+    return gamma
+
+
+def _bound_items(items: Optional[Sequence[str]]) -> Dict[str, Tuple[float, float]]:
+    """The --adaptation-bounds items NAME=LOW,HIGH as name -> (LOW, HIGH)."""
+    option = "--adaptation-bounds"
+    out: Dict[str, Tuple[float, float]] = {}
+    for item in items or ():
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        parts = text.split(",")
+        if not sep or not name or len(parts) != 2:
+            raise UsageError(f"{option} expects NAME=LOW,HIGH (got {shown(item)})")
+        _theta_name(option, name)
+        try:
+            low, high = (FINITE(part) for part in parts)
+        except ValueError:
+            raise UsageError(
+                f"{option} {name}: {shown(text.strip())} is not two numbers LOW,HIGH"
+            ) from None
+        except BadValue as exc:
+            raise UsageError(f"{option} {name}: {exc}") from None
+        if not low < high:
+            raise UsageError(f"{option} {name}: LOW must be < HIGH (got {low:g} and {high:g})")
+        out[name] = (low, high)
+    return out
+
+
+def adaptation_bounds(args: argparse.Namespace, params: Any) -> Any:
+    """(lower, upper) of --adaptation-bounds over the library's default boxes (None: none
+    given and every default exists). An estimate whose nominal value is zero (a zero drag
+    coefficient) has no default box: UsageError asking for it."""
+    given = _bound_items(args.adaptation_bounds)
+    adaptive = _core.AdaptiveInverseDynamicsController
+    theta0 = [float(v) for v in adaptive.theta_of(params)]
+    forces = ("X_I", "Y_I", "k_X_I", "k_Y_I")  # nominal 0, default box from m11
+    missing = [
+        name
+        for name, value in zip(theta_names(), theta0)
+        if value == 0.0 and name not in forces and name not in given
+    ]
+    if missing:
+        raise UsageError(
+            f"--controller adaptive: the estimate(s) {', '.join(missing)} have a zero nominal "
+            "value and so no default box: give --adaptation-bounds "
+            + " ".join(f"{name}=LOW,HIGH" for name in missing)
+        )
+    if not given:
+        return None
+    # the default boxes of the other entries (a zero drag's box is given: any stand-in works)
+    stand_in = {name: getattr(params, name) or 1.0 for name in PARAM_NAMES}
+    defaults = adaptive.default_bounds(_core.VehicleParams(**stand_in))
+    lower, upper = ([float(v) for v in row] for row in defaults)
+    for name, (low, high) in given.items():
+        i = theta_names().index(name)
+        lower[i], upper[i] = low, high
+    return lower, upper
+
+
+def _adaptive_controller(
+    args: argparse.Namespace, params: Any, kp: Any, kd: Any, lookahead: float, limits: Any
+) -> Any:
+    """The AdaptiveInverseDynamicsController of the options; a bound the library refuses
+    (one that misses the nominal value, a mass that may turn negative) is a UsageError
+    naming --adaptation-bounds."""
+    gamma = adaptation_gain(args, params)
+    bounds = adaptation_bounds(args, params)
+    try:
+        return _core.AdaptiveInverseDynamicsController(
+            params, kp=kp, kd=kd, lookahead=lookahead, gamma=gamma, bounds=bounds, **limits
+        )
+    except ValueError as exc:
+        message = str(exc)
+        for prefix, option in (
+            ("bounds: ", "--adaptation-bounds"),
+            ("gamma: ", "--adaptation-gain"),
+        ):
+            if message.startswith(prefix):
+                raise UsageError(f"{option}: {message[len(prefix) :]}") from None
+        raise
 
 
 def describe_controller(args: argparse.Namespace, controller: Any) -> str:

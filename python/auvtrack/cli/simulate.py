@@ -28,9 +28,11 @@ override; names m11 m22 m33 Xu Xuu Yv Yvv Nr Nrr, or the rigid-body m Iz X_udot 
 N_rdot. CSV columns are the Python attribute names (t, x, ..., F_u, F_r, x_e, ...);
 reference signals carry the suffix _R (x_R, psi_R, u_R, F_u_R, ...); a controller's
 internal states follow under their names (LOS: tau, psi_f, r_f, r_f_dot, z_psi, z_u,
-then y_int or beta_hat). --controller los|ilos|alos follows the path at U_d (path
-following); the reference still runs and the errors x_e, ..., e_p are against it, so
-for path following read the cross-track error (docs/guidance.md#line-of-sight-guidance).
+then y_int or beta_hat; adaptive: the estimates m11, m22, ..., k_Y_I). --controller
+los|ilos|alos follows the path at U_d (path following); the reference still runs and the
+errors x_e, ..., e_p are against it, so for path following read the cross-track error
+(docs/guidance.md#line-of-sight-guidance). --controller adaptive adapts estimates of the
+model and of a constant force to the plant (docs/theory.md#adaptive-inverse-dynamics).
 
 examples:
   auvtrack simulate --initial-error 0.5 1 1
@@ -45,6 +47,9 @@ examples:
       --current-seed 7 --current-speed-bounds 0 0.1 --plot gm.png
   auvtrack simulate --path line --speed 0.3 --controller ilos --initial-error 0 3 0 \\
       --current 0.05 1.5708 --lookahead-distance 5 --los-gain sigma=0.05 --t-end 1500
+  auvtrack simulate --controller adaptive --kp 1 --kd 2 --initial-error 0.5 1 1 \\
+      --plant-param m22=345 --inertial-force 2 -1 --t-end 600 --dt 1 \\
+      --metrics --metrics-window 300 600
 """
 
 
@@ -85,6 +90,14 @@ def add_parser(sub: Any) -> None:
         help="constant body-frame disturbance X_ext [N], Y_ext [N], N_ext [N m]",
     )
     g.add_argument(
+        "--inertial-force",
+        type=FINITE,
+        nargs=2,
+        metavar=("X", "Y"),
+        help="constant force fixed in the inertial frame, X [N] along x, Y [N] along y "
+        "(it turns with the vehicle in body axes; instead of --disturbance)",
+    )
+    g.add_argument(
         "--method", choices=("adams", "bdf"), default=options.paper().method, help="CVODE method"
     )
     options.add_tolerance_options(g)
@@ -108,6 +121,14 @@ def add_parser(sub: Any) -> None:
         metavar="FILE.json",
         help="write the tracking metrics as a JSON object {name: value} (a settling time "
         "that is never reached: null)",
+    )
+    g.add_argument(
+        "--metrics-window",
+        type=FINITE,
+        nargs=2,
+        metavar=("T_A", "T_B"),
+        help="the metrics of --metrics and --metrics-json over T_A .. T_B [s] only "
+        "(default the whole run)",
     )
     p.set_defaults(func=run)
 
@@ -141,6 +162,19 @@ def _initial_condition(args: argparse.Namespace) -> Dict[str, Any]:
     return kwargs
 
 
+def _disturbance(args: argparse.Namespace) -> Any:
+    """--disturbance (body frame) or --inertial-force (inertial frame) as simulate takes it."""
+    from .. import _core
+
+    if args.inertial_force is None:
+        return None if args.disturbance is None else tuple(args.disturbance)
+    if args.disturbance is not None:
+        raise UsageError(
+            "--inertial-force and --disturbance: give one of them (a run has one disturbance)"
+        )
+    return _core.InertialForce(*args.inertial_force)
+
+
 def scenario_from_args(args: argparse.Namespace) -> Scenario:
     """The :class:`auvtrack.Scenario` the ``simulate`` options describe."""
     path = options.build_path(args)
@@ -159,7 +193,7 @@ def scenario_from_args(args: argparse.Namespace) -> Scenario:
         controller=controller,
         t_end=horizon,
         dt=args.dt,
-        disturbance=None if args.disturbance is None else tuple(args.disturbance),
+        disturbance=_disturbance(args),
         rtol=args.rtol,
         atol=args.atol,
         method=args.method,
@@ -221,6 +255,37 @@ def write_metrics_json(target: str, metrics: Dict[str, float]) -> None:
         raise CommandError(f"cannot write {target}: {os_error(exc)}") from None
 
 
+def print_estimates(controller: Any, result: Any) -> None:
+    """The adaptive controller's estimates: nominal (its own model) -> final, a few per
+    line."""
+    nominal = controller.theta_of(controller.params)
+    items = [
+        f"{name} {_number(float(theta0))} -> {_number(float(result.theta_hat[name][-1]))}"
+        for name, theta0 in zip(result.theta_names, nominal)
+    ]
+    print("estimates theta_hat, nominal -> final (docs/theory.md#adaptive-inverse-dynamics):")
+    line = ""
+    for item in items:
+        if line and len(line) + len(item) + 2 > 88:
+            print(f"{line},")
+            line = ""
+        line = f"{line}, {item}" if line else f"  {item}"
+    print(line)
+
+
+def _metrics(args: argparse.Namespace, result: Any) -> Optional[Dict[str, float]]:
+    """The metrics --metrics/--metrics-json ask for (None: neither), over --metrics-window."""
+    if not (args.metrics or args.metrics_json):
+        return None
+    if args.metrics_window is None:
+        return result.metrics()
+    try:
+        return result.metrics(window=tuple(args.metrics_window))
+    except ValueError as exc:
+        message = str(exc).removeprefix("window: ")
+        raise UsageError(f"--metrics-window: {message}") from None
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``auvtrack simulate``."""
     from ..paper import convergence
@@ -230,9 +295,12 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError(
             "--metrics prints to stdout, which --out - uses for the CSV: use --metrics-json FILE"
         )
+    if args.metrics_window is not None and not (args.metrics or args.metrics_json):
+        raise UsageError("--metrics-window applies to --metrics and --metrics-json only")
     scenario = scenario_from_args(args)
     current = getattr(scenario, "current", None)
     result = scenario.run()
+    metrics = _metrics(args, result)
     if args.out:
         write_csv(args.out, result_columns(result))
     if args.plot:
@@ -265,7 +333,8 @@ def run(args: argparse.Namespace) -> int:
             f"peak |F_r| = {_number(m['F_r_peak'])} N m at t = "
             f"{_number(m['t_F_r_peak'])} s"
         )
-    metrics = result.metrics() if args.metrics or args.metrics_json else None
+        if result.theta_names:
+            print_estimates(scenario.controller, result)
     if args.metrics_json:
         write_metrics_json(args.metrics_json, metrics)
     if args.metrics:
