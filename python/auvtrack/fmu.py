@@ -169,14 +169,15 @@ def _resolve(name_or_filename: Union[str, os.PathLike[str]]) -> pathlib.Path:
 def check(
     name_or_filename: Union[str, os.PathLike[str]],
     stop_time: float = 10.0,
-    start_values: Optional[Mapping[str, float]] = None,
+    start_values: Optional[Mapping[str, Union[float, bool, str]]] = None,
 ) -> CheckReport:
     """Check one FMU: an ``.fmu`` file, or the name of a shipped FMU (``"AUVPlant"``).
 
     First fmpy's validation of the archive and its modelDescription.xml; if that passes, a
     simulation from 0 to ``stop_time`` [s] through every interface the FMU declares
     (co-simulation, model exchange), from ``start_values`` (variable name -> value, e.g.
-    ``{"m22": 290.0}``), at the FMU's default step (0.1 s if it declares none), which
+    ``{"m22": 290.0}``; a String variable takes a str, ``{"waypoints": "0,0;40,0;40,20"}``),
+    at the FMU's default step (0.1 s if it declares none), which
     passes when it reaches ``stop_time`` with more than one output row, all finite.
 
     Raises ValueError for a file that does not exist (and is no shipped FMU's name) or a
@@ -235,7 +236,11 @@ def check(
 
 
 def _simulate(
-    fmu_file: str, fmi_type: str, stop_time: float, step: float, start_values: Mapping[str, float]
+    fmu_file: str,
+    fmi_type: str,
+    stop_time: float,
+    step: float,
+    start_values: Mapping[str, Union[float, bool, str]],
 ) -> Check:
     """The simulation check of one interface (``fmi_type``) of an FMU fmpy validated."""
     import fmpy

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import argparse
 import os
-from typing import Any
+from typing import Any, Dict, Optional, Sequence, Union
 
-from .common import CommandError, Parser, add_command, os_error
+from .common import CommandError, Parser, UsageError, add_command, os_error
 from .values import POSITIVE, assignments, file_name
 
 DESCRIPTION = """\
@@ -23,7 +23,8 @@ Prints one PASS/FAIL line per check; exit status 1 if any check fails.
 examples:
   auvtrack fmu check fmus/AUVClosedLoop.fmu
   auvtrack fmu check AUVTracker   (a shipped FMU by name)
-  auvtrack fmu check AUVClosedLoop --set m22=290 --stop-time 60"""
+  auvtrack fmu check AUVClosedLoop --set m22=290 --stop-time 60
+  auvtrack fmu check AUVClosedLoop --set path_type=3 --set "waypoints=0,0;40,0;40,20"""
 
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
@@ -64,7 +65,9 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         "--set",
         action="append",
         metavar="NAME=VALUE",
-        help="start value of an FMU variable for the test simulation, e.g. m22=290 (repeatable)",
+        help="start value of an FMU variable for the test simulation, e.g. m22=290, a "
+        "Boolean true/false or a number, a String the text as given, e.g. "
+        "'waypoints=0,0;40,0;40,20' (repeatable)",
     )
     q.set_defaults(func=run_check)
     return p
@@ -101,12 +104,53 @@ def run_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _variable_types(fmu: Any, name_or_filename: str) -> Dict[str, str]:
+    """Variable name -> FMI type (Real, Integer, Boolean, String, ...) of the FMU; empty
+    when its model description cannot be read (the check then reports why)."""
+    try:
+        import fmpy
+
+        filename = os.fspath(fmu._resolve(name_or_filename))
+        md = fmpy.read_model_description(filename)
+    except Exception:  # no fmpy, no such file, a broken archive: check() reports it
+        return {}
+    return {v.name: v.type for v in md.modelVariables}
+
+
+def start_values(
+    items: Optional[Sequence[str]], types: Dict[str, str]
+) -> Dict[str, Union[float, bool, str]]:
+    """The --set items ``NAME=VALUE`` by the type of the variable (``types``): the text
+    itself for a String, ``true``/``false``/``1``/``0`` for a Boolean, a whole number for an
+    Integer, otherwise (a Real, a name the FMU does not have) a finite number;
+    :class:`UsageError` naming --set and the variable otherwise."""
+    values: Dict[str, Union[float, bool, str]] = {}
+    numbers = []
+    for item in items or ():
+        name, sep, text = item.partition("=")
+        kind = types.get(name.strip()) if sep else None
+        if kind == "String":
+            values[name.strip()] = text
+        elif kind == "Boolean" and text.strip().lower() in ("true", "false"):
+            values[name.strip()] = text.strip().lower() == "true"
+        else:
+            numbers.append(item)
+    for name, number in assignments(numbers, "--set").items():
+        kind = types.get(name)
+        if kind == "Boolean" and number not in (0.0, 1.0):
+            raise UsageError(f"--set {name}: a Boolean is true, false, 1 or 0 (got {number:g})")
+        if kind in ("Integer", "Enumeration") and not number.is_integer():
+            raise UsageError(f"--set {name}: an {kind} must be a whole number (got {number:g})")
+        values[name] = number
+    return values
+
+
 def run_check(args: argparse.Namespace) -> int:
     """Run ``auvtrack fmu check``: print :func:`auvtrack.fmu.check`'s report."""
     fmu = _fmu_module()
-    start_values = assignments(args.set, "--set")
+    values = start_values(args.set, _variable_types(fmu, args.file) if args.set else {})
     try:
-        report = fmu.check(args.file, stop_time=args.stop_time, start_values=start_values)
+        report = fmu.check(args.file, stop_time=args.stop_time, start_values=values)
     except ImportError as exc:
         raise CommandError(f"'auvtrack fmu check' needs fmpy: {exc.__cause__ or exc}") from None
     except OSError as exc:
