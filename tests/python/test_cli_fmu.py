@@ -81,3 +81,43 @@ def test_export_into_a_file_is_refused(tmp_path):
     target = tmp_path / "plain-file"
     target.write_text("")
     assert_user_error(run("fmu", "export", "AUVPlant", "-o", target), 2, "directory")
+
+
+def test_check_sets_a_string_variable():
+    """--set of a String variable passes the text: a valid waypoints string runs, a bad
+    one reaches the FMU, which refuses it naming the row."""
+    proc = run("fmu", "check", "AUVClosedLoop", "--set", "path_type=3", "--set",
+               "waypoints=0,0;40,0;40,20", "--set", "waypoint_closed=false", "--stop-time", "2")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "0 .. 2 s, 21 output rows" in proc.stdout
+    proc = run("fmu", "check", "AUVTracker", "--set", "path_type=3", "--set",
+               "waypoints=0,0;4,x", "--stop-time", "1")
+    assert proc.returncode == 1, proc.stdout
+    lines = proc.stdout.strip().splitlines()
+    assert lines[1].startswith("FAIL simulate CoSimulation")
+    assert 'waypoints: row 1 "4,x" is not "x,y"' in lines[1]
+
+
+def test_set_values_follow_the_variable_types():
+    from auvtrack.cli.fmu import start_values
+
+    types = {"m22": "Real", "waypoints": "String", "waypoint_closed": "Boolean",
+             "path_type": "Integer"}
+    got = start_values(["m22=290", "waypoints= 0,0;1,1 ", "waypoint_closed=True",
+                        "path_type=3"], types)
+    assert got == {"waypoints": " 0,0;1,1 ", "waypoint_closed": True, "m22": 290.0,
+                   "path_type": 3.0}
+    assert type(got["waypoint_closed"]) is bool
+    assert start_values(["waypoint_closed=0"], types) == {"waypoint_closed": 0.0}
+    # an unknown name is a number, as before (the FMU reports it cannot set it)
+    assert start_values(["x_e0=1.5"], types) == {"x_e0": 1.5}
+
+
+@pytest.mark.parametrize("item, fragment", [
+    ("waypoint_closed=2", "--set waypoint_closed: a Boolean is true, false, 1 or 0 (got 2)"),
+    ("waypoint_closed=yes", "--set waypoint_closed: 'yes' is not a number"),
+    ("path_type=2.5", "--set path_type: an Integer must be a whole number (got 2.5)"),
+    ("m22=0,0;1,1", "--set m22: '0,0;1,1' is not a number"),
+])
+def test_set_values_of_the_wrong_type_are_usage_errors(item, fragment):
+    assert_user_error(run("fmu", "check", "AUVClosedLoop", "--set", item), 2, fragment)
