@@ -7,14 +7,18 @@
 ///               x_e0, y_e0, psi_e0 (pose error) and u0, v0, r0 (absolute velocities),
 ///               the ocean current current_* -> SimulationSetup::current (and
 ///               known_current, the same pointer, when current_known)
-///   inputs      X_ext, Y_ext, N_ext  -> ClosedLoopStepper::set_disturbance (held over a
-///               step; the solver restarts only when a value changes)
+///   inputs      X_ext, Y_ext, N_ext (body frame) or X_I, Y_I (inertial frame, an
+///               InertialForce; the two kinds are not combined: the body-frame inputs must
+///               be 0 while X_I or Y_I is not) -> ClosedLoopStepper::set_disturbance (held
+///               over a step; the solver restarts only when a value changes)
 ///   outputs     x ... r, F_u, F_r, x_R ... r_R, x_e ... r_e, u_r, v_r, V_cx, V_cy
 ///               <- ClosedLoopStepper::sample(); controller_tau ... controller_beta_hat,
-///               the line-of-sight controller's internal states (0 for the others)
+///               the line-of-sight controller's internal states, theta_hat_m11 ...
+///               theta_hat_k_Y_I, the adaptive controller's estimates (0 for the others)
 ///               (functions of the state: no direct feedthrough from the inputs)
 ///   FMU state   ClosedLoopStepper::Snapshot (t, 8 states, disturbance, then the
-///               controller's internal states: none for controllers 0 and 1); the current
+///               controller's internal states: none for controllers 0 and 1, the 15
+///               estimates for controller 5); the current
 ///               is a function of t and the parameters (a Gauss-Markov one of its seed)
 #include "../common/signals.hpp"
 
@@ -40,6 +44,7 @@ ModelInfo table() {
   m.add(real_parameter("r0", 0.0, "rad/s", "Initial yaw rate"));
   add_current_parameters(m);
   add_disturbance_inputs(m);
+  add_inertial_force_inputs(m);
   add_state_outputs(m, "vehicle ");
   add_force_outputs(m, {});
   add_reference_outputs(m);
@@ -59,7 +64,7 @@ class ClosedLoop final : public fmi2::Model {
                      Vector3(v.real("x_e0"), v.real("y_e0"), v.real("psi_e0")),
                      InitialCondition::Velocity::Given,
                      Vector3(v.real("u0"), v.real("v0"), v.real("r0"))),
-                 setup(v, ex), Disturbance(read_disturbance(v))),
+                 setup(v, ex), read_disturbance_inputs(v)),
         states_(v.info(), *stepper_.controller()) {
     // As simulate() stops at t_end: never integrate past the experiment's stopTime.
     if (ex.stop_time_defined) stepper_.set_stop_time(ex.stop_time);
@@ -80,7 +85,7 @@ class ClosedLoop final : public fmi2::Model {
     states_.write(s.controller_state, v);
   }
   void do_step(const Values& v, double t) override {
-    stepper_.set_disturbance(read_disturbance(v));  // restarts only on a change
+    hold_disturbance(stepper_, read_disturbance_inputs(v));  // restarts only on a change
     stepper_.advance_to(t);
   }
   std::vector<double> save() const override {

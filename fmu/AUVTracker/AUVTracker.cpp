@@ -8,12 +8,13 @@
 ///   inputs      x, y, psi, u, v, r (measured state; default the paper scenario's initial
 ///               state)
 ///   outputs     F_u, F_r, x_R ... r_R, x_e ... r_e, controller_tau ... controller_beta_hat
-///               (the line-of-sight controller's internal states, 0 for the others)
+///               (the line-of-sight controller's internal states), theta_hat_m11 ...
+///               theta_hat_k_Y_I (the adaptive controller's estimates); 0 for the others
 ///               <- TrackerStepper::respond(measured):
 ///               direct feedthrough, fmi2GetReal after fmi2SetReal answers for the new
 ///               inputs at the current time. The reference state is integrated
 ///               internally by fmi2DoStep (it does not depend on the inputs).
-///               A controller with internal states (the line-of-sight ones) integrates
+///               A controller with internal states (line-of-sight, adaptive) integrates
 ///               them with the reference, driven by the inputs held over the step
 ///               (TrackerStepper::set_measured_state, called with the inputs before each
 ///               step and each response); they start from the inputs at the start time,

@@ -2,6 +2,7 @@
 /// Shared variable blocks of the auvtrack FMUs and their mapping onto the core.
 #include "signals.hpp"
 
+#include <auvtrack/adaptive.hpp>
 #include <auvtrack/errors.hpp>
 #include <auvtrack/los.hpp>
 #include <auvtrack/reference.hpp>
@@ -193,15 +194,19 @@ void add_path_parameters(ModelInfo& info) {
                              "Waypoint spline degree, odd, 5 to 15 (5: C4 in its parameter)"));
 }
 
+namespace {
+void add_adaptive_parameters(ModelInfo& info);
+}  // namespace
+
 void add_controller_parameters(ModelInfo& info) {
   info.add(integer_parameter("controller", 0,
                              "Controller: 0 look-ahead inverse dynamics, 1 paper-literal, "
-                             "2 LOS, 3 integral LOS, 4 adaptive LOS"));
+                             "2 LOS, 3 integral LOS, 4 adaptive LOS, 5 adaptive inverse dynamics"));
   const PaperScenario& paper = paper_scenario();
   info.add(real_parameter("kp", paper.kp[0], "1/s2", "Proportional gain K_P (every axis)"));
   info.add(real_parameter("kd", paper.kd[0], "1/s", "Derivative gain K_D (every axis)"));
   info.add(real_parameter("lookahead", paper.lookahead, "m",
-                          "Look-ahead distance L (controller 0 only)"));
+                          "Look-ahead distance L (controllers 0, 5)"));
   info.add(real_parameter("F_u_max", 0.0, "N", "Surge force limit |F_u| (0 = unlimited)"));
   info.add(real_parameter("F_r_max", 0.0, "N.m", "Yaw torque limit |F_r| (0 = unlimited)"));
   const LOSGains g;
@@ -231,12 +236,20 @@ void add_controller_parameters(ModelInfo& info) {
     if (d.find("(controller") == std::string::npos) d += los;
     info.add(real_parameter(x.name, x.value, x.unit, d));
   }
+  add_adaptive_parameters(info);
 }
 
 void add_disturbance_inputs(ModelInfo& info) {
   info.add(real_input("X_ext", 0.0, "N", "Body-frame disturbance force, surge"));
   info.add(real_input("Y_ext", 0.0, "N", "Body-frame disturbance force, sway"));
   info.add(real_input("N_ext", 0.0, "N.m", "Body-frame disturbance torque, yaw"));
+}
+
+void add_inertial_force_inputs(ModelInfo& info) {
+  info.add(real_input("X_I", 0.0, "N",
+                      "Constant inertial-frame disturbance force, x (turns with the vehicle in "
+                      "body axes; X_ext, Y_ext, N_ext must then be 0)"));
+  info.add(real_input("Y_I", 0.0, "N", "Constant inertial-frame disturbance force, y"));
 }
 
 void add_current_parameters(ModelInfo& info) {
@@ -314,13 +327,14 @@ void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependen
 }
 
 namespace {
-/// Units and descriptions of the line-of-sight controllers' internal states
-/// (docs/guidance.md#line-of-sight-guidance).
+/// Unit and description of a controller's internal state.
 struct StateSignal {
   const char* name;
   const char* unit;
   const char* description;
 };
+
+/// The line-of-sight controllers' internal states (docs/guidance.md#line-of-sight-guidance).
 constexpr StateSignal kLOSStates[] = {
     {"tau", "s", "path time of the closest point"},
     {"psi_f", "rad", "filtered desired heading (continuous)"},
@@ -330,6 +344,26 @@ constexpr StateSignal kLOSStates[] = {
     {"z_u", "m", "integral of the surge-speed error"},
     {"y_int", "s", "integral LOS state (controller 3)"},
     {"beta_hat", "rad", "adaptive LOS crab-angle estimate (controller 4)"},
+};
+
+/// The adaptive inverse-dynamics controller's estimates theta_hat (adaptive.hpp,
+/// docs/theory.md#adaptive-inverse-dynamics; k = m33 / m22 [m^2]).
+constexpr StateSignal kThetaStates[] = {
+    {"m11", "kg", "surge mass m11"},
+    {"m22", "kg", "sway mass m22"},
+    {"Xu", "kg/s", "linear surge drag X_u"},
+    {"Xuu", "kg/m", "quadratic surge drag X_u|u|"},
+    {"m33", "kg.m2", "yaw inertia m33"},
+    {"k_m11", "kg.m2", "k m11 (k = m33 / m22)"},
+    {"k_Yv", "kg.m2/s", "k Y_v (k = m33 / m22)"},
+    {"k_Yvv", "kg.m", "k Y_v|v| (k = m33 / m22)"},
+    {"m11_minus_m22", "kg", "m11 - m22"},
+    {"Nr", "kg.m2/s", "linear yaw drag N_r"},
+    {"Nrr", "kg.m2", "quadratic yaw drag N_r|r|"},
+    {"X_I", "N", "constant inertial-frame force, x"},
+    {"Y_I", "N", "constant inertial-frame force, y"},
+    {"k_X_I", "N.m2", "k X_I (k = m33 / m22)"},
+    {"k_Y_I", "N.m2", "k Y_I (k = m33 / m22)"},
 };
 
 /// The union of LOSController::state_names() over the modes, in first-seen order.
@@ -342,24 +376,83 @@ std::vector<std::string> los_state_names() {
   }
   return names;
 }
+
+/// The outputs of one family of controller states: prefix + state name, in the core's
+/// order, with the unit and description of each.
+struct StateOutputs {
+  std::string prefix;
+  std::string description;  ///< before the state's description
+  std::string absent;       ///< after it: which controllers output 0
+  std::vector<std::string> names;
+  std::vector<const StateSignal*> signals;  ///< per name
+};
+
+template <std::size_t N>
+StateOutputs state_outputs(std::string prefix, std::string description, std::string absent,
+                           std::vector<std::string> names, const StateSignal (&table)[N]) {
+  StateOutputs out{std::move(prefix), std::move(description), std::move(absent), std::move(names),
+                   {}};
+  for (const auto& name : out.names) {
+    const auto* s = std::find_if(std::begin(table), std::end(table),
+                                 [&](const StateSignal& x) { return name == x.name; });
+    if (s == std::end(table))
+      throw std::logic_error("no unit and description for the controller state " + name);
+    out.signals.push_back(s);
+  }
+  return out;
+}
+
+/// Every family: the line-of-sight states (controller_*), the adaptive estimates
+/// (theta_hat_*).
+const std::vector<StateOutputs>& state_output_families() {
+  static const std::vector<StateOutputs> families = {
+      state_outputs("controller_", "LOS controller state: ", " (0 for controllers 0, 1, 5)",
+                    los_state_names(), kLOSStates),
+      state_outputs("theta_hat_", "adaptive inverse-dynamics estimate of ",
+                    " (controller 5; 0 for the others)",
+                    AdaptiveInverseDynamicsController::theta_names(), kThetaStates)};
+  return families;
+}
+
+void add_adaptive_parameters(ModelInfo& info) {
+  info.add(real_parameter("adaptive_gamma_scale", 1.0, "",
+                          "Adaptation gains: Gamma = adaptive_gamma_scale times the default "
+                          "Gamma of the vehicle parameters (> 0; controller 5)"));
+  const StateOutputs& theta = state_output_families().at(1);
+  for (std::size_t i = 0; i < theta.names.size(); ++i) {
+    const StateSignal& s = *theta.signals[i];
+    for (const char* side : {"min", "max"})
+      info.add(real_parameter(std::string("theta_") + side + "_" + s.name, 0.0, s.unit,
+                              sentence(std::string(side[1] == 'i' ? "lower" : "upper") +
+                                       " bound of the estimate of " + s.description +
+                                       " (controller 5; theta_min and theta_max both 0: the "
+                                       "default box of the vehicle parameters)")));
+  }
+}
 }  // namespace
 
 void add_controller_state_outputs(ModelInfo& info, const std::vector<std::string>& dependencies) {
-  for (const auto& name : los_state_names()) {
-    const auto* s = std::find_if(std::begin(kLOSStates), std::end(kLOSStates),
-                                 [&](const StateSignal& x) { return name == x.name; });
-    if (s == std::end(kLOSStates))
-      throw std::logic_error("no unit and description for the LOS controller state " + name);
-    info.add(real_output("controller_" + name, s->unit,
-                         sentence(std::string("LOS controller state: ") + s->description +
-                                  " (0 for controllers 0, 1)"),
-                         dependencies));
-  }
+  for (const StateOutputs& family : state_output_families())
+    for (std::size_t i = 0; i < family.names.size(); ++i) {
+      const StateSignal& s = *family.signals[i];
+      info.add(real_output(family.prefix + s.name, s.unit,
+                           sentence(family.description + s.description + family.absent),
+                           dependencies));
+    }
 }
 
 ControllerStateWriter::ControllerStateWriter(const ModelInfo& info, const Controller& controller) {
-  for (const auto& name : los_state_names()) all_.push_back(info.vr("controller_" + name));
-  for (const auto& name : controller.state_names()) mine_.push_back(info.vr("controller_" + name));
+  const std::vector<std::string> states = controller.state_names();
+  for (const StateOutputs& family : state_output_families()) {
+    for (const auto& name : family.names) all_.push_back(info.vr(family.prefix + name));
+    const bool mine = !states.empty() && std::all_of(states.begin(), states.end(), [&](const auto& n) {
+      return std::find(family.names.begin(), family.names.end(), n) != family.names.end();
+    });
+    if (mine && mine_.empty())
+      for (const auto& name : states) mine_.push_back(info.vr(family.prefix + name));
+  }
+  if (mine_.size() != states.size())
+    throw std::logic_error("no FMU outputs for the internal states of " + controller.repr());
 }
 
 void ControllerStateWriter::write(const std::vector<double>& states, Values& v) const {
@@ -543,6 +636,69 @@ WaypointPath::Waypoints parse_waypoints(const std::string& text) {
   return points;
 }
 
+namespace {
+/// Controller 5: Gamma = adaptive_gamma_scale x the default; each estimate's box is
+/// theta_min_<name>, theta_max_<name>, or the core's default box when both are 0.
+ControllerPtr make_adaptive_controller(const Values& v, const VehicleParams& params, double kp,
+                                       double kd, const ActuatorLimits& limits) {
+  using Adaptive = AdaptiveInverseDynamicsController;
+  const double scale = v.real("adaptive_gamma_scale");
+  if (!(std::isfinite(scale) && scale > 0.0))
+    throw InvalidArgument("adaptive_gamma_scale",
+                          "must be finite and > 0 (got " + fmi2::format_real(scale) + ")");
+  const auto& names = Adaptive::theta_names();
+  const Adaptive::Theta theta0 = Adaptive::theta(params);
+  // The default box needs every nominal drag > 0; an entry with an explicit box does not.
+  VehicleParams positive = params;
+  for (double* d : {&positive.Xu, &positive.Xuu, &positive.Yv, &positive.Yvv, &positive.Nr,
+                    &positive.Nrr})
+    if (!(*d > 0.0)) *d = 1.0;
+  const Adaptive::Bounds defaults = Adaptive::default_bounds(positive);
+  const Adaptive::Theta theta_positive = Adaptive::theta(positive);
+  Adaptive::Bounds bounds;
+  for (int i = 0; i < Adaptive::kThetaSize; ++i) {
+    const std::string& n = names[static_cast<std::size_t>(i)];
+    double& lo = bounds.lower[i];
+    double& hi = bounds.upper[i];
+    lo = v.real("theta_min_" + n);
+    hi = v.real("theta_max_" + n);
+    if (lo != 0.0 || hi != 0.0) continue;
+    if (theta_positive[i] != theta0[i])
+      throw InvalidArgument("theta_min_" + n,
+                            "the estimate " + n +
+                                " has a zero nominal value and so no default box: give "
+                                "theta_min_" +
+                                n + " < theta_max_" + n);
+    lo = defaults.lower[i];
+    hi = defaults.upper[i];
+  }
+  try {
+    return std::make_shared<Adaptive>(params, Vector2::Constant(kp), Vector2::Constant(kd),
+                                      v.real("lookahead"),
+                                      Adaptive::Theta(scale * Adaptive::default_gamma(params)),
+                                      bounds, limits);
+  } catch (const InvalidArgument& e) {
+    if (e.parameter() != "bounds") throw;
+    // "entry i (name) constraint": name the bound that breaks it.
+    const std::string what = e.what();
+    for (int i = 0; i < Adaptive::kThetaSize; ++i) {
+      const std::string& n = names[static_cast<std::size_t>(i)];
+      const std::string entry = "entry " + std::to_string(i) + " (" + n + ") ";
+      const std::size_t at = what.find(entry);
+      if (at == std::string::npos) continue;
+      const double lo = bounds.lower[i], hi = bounds.upper[i];
+      const bool lower =
+          !std::isfinite(lo) || (std::isfinite(hi) && (!(lo < hi) || lo > theta0[i] ||
+                                                       what.find("lower bound") != std::string::npos));
+      throw InvalidArgument(std::string(lower ? "theta_min_" : "theta_max_") + n,
+                            "the box [theta_min_" + n + ", theta_max_" + n + "] of the estimate " +
+                                n + ": " + what.substr(at + entry.size()));
+    }
+    throw;
+  }
+}
+}  // namespace
+
 ControllerPtr make_controller(const Values& v, const VehicleParams& params, const PathPtr& path) {
   ActuatorLimits limits;  // 0 = unlimited
   for (const char* name : {"F_u_max", "F_r_max"}) {
@@ -584,10 +740,13 @@ ControllerPtr make_controller(const Values& v, const VehicleParams& params, cons
                                              U_d == 0.0 ? std::nullopt : std::optional<double>(U_d),
                                              g, limits);
     }
+    case 5:
+      return make_adaptive_controller(v, params, kp, kd, limits);
     default:
       throw InvalidArgument("controller",
                             "must be 0 (look-ahead inverse dynamics), 1 (paper-literal), 2 (LOS), "
-                            "3 (integral LOS) or 4 (adaptive LOS), got " +
+                            "3 (integral LOS), 4 (adaptive LOS) or 5 (adaptive inverse "
+                            "dynamics), got " +
                                 std::to_string(type));
   }
 }
@@ -604,6 +763,27 @@ State read_state(const Values& v, const std::string& suffix) {
 
 Vector3 read_disturbance(const Values& v) {
   return Vector3(v.real("X_ext"), v.real("Y_ext"), v.real("N_ext"));
+}
+
+Disturbance read_disturbance_inputs(const Values& v) {
+  const Vector3 body = read_disturbance(v);
+  const InertialForce inertial{v.real("X_I"), v.real("Y_I")};
+  if (inertial == InertialForce{}) return Disturbance(body);
+  if (body != Vector3::Zero())
+    throw InvalidArgument("X_I, Y_I",
+                          "an inertial-frame force cannot be combined with a body-frame one: "
+                          "X_ext, Y_ext, N_ext must be 0 while X_I or Y_I is not (got X_ext = " +
+                              fmi2::format_real(body[0]) + ", Y_ext = " +
+                              fmi2::format_real(body[1]) + ", N_ext = " +
+                              fmi2::format_real(body[2]) + ")");
+  return Disturbance(inertial);
+}
+
+void hold_disturbance(ClosedLoopStepper& stepper, const Disturbance& d) {
+  if (d.is_inertial())
+    stepper.set_disturbance(*d.inertial());
+  else
+    stepper.set_disturbance(d.constant());
 }
 
 Vector2 read_current_input(const Values& v) { return Vector2(v.real("V_cx"), v.real("V_cy")); }

@@ -72,11 +72,15 @@ void add_solver_parameters(ModelInfo& info);
 /// path_type, path_radius, path_rate, path_amplitude, path_phase, path_speed, path_heading,
 /// path_x0, path_y0, waypoints, waypoint_closed, waypoint_degree.
 void add_path_parameters(ModelInfo& info);
-/// controller, kp, kd, lookahead, F_u_max, F_r_max, and the line-of-sight controllers'
-/// lookahead_distance, U_d and gains (LOSGains: omega_f ... k_tau).
+/// controller, kp, kd, lookahead, F_u_max, F_r_max, the line-of-sight controllers'
+/// lookahead_distance, U_d and gains (LOSGains: omega_f ... k_tau), and the adaptive
+/// controller's adaptive_gamma_scale, theta_min_<name>, theta_max_<name>.
 void add_controller_parameters(ModelInfo& info);
 /// X_ext, Y_ext, N_ext (body-frame disturbance inputs, default 0).
 void add_disturbance_inputs(ModelInfo& info);
+/// X_I, Y_I (a force fixed in the inertial frame, InertialForce; default 0). Not combined
+/// with the body-frame inputs: read_disturbance_inputs rejects both non-zero.
+void add_inertial_force_inputs(ModelInfo& info);
 /// current_model, current_speed, current_direction, current_gm_mu_speed,
 /// current_gm_sigma_speed, current_gm_mu_direction, current_gm_sigma_direction,
 /// current_gm_speed_min, current_gm_speed_max, current_gm_sample_interval, current_seed,
@@ -95,9 +99,12 @@ void add_water_outputs(ModelInfo& info, bool with_current, const Dependencies& d
 void add_state_outputs(ModelInfo& info, const std::string& prefix,
                        const Dependencies& dependencies = {});
 void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);
-/// Outputs controller_<name> for every internal state of the line-of-sight controllers
-/// (the union of LOSController::state_names() over the modes: tau, psi_f, r_f, r_f_dot,
-/// z_psi, z_u, y_int, beta_hat); 0 where the selected controller has no such state.
+/// Outputs for every controller's internal states, one family per controller kind:
+/// controller_<name> for the line-of-sight controllers (the union of
+/// LOSController::state_names() over the modes: tau, psi_f, r_f, r_f_dot, z_psi, z_u,
+/// y_int, beta_hat) and theta_hat_<name> for the adaptive inverse-dynamics estimates
+/// (AdaptiveInverseDynamicsController::theta_names()); 0 where the selected controller has
+/// no such state.
 void add_controller_state_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);
 void add_reference_outputs(ModelInfo& info);
 void add_error_outputs(ModelInfo& info, bool errors_depend_on_state);
@@ -111,10 +118,17 @@ PathPtr make_path(const Values& v);
 /// allowed); throws InvalidArgument("waypoints", ...) naming the offending item.
 WaypointPath::Waypoints parse_waypoints(const std::string& text);
 /// The controller of the controller_* parameters; a line-of-sight one follows `path`.
+/// Parameters of the controllers not selected are neither used nor checked.
 ControllerPtr make_controller(const Values& v, const VehicleParams& params, const PathPtr& path);
 /// The six values named x, y, psi, u, v, r (+ suffix, e.g. "0" for x0 ... r0).
 State read_state(const Values& v, const std::string& suffix = "");
 Vector3 read_disturbance(const Values& v);
+/// The disturbance of the inputs X_ext, Y_ext, N_ext and X_I, Y_I: an InertialForce when
+/// X_I or Y_I is non-zero (then the body-frame inputs must be 0), else the body-frame one.
+Disturbance read_disturbance_inputs(const Values& v);
+/// stepper.set_disturbance with the kind of `d` (a held body-frame value or an
+/// InertialForce; the solver restarts only on a change).
+void hold_disturbance(ClosedLoopStepper& stepper, const Disturbance& d);
 /// The inputs V_cx, V_cy [m/s].
 Vector2 read_current_input(const Values& v);
 /// The plant's current and the known one (SimulationSetup::current / known_current) of

@@ -232,8 +232,10 @@ const std::vector<Unit>& ModelInfo::units() {
       {"kg/s", 1, 0, -1, 0, "kilogram per second (linear drag)"},
       {"kg/m", 1, -1, 0, 0, "kilogram per metre (quadratic drag)"},
       {"kg.m2/s", 1, 2, -1, 0, "kilogram square metre per second (linear yaw drag)"},
+      {"kg.m", 1, 1, 0, 0, "kilogram metre (an estimate scaled by m33 / m22)"},
       {"N", 1, 1, -2, 0, "newton"},
       {"N.m", 1, 2, -2, 0, "newton metre"},
+      {"N.m2", 1, 3, -2, 0, "newton square metre (an estimate scaled by m33 / m22)"},
       {"m/s1.5", 0, 0, 0, 0, "metre per second per square root of a second (speed noise)", false},
       {"rad/s0.5", 0, 0, 0, 0, "radian per square root of a second (direction noise)", false},
   };
