@@ -146,13 +146,14 @@ def outputs(filename: str) -> List[str]:
 
 def python_signal(res, name: str) -> np.ndarray:
     """A SimulationResult column named as the FMU outputs are (x_R -> reference.x;
-    controller_tau -> controller_state["tau"], zeros where the controller has no such
-    state, as the FMUs output)."""
-    if name.startswith("controller_"):
-        state = name[len("controller_"):]
-        if state in res.controller_state:
-            return np.asarray(res.controller_state[state])
-        return np.zeros_like(np.asarray(res.t))
+    controller_tau -> controller_state["tau"], theta_hat_m11 -> theta_hat["m11"], zeros
+    where the controller has no such state, as the FMUs output)."""
+    for prefix, states in (("controller_", res.controller_state), ("theta_hat_", res.theta_hat)):
+        if name.startswith(prefix):
+            state = name[len(prefix):]
+            if state in states:
+                return np.asarray(states[state])
+            return np.zeros_like(np.asarray(res.t))
     if name.endswith("_R"):
         return np.asarray(getattr(res.reference, name[:-2]))
     return np.asarray(getattr(res, name))
