@@ -31,8 +31,8 @@ def test_default_equals_paper_scenario(fmus):
     assert len(f) == len(res.t) == 6001
     worst = compare_closed_loop(f, res, outputs(fmus["AUVClosedLoop"]))
     # state, forces, reference, errors, u_r, v_r, V_cx, V_cy; the 8 LOS controller
-    # states (0 for this controller)
-    assert len(worst) == 24 + 8
+    # states and the 15 adaptive estimates (0 for this controller)
+    assert len(worst) == 24 + 8 + 15
     # The FMU really runs the paper scenario (docs/paper.md#paper-scenario): kN peaks (at
     # t = 0), then convergence.
     s = PAPER_SCENARIO
