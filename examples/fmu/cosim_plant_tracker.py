@@ -24,7 +24,8 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-from typing import Dict, Mapping, Optional, Sequence
+import shutil
+from typing import Dict, Mapping, Optional, Sequence, Union
 
 import numpy as np
 from fmpy import extract, read_model_description, simulate_fmu
@@ -34,30 +35,45 @@ STATE = ("x", "y", "psi", "u", "v", "r")
 FORCES = ("F_u", "F_r")
 REFERENCE = ("x_R", "y_R", "psi_R", "u_R", "v_R", "r_R")
 ERRORS = ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
+StartValue = Union[float, int, bool, str]
 
 
 class Slave:
     """One co-simulation FMU instance addressed by variable names."""
 
     def __init__(self, filename: str, instance_name: str, start_time: float = 0.0,
-                 start_values: Optional[Mapping[str, float]] = None,
+                 start_values: Optional[Mapping[str, StartValue]] = None,
                  tolerance: Optional[float] = None) -> None:
         md = read_model_description(filename)
         self.variables = {v.name: v for v in md.modelVariables}
-        self._unzipped = extract(filename)
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzipped,
-                             modelIdentifier=md.coSimulation.modelIdentifier,
-                             instanceName=instance_name)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(tolerance=tolerance, startTime=start_time)
-        self.fmu.enterInitializationMode()
-        for name, value in (start_values or {}).items():
-            v = self.variables[name]
-            if v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
-            else:
-                self.fmu.setReal([v.valueReference], [float(value)])
-        self.fmu.exitInitializationMode()
+        self.unzipped = extract(filename)  # a temporary folder, removed by close()
+        self.fmu: Optional[FMU2Slave] = None
+        try:
+            fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipped,
+                            modelIdentifier=md.coSimulation.modelIdentifier,
+                            instanceName=instance_name)
+            fmu.instantiate()
+            self.fmu = fmu
+            fmu.setupExperiment(tolerance=tolerance, startTime=start_time)
+            fmu.enterInitializationMode()
+            for name, value in (start_values or {}).items():
+                self._set_start(name, value)
+            fmu.exitInitializationMode()
+        except BaseException:
+            self.close(terminate=False)  # not initialized: only free it
+            raise
+
+    def _set_start(self, name: str, value: StartValue) -> None:
+        v = self.variables[name]
+        refs = [v.valueReference]
+        if v.type == "Integer":
+            self.fmu.setInteger(refs, [int(value)])
+        elif v.type == "Boolean":
+            self.fmu.setBoolean(refs, [bool(value)])
+        elif v.type == "String":
+            self.fmu.setString(refs, [str(value)])
+        else:
+            self.fmu.setReal(refs, [float(value)])
 
     def refs(self, names: Sequence[str]) -> list:
         return [self.variables[n].valueReference for n in names]
@@ -71,22 +87,39 @@ class Slave:
     def step(self, t: float, h: float) -> None:
         self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
-    def close(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
+    def close(self, terminate: bool = True) -> None:
+        """Terminate and free the instance (if instantiated; freeing unloads the binary),
+        then remove the extracted folder."""
+        try:
+            if self.fmu is not None:
+                fmu, self.fmu = self.fmu, None
+                try:
+                    if terminate:
+                        fmu.terminate()
+                finally:
+                    fmu.freeInstance()
+        finally:
+            shutil.rmtree(self.unzipped, ignore_errors=True)
 
 
 def cosimulate(plant_fmu: str, tracker_fmu: str, h: float, t_end: float,
-               start_time: float = 0.0, plant_start: Optional[Mapping[str, float]] = None,
-               tracker_start: Optional[Mapping[str, float]] = None) -> Dict[str, np.ndarray]:
+               start_time: float = 0.0, plant_start: Optional[Mapping[str, StartValue]] = None,
+               tracker_start: Optional[Mapping[str, StartValue]] = None
+               ) -> Dict[str, np.ndarray]:
     """Couple AUVPlant and AUVTracker with communication step h [s] from start_time to
-    t_end [s]. Returns arrays "time", the plant state, the forces, the tracker's reference
-    and errors at every communication point."""
+    t_end [s]. Start values are set by the variable's type (Real, Integer, Boolean or
+    String, e.g. the tracker's `waypoints`). Returns arrays "time", the plant state, the
+    forces, the tracker's reference and errors at every communication point. The FMUs'
+    extracted folders are removed when it returns (or raises)."""
     n = int(round((t_end - start_time) / h))
     if n < 1 or abs(start_time + n * h - t_end) > 1e-9 * max(1.0, abs(t_end)):
         raise ValueError(f"h: (t_end - start_time) must be a multiple of h (got h = {h})")
     plant = Slave(plant_fmu, "plant", start_time, plant_start)
-    tracker = Slave(tracker_fmu, "tracker", start_time, tracker_start)
+    try:
+        tracker = Slave(tracker_fmu, "tracker", start_time, tracker_start)
+    except BaseException:
+        plant.close()
+        raise
     try:
         state_p, state_t = plant.refs(STATE), tracker.refs(STATE)
         forces_t, forces_p = tracker.refs(FORCES), plant.refs(FORCES)

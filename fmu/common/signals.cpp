@@ -390,8 +390,8 @@ struct StateOutputs {
 template <std::size_t N>
 StateOutputs state_outputs(std::string prefix, std::string description, std::string absent,
                            std::vector<std::string> names, const StateSignal (&table)[N]) {
-  StateOutputs out{std::move(prefix), std::move(description), std::move(absent), std::move(names),
-                   {}};
+  StateOutputs out{
+      std::move(prefix), std::move(description), std::move(absent), std::move(names), {}};
   for (const auto& name : out.names) {
     const auto* s = std::find_if(std::begin(table), std::end(table),
                                  [&](const StateSignal& x) { return name == x.name; });
@@ -445,9 +445,10 @@ ControllerStateWriter::ControllerStateWriter(const ModelInfo& info, const Contro
   const std::vector<std::string> states = controller.state_names();
   for (const StateOutputs& family : state_output_families()) {
     for (const auto& name : family.names) all_.push_back(info.vr(family.prefix + name));
-    const bool mine = !states.empty() && std::all_of(states.begin(), states.end(), [&](const auto& n) {
-      return std::find(family.names.begin(), family.names.end(), n) != family.names.end();
-    });
+    const bool mine =
+        !states.empty() && std::all_of(states.begin(), states.end(), [&](const auto& n) {
+          return std::find(family.names.begin(), family.names.end(), n) != family.names.end();
+        });
     if (mine && mine_.empty())
       for (const auto& name : states) mine_.push_back(info.vr(family.prefix + name));
   }
@@ -650,8 +651,8 @@ ControllerPtr make_adaptive_controller(const Values& v, const VehicleParams& par
   const Adaptive::Theta theta0 = Adaptive::theta(params);
   // The default box needs every nominal drag > 0; an entry with an explicit box does not.
   VehicleParams positive = params;
-  for (double* d : {&positive.Xu, &positive.Xuu, &positive.Yv, &positive.Yvv, &positive.Nr,
-                    &positive.Nrr})
+  for (double* d :
+       {&positive.Xu, &positive.Xuu, &positive.Yv, &positive.Yvv, &positive.Nr, &positive.Nrr})
     if (!(*d > 0.0)) *d = 1.0;
   const Adaptive::Bounds defaults = Adaptive::default_bounds(positive);
   const Adaptive::Theta theta_positive = Adaptive::theta(positive);
@@ -673,10 +674,9 @@ ControllerPtr make_adaptive_controller(const Values& v, const VehicleParams& par
     hi = defaults.upper[i];
   }
   try {
-    return std::make_shared<Adaptive>(params, Vector2::Constant(kp), Vector2::Constant(kd),
-                                      v.real("lookahead"),
-                                      Adaptive::Theta(scale * Adaptive::default_gamma(params)),
-                                      bounds, limits);
+    return std::make_shared<Adaptive>(
+        params, Vector2::Constant(kp), Vector2::Constant(kd), v.real("lookahead"),
+        Adaptive::Theta(scale * Adaptive::default_gamma(params)), bounds, limits);
   } catch (const InvalidArgument& e) {
     if (e.parameter() != "bounds") throw;
     // "entry i (name) constraint": name the bound that breaks it.
@@ -687,9 +687,9 @@ ControllerPtr make_adaptive_controller(const Values& v, const VehicleParams& par
       const std::size_t at = what.find(entry);
       if (at == std::string::npos) continue;
       const double lo = bounds.lower[i], hi = bounds.upper[i];
-      const bool lower =
-          !std::isfinite(lo) || (std::isfinite(hi) && (!(lo < hi) || lo > theta0[i] ||
-                                                       what.find("lower bound") != std::string::npos));
+      const bool lower = !std::isfinite(lo) ||
+                         (std::isfinite(hi) && (!(lo < hi) || lo > theta0[i] ||
+                                                what.find("lower bound") != std::string::npos));
       throw InvalidArgument(std::string(lower ? "theta_min_" : "theta_max_") + n,
                             "the box [theta_min_" + n + ", theta_max_" + n + "] of the estimate " +
                                 n + ": " + what.substr(at + entry.size()));
@@ -773,9 +773,9 @@ Disturbance read_disturbance_inputs(const Values& v) {
     throw InvalidArgument("X_I, Y_I",
                           "an inertial-frame force cannot be combined with a body-frame one: "
                           "X_ext, Y_ext, N_ext must be 0 while X_I or Y_I is not (got X_ext = " +
-                              fmi2::format_real(body[0]) + ", Y_ext = " +
-                              fmi2::format_real(body[1]) + ", N_ext = " +
-                              fmi2::format_real(body[2]) + ")");
+                              fmi2::format_real(body[0]) +
+                              ", Y_ext = " + fmi2::format_real(body[1]) +
+                              ", N_ext = " + fmi2::format_real(body[2]) + ")");
   return Disturbance(inertial);
 }
 

@@ -4,9 +4,13 @@ master (examples/fmu/cosim_plant_tracker.py) converging to AUVClosedLoop as h ->
 from __future__ import annotations
 
 import importlib.util
+import json
 import pathlib
+import subprocess
+import sys
 
 import numpy as np
+import pytest
 from fmpy import read_model_description, simulate_fmu
 
 import auvtrack as at
@@ -14,6 +18,7 @@ import auvtrack as at
 from fmu_helpers import Instance, paper_controller
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+EXAMPLE = ROOT / "examples" / "fmu" / "cosim_plant_tracker.py"
 STATE = ("x", "y", "psi", "u", "v", "r")
 REF = ("x_R", "y_R", "psi_R", "u_R", "v_R", "r_R")
 ERR = ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
@@ -121,3 +126,61 @@ def test_coupled_plant_tracker_converges_to_closed_loop(fmus, record_property):
     assert all(t < 10.0 for _, _, t in table)  # the peak sits in the first seconds (kN forces)
     # The coupled loop converges itself (the hold error does not accumulate).
     assert np.hypot(res["x_e"][-1], res["y_e"][-1]) < 1e-4
+
+
+def test_example_master_passes_string_start_values_and_cleans_up(fmus, monkeypatch):
+    """Start values of every type reach the FMUs (the String `waypoints`, a Boolean, an
+    Integer): the tracker's reference starts at the first waypoint and heads for the second
+    as the Python WaypointPath does; every folder the master extracts is gone when it
+    returns, and when an FMU rejects its start values."""
+    example = load_example()
+    extracted = []
+    real_extract = example.extract
+
+    def recording_extract(filename):
+        folder = real_extract(filename)
+        extracted.append(pathlib.Path(folder))
+        return folder
+
+    monkeypatch.setattr(example, "extract", recording_extract)
+    points = [(2.0, -1.0), (12.0, -1.0), (12.0, 9.0)]
+    text = ";".join(f"{x},{y}" for x, y in points)
+    tracker = dict(path_type=3, waypoints=text, path_speed=0.25, waypoint_closed=False,
+                   waypoint_degree=7, controller=2)
+    plant = dict(x0=2.0, y0=0.0, psi0=0.0)
+    res = example.cosimulate(fmus["AUVPlant"], fmus["AUVTracker"], 0.5, 5.0,
+                             plant_start=plant, tracker_start=tracker)
+    path = at.WaypointPath(points, speed=0.25, degree=7)
+    ref = at.ReferenceGenerator(at.VehicleParams.paper(), path).at(0.0)
+    np.testing.assert_allclose((res["x_R"][0], res["y_R"][0], res["psi_R"][0]),
+                               (ref.x, ref.y, ref.psi), rtol=0, atol=1e-12)
+    assert (res["x_R"][0], res["y_R"][0]) == pytest.approx(points[0], abs=1e-12)
+    assert len(extracted) == 2 and not any(p.exists() for p in extracted), extracted
+
+
+    # The failing start is run in a fresh interpreter: the master's FMUs log through
+    # fmpy's default callbacks, whose native logger proxy holds one logger for the
+    # process, and in this process it may be the one of an fmu_helpers.LogRecorder
+    # already freed.
+    script = f"""
+import importlib.util, json, pathlib
+from fmpy.fmi1 import FMICallException
+found = importlib.util.spec_from_file_location("example", {str(EXAMPLE)!r})
+example = importlib.util.module_from_spec(found)
+found.loader.exec_module(example)
+extracted, real_extract = [], example.extract
+example.extract = lambda f: extracted.append(real_extract(f)) or extracted[-1]
+try:
+    example.cosimulate({fmus["AUVPlant"]!r}, {fmus["AUVTracker"]!r}, 0.5, 5.0,
+                       tracker_start=dict(path_type=3, waypoints="0,0"))
+    status = 0
+except FMICallException as e:
+    status = e.status
+print(json.dumps([status, [pathlib.Path(p).exists() for p in extracted]]))
+"""
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         check=True)
+    status, exists = json.loads(run.stdout.splitlines()[-1])
+    assert status == 3  # fmi2Error at the tracker's fmi2ExitInitializationMode
+    assert "waypoints: must have at least 2 points" in run.stdout + run.stderr
+    assert exists == [False, False]  # the plant's and the tracker's folders

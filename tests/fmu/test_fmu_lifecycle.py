@@ -153,7 +153,7 @@ BAD = [
     ("AUVClosedLoop", dict(path_type=7), ["path_type", "7"]),
     ("AUVTracker", dict(path_type=7), ["path_type"]),
     ("AUVClosedLoop", dict(controller=7), ["controller", "7"]),
-    ("AUVTracker", dict(controller=5), ["controller", "5"]),
+    ("AUVTracker", dict(controller=6), ["controller", "6"]),
     ("AUVClosedLoop", dict(controller=2, lookahead_distance=0.0), ["lookahead_distance"]),
     ("AUVTracker", dict(controller=3, sigma=-1.0), ["sigma"]),
     ("AUVClosedLoop", dict(controller=4, U_d=-0.1), ["U_d", "0 for the path speed"]),

@@ -20,14 +20,20 @@ PATH = ("path_type", "path_radius", "path_rate", "path_amplitude", "path_phase",
         "waypoint_degree")
 LOS_GAINS = ("omega_f", "kp_psi", "kd_psi", "ki_psi", "k_u", "ki_u", "sigma", "gamma_a",
              "k_tau")
+#: The adaptive controller's estimates (AdaptiveInverseDynamicsController.theta_names).
+THETA = ("m11", "m22", "Xu", "Xuu", "m33", "k_m11", "k_Yv", "k_Yvv", "m11_minus_m22", "Nr",
+         "Nrr", "X_I", "Y_I", "k_X_I", "k_Y_I")
+ADAPTIVE = ("adaptive_gamma_scale",) + tuple(
+    f"theta_{side}_{n}" for n in THETA for side in ("min", "max"))
 CONTROLLER = (("controller", "kp", "kd", "lookahead", "F_u_max", "F_r_max",
-               "lookahead_distance", "U_d") + LOS_GAINS)
+               "lookahead_distance", "U_d") + LOS_GAINS + ADAPTIVE)
 STATE = ("x", "y", "psi", "u", "v", "r")
 REF = tuple(s + "_R" for s in STATE)
 ERR = tuple(s + "_e" for s in STATE)
 #: The line-of-sight controllers' internal states (LOSController.state_names, all modes).
 CONTROLLER_STATES = tuple("controller_" + n for n in (
-    "tau", "psi_f", "r_f", "r_f_dot", "z_psi", "z_u", "y_int", "beta_hat"))
+    "tau", "psi_f", "r_f", "r_f_dot", "z_psi", "z_u", "y_int", "beta_hat")) + tuple(
+    "theta_hat_" + n for n in THETA)
 CURRENT = ("current_model", "current_speed", "current_direction", "current_gm_mu_speed",
            "current_gm_sigma_speed", "current_gm_mu_direction", "current_gm_sigma_direction",
            "current_gm_speed_min", "current_gm_speed_max", "current_gm_sample_interval",
@@ -38,7 +44,7 @@ EXPECTED = {
     "AUVClosedLoop": dict(
         parameter=(VEHICLE + SOLVER + PATH + CONTROLLER
                    + ("x_e0", "y_e0", "psi_e0", "u0", "v0", "r0") + CURRENT),
-        input=("X_ext", "Y_ext", "N_ext"),
+        input=("X_ext", "Y_ext", "N_ext", "X_I", "Y_I"),
         output=(STATE + ("F_u", "F_r") + REF + ERR + ("u_r", "v_r", "V_cx", "V_cy")
                 + CONTROLLER_STATES)),
     "AUVPlant": dict(
@@ -64,7 +70,10 @@ DEFAULTS = dict(
     current_seed=0, waypoint_degree=5, lookahead_distance=5, U_d=0,
     # the line-of-sight gains: LOSController's defaults (docs/guidance.md)
     omega_f=0.5, kp_psi=1.92, kd_psi=2.4, ki_psi=0.512, k_u=0.4, ki_u=0.04, sigma=0.05,
-    gamma_a=0.005, k_tau=0.5)
+    gamma_a=0.005, k_tau=0.5,
+    # the adaptive controller: the default Gamma, the default boxes (0, 0), no inertial force
+    adaptive_gamma_scale=1, X_I=0, Y_I=0,
+    **{n: 0 for n in ADAPTIVE[1:]})
 PAPER_STATE = PAPER_SCENARIO["initial_state"]
 
 
