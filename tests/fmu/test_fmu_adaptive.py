@@ -165,11 +165,13 @@ def test_fmu_state_with_estimates_reproduces_the_run(fmus, serialize):
     differs by the solver error only: each run keeps its local error below rtol |y| + atol
     per step (rtol 1e-8, atol 1e-10) at about 10 steps per second, and the loop is
     contracting, so over 60 s a component of size |y| moves by at most 600 (1e-8 |y| +
-    1e-10): 1e-3 for the states, errors and reference (|y| <= 12 m), 1e-3 relative for the
-    estimates (|theta| up to 3 m11 = 645 kg). The forces F = Y theta_hat - R^T K_s s see
-    that through the regressor (its entries are accelerations, velocities and products of
-    them, O(1) on the circle: |dF| <= 15 * 1e-3 max|theta| ... with the K_s of K_P = 1, far
-    below) to below 1 N. Losing an estimate moves them by O(1)."""
+    1e-10): 1e-4 for the states, errors and reference (|y| <= 12 m; asserted 1e-3 as for
+    the LOS controllers), 6e-6 relative for the estimates (asserted 1e-4 relative;
+    |theta| up to 3 m11 = 645 kg). The forces F = Y theta_hat - R^T K_s s see that through
+    the regressor (15 entries of accelerations, velocities and their products, O(1) on the
+    circle: 15 * 645 * 6e-6 < 0.1 N) and the damping (K_s <= kd M_p0 with masses <= 265 kg,
+    m33 / L = 80 kg: 2 * 265 * 2e-4 (s from states and rates) < 0.2 N), below the 1 N
+    asserted (measured: 2e-5 N). Losing an estimate moves them by O(1)."""
     names = outputs(fmus["AUVClosedLoop"])
     start = dict(controller=5, X_I=FORCE[0], Y_I=FORCE[1], **GAINS)
     a = Instance(fmus["AUVClosedLoop"], name="a").initialize(start, stop_time=T_END)
@@ -195,7 +197,7 @@ def test_fmu_state_with_estimates_reproduces_the_run(fmus, serialize):
     others = [j for j in range(len(names)) if j not in forces + theta]
     assert np.max(np.abs(second[:, others] - first[:, others])) <= 1e-3
     for j in theta:
-        assert worst_relative(second[:, j], first[:, j]) <= 1e-3, names[j]
+        assert worst_relative(second[:, j], first[:, j]) <= 1e-4, names[j]
     assert np.max(np.abs(second[:, forces] - first[:, forces])) <= 1.0
     assert np.ptp(first[:, names.index("theta_hat_X_I")]) > 1e-2  # the estimates evolve
     for i in {id(a): a, id(b): b}.values():
