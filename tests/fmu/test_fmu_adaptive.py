@@ -222,7 +222,7 @@ def test_tracker_fmu_state_holds_the_estimates(fmus):
     second = b.run(10.0, 20.0, DT, names)
     theta = [j for j, n in enumerate(names) if n.startswith("theta_hat_")]
     for j in theta:
-        assert worst_relative(second[:, j], first[:, j]) <= 1e-3, names[j]
+        assert worst_relative(second[:, j], first[:, j]) <= 1e-4, names[j]
     forces = [names.index("F_u"), names.index("F_r")]
     assert np.max(np.abs(second[:, forces] - first[:, forces])) <= 1.0
     # The estimates move over these 10 s (the held measurement drives some to a bound).
