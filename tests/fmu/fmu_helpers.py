@@ -6,7 +6,7 @@ from __future__ import annotations
 import pathlib
 import sys
 from ctypes import POINTER, c_double
-from typing import Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -33,6 +33,10 @@ PAPER_SCENARIO = CHECKED["paper_scenario"]
 REL = 1e-6
 
 
+#: Every LogRecorder's ctypes callbacks, alive until the process ends.
+_KEPT_CALLBACKS: List[Any] = []
+
+
 class LogRecorder:
     """fmi2CallbackFunctions whose logger appends (status, category, message) to .messages."""
 
@@ -46,6 +50,9 @@ class LogRecorder:
         self.callbacks.logger = fmi2CallbackLoggerTYPE(log)
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        # fmpy's native logger proxy keeps one logger for the whole process: a callback
+        # freed with its recorder could be called later by another FMU. Keep them all.
+        _KEPT_CALLBACKS.append((self.callbacks, self.callbacks.logger, log))
         try:  # fmpy's native proxy formats printf-style messages as a C importer would
             from ctypes import byref
 
