@@ -46,17 +46,17 @@ import numpy as np
 import pandas as pd
 
 import auvtrack as at
-from auvtrack import plot
+from auvtrack import missions, plot
 
 LEGS = 6
 LEG_LENGTH = 60.0  # [m]
 LEG_SPACING = 20.0  # [m]
 WAYPOINT_STEP = 5.0  # [m] between the waypoints along a leg
-SPEED = 0.5  # [m/s] path speed
-U_D = 0.55  # [m/s] the LOS family's desired speed (see the docstring)
+SPEED = missions.SURVEY_SPEED  # [m/s] path speed
+U_D = missions.SURVEY_U_D  # [m/s] the LOS family's desired speed (see the docstring)
 CURRENT_SPEED, CURRENT_DIRECTION = 0.05, math.pi / 2  # [m/s], [rad]: across the legs
-KP, KD = 0.25, 1.0  # [1/s^2], [1/s] inverse-dynamics gains
-F_U_MAX, F_R_MAX = 200.0, 50.0  # [N], [N m]
+KP, KD = missions.KP, missions.KD  # [1/s^2], [1/s] inverse-dynamics gains
+F_U_MAX, F_R_MAX = missions.F_U_MAX, missions.F_R_MAX  # [N], [N m]
 DT = 1.0  # [s] output grid
 LEG_END_WINDOW = (15.0, 5.0)  # [m] before a leg's end: the cross-track averaged there
 
@@ -68,20 +68,9 @@ UNITS = {"s_final": "m", "distance_rms": "m", **at.METRIC_UNITS}
 
 
 def lawnmower_waypoints():
-    """The waypoints (N x 2) [m] and the index of the last waypoint of every leg."""
-    points, leg_ends = [], []
-    radius = LEG_SPACING / 2
-    along = np.linspace(0.0, LEG_LENGTH, round(LEG_LENGTH / WAYPOINT_STEP) + 1)
-    for k in range(LEGS):
-        y = k * LEG_SPACING
-        points += [(x, y) for x in (along if k % 2 == 0 else along[::-1])]
-        leg_ends.append(len(points) - 1)
-        if k + 1 < LEGS:  # a half circle to the next leg, outward of the leg's end
-            end_x, outward = (LEG_LENGTH, 1.0) if k % 2 == 0 else (0.0, -1.0)
-            for angle in (-math.pi / 4, 0.0, math.pi / 4):
-                points.append((end_x + outward * radius * math.cos(angle),
-                               y + radius + radius * math.sin(angle)))
-    return np.array(points), leg_ends
+    """The waypoints (N x 2) [m] and the index of the last waypoint of every leg
+    (auvtrack.missions builds them)."""
+    return missions.lawnmower_waypoints(LEGS, LEG_LENGTH, LEG_SPACING, WAYPOINT_STEP)
 
 
 def controllers(params, path):
@@ -117,11 +106,7 @@ def leg_end_cross_track(path, leg_ends, s, distance):
 def vehicle_limits(params):
     """Top speed [m/s] under F_U_MAX and steady yaw rate [rad/s] under F_R_MAX (the
     positive roots of the drag and yaw-damping polynomials)."""
-    top_speed = (-params.Xu + math.sqrt(params.Xu**2 + 4 * params.Xuu * F_U_MAX)) / (
-        2 * params.Xuu)
-    yaw_rate = (-params.Nr + math.sqrt(params.Nr**2 + 4 * params.Nrr * F_R_MAX)) / (
-        2 * params.Nrr)
-    return top_speed, yaw_rate
+    return missions.sustained_limits(params, F_U_MAX, F_R_MAX)
 
 
 def run(dt=DT):

@@ -34,13 +34,16 @@ inertial frame), :func:`simulate`
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
 Metrics (docs/guidance.md#metrics): :func:`metrics` / :meth:`SimulationResult.metrics`,
 a flat dict of tracking-error statistics and control effort (:data:`METRIC_UNITS`).
+Comparison study (docs/comparison.md): :func:`compare` (every controller on every
+mission and condition, a DataFrame; :mod:`auvtrack.comparison`), missions for a real
+vehicle (:mod:`auvtrack.missions`: the lawnmower survey, limits and gains).
 Errors: bad arguments raise ValueError naming the parameter and the constraint;
 :class:`InfeasibleReferenceError` and :class:`SolverError` (RuntimeError subclasses)
 carry the time (``.time``; SolverError also ``.flag``, ``.flag_name``).
 Long C++ work runs with the GIL released.
 """
 
-from . import _core
+from . import _core, comparison, missions
 from ._core import (
     AdaptiveInverseDynamicsController,
     Circle,
@@ -71,6 +74,7 @@ from ._core import (
     tracking_errors,
     wrap_angle,
 )
+from .comparison import compare
 from .result import (
     METRIC_SIGNALS,
     METRIC_UNITS,
@@ -126,6 +130,9 @@ __all__ = [
     "metrics",
     "METRIC_SIGNALS",
     "METRIC_UNITS",
+    "compare",
+    "comparison",
+    "missions",
 ]
 
 # The compiled classes present themselves (repr, help, pickle) as auvtrack.<name>.

@@ -13,7 +13,8 @@ import inspect
 import pytest
 
 MODULES = ["auvtrack", "auvtrack.result", "auvtrack.scenario", "auvtrack.tables",
-           "auvtrack.plot", "auvtrack.paper", "auvtrack.cli", "auvtrack.fmu"]
+           "auvtrack.plot", "auvtrack.paper", "auvtrack.cli", "auvtrack.fmu",
+           "auvtrack.comparison", "auvtrack.missions"]
 
 
 def _public_objects():

@@ -84,6 +84,15 @@ def os_error(exc: OSError) -> str:
     return str(exc.strerror or exc)
 
 
+def make_directory(path: str) -> None:
+    """Create the output directory ``path`` (and its parents) if needed; CommandError
+    when it cannot be created."""
+    try:
+        os.makedirs(path, exist_ok=True)
+    except OSError as exc:
+        raise CommandError(f"cannot create {path}: {os_error(exc)}") from None
+
+
 def write_csv(target: str, columns: Dict[str, Any]) -> None:
     """Write ``columns`` as CSV to the file ``target`` (its folder created if needed), or
     to stdout for ``"-"``; CommandError when it cannot be written."""

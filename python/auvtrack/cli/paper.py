@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import os
 from typing import Any
 
 from . import options
-from .common import CommandError, add_command, os_error
+from .common import CommandError, add_command, make_directory, os_error
 from .values import file_name
 
 
@@ -50,10 +49,7 @@ def run(args: argparse.Namespace) -> int:
     from .. import paper
 
     out = args.out
-    try:
-        os.makedirs(out, exist_ok=True)
-    except OSError as exc:
-        raise CommandError(f"cannot create {out}: {os_error(exc)}") from None
+    make_directory(out)
     try:
         written = paper.write(out)
     except OSError as exc:
