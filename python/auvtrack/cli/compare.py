@@ -51,7 +51,7 @@ def add_parser(sub: Any) -> None:
         "--quick",
         action="store_true",
         help=f"output step {c.QUICK_DT:g} s instead of {c.FULL_DT:g} s (same missions and "
-        "windows): a few seconds",
+        "windows): faster",
     )
     p.set_defaults(func=run)
 
