@@ -318,6 +318,26 @@ double checked_stop_time(double t_stop, double now) {
   return t_stop;
 }
 
+/// The last time [s] at which `path` is defined: duration() of an open WaypointPath (it has
+/// no point beyond its last waypoint; WaypointPath::evaluate accepts 1e-12 relative more
+/// for rounding), else no limit. Every stepper integrates no further, whatever its stop
+/// time: CVODE steps ahead of the requested output time.
+double path_end_time(const PathPtr& path) {
+  if (const auto* w = dynamic_cast<const WaypointPath*>(path.get()); w && !w->closed())
+    return w->duration() + 1e-12 * w->duration();
+  return Integrator::kNoStopTime;
+}
+
+/// InvalidArgument(name) when t [s] is past the end of an open WaypointPath.
+void require_within_path(const char* name, double t, const PathPtr& path) {
+  if (t > path_end_time(path))
+    throw InvalidArgument(
+        name, "must be <= " +
+                  detail::exact(dynamic_cast<const WaypointPath&>(*path).duration()) +
+                  " s, the duration of the open WaypointPath (it ends at its last waypoint; got " +
+                  detail::exact(t) + ")");
+}
+
 /// The reference part of a stepper's state: the ReferenceState at `offset` of y.
 struct ReferencePart {
   const ReferenceModel* model = nullptr;  ///< null: no reference (PlantStepper)
@@ -357,7 +377,9 @@ void advance_and_commit(Integrator& integrator, double t, double stop_time, doub
 void ClosedLoopStepper::set_stop_time(double t_stop) { stop_time_ = checked_stop_time(t_stop, t_); }
 
 void ClosedLoopStepper::advance_to(double t) {
-  advance_and_commit(*integrator_, t, stop_time_, t_, y_, ReferencePart{&reference_, 6});
+  require_within_path("t", t, reference_.path());
+  advance_and_commit(*integrator_, t, std::min(stop_time_, path_end_time(reference_.path())), t_,
+                     y_, ReferencePart{&reference_, 6});
 }
 
 void ClosedLoopStepper::set_disturbance(const Vector3& d) {
@@ -419,6 +441,7 @@ SolverStats simulate(const SampleSink& sink, const VehicleParams& plant, PathPtr
                      const Disturbance& disturbance) {
   if (!sink) throw InvalidArgument("sink", "must be callable");
   const std::vector<double> grid = time_grid(setup.t0, t_end, dt);
+  require_within_path("t_end", grid.back(), path);
   ClosedLoopStepper stepper(plant, std::move(path), std::move(controller), initial, setup,
                             disturbance);
   stepper.set_stop_time(grid.back());  // the path need not be defined beyond t_end
@@ -660,7 +683,9 @@ TrackerStepper::~TrackerStepper() = default;
 
 void TrackerStepper::advance_to(double t) {
   require_measured("advance_to()");
-  advance_and_commit(*integrator_, t, stop_time_, t_, z_, ReferencePart{&reference_, 0});
+  require_within_path("t", t, reference_.path());
+  advance_and_commit(*integrator_, t, std::min(stop_time_, path_end_time(reference_.path())), t_,
+                     z_, ReferencePart{&reference_, 0});
 }
 
 void TrackerStepper::set_stop_time(double t_stop) { stop_time_ = checked_stop_time(t_stop, t_); }

@@ -345,22 +345,37 @@ void WaypointSpline::find_max_curvature() {
   const int n = int(h_.size()), S = 32;
   double best = 0.0;
   for (int i = 0; i < n; ++i) {
-    int kbest = 0;
-    double vbest = -1.0;
+    int kbest = 0, kslow = 0;
+    double vbest = -1.0, gslow = std::numeric_limits<double>::infinity();
     for (int k = 0; k <= S; ++k) {
       const double th = knots_[i] + h_[i] * k / S;
-      if (!(speed(i, th) > 1e-8 * 1.0)) {
-        std::ostringstream os;
-        os << "the spline through them has a cusp (zero parameter speed) in the span from "
-              "waypoint "
-           << i << " to " << (i + 1) << "; move or add waypoints there";
-        throw InvalidArgument("waypoints", os.str());
+      const double g = speed(i, th);
+      if (!(g >= gslow)) {
+        gslow = g;
+        kslow = k;
       }
       const double v = std::abs(curvature(i, th));
       if (v > vbest) {
         vbest = v;
         kbest = k;
       }
+    }
+    // The parameter speed's minimum, refined around the slowest sample: a cusp (the
+    // spline reversing, e.g. through collinear waypoints that double back) lies between
+    // the samples as a rule.
+    {
+      double a = knots_[i] + h_[i] * std::max(kslow - 1, 0) / S;
+      double b = knots_[i] + h_[i] * std::min(kslow + 1, S) / S;
+      const double th =
+          golden_section_min([&](double x) { return speed(i, x); }, a, b, 1e-13 * h_[i], 80);
+      if (!(std::min(gslow, speed(i, th)) > 1e-8)) {
+        std::ostringstream os;
+        os << "the spline through them has a cusp (zero parameter speed) in the span from "
+              "waypoint "
+           << i << " to " << (i + 1) << "; move or add waypoints there";
+        throw InvalidArgument("waypoints", os.str());
+      }
+      vbest = std::max(vbest, std::abs(curvature(i, th)));
     }
     // golden-section maximization of |curvature| on the two sample intervals around it
     double a = knots_[i] + h_[i] * std::max(kbest - 1, 0) / S;

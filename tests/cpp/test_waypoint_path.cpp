@@ -302,6 +302,35 @@ TEST(WaypointPath, BadInputNamesTheArgument) {
       throws_invalid([&] { WaypointPath(ok, 0.2).closest_point(0, 0, HUGE_VAL); }, "s_guess"));
 }
 
+TEST(WaypointPath, ASplineDoublingBackOnALineIsACusp) {
+  // Collinear waypoints that reverse: the parameter speed passes through zero between the
+  // curvature samples, so the path has no tangent there (not max_curvature 0).
+  EXPECT_TRUE(throws_invalid([] { WaypointPath(rows({{0, 0}, {1, 0}, {0, 0}, {1, 0}}), 1.0); },
+                             "waypoints"));
+  EXPECT_TRUE(throws_invalid([] { WaypointPath(rows({{0, 0}, {2, 0}, {1, 0}, {3, 0}}), 1.0); },
+                             "waypoints"));
+}
+
+TEST(WaypointPath, SteppersStopAtTheEndOfAnOpenPath) {
+  // CVODE steps ahead of the requested time; without a stop time the steppers evaluated
+  // the path past its last waypoint and could not reach its end.
+  const auto path = std::make_shared<WaypointPath>(rows({{0, 0}, {20, 0}, {20, 10}}), 0.3);
+  const auto los = std::make_shared<LOSController>(VehicleParams::paper(), path);
+  ClosedLoopStepper st(VehicleParams::paper(), path, los);
+  st.advance_to(path->duration());
+  EXPECT_EQ(st.time(), path->duration());
+  EXPECT_TRUE(throws_invalid([&] { st.advance_to(path->duration() + 1.0); }, "t"));
+  EXPECT_EQ(st.time(), path->duration());
+  EXPECT_TRUE(throws_invalid(
+      [&] { simulate(VehicleParams::paper(), path, los, path->duration() + 1.0, 1.0); }, "t_end"));
+  TrackerStepper tracker(path, los);
+  State measured = State::Zero();
+  measured[3] = 0.3;
+  tracker.set_measured_state(measured);
+  tracker.advance_to(path->duration());
+  EXPECT_EQ(tracker.time(), path->duration());
+}
+
 TEST(WaypointPath, Repr) {
   const WaypointPath p(rows({{0, 0}, {1.5, 0}, {1, 1}}), 0.2, true, 7);
   EXPECT_EQ(p.repr(),
