@@ -163,6 +163,8 @@ Adaptive::AdaptiveInverseDynamicsController(const VehicleParams& params, const V
 }
 
 Eigen::Matrix2d Adaptive::point_mass(const VehicleParams& p, double L, double psi) {
+  detail::require_positive("lookahead", L);
+  detail::require_finite("psi", psi);
   const double c = std::cos(psi), sn = std::sin(psi);
   Eigen::Matrix2d R;
   R << c, -sn, sn, c;
@@ -170,6 +172,9 @@ Eigen::Matrix2d Adaptive::point_mass(const VehicleParams& p, double L, double ps
 }
 
 Eigen::Matrix2d Adaptive::point_mass_rate(const VehicleParams& p, double L, double psi, double r) {
+  detail::require_positive("lookahead", L);
+  detail::require_finite("psi", psi);
+  detail::require_finite("r", r);
   const double c = std::cos(psi), sn = std::sin(psi);
   Eigen::Matrix2d R, J;
   R << c, -sn, sn, c;

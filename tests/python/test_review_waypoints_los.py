@@ -128,3 +128,38 @@ def test_restoring_an_ilos_snapshot_into_an_alos_stepper_is_refused():
                       initial_error=(0, 3, 0))
     with pytest.raises(ValueError, match="snapshot"):
         alos.restore(ilos.save())
+
+
+# ----------------------------------------------------------------- adaptive: point mass
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda: at.AdaptiveInverseDynamicsController.point_mass(PARAMS, 0.0, 0.1), "lookahead"),
+        (lambda: at.AdaptiveInverseDynamicsController.point_mass(PARAMS, -1.0, 0.1), "lookahead"),
+        (lambda: at.AdaptiveInverseDynamicsController.point_mass(PARAMS, 1.0, math.nan), "psi"),
+        (lambda: at.AdaptiveInverseDynamicsController.point_mass_rate(PARAMS, 0.0, 0.1, 0.1),
+         "lookahead"),
+        (lambda: at.AdaptiveInverseDynamicsController.point_mass_rate(PARAMS, 1.0, math.inf, 0.1),
+         "psi"),
+        (lambda: at.AdaptiveInverseDynamicsController.point_mass_rate(PARAMS, 1.0, 0.1, math.inf),
+         "r"),
+    ],
+)
+def test_point_mass_refuses_bad_arguments(call, name):
+    """They returned inf / NaN matrices silently."""
+    with pytest.raises(ValueError, match=f"^{name}: "):
+        call()
+
+
+def test_point_mass_values():
+    L, psi, r = 2.0, 0.3, 0.05
+    R = np.array([[math.cos(psi), -math.sin(psi)], [math.sin(psi), math.cos(psi)]])
+    M = R @ np.diag([PARAMS.m11, PARAMS.m33 / L]) @ R.T
+    np.testing.assert_allclose(
+        at.AdaptiveInverseDynamicsController.point_mass(PARAMS, L, psi), M, rtol=1e-14, atol=1e-12)
+    J = np.array([[0.0, 1.0], [1.0, 0.0]])
+    np.testing.assert_allclose(
+        at.AdaptiveInverseDynamicsController.point_mass_rate(PARAMS, L, psi, r),
+        r * (PARAMS.m11 - PARAMS.m33 / L) * R @ J @ R.T, rtol=1e-14, atol=1e-12)
