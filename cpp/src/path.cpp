@@ -174,6 +174,9 @@ std::string Circle::repr() const {
 ClosestPoint Circle::closest_point(double x, double y, std::optional<double> s_guess) const {
   const Eigen::Vector2d q = detail::query_point(x, y, s_guess);
   const double sign = rate_ > 0 ? 1.0 : -1.0, R = radius_;
+  // as evaluate() refuses path angles beyond kMaxPhase: a guess that far along is not
+  // resolved to a point of the circle
+  if (s_guess) detail::require_resolved("s_guess", *s_guess, detail::kMaxPhase * R, "m");
   const Eigen::Vector2d r = q - center_;
   // x - cx = R sin(theta), y - cy = R cos(theta); at the center every point is closest:
   // the guess's point, else the point at t = 0.
@@ -227,6 +230,7 @@ std::string FigureEight::repr() const {
 ClosestPoint FigureEight::closest_point(double x, double y, std::optional<double> s_guess) const {
   const Eigen::Vector2d q = detail::query_point(x, y, s_guess);
   const double sign = rate_ > 0 ? 1.0 : -1.0, A = amplitude_;
+  if (s_guess) detail::require_resolved("s_guess", *s_guess, detail::kMaxPhase * A, "m");
   const EightCurve curve{A, center_, sign, phase_};
   const detail::ClosestSearch<EightCurve> search(curve, q);
   const EightArc& F = EightArc::get();

@@ -85,13 +85,6 @@ def test_a_closed_waypoint_path_has_no_end():
 # ----------------------------------------------------------------- closest point, far guess
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="closest_point on a periodic path with a guess far beyond double precision of "
-    "the path parameter (here 1e300 m) returns the guess point itself, which is not a "
-    "stationary point of the distance; it neither reduces the guess to one period nor "
-    "refuses it",
-)
 @pytest.mark.parametrize(
     "path, q",
     [
@@ -105,6 +98,9 @@ def test_closest_point_with_a_huge_guess_is_stationary_or_refused(path, q):
         s, ct, xp, yp, a = path.closest_point(*q, 1e300)
     except ValueError as e:
         assert str(e).startswith("s_guess")
+        # a guess still resolved (2^32 path angles along) is answered
+        s, ct, xp, yp, a = path.closest_point(*q, 1e9)
+        assert abs((q[0] - xp) * math.cos(a) + (q[1] - yp) * math.sin(a)) < 1e-6
         return
     # a local minimum of the distance: (q - p) . tangent = 0 to rounding of the 10 m scale
     assert abs((q[0] - xp) * math.cos(a) + (q[1] - yp) * math.sin(a)) < 1e-9

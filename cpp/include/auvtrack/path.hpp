@@ -54,7 +54,9 @@ class Path {
   /// point (periodic paths: s in [0, one period's length)). With s_guess [m]: the local
   /// minimum of the distance nearest to the arc length s_guess (safeguarded Newton on the
   /// distance's derivative; periodic paths: s not wrapped, on the branch of the guess),
-  /// as a guidance law following a moving point needs. The default throws
+  /// as a guidance law following a moving point needs (Circle, FigureEight: |s_guess|
+  /// below 2^32 radius or amplitude, where double precision still resolves the point,
+  /// else InvalidArgument("s_guess", ...)). The default throws
   /// InvalidArgument("path", ...): a path without closest_point.
   virtual ClosestPoint closest_point(double x, double y,
                                      std::optional<double> s_guess = std::nullopt) const;
