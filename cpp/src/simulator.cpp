@@ -332,8 +332,7 @@ double path_end_time(const PathPtr& path) {
 void require_within_path(const char* name, double t, const PathPtr& path) {
   if (t > path_end_time(path))
     throw InvalidArgument(
-        name, "must be <= " +
-                  detail::exact(dynamic_cast<const WaypointPath&>(*path).duration()) +
+        name, "must be <= " + detail::exact(dynamic_cast<const WaypointPath&>(*path).duration()) +
                   " s, the duration of the open WaypointPath (it ends at its last waypoint; got " +
                   detail::exact(t) + ")");
 }
