@@ -3,6 +3,7 @@ and comparisons against the Python API."""
 
 from __future__ import annotations
 
+import importlib.util
 import pathlib
 import sys
 from ctypes import POINTER, c_double
@@ -209,3 +210,29 @@ def paper_controller(params=None, **kw):
     return at.InverseDynamicsController(params, kp=kw.get("kp", 25.0), kd=kw.get("kd", 5.0),
                                         lookahead=kw.get("lookahead", 1.0),
                                         F_u_max=kw.get("F_u_max"), F_r_max=kw.get("F_r_max"))
+
+
+def load_cosim_example():
+    """examples/fmu/cosim_plant_tracker.py as a module (its cosimulate() master)."""
+    found = importlib.util.spec_from_file_location(
+        "cosim_plant_tracker",
+        pathlib.Path(__file__).resolve().parents[2] / "examples" / "fmu" / "cosim_plant_tracker.py")
+    module = importlib.util.module_from_spec(found)
+    found.loader.exec_module(module)
+    return module
+
+
+def cosimulate_on_line(fmus, h: float, t_end: float, tracker_start: Mapping[str, Any],
+                       plant_params=None):
+    """AUVPlant and AUVTracker coupled by the example master at step h on a line along x
+    through the origin at 0.3 m/s, the vehicle at rest 3 m to its left; the tracker's
+    start values `tracker_start` (controller, gains) on top of the line's, the plant's
+    parameters `plant_params` (a VehicleParams; default the FMU's)."""
+    line = dict(path_type=1, path_speed=0.3, path_heading=0.0, path_x0=0.0, path_y0=0.0)
+    plant = dict(x0=0.0, y0=3.0, psi0=0.0, u0=0.0, v0=0.0, r0=0.0)
+    if plant_params is not None:
+        plant.update({n: getattr(plant_params, n) for n in
+                      ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")})
+    return load_cosim_example().cosimulate(fmus["AUVPlant"], fmus["AUVTracker"], h, t_end,
+                                           plant_start=plant,
+                                           tracker_start=dict(line, **tracker_start))

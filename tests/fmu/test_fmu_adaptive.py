@@ -6,9 +6,7 @@ coupled loop with a mismatched plant, and the checks of the adaptive parameters.
 
 from __future__ import annotations
 
-import importlib.util
 import math
-import pathlib
 
 import numpy as np
 import pytest
@@ -22,6 +20,7 @@ from fmu_helpers import (
     Instance,
     LogRecorder,
     compare_closed_loop,
+    cosimulate_on_line,
     outputs,
     python_signal,
     worst_relative,
@@ -29,7 +28,6 @@ from fmu_helpers import (
 
 FMI2_ERROR = 3
 PAPER = at.VehicleParams.paper()
-ROOT = pathlib.Path(__file__).resolve().parents[2]
 Adaptive = at.AdaptiveInverseDynamicsController
 NAMES = Adaptive(PAPER, kp=1.0, kd=2.0).theta_names
 FORCE = (2.0, -1.0)  # [N], the inertial-frame force of the adaptive tests
@@ -233,16 +231,7 @@ def test_tracker_fmu_state_holds_the_estimates(fmus):
 
 
 def _cosimulate(fmus, h, t_end, plant_params):
-    found = importlib.util.spec_from_file_location(
-        "cosim_plant_tracker", ROOT / "examples" / "fmu" / "cosim_plant_tracker.py")
-    example = importlib.util.module_from_spec(found)
-    found.loader.exec_module(example)
-    line = dict(path_type=1, path_speed=0.3, path_heading=0.0, path_x0=0.0, path_y0=0.0)
-    plant = dict(x0=0.0, y0=3.0, psi0=0.0, u0=0.0, v0=0.0, r0=0.0)
-    plant.update({n: getattr(plant_params, n) for n in
-                  ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")})
-    return example.cosimulate(fmus["AUVPlant"], fmus["AUVTracker"], h, t_end,
-                              plant_start=plant, tracker_start=dict(line, controller=5, **GAINS))
+    return cosimulate_on_line(fmus, h, t_end, dict(controller=5, **GAINS), plant_params)
 
 
 def test_tracker_and_mismatched_plant_coupled_with_adaptive_converge(fmus):

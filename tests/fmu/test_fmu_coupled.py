@@ -3,7 +3,6 @@ master (examples/fmu/cosim_plant_tracker.py) converging to AUVClosedLoop as h ->
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import pathlib
 import subprocess
@@ -15,7 +14,7 @@ from fmpy import read_model_description, simulate_fmu
 
 import auvtrack as at
 
-from fmu_helpers import Instance, paper_controller
+from fmu_helpers import Instance, load_cosim_example, paper_controller
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "fmu" / "cosim_plant_tracker.py"
@@ -25,11 +24,7 @@ ERR = ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
 
 
 def load_example():
-    found = importlib.util.spec_from_file_location(
-        "cosim_plant_tracker", ROOT / "examples" / "fmu" / "cosim_plant_tracker.py")
-    module = importlib.util.module_from_spec(found)
-    found.loader.exec_module(module)
-    return module
+    return load_cosim_example()
 
 
 def test_tracker_outputs_answer_the_new_inputs_at_the_current_time(fmus):

@@ -5,9 +5,6 @@ FMU state, the coupled loop, and the checks of the waypoints string."""
 
 from __future__ import annotations
 
-import importlib.util
-import pathlib
-
 import numpy as np
 import pytest
 from fmpy import simulate_fmu
@@ -20,6 +17,7 @@ from fmu_helpers import (
     Instance,
     LogRecorder,
     compare_closed_loop,
+    cosimulate_on_line,
     outputs,
     paper_controller,
     python_signal,
@@ -28,7 +26,6 @@ from fmu_helpers import (
 
 FMI2_ERROR = 3
 PAPER = at.VehicleParams.paper()
-ROOT = pathlib.Path(__file__).resolve().parents[2]
 MODES = {2: "los", 3: "ilos", 4: "alos"}
 LAWNMOWER = "0,0;40,0;40,20;0,20;0,40;40,40"  # the FMUs' default waypoints
 T_END, DT = 300.0, 0.5
@@ -175,15 +172,7 @@ def test_tracker_fmu_state_holds_controller_states_and_measurement(fmus, code):
 
 
 def _cosimulate(fmus, code, h, t_end):
-    found = importlib.util.spec_from_file_location(
-        "cosim_plant_tracker", ROOT / "examples" / "fmu" / "cosim_plant_tracker.py")
-    example = importlib.util.module_from_spec(found)
-    found.loader.exec_module(example)
-    # a line along x through the origin at 0.3 m/s; the vehicle at rest 3 m to its left
-    line = dict(path_type=1, path_speed=0.3, path_heading=0.0, path_x0=0.0, path_y0=0.0)
-    plant = dict(x0=0.0, y0=3.0, psi0=0.0, u0=0.0, v0=0.0, r0=0.0)
-    return example.cosimulate(fmus["AUVPlant"], fmus["AUVTracker"], h, t_end,
-                              plant_start=plant, tracker_start=dict(line, controller=code))
+    return cosimulate_on_line(fmus, h, t_end, dict(controller=code))
 
 
 @pytest.mark.parametrize("code", sorted(MODES))
