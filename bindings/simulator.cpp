@@ -223,14 +223,20 @@ py::object formulation_name(const Snapshot& s) {
   return s.formulation ? py::object(py::str(to_string(*s.formulation))) : py::object(py::none());
 }
 
+py::tuple controller_names(const Snapshot& s) {
+  py::tuple t(s.controller_names.size());
+  for (std::size_t i = 0; i < s.controller_names.size(); ++i) t[i] = s.controller_names[i];
+  return t;
+}
+
 py::tuple snapshot_state(const Snapshot& s) {
   return py::make_tuple(s.t, to_numpy(s.y), to_numpy(s.disturbance), formulation_name(s),
-                        to_numpy(s.controller));
+                        to_numpy(s.controller), controller_names(s));
 }
 
 Snapshot make_snapshot(double t, const py::object& y, const py::object& disturbance,
-                       const std::optional<std::string>& formulation,
-                       const py::object& controller) {
+                       const std::optional<std::string>& formulation, const py::object& controller,
+                       const py::object& controller_names) {
   Snapshot s;
   detail::require_finite("t", t);
   s.t = t;
@@ -243,6 +249,18 @@ Snapshot make_snapshot(double t, const py::object& y, const py::object& disturba
       throw InvalidArgument("controller", "must be a 1-D sequence of the controller's states");
     const Eigen::VectorXd v = to_vector(a, "controller", a.shape(0), "(the controller's states)");
     s.controller.assign(v.data(), v.data() + v.size());
+  }
+  if (!controller_names.is_none()) {
+    for (const py::handle& name : controller_names) {
+      if (!py::isinstance<py::str>(name))
+        throw InvalidArgument("controller_names", "must be a sequence of str (the state names)");
+      s.controller_names.push_back(name.cast<std::string>());
+    }
+    if (s.controller_names.size() != s.controller.size())
+      throw InvalidArgument("controller_names",
+                            "must name every controller state (" +
+                                std::to_string(s.controller.size()) + " of them, got " +
+                                std::to_string(s.controller_names.size()) + ")");
   }
   return s;
 }
@@ -386,12 +404,17 @@ forms. Immutable, picklable, compared by value.)doc");
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
                        "v, r, z1, beta) (z1 = gamma [rad] or u_R [m/s]), the held "
                        "disturbance (X_ext, Y_ext, N_ext) and the controller's internal states "
-                       "(controller, empty when stateless). Picklable.")
+                       "(controller, empty when stateless) with their names "
+                       "(controller_names). Picklable.")
       .def(py::init(&make_snapshot), "t"_a, "y"_a, "disturbance"_a, "formulation"_a = py::none(),
-           "controller"_a = py::none())
+           "controller"_a = py::none(), "controller_names"_a = py::none())
       .def_property_readonly(
           "controller", [](const Snapshot& s) { return to_numpy(s.controller); },
           "the controller's internal states (Controller.state_names), shape (state_size,)")
+      .def_property_readonly("controller_names", &controller_names,
+                             "the names of those states in the stepper that saved it (restore() "
+                             "rejects a controller with other states), or () (unknown); not "
+                             "compared by ==")
       .def_property_readonly(
           "formulation", &formulation_name,
           "\"sideslip\" or \"paper\": the formulation of the stepper that "
@@ -431,14 +454,16 @@ forms. Immutable, picklable, compared by value.)doc");
           },
           py::is_operator())
       .def(py::pickle(&snapshot_state, [](const py::tuple& state) {
-        // 4 items: a snapshot pickled before controllers had internal states.
-        const StateTuple t(state, state.size() == 4 ? 4 : 5, "StepperSnapshot");
+        // 4 items: a snapshot pickled before controllers had internal states; 5: before
+        // the state names were recorded.
+        const std::size_t n = state.size() == 4 ? 4 : state.size() == 5 ? 5 : 6;
+        const StateTuple t(state, n, "StepperSnapshot");
         std::optional<std::string> formulation;
         if (!t[3].is_none()) formulation = t.text(3, "formulation");
-        return make_snapshot(
-            t.number(0, "t"), py::reinterpret_borrow<py::object>(t[1]),
-            py::reinterpret_borrow<py::object>(t[2]), formulation,
-            state.size() == 4 ? py::none() : py::reinterpret_borrow<py::object>(t[4]));
+        return make_snapshot(t.number(0, "t"), py::reinterpret_borrow<py::object>(t[1]),
+                             py::reinterpret_borrow<py::object>(t[2]), formulation,
+                             n == 4 ? py::none() : py::reinterpret_borrow<py::object>(t[4]),
+                             n < 6 ? py::none() : py::reinterpret_borrow<py::object>(t[5]));
       }));
 
   py::class_<PyStepper>(m, "Stepper", kStepperDoc)

@@ -210,6 +210,22 @@ void require_controller_states(const std::vector<double>& xc, int n, const char*
                                     " internal states (got " + std::to_string(xc.size()) + ")");
   detail::require_finite(name, xc.data(), xc.size());
 }
+
+std::string joined(const std::vector<std::string>& names) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < names.size(); ++i) out += (i ? ", " : "") + names[i];
+  return out + "]";
+}
+
+/// A snapshot's controller state names (empty: unknown) must be the controller's.
+void require_same_controller(const std::vector<std::string>& saved, const Controller& c) {
+  if (saved.empty()) return;
+  const std::vector<std::string> mine = c.state_names();
+  if (saved != mine)
+    throw InvalidArgument("snapshot", "was saved by a stepper whose controller has the states " +
+                                          joined(saved) + "; this stepper's controller has " +
+                                          joined(mine) + " (another controller or mode)");
+}
 }  // namespace
 
 ClosedLoopStepper::ClosedLoopStepper(const VehicleParams& plant, PathPtr path,
@@ -400,8 +416,12 @@ void ClosedLoopStepper::set_disturbance(const InertialForce& f) {
 }
 
 ClosedLoopStepper::Snapshot ClosedLoopStepper::save() const {
-  return Snapshot{t_, y_.head<kSize>(), disturbance_.constant(), reference_.formulation(),
-                  controller_state()};
+  return Snapshot{t_,
+                  y_.head<kSize>(),
+                  disturbance_.constant(),
+                  reference_.formulation(),
+                  controller_state(),
+                  controller_->state_names()};
 }
 
 void ClosedLoopStepper::restore(const Snapshot& s) {
@@ -410,6 +430,7 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
   detail::require_finite("snapshot.disturbance", s.disturbance.data(), 3);
   const int n_c = static_cast<int>(y_.size()) - kSize;
   require_controller_states(s.controller, n_c, "snapshot.controller");
+  require_same_controller(s.controller_names, *controller_);
   const Formulation mine = reference_.formulation();
   if (s.formulation && *s.formulation != mine)
     throw InvalidArgument("snapshot", "was saved by a stepper with the \"" +
@@ -709,7 +730,7 @@ Sample TrackerStepper::respond(const State& measured) const {
 }
 
 TrackerStepper::Snapshot TrackerStepper::save() const {
-  return Snapshot{t_, z_.head<2>(), controller_state(), measured_};
+  return Snapshot{t_, z_.head<2>(), controller_state(), measured_, controller_->state_names()};
 }
 
 void TrackerStepper::restore(const Snapshot& s) {
@@ -718,6 +739,7 @@ void TrackerStepper::restore(const Snapshot& s) {
   const int n_c = static_cast<int>(z_.size()) - 2;
   if (n_c > 0) {
     require_controller_states(s.controller, n_c, "snapshot.controller");
+    require_same_controller(s.controller_names, *controller_);
     if (!s.measured || !s.measured->allFinite())
       throw InvalidArgument("snapshot.measured", "must hold the finite held measured state");
   }

@@ -202,6 +202,26 @@ TEST(LOSController, SnapshotRestoreReproducesTheRun) {
   } catch (const InvalidArgument& e) {
     EXPECT_TRUE(contains(e.what(), "snapshot.controller")) << e.what();
   }
+  // The ALOS snapshot into an ILOS stepper (also 7 states, the last one y_int, not
+  // beta_hat): rejected by the recorded names; without names (unknown) it is not checked.
+  EXPECT_EQ(snap.controller_names, c->state_names());
+  ClosedLoopStepper ilos(kPaper, line(), los(line(), LOSMode::ILOS), three_m_left(), setup);
+  try {
+    ilos.restore(snap);
+    FAIL() << "expected InvalidArgument";
+  } catch (const InvalidArgument& e) {
+    EXPECT_EQ(e.parameter(), "snapshot");
+    EXPECT_TRUE(contains(e.what(), "beta_hat") && contains(e.what(), "y_int")) << e.what();
+  }
+  ClosedLoopStepper::Snapshot unnamed = snap;
+  unnamed.controller_names.clear();
+  EXPECT_NO_THROW(ilos.restore(unnamed));
+  // The same for the tracker's snapshots.
+  TrackerStepper tr_alos(line(), c), tr_ilos(line(), los(line(), LOSMode::ILOS));
+  tr_alos.set_measured_state(a.state());
+  tr_ilos.set_measured_state(a.state());
+  EXPECT_THROW(tr_ilos.restore(tr_alos.save()), InvalidArgument);
+  EXPECT_NO_THROW(tr_alos.restore(tr_alos.save()));
 }
 
 TEST(LOSController, ActuatorLimitsHoldAndItStillConverges) {

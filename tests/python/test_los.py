@@ -208,7 +208,10 @@ def test_snapshot_pickled_without_controller_states_still_loads(params, circle, 
     st.advance_to(1.0)
     snap = st.save()
     state = snap.__getstate__()
-    assert len(state) == 5 and len(state[4]) == 0
+    assert len(state) == 6 and len(state[4]) == 0 and state[5] == ()
     old = at.StepperSnapshot.__new__(at.StepperSnapshot)
     old.__setstate__(state[:4])  # the 4-item state of a snapshot from before
     assert old == snap
+    unnamed = at.StepperSnapshot.__new__(at.StepperSnapshot)
+    unnamed.__setstate__(state[:5])  # the 5-item state: before the names were recorded
+    assert unnamed == snap and unnamed.controller_names == ()

@@ -2,6 +2,7 @@
 and the steppers on waypoint paths (docs/guidance.md#waypoint-paths)."""
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -109,12 +110,6 @@ def test_closest_point_with_a_huge_guess_is_stationary_or_refused(path, q):
 # ----------------------------------------------------------------- snapshots across controllers
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="StepperSnapshot records the controller's state count only: a snapshot of an "
-    "ILOS stepper (7th state y_int [s]) restores into an ALOS stepper, whose 7th state is "
-    "beta_hat [rad], without an error",
-)
 def test_restoring_an_ilos_snapshot_into_an_alos_stepper_is_refused():
     line = at.StraightLine(speed=0.3)
     ilos = at.Stepper(PARAMS, line, at.LOSController(PARAMS, line, mode="ilos"),
@@ -122,8 +117,25 @@ def test_restoring_an_ilos_snapshot_into_an_alos_stepper_is_refused():
     ilos.advance_to(10.0)
     alos = at.Stepper(PARAMS, line, at.LOSController(PARAMS, line, mode="alos"),
                       initial_error=(0, 3, 0))
-    with pytest.raises(ValueError, match="snapshot"):
-        alos.restore(ilos.save())
+    snap = ilos.save()
+    assert snap.controller_names == ("tau", "psi_f", "r_f", "r_f_dot", "z_psi", "z_u", "y_int")
+    with pytest.raises(ValueError, match=r"^snapshot: .*y_int.*beta_hat"):
+        alos.restore(snap)
+    # the names survive pickling, and a snapshot without names (unknown) is not checked
+    with pytest.raises(ValueError, match=r"^snapshot: "):
+        alos.restore(pickle.loads(pickle.dumps(snap)))
+    alos.restore(at.StepperSnapshot(snap.t, snap.y, snap.disturbance, controller=snap.controller))
+    # the same controller restores, from the pickled 6-item state too
+    other = at.Stepper(PARAMS, line, at.LOSController(PARAMS, line, mode="ilos"),
+                       initial_error=(0, 3, 0))
+    other.restore(pickle.loads(pickle.dumps(snap)))
+    ilos.restore(snap)
+    other.advance_to(20.0)
+    ilos.advance_to(20.0)
+    assert other.save() == ilos.save()  # the same restart: bit for bit
+    with pytest.raises(ValueError, match="controller_names"):
+        at.StepperSnapshot(snap.t, snap.y, snap.disturbance, controller=snap.controller,
+                           controller_names=("tau",))
 
 
 # ----------------------------------------------------------------- adaptive: point mass

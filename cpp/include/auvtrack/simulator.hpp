@@ -185,6 +185,9 @@ class ClosedLoopStepper {
     std::optional<Formulation> formulation;
     /// The controller's internal states (Controller::state_size() of them).
     std::vector<double> controller;
+    /// Their names (Controller::state_names() of the stepper that saved it); empty when
+    /// unknown. restore() rejects a snapshot of a controller with other states.
+    std::vector<std::string> controller_names;
   };
 
   ClosedLoopStepper(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
@@ -348,6 +351,8 @@ class TrackerStepper {
     ReferenceState z = ReferenceState::Zero();
     std::vector<double> controller;  ///< the controller's internal states
     std::optional<State> measured;   ///< the held measured state (empty: none yet)
+    /// The controller's state names (empty: unknown); restore() rejects other ones.
+    std::vector<std::string> controller_names;
   };
 
   TrackerStepper(PathPtr path, ControllerPtr controller, const SimulationSetup& setup = {});
