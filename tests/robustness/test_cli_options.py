@@ -88,7 +88,7 @@ def test_the_walk_finds_every_numeric_option():
                      "fmu check --stop-time"):
         assert expected in names, expected
     assert all(kind in (FINITE, POSITIVE) for _, _, kind, _ in NUMERIC.values())
-    assert {c[0] for c in COMMANDS} == {"paper", "simulate", "reference", "fmu"}
+    assert {c[0] for c in COMMANDS} == {"paper", "simulate", "reference", "fmu", "compare"}
 
 
 @pytest.mark.parametrize("key", sorted(NUMERIC))
