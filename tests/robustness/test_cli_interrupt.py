@@ -116,11 +116,19 @@ def test_sigint_during_paper(tmp_path, paper_grid, trigger):
     else:
         assert _wait_for(proc, _writing(out, when)), f"{when} was never written"
     status, stdout, stderr = _interrupt(proc)
-    assert status == INTERRUPTED, (status, stderr[-3000:])
     assert "Traceback" not in stderr, stderr[-3000:]
-    assert stderr.strip().splitlines() == ["auvtrack paper: interrupted"], stderr
     names = _check_paper_directory(out, paper_grid)
-    assert REPORT_NAME not in names
+    if status == 0:
+        # a fixed delay can outlast the whole command on a fast machine: it finished
+        # before the signal came, and then the set is complete
+        assert isinstance(when, float), f"finished before the signal at {when}"
+        assert names == PAPER_FILES, names
+        return
+    assert status == INTERRUPTED, (status, stderr[-3000:])
+    assert stderr.strip().splitlines() == ["auvtrack paper: interrupted"], stderr
+    if not isinstance(when, float):
+        # interrupted while writing a file that comes before the report
+        assert REPORT_NAME not in names, names
 
 
 def test_interrupted_paper_run_leaves_no_stale_report(tmp_path, paper_grid):
