@@ -5,7 +5,7 @@ find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
 
 # pybind11 from pip: scikit-build-core usually puts it on the prefix path; otherwise ask
 # the interpreter where its CMake config lives.
-find_package(pybind11 2.12 CONFIG QUIET)
+find_package(pybind11 3.0 CONFIG QUIET)
 if(NOT pybind11_FOUND)
   execute_process(COMMAND "${Python_EXECUTABLE}" -m pybind11 --cmakedir
                   OUTPUT_VARIABLE _auv_pybind11_dir OUTPUT_STRIP_TRAILING_WHITESPACE
@@ -13,7 +13,7 @@ if(NOT pybind11_FOUND)
   if(NOT _auv_pybind11_rc EQUAL 0)
     message(FATAL_ERROR "pybind11 not found: pip install pybind11 into ${Python_EXECUTABLE}")
   endif()
-  find_package(pybind11 2.12 CONFIG REQUIRED PATHS "${_auv_pybind11_dir}" NO_DEFAULT_PATH)
+  find_package(pybind11 3.0 CONFIG REQUIRED PATHS "${_auv_pybind11_dir}" NO_DEFAULT_PATH)
 endif()
 message(STATUS "auvtrack: pybind11 ${pybind11_VERSION}, Python ${Python_VERSION}")
 

@@ -4,6 +4,9 @@
 /// is in adaptive.cpp).
 #include "common.hpp"
 
+#include <algorithm>
+#include <cmath>
+
 namespace auvtrack::python {
 
 ActuatorLimits limits_arg(std::optional<double> F_u_max, std::optional<double> F_r_max) {
@@ -54,6 +57,199 @@ std::vector<double> controller_state_arg(const Controller& c, py::handle obj) {
   return std::vector<double>(v.data(), v.data() + v.size());
 }
 
+// ------------------------------------------------------------------ Python controllers
+
+/// The state names of a Python controller: a sequence (not a str) of non-empty, unique str.
+std::vector<std::string> state_names_arg(const py::object& obj) {
+  if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj) ||
+      !py::isinstance<py::iterable>(obj))
+    throw InvalidArgument("state_names", "must be a sequence of str (one name per internal "
+                                         "state), got " +
+                                             py::repr(obj).cast<std::string>());
+  std::vector<std::string> names;
+  for (const py::handle& item : obj) {
+    if (!py::isinstance<py::str>(item))
+      throw InvalidArgument("state_names", "every name must be a str, got " +
+                                               py::repr(item).cast<std::string>());
+    std::string name = item.cast<std::string>();
+    if (name.empty()) throw InvalidArgument("state_names", "every name must be non-empty");
+    if (std::find(names.begin(), names.end(), name) != names.end())
+      throw InvalidArgument("state_names", "the names must be unique, '" + name + "' repeats");
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+/// The trampoline of auvtrack.Controller: a controller whose law is written in Python
+/// (unlimited_forces, and initial_state / state_derivatives when it has internal states).
+/// Every call takes the GIL (the simulator runs without it), hands Python copies (state as
+/// an array of 6, the internal states as an array or None) and checks what Python returns;
+/// an exception raised by the Python method propagates unchanged (py::error_already_set
+/// passes through the integrator). smart_holder with trampoline_self_life_support keeps the
+/// Python object, and so its overrides, alive while C++ holds the controller.
+class PyController final : public Controller, public py::trampoline_self_life_support {
+ public:
+  PyController(const VehicleParams& params, const ActuatorLimits& limits,
+               std::vector<std::string> names)
+      : Controller(params, limits), names_(std::move(names)) {}
+
+  int state_size() const override { return static_cast<int>(names_.size()); }
+  std::vector<std::string> state_names() const override { return names_; }
+
+  Forces unlimited_forces(const State& s, const ReferencePoint& ref) const override {
+    if (!names_.empty())
+      throw InvalidArgument("controller_state",
+                            "is required: this controller has internal states (state_names)");
+    return unlimited_forces(ref.t, s, ref, nullptr);
+  }
+
+  Forces unlimited_forces(double t, const State& s, const ReferencePoint& ref,
+                          const double* xc) const override {
+    if (!names_.empty() && !xc)
+      throw InvalidArgument("controller_state",
+                            "is required: this controller has internal states (state_names)");
+    py::gil_scoped_acquire gil;
+    const py::function f = override_of("unlimited_forces", true);
+    // Stateless controllers are called with (state, ref_point), so that an override
+    // without the controller_state parameter works too.
+    const py::object out =
+        names_.empty() ? f(to_numpy(s), ref) : f(to_numpy(s), ref, to_numpy(xc, state_size()));
+    const std::vector<double> v =
+        returned(out, "unlimited_forces", 2, "(F_u [N], F_r [N m])", t, s, ref, xc);
+    return Forces{v[0], v[1]};
+  }
+
+  void initial_state(double t, const State& s, const ReferencePoint& ref,
+                     double* xc) const override {
+    if (names_.empty()) return;
+    py::gil_scoped_acquire gil;
+    const py::function f = override_of("initial_state", false);
+    if (!f) {  // default: every internal state starts at zero
+      std::fill(xc, xc + names_.size(), 0.0);
+      return;
+    }
+    const std::vector<double> v = returned(f(to_numpy(s), ref), "initial_state", names_.size(),
+                                           "(one per name in state_names)", t, s, ref, nullptr);
+    std::copy(v.begin(), v.end(), xc);
+  }
+
+  void state_derivatives(double t, const State& s, const ReferencePoint& ref, const double* xc,
+                         double* xc_dot) const override {
+    if (names_.empty()) return;
+    py::gil_scoped_acquire gil;
+    const py::function f = override_of("state_derivatives", true);
+    const std::vector<double> v =
+        returned(f(to_numpy(s), ref, to_numpy(xc, state_size())), "state_derivatives",
+                 names_.size(), "(one per name in state_names)", t, s, ref, xc);
+    std::copy(v.begin(), v.end(), xc_dot);
+  }
+
+  /// "ClassName(VehicleParams(...), F_u_max=..., F_r_max=..., state_names=(...))";
+  /// a subclass may define __repr__ instead.
+  std::string repr() const override {
+    py::gil_scoped_acquire gil;
+    std::string out = class_name() + "(" + params().repr() + limits_.repr_arguments();
+    return out + ", state_names=" + py::repr(names_tuple()).cast<std::string>() + ")";
+  }
+
+  /// Needs the GIL.
+  py::tuple names_tuple() const {
+    py::tuple t(names_.size());
+    for (std::size_t i = 0; i < names_.size(); ++i) t[i] = names_[i];
+    return t;
+  }
+
+ private:
+  /// Needs the GIL: the Python class's name (the instance is alive while C++ calls it).
+  std::string class_name() const {
+    const py::object self =
+        py::cast(static_cast<const Controller*>(this), py::return_value_policy::reference);
+    return py::str(py::type::handle_of(self).attr("__name__")).cast<std::string>();
+  }
+
+  /// Needs the GIL: the Python override of `method`, or null; NotImplementedError for a
+  /// missing `required` one.
+  py::function override_of(const char* method, bool required) const {
+    py::function f = py::get_override(static_cast<const Controller*>(this), method);
+    if (!f && required) {
+      const std::string name = class_name();
+      const std::string signature =
+          std::string(method) == "unlimited_forces"
+              ? "unlimited_forces(self, state, ref_point, controller_state=None)"
+              : "state_derivatives(self, state, ref_point, controller_state)";
+      PyErr_SetString(PyExc_NotImplementedError,
+                      (name + "." + method + " is not defined: a controller written in Python "
+                                             "(a subclass of auvtrack.Controller) must define " +
+                       signature)
+                          .c_str());
+      throw py::error_already_set();
+    }
+    return f;
+  }
+
+  /// Needs the GIL: what `method` returned as exactly n finite numbers, else
+  /// InvalidArgument naming "<Class>.<method>" with the time. A non-finite result from a
+  /// non-finite state (a solver's trial step) is reported as for the built-in controllers
+  /// (NonFiniteValue: the solver retries with a smaller step).
+  std::vector<double> returned(const py::object& out, const char* method, std::size_t n,
+                               const char* entries, double t, const State& s,
+                               const ReferencePoint& ref, const double* xc) const {
+    const std::string name = class_name() + "." + method;
+    const std::string at = " at t = " + detail::format_number(t, 10) + " s";
+    const std::string expected =
+        "must return " + std::to_string(n) + " finite numbers " + entries + ", got ";
+    py::array_t<double, py::array::c_style | py::array::forcecast> a;
+    try {
+      a = as_float_array(out, name);
+    } catch (const InvalidArgument&) {
+      throw InvalidArgument(name, expected + py::repr(out).cast<std::string>() + at);
+    }
+    if (a.ndim() != 1 || a.shape(0) != static_cast<py::ssize_t>(n))
+      throw InvalidArgument(name, expected + "shape " + shape_string(a) + at);
+    std::vector<double> v(a.data(), a.data() + n);
+    if (!std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); })) {
+      if (!s.allFinite()) detail::diagnose_controller(name.c_str(), s, ref);
+      if (xc) detail::require_finite("controller_state", xc, names_.size());
+      throw InvalidArgument(name, expected + py::repr(py::cast(v)).cast<std::string>() + at);
+    }
+    return v;
+  }
+
+  std::vector<std::string> names_;
+};
+
+std::unique_ptr<PyController> make_python_controller(const VehicleParams& params,
+                                                     std::optional<double> F_u_max,
+                                                     std::optional<double> F_r_max,
+                                                     const py::object& state_names) {
+  return std::make_unique<PyController>(params, limits_arg(F_u_max, F_r_max),
+                                        state_names_arg(state_names));
+}
+
+/// The pickle state of a Python controller: (params, F_u_max, F_r_max, state_names,
+/// instance __dict__); the subclass is recorded by pickle itself (it must be importable).
+py::tuple python_controller_state(const py::object& self) {
+  const auto* c = dynamic_cast<const PyController*>(&self.cast<const Controller&>());
+  if (!c)
+    throw py::type_error(py::repr(self).cast<std::string>() +
+                         " cannot be pickled: its class defines no pickling");
+  const py::object dict = py::getattr(self, "__dict__", py::dict());
+  return py::make_tuple(c->params(), c->limits().F_u_max, c->limits().F_r_max, c->names_tuple(),
+                        dict);
+}
+
+std::pair<std::unique_ptr<PyController>, py::dict> restore_python_controller(
+    const py::tuple& state) {
+  const StateTuple t(state, 5, "Controller");
+  py::object dict = py::reinterpret_borrow<py::object>(t[4]);
+  if (!py::isinstance<py::dict>(dict))
+    throw py::type_error("Controller.__setstate__: the instance dict must be a dict");
+  return {make_python_controller(t.as<VehicleParams>(0, "params"), t.optional_number(1, "F_u_max"),
+                                 t.optional_number(2, "F_r_max"),
+                                 py::reinterpret_borrow<py::object>(t[3])),
+          dict.cast<py::dict>()};
+}
+
 /// Forces of any controller: stateless ones from (state, ref), stateful ones need the
 /// controller state too (the time is the reference point's).
 Forces forces_of(const Controller& c, const py::object& state, const ReferencePoint& ref,
@@ -101,12 +297,37 @@ constexpr std::pair<const char*, double LOSGains::*> kLOSGains[] = {
 void bind_controller(py::module_& m) {
   using namespace py::literals;
 
-  py::class_<Controller, std::shared_ptr<Controller>>(
+  py::class_<Controller, PyController, py::smart_holder>(
       m, "Controller", R"doc(Base class of the tracking controllers (docs/theory.md#controllers).
 
 A controller carries its own VehicleParams (they build its reference; the plant may
 differ) and maps (measured state, ReferencePoint) to (F_u [N], F_r [N m]). At zero
-error it outputs the open-loop forces (F_uR, F_rR).)doc")
+error the built-in ones output the open-loop forces (F_uR, F_rR).
+
+Controller(params, F_u_max=None, F_r_max=None, state_names=()): a controller written in
+Python is a subclass that calls this and defines
+    unlimited_forces(self, state, ref_point, controller_state=None) -> (F_u, F_r)
+(the time is ref_point.t; a stateless controller is called with (state, ref_point)) and,
+when state_names (non-empty, unique str, fixed at construction) name internal states,
+    state_derivatives(self, state, ref_point, controller_state) -> d/dt of the states
+    initial_state(self, state, ref_point) -> the states at the start (default: zeros).
+state is an array (x, y, psi, u, v, r), controller_state an array of state_size.
+forces() applies the limits F_u_max [N], F_r_max [N m] (> 0 or None). Every simulate,
+Scenario, Stepper and compare accepts it (docs/python.md#controllers-written-in-python);
+it pickles when its class is importable and its instance attributes pickle.
+Controller itself is abstract.)doc")
+      .def(py::init(
+               [](const VehicleParams&, std::optional<double>, std::optional<double>,
+                  const py::object&) -> std::unique_ptr<Controller> {
+                 throw py::type_error(
+                     "Controller is abstract: subclass it and define unlimited_forces(self, "
+                     "state, ref_point, controller_state=None) (or use "
+                     "auvtrack.CustomController)");
+               },
+               &make_python_controller),
+           "params"_a, "F_u_max"_a = py::none(), "F_r_max"_a = py::none(),
+           "state_names"_a = py::tuple())
+      .def(py::pickle(&python_controller_state, &restore_python_controller))
       .def(
           "forces",
           [](const Controller& c, const py::object& state, const ReferencePoint& ref,
@@ -169,7 +390,7 @@ error it outputs the open-loop forces (F_uR, F_rR).)doc")
           "yaw torque limit |F_r| <= F_r_max [N m], or None (unlimited)")
       .def("__repr__", &Controller::repr);
 
-  py::class_<InverseDynamicsController, Controller, std::shared_ptr<InverseDynamicsController>>
+  py::class_<InverseDynamicsController, Controller, py::smart_holder>
       look_ahead(
           m, "InverseDynamicsController",
           R"doc(Exact inverse dynamics of a look-ahead point (the default controller, docs/theory.md#controllers).
@@ -200,8 +421,7 @@ lookahead L [m] > 0. F_u_max [N], F_r_max [N m]: actuator limits > 0, None = unl
       }));
   value_semantics<InverseDynamicsController>(look_ahead, &look_ahead_state);
 
-  py::class_<PaperInverseDynamicsController, Controller,
-             std::shared_ptr<PaperInverseDynamicsController>>
+  py::class_<PaperInverseDynamicsController, Controller, py::smart_holder>
       paper(
           m, "PaperInverseDynamicsController",
           R"doc(The paper's 3-DOF inverse-dynamics law as printed (eq. 28-31; docs/theory.md#controllers).
@@ -229,7 +449,7 @@ per-axis (x, y, psi) values, all > 0. F_u_max [N], F_r_max [N m]: limits > 0 or 
       }));
   value_semantics<PaperInverseDynamicsController>(paper, &paper_state);
 
-  py::class_<LOSController, Controller, std::shared_ptr<LOSController>> los(
+  py::class_<LOSController, Controller, py::smart_holder> los(
       m, "LOSController",
       R"doc(Line-of-sight path following: LOS, integral LOS or adaptive LOS guidance with a heading autopilot and a surge-speed controller (docs/guidance.md#line-of-sight-guidance).
 
