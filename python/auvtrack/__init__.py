@@ -28,7 +28,10 @@ Control and simulation: :class:`InverseDynamicsController`,
 :class:`PaperInverseDynamicsController`, :class:`LOSController` (line-of-sight path
 following, docs/guidance.md#line-of-sight-guidance),
 :class:`AdaptiveInverseDynamicsController` (docs/theory.md#adaptive-inverse-dynamics;
-estimates in ``result.theta_hat``), :class:`InertialForce` (a disturbance fixed in the
+estimates in ``result.theta_hat``); controllers written in Python: a subclass of
+:class:`Controller` or :class:`CustomController` (a function of (state, ref_point);
+:mod:`auvtrack.controllers`, docs/python.md#controllers-written-in-python);
+:class:`InertialForce` (a disturbance fixed in the
 inertial frame), :func:`simulate`
 (:class:`SimulationResult`),
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
@@ -43,7 +46,7 @@ carry the time (``.time``; SolverError also ``.flag``, ``.flag_name``).
 Long C++ work runs with the GIL released.
 """
 
-from . import _core, comparison, missions
+from . import _core, comparison, controllers, missions
 from ._core import (
     AdaptiveInverseDynamicsController,
     Circle,
@@ -75,6 +78,7 @@ from ._core import (
     wrap_angle,
 )
 from .comparison import compare
+from .controllers import CustomController
 from .result import (
     METRIC_SIGNALS,
     METRIC_UNITS,
@@ -113,6 +117,7 @@ __all__ = [
     "PaperInverseDynamicsController",
     "LOSController",
     "AdaptiveInverseDynamicsController",
+    "CustomController",
     "InertialForce",
     "simulate",
     "SimulationResult",
@@ -132,6 +137,7 @@ __all__ = [
     "METRIC_UNITS",
     "compare",
     "comparison",
+    "controllers",
     "missions",
 ]
 

@@ -484,8 +484,20 @@ class ReferenceGenerator:
 # ----------------------------------------------------------------- controllers (controller.cpp)
 
 class Controller:
-    """Base of the tracking controllers: (state, ReferencePoint) -> (F_u [N], F_r [N m])."""
+    """Base of the tracking controllers: (state, ReferencePoint) -> (F_u [N], F_r [N m]).
 
+    Abstract; a controller written in Python subclasses it, calls
+    ``super().__init__(params, F_u_max, F_r_max, state_names)`` and defines
+    ``unlimited_forces`` (and ``state_derivatives``, optionally ``initial_state``, when
+    ``state_names`` is not empty)."""
+
+    def __init__(
+        self,
+        params: VehicleParams,
+        F_u_max: Optional[float] = None,
+        F_r_max: Optional[float] = None,
+        state_names: Sequence[str] = (),
+    ) -> None: ...
     def forces(
         self,
         state: _Vector,

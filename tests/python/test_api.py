@@ -13,6 +13,7 @@ PUBLIC = [
     "InverseDynamicsController", "PaperInverseDynamicsController", "simulate",
     "SimulationResult", "Stepper", "StepperSnapshot", "Scenario", "Trajectory",
     "InfeasibleReferenceError", "SolverError", "tracking_errors", "wrap_angle",
+    "CustomController",
 ]
 
 

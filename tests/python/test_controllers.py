@@ -9,12 +9,23 @@ import pytest
 import auvtrack as at
 
 from helpers import CHECKED
+from user_controllers import PyLookAhead, look_ahead_forces
 
 ON_REF = CHECKED["on_reference"]
 
 CONTROLLERS = {
     "lookahead": lambda p, **kw: at.InverseDynamicsController(p, kp=25.0, kd=5.0, **kw),
     "paper": lambda p, **kw: at.PaperInverseDynamicsController(p, kp=25.0, kd=5.0, **kw),
+    # controllers written in Python: the look-ahead law as a subclass and as a function
+    "python_lookahead": lambda p, **kw: PyLookAhead(p, kp=25.0, kd=5.0, **kw),
+    "custom": lambda p, **kw: at.CustomController(
+        p, lambda s, pt: look_ahead_forces(p, s, pt, 25.0, 5.0, 1.0), **kw),
+}
+#: the controllers built from gains (kp, kd), for the argument checks
+MAKE_WITH_GAINS = {
+    "lookahead": at.InverseDynamicsController,
+    "paper": at.PaperInverseDynamicsController,
+    "python_lookahead": PyLookAhead,
 }
 
 
@@ -133,7 +144,7 @@ def test_tracking_errors_and_wrap(params, circle):
     assert at.wrap_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
 
 
-@pytest.mark.parametrize("kind", CONTROLLERS)
+@pytest.mark.parametrize("kind", MAKE_WITH_GAINS)
 @pytest.mark.parametrize(
     "kwargs, name",
     [
@@ -148,10 +159,8 @@ def test_tracking_errors_and_wrap(params, circle):
 def test_bad_controller_arguments(params, kind, kwargs, name):
     args = dict(kp=25.0, kd=5.0)
     args.update(kwargs)
-    make = at.InverseDynamicsController if kind == "lookahead" else \
-        at.PaperInverseDynamicsController
     with pytest.raises(ValueError, match=name):
-        make(params, **args)
+        MAKE_WITH_GAINS[kind](params, **args)
 
 
 def test_gain_count_per_controller(params):
