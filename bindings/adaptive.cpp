@@ -107,8 +107,8 @@ or None.)doc";
 
 void bind_adaptive(py::module_& m) {
   using namespace py::literals;
-  py::class_<Adaptive, Controller, py::smart_holder> cls(
-      m, "AdaptiveInverseDynamicsController", kAdaptiveDoc);
+  py::class_<Adaptive, Controller, py::smart_holder> cls(m, "AdaptiveInverseDynamicsController",
+                                                         kAdaptiveDoc);
   cls.def(py::init(&make_adaptive), "params"_a, "kp"_a, "kd"_a, "lookahead"_a = 1.0,
           "gamma"_a = py::none(), "bounds"_a = py::none(), "F_u_max"_a = py::none(),
           "F_r_max"_a = py::none())

@@ -63,14 +63,15 @@ std::vector<double> controller_state_arg(const Controller& c, py::handle obj) {
 std::vector<std::string> state_names_arg(const py::object& obj) {
   if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj) ||
       !py::isinstance<py::iterable>(obj))
-    throw InvalidArgument("state_names", "must be a sequence of str (one name per internal "
-                                         "state), got " +
-                                             py::repr(obj).cast<std::string>());
+    throw InvalidArgument("state_names",
+                          "must be a sequence of str (one name per internal "
+                          "state), got " +
+                              py::repr(obj).cast<std::string>());
   std::vector<std::string> names;
   for (const py::handle& item : obj) {
     if (!py::isinstance<py::str>(item))
-      throw InvalidArgument("state_names", "every name must be a str, got " +
-                                               py::repr(item).cast<std::string>());
+      throw InvalidArgument("state_names",
+                            "every name must be a str, got " + py::repr(item).cast<std::string>());
     std::string name = item.cast<std::string>();
     if (name.empty()) throw InvalidArgument("state_names", "every name must be non-empty");
     if (std::find(names.begin(), names.end(), name) != names.end())
@@ -178,8 +179,9 @@ class PyController final : public Controller, public py::trampoline_self_life_su
               ? "unlimited_forces(self, state, ref_point, controller_state=None)"
               : "state_derivatives(self, state, ref_point, controller_state)";
       PyErr_SetString(PyExc_NotImplementedError,
-                      (name + "." + method + " is not defined: a controller written in Python "
-                                             "(a subclass of auvtrack.Controller) must define " +
+                      (name + "." + method +
+                       " is not defined: a controller written in Python "
+                       "(a subclass of auvtrack.Controller) must define " +
                        signature)
                           .c_str());
       throw py::error_already_set();
@@ -390,10 +392,9 @@ Controller itself is abstract.)doc")
           "yaw torque limit |F_r| <= F_r_max [N m], or None (unlimited)")
       .def("__repr__", &Controller::repr);
 
-  py::class_<InverseDynamicsController, Controller, py::smart_holder>
-      look_ahead(
-          m, "InverseDynamicsController",
-          R"doc(Exact inverse dynamics of a look-ahead point (the default controller, docs/theory.md#controllers).
+  py::class_<InverseDynamicsController, Controller, py::smart_holder> look_ahead(
+      m, "InverseDynamicsController",
+      R"doc(Exact inverse dynamics of a look-ahead point (the default controller, docs/theory.md#controllers).
 
 InverseDynamicsController(params, kp, kd, lookahead=1.0, F_u_max=None, F_r_max=None)
 
@@ -421,10 +422,9 @@ lookahead L [m] > 0. F_u_max [N], F_r_max [N m]: actuator limits > 0, None = unl
       }));
   value_semantics<InverseDynamicsController>(look_ahead, &look_ahead_state);
 
-  py::class_<PaperInverseDynamicsController, Controller, py::smart_holder>
-      paper(
-          m, "PaperInverseDynamicsController",
-          R"doc(The paper's 3-DOF inverse-dynamics law as printed (eq. 28-31; docs/theory.md#controllers).
+  py::class_<PaperInverseDynamicsController, Controller, py::smart_holder> paper(
+      m, "PaperInverseDynamicsController",
+      R"doc(The paper's 3-DOF inverse-dynamics law as printed (eq. 28-31; docs/theory.md#controllers).
 
 PaperInverseDynamicsController(params, kp, kd, F_u_max=None, F_r_max=None)
 

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import auvtrack as at
+from user_controllers import PyLookAhead, look_ahead_forces
 
 from helpers import CHECKED
-from user_controllers import PyLookAhead, look_ahead_forces
 
 ON_REF = CHECKED["on_reference"]
 

@@ -11,8 +11,7 @@ import pytest
 import scipy.linalg
 
 import auvtrack as at
-
-from user_controllers import PILookAhead, PyLookAhead, lookahead_law, look_ahead_forces
+from user_controllers import PILookAhead, PyLookAhead, look_ahead_forces, lookahead_law
 
 RUN = dict(t_end=120.0, dt=0.5, initial_error=(0.5, 1.0, 1.0))
 SIGNALS = ["x", "y", "psi", "u", "v", "r", "F_u", "F_r"]
@@ -276,7 +275,8 @@ def test_compare_rows_equal_metrics_of_the_same_run(params):
                         current=condition.current)
     assert at.metrics(again, window=(mission.t_end / 2, mission.t_end)) == pytest.approx(
         expected, nan_ok=True)
-    for key in ("path_error_rms", "e_L_max", "F_u_sq_int"):  # the function form gives the same numbers
+    # the function form gives the same numbers
+    for key in ("path_error_rms", "e_L_max", "F_u_sq_int"):
         assert table[key][1] == pytest.approx(table[key][0], rel=1e-6)
 
 
