@@ -37,13 +37,16 @@ a flat dict of tracking-error statistics and control effort (:data:`METRIC_UNITS
 Comparison study (docs/comparison.md): :func:`compare` (every controller on every
 mission and condition, a DataFrame; :mod:`auvtrack.comparison`), missions for a real
 vehicle (:mod:`auvtrack.missions`: the lawnmower survey, limits and gains).
+Campaigns (docs/campaigns.md): :class:`Campaign` (Monte Carlo samples from
+:mod:`auvtrack.dist` and grid sweeps of a scenario's fields, on threads, processes or
+Dask; :class:`CampaignResult`).
 Errors: bad arguments raise ValueError naming the parameter and the constraint;
 :class:`InfeasibleReferenceError` and :class:`SolverError` (RuntimeError subclasses)
 carry the time (``.time``; SolverError also ``.flag``, ``.flag_name``).
 Long C++ work runs with the GIL released.
 """
 
-from . import _core, comparison, missions
+from . import _core, comparison, dist, missions
 from ._core import (
     AdaptiveInverseDynamicsController,
     Circle,
@@ -74,6 +77,7 @@ from ._core import (
     tracking_errors,
     wrap_angle,
 )
+from .campaign import Campaign, CampaignResult
 from .comparison import compare
 from .result import (
     METRIC_SIGNALS,
@@ -133,6 +137,9 @@ __all__ = [
     "compare",
     "comparison",
     "missions",
+    "Campaign",
+    "CampaignResult",
+    "dist",
 ]
 
 # The compiled classes present themselves (repr, help, pickle) as auvtrack.<name>.

@@ -1,0 +1,187 @@
+"""Dotted field paths into a Scenario's immutable objects.
+
+``"plant_params.m22"`` reads ``scenario.plant_params``'s constructor argument ``m22`` and
+writes it by rebuilding the VehicleParams with that argument changed, then the scenario
+with the new VehicleParams (``Scenario.replace``). One mechanism serves every object:
+
+* a dataclass (the Scenario itself): its fields, rebuilt with ``dataclasses.replace``;
+* a compiled auvtrack object: its constructor's argument names (from the signature the
+  bindings publish) with their values from the object's pickle state (the constructor
+  arguments in order) or, when the state is grouped differently, from the attributes of
+  the same names (or the entries of a dict attribute, such as a controller's
+  ``gains``); the mapping is accepted only when ``type(obj)(**arguments)`` pickles to the
+  same state as the object, so a class whose state cannot be read back as arguments
+  is reported, never silently rebuilt wrong;
+* a tuple (a vector such as ``initial_error``): its components by index,
+  ``"initial_error.1"``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import pickle
+import re
+from typing import Any, Dict, List, Tuple
+
+__all__ = ["get_field", "set_field", "field_names"]
+
+
+def _split_top(text: str) -> List[str]:
+    """Split at the commas outside brackets and quotes."""
+    parts, depth, quote, cur = [], 0, "", []
+    for ch in text:
+        if quote:
+            quote = "" if ch == quote else quote
+        elif ch in "'\"":
+            quote = ch
+        elif ch in "([{":
+            depth += 1
+        elif ch in ")]}":
+            depth -= 1
+        elif ch == "," and depth == 0:
+            parts.append("".join(cur))
+            cur = []
+            continue
+        cur.append(ch)
+    if "".join(cur).strip():
+        parts.append("".join(cur))
+    return parts
+
+
+_SIGNATURE = re.compile(r"^(?:\d+\.\s*)?__init__\((.*)\)\s*->\s*None\s*$")
+
+
+@functools.lru_cache(maxsize=None)  # noqa: UP033 (Python 3.9 has functools.cache too; kept explicit)
+def _signatures(cls: type) -> Tuple[Tuple[str, ...], ...]:
+    """The argument names of each constructor signature the class documents."""
+    doc = getattr(cls.__init__, "__doc__", None) or ""
+    out = []
+    for line in doc.splitlines():
+        m = _SIGNATURE.match(line.strip())
+        if not m:
+            continue
+        names = []
+        for part in _split_top(m.group(1)):
+            name = part.split(":", 1)[0].split("=", 1)[0].strip()
+            if name not in ("self", "*", "/", "") and not name.startswith("*"):
+                names.append(name)
+        out.append(tuple(names))
+    return tuple(out)
+
+
+def _same_state(a: Any, b: Any) -> bool:
+    try:
+        return pickle.dumps(a.__getstate__()) == pickle.dumps(b.__getstate__())
+    except Exception:
+        return False
+
+
+def _attributes(obj: Any, names: Tuple[str, ...]) -> Dict[str, Any]:
+    """The values of ``names`` among the object's attributes and the entries of its dict
+    attributes (grouped arguments, such as a controller's ``gains``)."""
+    found: Dict[str, Any] = {}
+    for attr in dir(obj):
+        if attr.startswith("_"):
+            continue
+        try:
+            value = getattr(obj, attr)
+        except Exception:
+            continue
+        if attr in names:
+            found[attr] = value
+        elif isinstance(value, dict):
+            found.update({k: v for k, v in value.items() if k in names and k not in found})
+    return found
+
+
+def _arguments(obj: Any) -> Dict[str, Any]:
+    """The constructor arguments that rebuild ``obj`` (see the module docstring)."""
+    cls = type(obj)
+    state = obj.__getstate__() if hasattr(obj, "__getstate__") else None
+    for names in _signatures(cls):
+        candidates = []
+        if isinstance(state, tuple) and len(state) == len(names):
+            candidates.append(dict(zip(names, state)))
+        found = _attributes(obj, names)
+        if len(found) == len(names):
+            candidates.append({n: found[n] for n in names})
+        for args in candidates:
+            try:
+                rebuilt = cls(**args)
+            except Exception:
+                continue
+            if _same_state(rebuilt, obj):
+                return args
+    raise ValueError(
+        f"{cls.__name__}: its fields cannot be varied (its constructor arguments cannot be "
+        "read back from the object)"
+    )
+
+
+def field_names(obj: Any) -> List[str]:
+    """The names a path may take below ``obj``."""
+    try:
+        return list(_children(obj))
+    except ValueError:
+        return []
+
+
+def _children(obj: Any) -> Dict[str, Any]:
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+    if isinstance(obj, tuple):
+        return {str(i): v for i, v in enumerate(obj)}
+    if obj is None or isinstance(obj, (bool, int, float, str)):
+        raise ValueError(f"it is {obj!r} in the base scenario, which has no fields")
+    return _arguments(obj)
+
+
+def _child(obj: Any, key: str, done: str, path: str) -> Any:
+    where = done or "a Scenario"
+    try:
+        children = _children(obj)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {where}: {exc}") from None
+    if key not in children:
+        raise ValueError(
+            f"{path}: {where} ({type(obj).__name__}) has no field {key!r}; valid fields: "
+            f"{', '.join(children) or 'none'}"
+        )
+    return children[key]
+
+
+def get_field(root: Any, path: str) -> Any:
+    """The value at the dotted ``path`` below ``root``; ValueError naming the path and the
+    valid fields when it does not exist."""
+    obj, done = root, ""
+    for key in path.split("."):
+        obj = _child(obj, key, done, path)
+        done = f"{done}.{key}" if done else key
+    return obj
+
+
+def _with(obj: Any, key: str, value: Any) -> Any:
+    if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
+        return dataclasses.replace(obj, **{key: value})
+    if isinstance(obj, tuple):
+        items = list(obj)
+        items[int(key)] = value
+        return tuple(items)
+    args = _arguments(obj)
+    args[key] = value
+    return type(obj)(**args)
+
+
+def set_field(root: Any, path: str, value: Any) -> Any:
+    """A copy of ``root`` with the value at ``path`` replaced (each object on the way
+    rebuilt); the constructors check the new value (ValueError naming it)."""
+    return _set_below(root, path, value, "", path)
+
+
+def _set_below(obj: Any, rest: str, value: Any, done: str, path: str) -> Any:
+    key, _, tail = rest.partition(".")
+    child = _child(obj, key, done, path)
+    if tail:
+        value = _set_below(child, tail, value, f"{done}.{key}" if done else key, path)
+    return _with(obj, key, value)
