@@ -105,7 +105,7 @@ def write_chunk(out: Path, runs: Sequence[int], table: Any, trajectories: Any) -
         folder.mkdir(parents=True, exist_ok=True)
         tmp = folder / f"{tmp_tag}{name}.zarr"
         need("zarr")
-        trajectories.to_zarr(tmp, mode="w")
+        trajectories.to_zarr(tmp, mode="w", consolidated=False)
         final = folder / f"{name}.zarr"
         if final.exists():  # a chunk whose rows a killed process never renamed
             shutil.rmtree(final)
@@ -141,5 +141,5 @@ def read_trajectories(out: Path, runs: List[int]) -> Optional[Any]:
     if not stores:
         return None
     xr = need("xarray")
-    parts = [xr.open_zarr(s).load() for s in stores]
+    parts = [xr.open_zarr(s, consolidated=False).load() for s in stores]
     return xr.concat(parts, dim="run").sortby("run").sel(run=runs)
