@@ -7,6 +7,8 @@ import itertools
 import math
 import os
 import signal
+import threading
+import time
 import zlib
 from pathlib import Path
 from typing import Any, Callable, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
@@ -456,6 +458,69 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+class _Interrupts:
+    """While a campaign runs in the main thread, the first SIGINT (Ctrl-C) only asks it to
+    stop: no new chunk starts, the chunks in flight finish and are kept, then
+    KeyboardInterrupt is raised. A second SIGINT raises KeyboardInterrupt at once."""
+
+    def __init__(self) -> None:
+        self.requested = False
+        self._previous: Any = None
+        self._installed = False
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+
+    def __enter__(self) -> _Interrupts:
+        if (
+            threading.current_thread() is threading.main_thread()
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+        ):
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+            self._installed = True
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._installed:
+            signal.signal(signal.SIGINT, self._previous)
+
+    def check(self) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+
+
+def _drain(
+    futures: Dict[Any, List[int]],
+    interrupts: _Interrupts,
+    done: Callable[[List[int], Any], None],
+    cancel: Callable[[List[Any]], None],
+) -> None:
+    """Hand each finished future to ``done`` until all are; on a stop request cancel the
+    ones not started, finish the others, then raise KeyboardInterrupt."""
+    pending = list(futures)
+    try:
+        while pending:
+            if interrupts.requested:
+                cancel(pending)
+                pending = [f for f in pending if not f.cancelled()]
+                interrupts.requested = False  # a second Ctrl-C now raises at once
+                for future in pending:
+                    done(futures[future], future.result())
+                pending = []
+                raise KeyboardInterrupt
+            finished = [f for f in pending if f.done()]
+            if not finished:
+                time.sleep(0.005)
+            for future in finished:
+                pending.remove(future)
+                done(futures[future], future.result())
+    except BaseException:
+        cancel(pending)
+        raise
+
+
 def _execute(
     campaign: Campaign,
     chunks: List[List[int]],
@@ -465,43 +530,28 @@ def _execute(
     trajectories_dt: Optional[float],
     done: Callable[[List[int], Any], None],
 ) -> None:
-    """Run the chunks, calling ``done(runs, result)`` in this thread as each completes.
-    On KeyboardInterrupt the pending chunks are cancelled, those in flight finished and
-    kept, then the interrupt propagates."""
+    """Run the chunks, calling ``done(runs, result)`` in this thread as each completes."""
     if not chunks:
         return
-    if executor == "serial":
-        for runs in chunks:
-            done(runs, _run_chunk(campaign, runs, trajectories_dt))
-        return
-    if executor == "dask":
-        _execute_dask(campaign, chunks, workers, client, trajectories_dt, done)
-        return
-    if executor == "threads":
-        pool: cf.Executor = cf.ThreadPoolExecutor(max_workers=workers)
-    else:
-        pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
-    with pool:
-        futures = {
-            pool.submit(_run_chunk, campaign, runs, trajectories_dt): runs for runs in chunks
-        }
-        try:
-            for future in cf.as_completed(futures):
-                done(futures[future], future.result())
-        except KeyboardInterrupt:
-            for future in futures:
-                future.cancel()
-            for future in futures:
-                if not future.cancelled() and future.running():
-                    try:
-                        done(futures[future], future.result())
-                    except Exception:
-                        pass
-            raise
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
+    with _Interrupts() as interrupts:
+        if executor == "serial":
+            for runs in chunks:
+                done(runs, _run_chunk(campaign, runs, trajectories_dt))
+                interrupts.check()
+        elif executor == "dask":
+            _execute_dask(campaign, chunks, workers, client, trajectories_dt, done, interrupts)
+        else:
+            if executor == "threads":
+                pool: cf.Executor = cf.ThreadPoolExecutor(max_workers=workers)
+            else:
+                pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
+            with pool:
+                futures = {
+                    pool.submit(_run_chunk, campaign, runs, trajectories_dt): runs
+                    for runs in chunks
+                }
+                _drain(futures, interrupts, done, lambda fs: [f.cancel() for f in fs])
+        interrupts.check()  # a stop asked for while the last chunks were being stored
 
 
 def _execute_dask(
@@ -511,6 +561,7 @@ def _execute_dask(
     client: Any,
     trajectories_dt: Optional[float],
     done: Callable[[List[int], Any], None],
+    interrupts: _Interrupts,
 ) -> None:
     try:
         import distributed
@@ -527,16 +578,13 @@ def _execute_dask(
         client = own[1]
     try:
         scattered = client.scatter(campaign, broadcast=True)
-        futures = {}
-        for runs in chunks:
-            f = client.submit(_run_chunk, scattered, runs, trajectories_dt, pure=False)
-            futures[f] = runs
-        try:
-            for future in distributed.as_completed(list(futures)):
-                done(futures[future], future.result())
-        except BaseException:
-            client.cancel(list(futures))
-            raise
+        futures = {
+            client.submit(_run_chunk, scattered, runs, trajectories_dt, pure=False): runs
+            for runs in chunks
+        }
+        # A Dask future counts as cancelled only once the scheduler says so; the ones not
+        # yet running are dropped with it.
+        _drain(futures, interrupts, done, lambda fs: client.cancel([f for f in fs if not f.done()]))
     finally:
         if own is not None:
             own[1].close()

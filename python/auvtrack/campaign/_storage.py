@@ -100,21 +100,27 @@ def write_chunk(out: Path, runs: Sequence[int], table: Any, trajectories: Any) -
     pa = need("pyarrow")
     name = chunk_name(runs)
     tmp_tag = f"{TMP_PREFIX}{os.getpid()}-"
-    if trajectories is not None:
-        folder = out / TRAJECTORIES
+    tmp: Optional[Path] = None
+    try:
+        if trajectories is not None:
+            folder = out / TRAJECTORIES
+            folder.mkdir(parents=True, exist_ok=True)
+            tmp = folder / f"{tmp_tag}{name}.zarr"
+            need("zarr")
+            trajectories.to_zarr(tmp, mode="w", consolidated=False)
+            final = folder / f"{name}.zarr"
+            if final.exists():  # a chunk whose rows a killed process never renamed
+                shutil.rmtree(final)
+            os.replace(tmp, final)
+        folder = out / RUNS
         folder.mkdir(parents=True, exist_ok=True)
-        tmp = folder / f"{tmp_tag}{name}.zarr"
-        need("zarr")
-        trajectories.to_zarr(tmp, mode="w", consolidated=False)
-        final = folder / f"{name}.zarr"
-        if final.exists():  # a chunk whose rows a killed process never renamed
-            shutil.rmtree(final)
-        os.replace(tmp, final)
-    folder = out / RUNS
-    folder.mkdir(parents=True, exist_ok=True)
-    tmp = folder / f"{tmp_tag}{name}.parquet"
-    pq.write_table(pa.Table.from_pandas(table, preserve_index=False), tmp)
-    os.replace(tmp, folder / f"{name}.parquet")
+        tmp = folder / f"{tmp_tag}{name}.parquet"
+        pq.write_table(pa.Table.from_pandas(table, preserve_index=False), tmp)
+        os.replace(tmp, folder / f"{name}.parquet")
+    except BaseException:  # an interrupt while writing: nothing half-written stays
+        if tmp is not None and tmp.exists():
+            shutil.rmtree(tmp) if tmp.is_dir() else tmp.unlink()
+        raise
 
 
 def read_rows(out: Path) -> Optional[Any]:
