@@ -83,9 +83,11 @@ class Distribution:
     _fields: Sequence[str] = ()
 
     def sample(self, rng: np.random.Generator, base: Any = None) -> Any:
+        """One draw with ``rng``; ``base`` is the base scenario's value of the field."""
         raise NotImplementedError
 
     def to_dict(self) -> Dict[str, Any]:
+        """``{"type": <class name>, <argument>: <value>, ...}`` (:func:`from_dict`)."""
         return {"type": type(self).__name__, **{f: getattr(self, f) for f in self._fields}}
 
     def __eq__(self, other: object) -> bool:
@@ -112,6 +114,7 @@ class Uniform(Distribution):
             raise ValueError(f"low must be < high, got low={low!r}, high={high!r}")
 
     def sample(self, rng: np.random.Generator, base: Any = None) -> Any:
+        """One draw with ``rng`` (``base``: the base scenario's value, unused here)."""
         return _out(rng.uniform(self.low, self.high, size=self.shape))
 
 
@@ -126,6 +129,7 @@ class Normal(Distribution):
         self.shape = _shape("Normal", mean=self.mean, std=self.std)
 
     def sample(self, rng: np.random.Generator, base: Any = None) -> Any:
+        """One draw with ``rng`` (``base``: the base scenario's value, unused here)."""
         return _out(rng.normal(self.mean, self.std, size=self.shape))
 
 
@@ -165,6 +169,7 @@ class TruncatedNormal(Distribution):
             )
 
     def sample(self, rng: np.random.Generator, base: Any = None) -> Any:
+        """One draw with ``rng`` (``base`` unused)."""
         lo = np.broadcast_to(self.low, self.shape)
         hi = np.broadcast_to(self.high, self.shape)
         out = np.empty(self.shape)
@@ -189,6 +194,7 @@ class LogNormal(Distribution):
         self.shape = _shape("LogNormal", mean=self.mean, sigma=self.sigma)
 
     def sample(self, rng: np.random.Generator, base: Any = None) -> Any:
+        """One draw with ``rng`` (``base``: the base scenario's value, unused here)."""
         return _out(rng.lognormal(self.mean, self.sigma, size=self.shape))
 
 
@@ -216,6 +222,7 @@ class Choice(Distribution):
             self.p = probs
 
     def sample(self, rng: np.random.Generator, base: Any = None) -> Any:
+        """One draw with ``rng`` (``base``: the base scenario's value, unused here)."""
         return self.values[int(rng.choice(len(self.values), p=self.p))]
 
 
@@ -229,6 +236,7 @@ class Relative(Distribution):
         self.fraction = _param(fraction, "fraction", nonnegative=True)
 
     def sample(self, rng: np.random.Generator, base: Any = None) -> Any:
+        """One draw with ``rng`` around ``base``, the base scenario's value."""
         b = check_relative_base(self, base, "base")
         return _out(b * (1.0 + rng.uniform(-1.0, 1.0, size=b.shape) * np.asarray(self.fraction)))
 

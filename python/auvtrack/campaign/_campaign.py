@@ -162,7 +162,9 @@ class Campaign:
 
     def scenario(self, i: int) -> Scenario:
         """The Scenario of run ``i`` (run it alone with ``.run()``)."""
-        values = self.values(i)
+        return self._build(i, self.values(i))
+
+    def _build(self, i: int, values: Mapping[str, Any]) -> Scenario:
         scenario = self.base
         for path, value in values.items():
             try:
@@ -198,6 +200,7 @@ class Campaign:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> Campaign:
+        """The campaign :meth:`to_dict` described (``campaign.json``)."""
         vary: Dict[str, Any] = {}
         for path, spec in data["vary"].items():
             if "distribution" in spec:
@@ -404,8 +407,7 @@ def _run_one(
     row: Dict[str, Any] = {"run": i, **_columns(values)}
     row.update(dict.fromkeys(METRIC_UNITS, math.nan))
     try:
-        scenario = campaign.scenario(i)
-        result = scenario.run()
+        result = campaign._build(i, values).run()
         row.update(metrics(result, window=campaign.window, band=campaign.band))
         row.update(status="ok", message="")
     except (_core.InfeasibleReferenceError, _core.SolverError) as exc:
@@ -635,6 +637,7 @@ class CampaignResult:
 
     @property
     def complete(self) -> bool:
+        """Whether every run of the campaign is in the table."""
         return not self.missing
 
     def scenario(self, i: int) -> Scenario:

@@ -10,8 +10,9 @@ with the new VehicleParams (``Scenario.replace``). One mechanism serves every ob
   arguments in order) or, when the state is grouped differently, from the attributes of
   the same names (or the entries of a dict attribute, such as a controller's
   ``gains``); the mapping is accepted only when ``type(obj)(**arguments)`` pickles to the
-  same state as the object, so a class whose state cannot be read back as arguments
-  is reported, never silently rebuilt wrong;
+  same state as the object (checked on the first object of each class), so a class
+  whose state cannot be read back as arguments is reported, never silently rebuilt
+  wrong;
 * a tuple (a vector such as ``initial_error``): its components by index,
   ``"initial_error.1"``.
 """
@@ -22,7 +23,7 @@ import dataclasses
 import functools
 import pickle
 import re
-from typing import Any, Dict, List, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 __all__ = ["get_field", "set_field", "field_names"]
 
@@ -95,23 +96,40 @@ def _attributes(obj: Any, names: Tuple[str, ...]) -> Dict[str, Any]:
     return found
 
 
+#: The way each class's arguments were found to read back (signature, "state" or
+#: "attributes"), checked by a rebuild on the first object of the class.
+_READBACK: Dict[type, Tuple[Tuple[str, ...], str]] = {}
+
+
+def _read(obj: Any, names: Tuple[str, ...], how: str) -> Optional[Dict[str, Any]]:
+    if how == "state":
+        state = obj.__getstate__() if hasattr(obj, "__getstate__") else None
+        if isinstance(state, tuple) and len(state) == len(names):
+            return dict(zip(names, state))
+        return None
+    found = _attributes(obj, names)
+    return {n: found[n] for n in names} if len(found) == len(names) else None
+
+
 def _arguments(obj: Any) -> Dict[str, Any]:
     """The constructor arguments that rebuild ``obj`` (see the module docstring)."""
     cls = type(obj)
-    state = obj.__getstate__() if hasattr(obj, "__getstate__") else None
+    known = _READBACK.get(cls)
+    if known is not None:
+        args = _read(obj, *known)
+        if args is not None:
+            return args
     for names in _signatures(cls):
-        candidates = []
-        if isinstance(state, tuple) and len(state) == len(names):
-            candidates.append(dict(zip(names, state)))
-        found = _attributes(obj, names)
-        if len(found) == len(names):
-            candidates.append({n: found[n] for n in names})
-        for args in candidates:
+        for how in ("state", "attributes"):
+            args = _read(obj, names, how)
+            if args is None:
+                continue
             try:
                 rebuilt = cls(**args)
             except Exception:
                 continue
             if _same_state(rebuilt, obj):
+                _READBACK[cls] = (names, how)
                 return args
     raise ValueError(
         f"{cls.__name__}: its fields cannot be varied (its constructor arguments cannot be "
