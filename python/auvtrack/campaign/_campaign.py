@@ -509,15 +509,17 @@ def _drain(
                 pending = [f for f in pending if not f.cancelled()]
                 interrupts.requested = False  # a second Ctrl-C now raises at once
                 for future in pending:
-                    done(futures[future], future.result())
+                    done(futures.pop(future), future.result())
                 pending = []
                 raise KeyboardInterrupt
             finished = [f for f in pending if f.done()]
             if not finished:
                 time.sleep(0.005)
             for future in finished:
+                # Dropped once handled: a finished chunk's rows do not stay in memory.
                 pending.remove(future)
-                done(futures[future], future.result())
+                done(futures.pop(future), future.result())
+            del finished
     except BaseException:
         cancel(pending)
         raise
