@@ -156,9 +156,17 @@ Adaptive::AdaptiveInverseDynamicsController(const VehicleParams& params, const V
                                 "bound must be < 0 (got " +
                                     detail::format_number(bounds_.upper[kM11MinusM22]) + ")"));
   for (int i = 0; i < 2; ++i) {
-    const double d = 0.25 * kd[i] * kd[i] - kp[i];
-    lambda_[i] = 0.5 * kd[i] - std::sqrt(std::max(d, 0.0));
+    // lambda = h - sqrt(h^2 - kp), h = kd/2, as kp / (h (1 + sqrt(1 - q))), q = kp / h^2:
+    // the difference loses every digit once h^2 dwarfs kp, and h^2 overflows past 1e154.
+    const double h = 0.5 * kd[i], q = kp[i] / h / h;
+    lambda_[i] = q < 1.0 ? kp[i] / h / (1.0 + std::sqrt(1.0 - q)) : h;
     k_[i] = kd[i] - lambda_[i];
+    if (!(lambda_[i] > 0.0))
+      throw InvalidArgument("kd", "with kp = " + detail::format_number(kp[i]) + " and kd = " +
+                                      detail::format_number(kd[i]) + " at index " +
+                                      std::to_string(i) +
+                                      " the rate lambda ~ kp / kd underflows to 0 (no "
+                                      "position feedback): the gains are too far apart");
   }
 }
 

@@ -292,3 +292,20 @@ TEST(AdaptiveController, ExactModelAndKnownCurrentStayOnTheReference) {
     }
   }
 }
+
+TEST(AdaptiveController, GainsMapWithoutCancellation) {
+  // lambda k = kp and lambda + k = kd for an overdamped pair, to a few roundings, however far
+  // apart kp and kd are (the difference kd/2 - sqrt(kd^2/4 - kp) gave lambda = 0 at kd = 1e9
+  // and -inf past kd = 1e154); gains whose lambda underflows are refused.
+  for (double kd : {3.0, 1e3, 1e8, 1e12, 1e200, 1e300}) {
+    const Adaptive c(kPaper, Vector2(1.0, 2.0), Vector2(kd, kd));
+    for (int i = 0; i < 2; ++i) {
+      const double kp = i + 1.0, lam = c.lambda()[i], k = c.k_s()[i];
+      EXPECT_GT(lam, 0.0) << kd;
+      EXPECT_NEAR(lam * k, kp, 4e-16 * 2 * kp) << kd;
+      EXPECT_NEAR(lam + k, kd, 4e-16 * 2 * kd) << kd;
+    }
+  }
+  EXPECT_TRUE(throws_invalid(
+      [] { Adaptive(kPaper, Vector2(1e-308, 1e-308), Vector2(1e308, 1e308)); }, "kd"));
+}

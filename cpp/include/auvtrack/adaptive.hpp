@@ -34,7 +34,8 @@
 /// - theta) obeys V' = -s^T K_s s + theta~^T Gamma^-1 (Proj(w) - w) <= -s^T K_s s.
 ///
 /// Gains. Per axis (x, y): Lambda = diag(lambda), lambda = kd/2 - sqrt(max(kd^2/4 - kp, 0)),
-/// k = kd - lambda (so lambda + k = kd and, when kd^2 >= 4 kp, lambda k = kp: the nominal
+/// k = kd - lambda (lambda computed as kp / (kd/2 + sqrt(kd^2/4 - kp)), free of cancellation;
+/// so lambda + k = kd and, when kd^2 >= 4 kp, lambda k = kp: the nominal
 /// error polynomial z^2 + kd z + kp of InverseDynamicsController; an underdamped pair
 /// becomes the double root kd/2, the same decay rate). K_s = Kh M_p0(psi) Kh with
 /// Kh = diag(sqrt(k)) and M_p0 the point mass matrix of the nominal parameters.
