@@ -673,10 +673,17 @@ ControllerPtr make_adaptive_controller(const Values& v, const VehicleParams& par
     lo = defaults.lower[i];
     hi = defaults.upper[i];
   }
+  const Adaptive::Theta gamma = scale * Adaptive::default_gamma(params);
+  for (int i = 0; i < Adaptive::kThetaSize; ++i)
+    if (!std::isfinite(gamma[i]))
+      throw InvalidArgument("adaptive_gamma_scale",
+                            "Gamma_" + names[static_cast<std::size_t>(i)] + " = " +
+                                fmi2::format_real(scale) + " x the default " +
+                                fmi2::format_real(Adaptive::default_gamma(params)[i]) +
+                                " must be finite");
   try {
-    return std::make_shared<Adaptive>(
-        params, Vector2::Constant(kp), Vector2::Constant(kd), v.real("lookahead"),
-        Adaptive::Theta(scale * Adaptive::default_gamma(params)), bounds, limits);
+    return std::make_shared<Adaptive>(params, Vector2::Constant(kp), Vector2::Constant(kd),
+                                      v.real("lookahead"), gamma, bounds, limits);
   } catch (const InvalidArgument& e) {
     if (e.parameter() != "bounds") throw;
     // "entry i (name) constraint": name the bound that breaks it.

@@ -276,6 +276,8 @@ BAD = [
     (dict(adaptive_gamma_scale=0.0), "adaptive_gamma_scale", ["> 0", "got 0"]),
     (dict(adaptive_gamma_scale=-2.0), "adaptive_gamma_scale", ["> 0"]),
     (dict(adaptive_gamma_scale=math.nan), "adaptive_gamma_scale", ["finite"]),
+    # the scaled Gamma overflows: the FMU has no parameter "gamma" to name
+    (dict(adaptive_gamma_scale=1e307), "adaptive_gamma_scale", ["finite", "Gamma_m11"]),
     (dict(theta_min_m11=300.0, theta_max_m11=600.0), "theta_min_m11",
      ["nominal value 215", "theta_max_m11"]),
     (dict(theta_min_Nr=1.0, theta_max_Nr=10.0), "theta_max_Nr", ["nominal value 50"]),
