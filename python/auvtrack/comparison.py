@@ -587,17 +587,21 @@ def write(directory: str, result: Study, figures: bool = True) -> List[str]:
     ``figures``, a track figure per scenario (``track_<mission>_<condition>.png``, every
     controller overlaid) and a bar chart per metric of :data:`BAR_METRICS`
     (``bar_<key>.png``) into ``directory`` (created if needed); returns the paths
-    written."""
+    written.
+
+    Every file is written to a temporary name and renamed into place when complete, and
+    :data:`MARKDOWN_NAME` (which links the figures) is removed first and written last: a
+    write that fails or is interrupted leaves only complete files and no Markdown report,
+    so a report in ``directory`` means that every file beside it is from its run."""
     os.makedirs(directory, exist_ok=True)
+    md_path = os.path.join(directory, MARKDOWN_NAME)
+    if os.path.lexists(md_path) and not os.path.isdir(md_path):
+        os.unlink(md_path)
     written = []
     csv_path = os.path.join(directory, CSV_NAME)
     with output_file(csv_path, "w", encoding="utf-8", newline="") as fh:
         result.table.to_csv(fh, index=False, float_format="%.17g")
     written.append(csv_path)
-    md_path = os.path.join(directory, MARKDOWN_NAME)
-    with output_file(md_path, "w", encoding="utf-8") as fh:
-        fh.write(report(result))
-    written.append(md_path)
     if figures:
         from . import plot
 
@@ -610,4 +614,7 @@ def write(directory: str, result: Study, figures: bool = True) -> List[str]:
         for key in BAR_METRICS:
             name = os.path.join(directory, f"bar_{key}.png")
             written.append(plot.save(_bar_figure(result.table, key), name, dpi=80))
+    with output_file(md_path, "w", encoding="utf-8") as fh:
+        fh.write(report(result))
+    written.append(md_path)
     return written

@@ -1,0 +1,60 @@
+"""Ctrl-C (SIGINT) during ``auvtrack compare``, in subprocesses: status 130, one line on
+stderr, only complete files and no temporary file; ``comparison.md`` (which links every
+figure) only together with the full set of its run, never a stale one beside new files.
+
+The interrupt is sent as soon as a given file starts being written (the first and the last
+figure, the CSV), so the moments are hit whatever the machine's speed."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+from cli_robustness import INTERRUPTED, leftovers, png_is_complete
+from test_cli_interrupt import _interrupt, _start, _wait_for, _writing
+
+from auvtrack import comparison
+
+STALE = "stale comparison of an earlier run\n"
+ROWS = (len(comparison.default_controllers()) * len(comparison.default_missions())
+        * len(comparison.default_conditions()))
+FILES = sorted([comparison.CSV_NAME, comparison.MARKDOWN_NAME]
+               + [f"track_{m.name}_{c.name}.png" for m in comparison.default_missions()
+                  for c in comparison.default_conditions()]
+               + [f"bar_{key}.png" for key in comparison.BAR_METRICS])
+TRIGGERS = ["track_circle_nominal.png", "bar_F_r_abs_int.png", comparison.CSV_NAME]
+
+
+def _check_directory(out: Path):
+    assert leftovers(out) == [], f"temporary files left: {leftovers(out)}"
+    names = sorted(p.name for p in out.iterdir())
+    assert set(names) <= set(FILES), names
+    for name in names:
+        if name.endswith(".png"):
+            assert png_is_complete(out / name), f"{name}: truncated PNG"
+    if comparison.CSV_NAME in names:
+        with open(out / comparison.CSV_NAME, newline="") as fh:
+            assert len(list(csv.reader(fh))) == 1 + ROWS
+    if comparison.MARKDOWN_NAME in names:
+        text = (out / comparison.MARKDOWN_NAME).read_text(encoding="utf-8")
+        assert text != STALE, "the stale comparison.md survived a partial run"
+        assert names == FILES, names
+        assert comparison.MARKER_END in text
+    return names
+
+
+@pytest.mark.parametrize("trigger", TRIGGERS)
+def test_sigint_while_compare_writes(tmp_path, trigger):
+    out = tmp_path / "comparison"
+    out.mkdir()
+    (out / comparison.MARKDOWN_NAME).write_text(STALE)
+    proc = _start(["compare", "--quick", "--out", out], tmp_path)
+    assert _wait_for(proc, _writing(out, trigger), timeout=300.0), f"{trigger} never written"
+    status, _, stderr = _interrupt(proc)
+    assert "Traceback" not in stderr, stderr[-3000:]
+    assert status == INTERRUPTED, (status, stderr[-3000:])
+    assert stderr.strip().splitlines() == ["auvtrack compare: interrupted"], stderr
+    names = _check_directory(out)
+    # interrupted while writing a file that comes before the Markdown report
+    assert comparison.MARKDOWN_NAME not in names, names
