@@ -86,3 +86,16 @@ def test_good_arguments_still_run():
     table = _study(scenarios=(SHORT,), conditions=(comparison.Condition("x", mismatch=0.1),))
     assert list(table.table["status"]) == ["ok"]
     assert table.table["scenario"].iloc[0] == "short, x"
+
+
+def test_out_that_is_a_file_is_named_as_such(tmp_path, capsys):
+    from auvtrack.cli import main
+
+    target = tmp_path / "afile"
+    target.write_text("not a directory\n")
+    assert main(["compare", "--quick", "--out", str(target)]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    # was "cannot create .../afile: File exists"
+    assert err == [f"auvtrack compare: error: cannot create {target}: it exists and is not a "
+                   "directory"], err
+    assert target.read_text() == "not a directory\n"

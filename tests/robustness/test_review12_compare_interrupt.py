@@ -2,12 +2,14 @@
 stderr, only complete files and no temporary file; ``comparison.md`` (which links every
 figure) only together with the full set of its run, never a stale one beside new files.
 
-The interrupt is sent as soon as a given file starts being written (the first and the last
-figure, the CSV), so the moments are hit whatever the machine's speed."""
+The interrupt is sent 1 s after the start (in the runs) and as soon as a given file starts
+being written (the first and the last figure, the CSV), so the moments are hit whatever the
+machine's speed."""
 
 from __future__ import annotations
 
 import csv
+import time
 from pathlib import Path
 
 import pytest
@@ -23,7 +25,7 @@ FILES = sorted([comparison.CSV_NAME, comparison.MARKDOWN_NAME]
                + [f"track_{m.name}_{c.name}.png" for m in comparison.default_missions()
                   for c in comparison.default_conditions()]
                + [f"bar_{key}.png" for key in comparison.BAR_METRICS])
-TRIGGERS = ["track_circle_nominal.png", "bar_F_r_abs_int.png", comparison.CSV_NAME]
+TRIGGERS = [1.0, "track_circle_nominal.png", "bar_F_r_abs_int.png", comparison.CSV_NAME]
 
 
 def _check_directory(out: Path):
@@ -50,11 +52,24 @@ def test_sigint_while_compare_writes(tmp_path, trigger):
     out.mkdir()
     (out / comparison.MARKDOWN_NAME).write_text(STALE)
     proc = _start(["compare", "--quick", "--out", out], tmp_path)
-    assert _wait_for(proc, _writing(out, trigger), timeout=300.0), f"{trigger} never written"
+    if isinstance(trigger, float):
+        assert _wait_for(proc, out.is_dir)
+        time.sleep(trigger)
+    else:
+        assert _wait_for(proc, _writing(out, trigger), timeout=300.0), f"{trigger} never written"
     status, _, stderr = _interrupt(proc)
     assert "Traceback" not in stderr, stderr[-3000:]
+    if status == 0:  # a fixed delay may outlast the command: then the set is complete
+        assert isinstance(trigger, float), f"finished before the signal at {trigger}"
+        assert _check_directory(out) == FILES
+        return
     assert status == INTERRUPTED, (status, stderr[-3000:])
     assert stderr.strip().splitlines() == ["auvtrack compare: interrupted"], stderr
+    report = out / comparison.MARKDOWN_NAME
+    if isinstance(trigger, float) and report.exists() and report.read_text() == STALE:
+        # interrupted in the runs, before writing: the directory is as it was
+        assert sorted(p.name for p in out.iterdir()) == [comparison.MARKDOWN_NAME]
+        return
     names = _check_directory(out)
     # interrupted while writing a file that comes before the Markdown report
     assert comparison.MARKDOWN_NAME not in names, names

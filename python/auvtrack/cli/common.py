@@ -87,6 +87,8 @@ def os_error(exc: OSError) -> str:
 def make_directory(path: str) -> None:
     """Create the output directory ``path`` (and its parents) if needed; CommandError
     when it cannot be created."""
+    if os.path.exists(path) and not os.path.isdir(path):  # makedirs says "File exists"
+        raise CommandError(f"cannot create {path}: it exists and is not a directory")
     try:
         os.makedirs(path, exist_ok=True)
     except OSError as exc:
