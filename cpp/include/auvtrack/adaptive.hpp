@@ -38,7 +38,9 @@
 /// so lambda + k = kd and, when kd^2 >= 4 kp, lambda k = kp: the nominal
 /// error polynomial z^2 + kd z + kp of InverseDynamicsController; an underdamped pair
 /// becomes the double root kd/2, the same decay rate). K_s = Kh M_p0(psi) Kh with
-/// Kh = diag(sqrt(k)) and M_p0 the point mass matrix of the nominal parameters.
+/// Kh = diag(sqrt(k)) and M_p0 the point mass matrix of the nominal parameters. (The
+/// polynomial holds for equal gains on both axes: with unequal ones M_p^-1 K_s is not
+/// diag(k), since M_p turns with the vehicle; V still does not increase.)
 ///
 /// Projection (smooth). Each estimate has a box [lo_i, hi_i] and a boundary layer
 /// eps_i = 0.1 (hi_i - lo_i). With w = -Gamma Y^T sigma, an outward component (w_i > 0
