@@ -162,8 +162,8 @@ Adaptive::AdaptiveInverseDynamicsController(const VehicleParams& params, const V
     lambda_[i] = q < 1.0 ? kp[i] / h / (1.0 + std::sqrt(1.0 - q)) : h;
     k_[i] = kd[i] - lambda_[i];
     if (!(lambda_[i] > 0.0))
-      throw InvalidArgument("kd", "with kp = " + detail::format_number(kp[i]) + " and kd = " +
-                                      detail::format_number(kd[i]) + " at index " +
+      throw InvalidArgument("kd", "with kp = " + detail::format_number(kp[i]) +
+                                      " and kd = " + detail::format_number(kd[i]) + " at index " +
                                       std::to_string(i) +
                                       " the rate lambda ~ kp / kd underflows to 0 (no "
                                       "position feedback): the gains are too far apart");

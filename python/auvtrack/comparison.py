@@ -353,11 +353,14 @@ def _factories(controllers: Any) -> Dict[str, Callable[..., Any]]:
 
 def _items(items: Any, argument: str, kind: type) -> List[Any]:
     """``items`` as a list of distinct (by name) ``kind``; ValueError naming ``argument``."""
-    if isinstance(items, (kind, str)) or not isinstance(items, Sequence):
+    try:
+        if isinstance(items, (kind, str, bytes)):
+            raise TypeError
+        out = list(items)
+    except TypeError:
         raise ValueError(
             f"{argument}: must be a sequence of {kind.__name__}, got {type(items).__name__}"
-        )
-    out = list(items)
+        ) from None
     for item in out:
         if not isinstance(item, kind):
             raise ValueError(
@@ -394,8 +397,9 @@ def study(
     controllers = default_controllers() if controllers is None else _factories(controllers)
     if not controllers:
         raise ValueError("controllers: at least one controller is required")
-    mission_list = default_missions() if scenarios is None else _items(scenarios, "scenarios",
-                                                                      Mission)
+    mission_list = (
+        default_missions() if scenarios is None else _items(scenarios, "scenarios", Mission)
+    )
     condition_list = (default_conditions() if conditions is None
                       else _items(conditions, "conditions", Condition))  # fmt: skip
     if not mission_list or not condition_list:

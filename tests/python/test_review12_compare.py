@@ -83,7 +83,7 @@ def test_a_bad_condition_is_refused_when_made(kwargs, name):
 
 
 def test_good_arguments_still_run():
-    table = _study(scenarios=(SHORT,), conditions=(comparison.Condition("x", mismatch=0.1),))
+    table = _study(scenarios=(SHORT,), conditions=iter([comparison.Condition("x", mismatch=0.1)]))
     assert list(table.table["status"]) == ["ok"]
     assert table.table["scenario"].iloc[0] == "short, x"
 
