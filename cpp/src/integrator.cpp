@@ -56,6 +56,13 @@ std::map<std::string, double> SolverStats::as_map() const {
           {"last_step", last_step}};
 }
 
+namespace {
+/// Relative width (of max(|t|, 1 s)) below which the time a path becomes infeasible is
+/// located: far above the rounding of t (about 4500 units), far below any path's time
+/// scale.
+constexpr double kInfeasibleBracket = 1e-12;
+}  // namespace
+
 struct Integrator::Impl {
   Rhs rhs;
   SUNContext ctx = nullptr;
@@ -68,6 +75,10 @@ struct Integrator::Impl {
   bool failed = false;         // the last advance failed: CVODE's state is past t_
   std::exception_ptr pending;  // exception thrown by the right-hand side
   std::unique_ptr<InfeasibleReference> infeasible;  // last one seen during this advance
+  // The bracket of a path-caused infeasibility during this advance: the latest time the
+  // right-hand side succeeded at, and the earliest later time the path failed at.
+  double feasible_until = -std::numeric_limits<double>::infinity();
+  double infeasible_from = std::numeric_limits<double>::infinity();
   std::string last_message;                         // last message of CVODE's error handler
   std::vector<double> last;                         // state at the integrator's current output time
 
@@ -94,8 +105,21 @@ struct Integrator::Impl {
       // The path itself stops being feasible at some time (independent of the state):
       // recoverable, so CVODE retries with smaller steps and closes in on that time, where
       // advance() reports it (else the time would be that of the first evaluation past it,
-      // up to one large step later).
+      // up to one large step later). Once the last feasible time and this one are within
+      // kInfeasibleBracket of each other the time is located: unrecoverable from then on
+      // (CVODE would otherwise keep stepping at rounding-sized steps below it, up to
+      // max_steps, since t + h rounds to t there).
       self->infeasible = std::make_unique<InfeasibleReference>(e);
+      const double t_fail = double(t);
+      if (t_fail > self->feasible_until) {
+        self->infeasible_from = std::min(self->infeasible_from, t_fail);
+        const double scale = std::max(std::abs(t_fail), 1.0);
+        if (self->infeasible_from - self->feasible_until <= kInfeasibleBracket * scale) {
+          self->pending = std::make_exception_ptr(
+              InfeasibleReference(self->feasible_until, e.reason(), e.cause()));
+          return -1;
+        }
+      }
       return 1;
     } catch (const NonFiniteValue&) {
       // A non-finite value in the model's functions (a trial state or its forces
@@ -108,6 +132,10 @@ struct Integrator::Impl {
     }
     for (decltype(N_VGetLength(y)) i = 0; i < n; ++i)
       if (!std::isfinite(dp[i])) return 1;  // recoverable: CVODE retries with a smaller step
+    // Feasible at t: a path failure at or before it was not a barrier in time.
+    self->feasible_until = std::max(self->feasible_until, double(t));
+    if (double(t) >= self->infeasible_from)
+      self->infeasible_from = std::numeric_limits<double>::infinity();
     return 0;
   }
 
@@ -231,6 +259,8 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
   sunrealtype tret = t_;
   impl_->pending = nullptr;
   impl_->infeasible.reset();
+  impl_->feasible_until = -std::numeric_limits<double>::infinity();
+  impl_->infeasible_from = std::numeric_limits<double>::infinity();
   impl_->last_message.clear();
   const int flag = CVode(impl_->mem, tout, impl_->y, &tret, CV_NORMAL);
   if (impl_->pending) {

@@ -212,6 +212,30 @@ def test_infeasible_reference_in_simulate(params, lookahead):
         assert t_stop - 1e-6 <= info.value.time <= t_stop + 1e-12, method
 
 
+def test_infeasible_reference_mid_run_fails_fast(params):
+    """A CustomPath whose speed passes through zero at t = 50 s is reported at 50 s after a
+    bounded number of path evaluations: once CVODE has closed in on the stop to 1e-12 of
+    it, the failure is final (before, it kept stepping at rounding-sized steps just below
+    the stop up to max_steps, some 580 000 evaluations). The bound is the evaluations of
+    the feasible run up to 49.9 s (about 530) plus the closing-in, a few tens of halving
+    steps of 5 evaluations each: 4 times the feasible run."""
+    calls = []
+
+    def slowing(t):
+        calls.append(t)
+        return [[0.5 * (t - t * t / 100.0), 0.5 * (1.0 - t / 50.0), -0.01, 0.0],
+                [0.0, 0.0, 0.0, 0.0]]
+
+    controller = at.InverseDynamicsController(params, kp=1.0, kd=2.0)
+    at.simulate(params, at.CustomPath(slowing), controller, 49.9, 0.1)
+    feasible = len(calls)
+    calls.clear()
+    with pytest.raises(at.InfeasibleReferenceError, match=r"t = 50 s.*v_P") as info:
+        at.simulate(params, at.CustomPath(slowing), controller, 100.0, 0.1)
+    assert 50.0 - 1e-9 <= info.value.time <= 50.0
+    assert len(calls) <= 4 * feasible, (len(calls), feasible)
+
+
 def test_infeasible_reference_at_the_start(params, lookahead):
     """No quasi-steady side-slip angle at t0 (the path decelerates faster than the sway
     drag allows): the error names t = 0."""
