@@ -160,17 +160,57 @@ std::string InertialForce::repr() const {
   return os.str();
 }
 
-Disturbance::Disturbance(const InertialForce& force) : inertial_(force) {
+namespace {
+const InertialForce& checked_inertial(const InertialForce& force) {
   detail::require_finite("disturbance.X", force.X);
   detail::require_finite("disturbance.Y", force.Y);
+  return force;
+}
+}  // namespace
+
+Disturbance::Disturbance(const InertialForce& force) : inertial_(checked_inertial(force)) {}
+
+Disturbance::Disturbance(const Vector3& constant, const InertialForce& force)
+    : Disturbance(constant) {
+  inertial_ = checked_inertial(force);
+}
+
+Disturbance::Disturbance(DisturbanceFunction fn, const InertialForce& force)
+    : Disturbance(std::move(fn)) {
+  inertial_ = checked_inertial(force);
+}
+
+Disturbance Disturbance::with_inertial(const InertialForce& force) const {
+  Disturbance d = *this;
+  d.inertial_ = checked_inertial(force);
+  return d;
+}
+
+Disturbance Disturbance::body_only() const {
+  Disturbance d = *this;
+  d.inertial_.reset();
+  return d;
+}
+
+Disturbance Disturbance::with_constant(const Vector3& constant) const {
+  Disturbance d(constant);
+  d.inertial_ = inertial_;
+  return d;
+}
+
+bool Disturbance::same_held(const Disturbance& o) const noexcept {
+  return !fn_ && !o.fn_ && constant_ == o.constant_ && inertial_or_zero() == o.inertial_or_zero();
 }
 
 Vector3 Disturbance::at(double t, double psi) const {
-  if (inertial_) return inertial_->body(psi);
-  if (!fn_) return constant_;
-  const Vector3 d = fn_(t);
-  if (!d.allFinite())
-    throw InvalidArgument("disturbance", "returned non-finite values at t = " + detail::exact(t));
+  Vector3 d = constant_;
+  if (fn_) {
+    d = fn_(t);
+    if (!d.allFinite())
+      throw InvalidArgument("disturbance",
+                            "returned non-finite values at t = " + detail::exact(t));
+  }
+  if (inertial_) d += inertial_->body(psi);
   return d;
 }
 
@@ -397,23 +437,19 @@ void ClosedLoopStepper::advance_to(double t) {
                      y_, ReferencePart{&reference_, 6});
 }
 
-void ClosedLoopStepper::set_disturbance(const Vector3& d) {
-  if (!disturbance_.is_function() && !disturbance_.is_inertial() && d == disturbance_.constant())
-    return;
-  disturbance_ = Disturbance(d);
+void ClosedLoopStepper::set_disturbance(const Disturbance& d) {
+  if (d.same_held(disturbance_)) return;
+  disturbance_ = d;
   integrator_->reset(t_, y_.data());
 }
+
+void ClosedLoopStepper::set_disturbance(const Vector3& d) { set_disturbance(Disturbance(d)); }
 
 void ClosedLoopStepper::set_disturbance(DisturbanceFunction fn) {
-  disturbance_ = Disturbance(std::move(fn));
-  integrator_->reset(t_, y_.data());
+  set_disturbance(Disturbance(std::move(fn)));
 }
 
-void ClosedLoopStepper::set_disturbance(const InertialForce& f) {
-  if (disturbance_.inertial() == f) return;
-  disturbance_ = Disturbance(f);
-  integrator_->reset(t_, y_.data());
-}
+void ClosedLoopStepper::set_disturbance(const InertialForce& f) { set_disturbance(Disturbance(f)); }
 
 ClosedLoopStepper::Snapshot ClosedLoopStepper::save() const {
   return Snapshot{t_,
@@ -445,8 +481,7 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
   if (s.t > stop_time_)
     throw InvalidArgument("snapshot.t", "must be <= the stop time " + number(stop_time_) +
                                             " (got " + number(s.t) + ")");
-  if (!disturbance_.is_function() && !disturbance_.is_inertial())
-    disturbance_ = Disturbance(s.disturbance);
+  if (!disturbance_.is_function()) disturbance_ = disturbance_.with_constant(s.disturbance);
   t_ = s.t;
   y_.head<kSize>() = s.y;
   std::copy(s.controller.begin(), s.controller.end(), y_.data() + kSize);
@@ -504,31 +539,40 @@ PlantStepper::PlantStepper(const VehicleParams& params, const State& initial_sta
 PlantStepper::~PlantStepper() = default;
 
 void PlantStepper::set_inputs(const Forces& f, const Vector3& d) {
+  if (!d.allFinite()) throw InvalidArgument("disturbance", "must be finite");
+  set_inputs(f, Disturbance(d));
+}
+
+void PlantStepper::set_inputs(const Forces& f, const Disturbance& d) {
   detail::require_finite("F_u", f.F_u);
   detail::require_finite("F_r", f.F_r);
-  if (!d.allFinite()) throw InvalidArgument("disturbance", "must be finite");
-  const bool held = !force_function_ && !disturbance_function_;
-  if (held && f.F_u == forces_.F_u && f.F_r == forces_.F_r && d == disturbance_) return;
+  if (!force_function_ && f.F_u == forces_.F_u && f.F_r == forces_.F_r &&
+      d.same_held(disturbance_))
+    return;
   forces_ = f;
   disturbance_ = d;
   force_function_ = nullptr;
-  disturbance_function_ = nullptr;
+  dirty_ = true;
+}
+
+void PlantStepper::set_disturbance(const Disturbance& d) {
+  if (d.same_held(disturbance_)) return;
+  disturbance_ = d;
   dirty_ = true;
 }
 
 void PlantStepper::set_input_functions(ForceFunction forces, DisturbanceFunction disturbance) {
   if (!forces) throw InvalidArgument("forces", "must be callable");
   force_function_ = std::move(forces);
-  disturbance_function_ = std::move(disturbance);
+  if (disturbance) {
+    Disturbance d(std::move(disturbance));
+    disturbance_ = disturbance_.inertial() ? d.with_inertial(*disturbance_.inertial()) : d;
+  }
   dirty_ = true;
 }
 
 Forces PlantStepper::forces_at(double t) const {
   return force_function_ ? force_function_(t) : forces_;
-}
-
-Vector3 PlantStepper::disturbance_at(double t) const {
-  return disturbance_function_ ? disturbance_function_(t) : disturbance_;
 }
 
 Vector2 PlantStepper::current_at(double t) const {
@@ -538,8 +582,9 @@ Vector2 PlantStepper::current_at(double t) const {
 State PlantStepper::relative_derivatives(double t, const State& s_r) const {
   // Still water: the model of section "vehicle model", bit for bit.
   if (!current_ && held_current_.isZero(0.0))
-    return vehicle_.derivatives(s_r, forces_at(t), disturbance_at(t));
-  return vehicle_.derivatives_in_current(s_r, forces_at(t), disturbance_at(t), current_at(t));
+    return vehicle_.derivatives(s_r, forces_at(t), disturbance_.at(t, s_r[2]));
+  return vehicle_.derivatives_in_current(s_r, forces_at(t), disturbance_.at(t, s_r[2]),
+                                         current_at(t));
 }
 
 void PlantStepper::set_current(const Vector2& V_c) {
@@ -577,17 +622,27 @@ void PlantStepper::set_state(const State& s) {
 State PlantStepper::derivatives() const { return relative_derivatives(t_, state_); }
 
 PlantStepper::Snapshot PlantStepper::save() const {
-  return Snapshot{t_, state_, forces_, disturbance_, held_current_};
+  return Snapshot{t_, state_, forces_, disturbance_.constant(), held_current_,
+                  disturbance_.inertial_or_zero()};
 }
 
 void PlantStepper::restore(const Snapshot& s) {
   detail::require_finite("snapshot.t", s.t);
   if (!s.state.allFinite()) throw InvalidArgument("snapshot", "state must be finite");
   detail::require_finite("snapshot.current", s.current.data(), 2);
+  detail::require_finite("snapshot.forces", s.forces.F_u);
+  detail::require_finite("snapshot.forces", s.forces.F_r);
+  detail::require_finite("snapshot.disturbance", s.disturbance.data(), 3);
+  detail::require_finite("snapshot.inertial", s.inertial.X);
+  detail::require_finite("snapshot.inertial", s.inertial.Y);
+  // The held body part is the snapshot's unless a function is active (kept); an inertial
+  // part of (0, 0) is none.
+  Disturbance d = disturbance_.is_function() ? disturbance_.body_only() : Disturbance(s.disturbance);
+  if (s.inertial != InertialForce{}) d = d.with_inertial(s.inertial);
   t_ = s.t;
   state_ = s.state;
   forces_ = s.forces;
-  disturbance_ = s.disturbance;
+  disturbance_ = std::move(d);
   held_current_ = s.current;
   integrator_->reset(t_, state_.data());
   dirty_ = false;
@@ -602,6 +657,15 @@ Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_
                               const std::vector<double>& F_r,
                               const DisturbanceFunction& disturbance, const SolverOptions& options,
                               CurrentPtr current) {
+  return simulate_open_loop(params, initial_state, t, F_u, F_r,
+                            disturbance ? Disturbance(disturbance) : Disturbance(), options,
+                            std::move(current));
+}
+
+Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
+                              const std::vector<double>& t, const std::vector<double>& F_u,
+                              const std::vector<double>& F_r, const Disturbance& disturbance,
+                              const SolverOptions& options, CurrentPtr current) {
   params.validate();
   if (t.empty()) throw InvalidArgument("t", "must hold at least one time");
   if (F_u.size() != t.size())
@@ -633,13 +697,12 @@ Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_
   // Inputs are linear between grid points: the force function interpolates them on the
   // interval k being integrated, and CVODE is stopped exactly at every grid point.
   std::size_t k = 0;
-  plant.set_input_functions(
-      [&](double tt) {
-        const std::size_t j = std::min(k, t.size() - 2);
-        const double w = (tt - t[j]) / (t[j + 1] - t[j]);
-        return Forces{F_u[j] + w * (F_u[j + 1] - F_u[j]), F_r[j] + w * (F_r[j + 1] - F_r[j])};
-      },
-      disturbance);
+  plant.set_disturbance(disturbance);
+  plant.set_input_functions([&](double tt) {
+    const std::size_t j = std::min(k, t.size() - 2);
+    const double w = (tt - t[j]) / (t[j + 1] - t[j]);
+    return Forces{F_u[j] + w * (F_u[j + 1] - F_u[j]), F_r[j] + w * (F_r[j + 1] - F_r[j])};
+  });
   for (k = 0; k + 1 < t.size(); ++k) {
     plant.advance_to(t[k + 1], /*stop_exactly=*/true);
     out.states.push_back(plant.state());

@@ -7,9 +7,8 @@
 ///               x_e0, y_e0, psi_e0 (pose error) and u0, v0, r0 (absolute velocities),
 ///               the ocean current current_* -> SimulationSetup::current (and
 ///               known_current, the same pointer, when current_known)
-///   inputs      X_ext, Y_ext, N_ext (body frame) or X_I, Y_I (inertial frame, an
-///               InertialForce; the two kinds are not combined: the body-frame inputs must
-///               be 0 while X_I or Y_I is not) -> ClosedLoopStepper::set_disturbance (held
+///   inputs      X_ext, Y_ext, N_ext (body frame) plus X_I, Y_I (inertial frame, an
+///               InertialForce; the two add) -> ClosedLoopStepper::set_disturbance (held
 ///               over a step; the solver restarts only when a value changes)
 ///   outputs     x ... r, F_u, F_r, x_R ... r_R, x_e ... r_e, u_r, v_r, V_cx, V_cy
 ///               <- ClosedLoopStepper::sample(); controller_tau ... controller_beta_hat,
@@ -85,7 +84,7 @@ class ClosedLoop final : public fmi2::Model {
     states_.write(s.controller_state, v);
   }
   void do_step(const Values& v, double t) override {
-    hold_disturbance(stepper_, read_disturbance_inputs(v));  // restarts only on a change
+    stepper_.set_disturbance(read_disturbance_inputs(v));  // restarts only on a change
     stepper_.advance_to(t);
   }
   std::vector<double> save() const override {

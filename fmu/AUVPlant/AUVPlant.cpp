@@ -8,11 +8,14 @@
 ///
 ///   parameters  vehicle (Table 1), rtol/atol (co-simulation), initial state x0 ... r0 over
 ///               ground (default: the paper scenario's, docs/paper.md#paper-scenario)
-///   inputs      F_u, F_r, X_ext, Y_ext, N_ext, V_cx, V_cy (held over a co-simulation step;
-///               the current V_c = (V_cx, V_cy) -> PlantStepper::set_current)
+///   inputs      F_u, F_r, X_ext, Y_ext, N_ext, X_I, Y_I, V_cx, V_cy (held over a
+///               co-simulation step; the body-frame disturbance plus the inertial-frame
+///               force (X_I, Y_I) -> PlantStepper::set_inputs, the current
+///               V_c = (V_cx, V_cy) -> PlantStepper::set_current)
 ///   states      the relative state x, y, psi, u_r, v_r, r (the integrated one), derivatives
 ///               der(x) ... der(r); outputs x, y, psi, u, v, r over ground and u_r, v_r
-///   FMU state   co-simulation: PlantStepper::Snapshot (with the held current); model
+///   FMU state   co-simulation: PlantStepper::Snapshot (with the held current and
+///               inertial force); model
 ///               exchange: (t, relative state)
 #include "../common/signals.hpp"
 
@@ -39,6 +42,7 @@ ModelInfo table() {
   m.add(real_input("F_u", 0.0, "N", "Surge force"));
   m.add(real_input("F_r", 0.0, "N.m", "Yaw torque"));
   add_disturbance_inputs(m);
+  add_inertial_force_inputs(m);
   add_current_inputs(m);
   // Outputs over ground: x, y, psi, r are states; u, v = (u_r, v_r) + R(psi)^T V_c.
   const std::vector<std::string> over_ground = {"psi", "u_r", "v_r", "V_cx", "V_cy"};
@@ -56,8 +60,10 @@ ModelInfo table() {
   const std::array<std::vector<std::string>, 6> deps = {{{"psi", "u_r", "v_r", "V_cx"},
                                                          {"psi", "u_r", "v_r", "V_cy"},
                                                          {"r"},
-                                                         {"u_r", "v_r", "r", "F_u", "X_ext"},
-                                                         {"u_r", "v_r", "r", "Y_ext"},
+                                                         {"psi", "u_r", "v_r", "r", "F_u", "X_ext",
+                                                          "X_I", "Y_I"},
+                                                         {"psi", "u_r", "v_r", "r", "Y_ext", "X_I",
+                                                          "Y_I"},
                                                          {"u_r", "v_r", "r", "F_r", "N_ext"}}};
   const std::array<const char*, 6> der_units = {"m/s", "m/s", "rad/s", "m/s2", "m/s2", "rad/s2"};
   for (std::size_t i = 0; i < 6; ++i) {
@@ -88,7 +94,7 @@ class Plant final : public fmi2::Model {
     for (unsigned d : info.derivatives()) der_vr_.push_back(d);
     if (kind == Interface::CoSimulation) {
       stepper_ = std::make_unique<PlantStepper>(vehicle_.params(), s0, t_, solver_options(v, ex));
-      stepper_->set_inputs(forces(v), read_disturbance(v));
+      stepper_->set_inputs(forces(v), read_disturbance_inputs(v));
       stepper_->set_current(V_c);
       stepper_->set_state(s0);  // over ground in the current: u_r(0) = u0 - u_c(0)
     } else {
@@ -116,7 +122,7 @@ class Plant final : public fmi2::Model {
 
   void do_step(const Values& v, double t) override {
     // Each restarts the solver only on a change.
-    stepper_->set_inputs(forces(v), read_disturbance(v));
+    stepper_->set_inputs(forces(v), read_disturbance_inputs(v));
     stepper_->set_current(read_current_input(v));
     stepper_->advance_to(t);
   }
@@ -131,6 +137,8 @@ class Plant final : public fmi2::Model {
       n.push_back(s.forces.F_r);
       append(n, s.disturbance);
       append(n, s.current);
+      n.push_back(s.inertial.X);
+      n.push_back(s.inertial.Y);
     } else {
       n.push_back(t_);
       append(n, x_);
@@ -141,7 +149,7 @@ class Plant final : public fmi2::Model {
   void restore(const std::vector<double>& n) override {
     std::size_t pos = 0;
     if (stepper_) {
-      require_size(n, 14, "AUVPlant (co-simulation)");
+      require_size(n, 16, "AUVPlant (co-simulation)");
       PlantStepper::Snapshot s;
       s.t = n[pos++];
       take(n, pos, s.state);
@@ -149,6 +157,8 @@ class Plant final : public fmi2::Model {
       s.forces.F_r = n[pos++];
       take(n, pos, s.disturbance);
       take(n, pos, s.current);
+      s.inertial.X = n[pos++];
+      s.inertial.Y = n[pos++];
       stepper_->restore(s);
     } else {
       require_size(n, 7, "AUVPlant (model exchange)");
@@ -175,7 +185,8 @@ class Plant final : public fmi2::Model {
   static Forces forces(const Values& v) { return Forces{v.real("F_u"), v.real("F_r")}; }
   /// d/dt of the relative state with the inputs in `v` (the held current: V_c' = 0).
   State relative_derivatives(const State& s_r, const Values& v) const {
-    return vehicle_.derivatives_in_current(s_r, forces(v), read_disturbance(v),
+    return vehicle_.derivatives_in_current(s_r, forces(v),
+                                           read_disturbance_inputs(v).at(t_, s_r[2]),
                                            read_current_input(v));
   }
 

@@ -248,7 +248,7 @@ void add_disturbance_inputs(ModelInfo& info) {
 void add_inertial_force_inputs(ModelInfo& info) {
   info.add(real_input("X_I", 0.0, "N",
                       "Constant inertial-frame disturbance force, x (turns with the vehicle in "
-                      "body axes; X_ext, Y_ext, N_ext must then be 0)"));
+                      "body axes; adds to X_ext, Y_ext, N_ext)"));
   info.add(real_input("Y_I", 0.0, "N", "Constant inertial-frame disturbance force, y"));
 }
 
@@ -766,24 +766,9 @@ Vector3 read_disturbance(const Values& v) {
 }
 
 Disturbance read_disturbance_inputs(const Values& v) {
-  const Vector3 body = read_disturbance(v);
+  const Disturbance body(read_disturbance(v));
   const InertialForce inertial{v.real("X_I"), v.real("Y_I")};
-  if (inertial == InertialForce{}) return Disturbance(body);
-  if (body != Vector3::Zero())
-    throw InvalidArgument("X_I, Y_I",
-                          "an inertial-frame force cannot be combined with a body-frame one: "
-                          "X_ext, Y_ext, N_ext must be 0 while X_I or Y_I is not (got X_ext = " +
-                              fmi2::format_real(body[0]) +
-                              ", Y_ext = " + fmi2::format_real(body[1]) +
-                              ", N_ext = " + fmi2::format_real(body[2]) + ")");
-  return Disturbance(inertial);
-}
-
-void hold_disturbance(ClosedLoopStepper& stepper, const Disturbance& d) {
-  if (d.is_inertial())
-    stepper.set_disturbance(*d.inertial());
-  else
-    stepper.set_disturbance(d.constant());
+  return inertial == InertialForce{} ? body : body.with_inertial(inertial);
 }
 
 Vector2 read_current_input(const Values& v) { return Vector2(v.real("V_cx"), v.real("V_cy")); }

@@ -78,8 +78,8 @@ void add_path_parameters(ModelInfo& info);
 void add_controller_parameters(ModelInfo& info);
 /// X_ext, Y_ext, N_ext (body-frame disturbance inputs, default 0).
 void add_disturbance_inputs(ModelInfo& info);
-/// X_I, Y_I (a force fixed in the inertial frame, InertialForce; default 0). Not combined
-/// with the body-frame inputs: read_disturbance_inputs rejects both non-zero.
+/// X_I, Y_I (a force fixed in the inertial frame, InertialForce; default 0), added to the
+/// body-frame inputs (read_disturbance_inputs).
 void add_inertial_force_inputs(ModelInfo& info);
 /// current_model, current_speed, current_direction, current_gm_mu_speed,
 /// current_gm_sigma_speed, current_gm_mu_direction, current_gm_sigma_direction,
@@ -123,12 +123,9 @@ ControllerPtr make_controller(const Values& v, const VehicleParams& params, cons
 /// The six values named x, y, psi, u, v, r (+ suffix, e.g. "0" for x0 ... r0).
 State read_state(const Values& v, const std::string& suffix = "");
 Vector3 read_disturbance(const Values& v);
-/// The disturbance of the inputs X_ext, Y_ext, N_ext and X_I, Y_I: an InertialForce when
-/// X_I or Y_I is non-zero (then the body-frame inputs must be 0), else the body-frame one.
+/// The disturbance of the inputs: the held body-frame (X_ext, Y_ext, N_ext) plus the
+/// InertialForce (X_I, Y_I) when that is non-zero (docs/theory.md#disturbances).
 Disturbance read_disturbance_inputs(const Values& v);
-/// stepper.set_disturbance with the kind of `d` (a held body-frame value or an
-/// InertialForce; the solver restarts only on a change).
-void hold_disturbance(ClosedLoopStepper& stepper, const Disturbance& d);
 /// The inputs V_cx, V_cy [m/s].
 Vector2 read_current_input(const Values& v);
 /// The plant's current and the known one (SimulationSetup::current / known_current) of

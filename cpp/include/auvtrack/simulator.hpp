@@ -119,19 +119,6 @@ struct Trajectory {
   long rhs_evaluations = 0;   ///< right-hand-side evaluations
 };
 
-/// Open loop: the vehicle `params` from initial_state on the grid t [s] (strictly
-/// increasing), with surge force F_u [N] and yaw torque F_r [N m] given at the grid points
-/// and linear in between, and an optional body-frame disturbance function (X_ext [N],
-/// Y_ext [N], N_ext [N m]). A PlantStepper stopped exactly at every grid point (the inputs
-/// have kinks there). Returns the state at every grid point.
-/// An optional current (null: still water) is felt by the vehicle; initial_state and the
-/// returned states are over ground.
-Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
-                              const std::vector<double>& t, const std::vector<double>& F_u,
-                              const std::vector<double>& F_r,
-                              const DisturbanceFunction& disturbance = nullptr,
-                              const SolverOptions& options = {}, CurrentPtr current = nullptr);
-
 /// A constant force (X [N], Y [N]) fixed in the inertial frame (a steady push of wind or
 /// waves, a towed load): in body axes it turns with the vehicle,
 /// (X_ext, Y_ext) = R(psi)^T (X, Y), N_ext = 0.
@@ -145,27 +132,70 @@ struct InertialForce {
   std::string repr() const;
 };
 
-/// Disturbance: constant body-frame (held; a change reinitializes the solver), a function
-/// of t, or an InertialForce (its body components depend on the heading).
+/// The disturbance the plant feels (docs/theory.md#disturbances): a body-frame part, held
+/// constant or a function of t, plus an optional InertialForce,
+///   (X_ext, Y_ext, N_ext)(t, psi) = body(t) + R(psi)^T (X, Y, 0).
+/// Either part may be absent (the default is no disturbance). A value: the steppers copy it.
 class Disturbance {
  public:
   Disturbance() = default;
+  /// A held body-frame (X_ext [N], Y_ext [N], N_ext [N m]), finite.
   explicit Disturbance(const Vector3& constant);
+  /// A body-frame function of t (callable; its values are checked when evaluated).
   explicit Disturbance(DisturbanceFunction fn);
-  explicit Disturbance(const InertialForce& force);  ///< finite X, Y
-  /// The body-frame (X_ext, Y_ext, N_ext) at time t [s] and heading psi [rad].
+  /// An inertial-frame force alone (finite X, Y).
+  explicit Disturbance(const InertialForce& force);
+  /// A held body-frame part plus an inertial-frame force.
+  Disturbance(const Vector3& constant, const InertialForce& force);
+  /// A body-frame function of t plus an inertial-frame force.
+  Disturbance(DisturbanceFunction fn, const InertialForce& force);
+  /// This disturbance with its inertial part replaced by `force` (the body part kept).
+  Disturbance with_inertial(const InertialForce& force) const;
+  /// This disturbance without its inertial part.
+  Disturbance body_only() const;
+  /// This disturbance with its body part replaced by the held `constant` (the inertial
+  /// part kept).
+  Disturbance with_constant(const Vector3& constant) const;
+  /// The body-frame (X_ext, Y_ext, N_ext) at time t [s] and heading psi [rad]: the body
+  /// part plus R(psi)^T (X, Y, 0). Throws InvalidArgument("disturbance") when a function
+  /// returns non-finite values.
   Vector3 at(double t, double psi) const;
+  /// The body part is a function of t (else it is held).
   bool is_function() const noexcept { return static_cast<bool>(fn_); }
+  /// There is an inertial-frame part.
   bool is_inertial() const noexcept { return inertial_.has_value(); }
-  /// The held body-frame value (zero for a function or an inertial force).
+  /// The held body-frame part (zero for a function).
   const Vector3& constant() const noexcept { return constant_; }
   const std::optional<InertialForce>& inertial() const noexcept { return inertial_; }
+  /// The inertial part, (0, 0) when there is none.
+  InertialForce inertial_or_zero() const noexcept { return inertial_.value_or(InertialForce{}); }
+  /// Both are held (no function) and act the same (an absent inertial part equals (0, 0)):
+  /// a stepper given an equal disturbance does not restart its solver.
+  bool same_held(const Disturbance& o) const noexcept;
 
  private:
   Vector3 constant_ = Vector3::Zero();
   DisturbanceFunction fn_;
   std::optional<InertialForce> inertial_;
 };
+
+/// Open loop: the vehicle `params` from initial_state on the grid t [s] (strictly
+/// increasing), with surge force F_u [N] and yaw torque F_r [N m] given at the grid points
+/// and linear in between, and an optional disturbance: a body-frame function of t (X_ext [N], Y_ext [N],
+/// N_ext [N m]) or, in the second form, any Disturbance (e.g. with an InertialForce). A PlantStepper stopped exactly at every grid point (the inputs
+/// have kinks there). Returns the state at every grid point.
+/// An optional current (null: still water) is felt by the vehicle; initial_state and the
+/// returned states are over ground.
+Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
+                              const std::vector<double>& t, const std::vector<double>& F_u,
+                              const std::vector<double>& F_r,
+                              const DisturbanceFunction& disturbance = nullptr,
+                              const SolverOptions& options = {}, CurrentPtr current = nullptr);
+
+Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
+                              const std::vector<double>& t, const std::vector<double>& F_u,
+                              const std::vector<double>& F_r, const Disturbance& disturbance,
+                              const SolverOptions& options = {}, CurrentPtr current = nullptr);
 
 /// The closed loop advanced piecewise.
 class ClosedLoopStepper {
@@ -212,16 +242,23 @@ class ClosedLoopStepper {
   Sample sample() const;
   Forces forces() const { return sample().forces; }
 
-  /// Hold a constant disturbance from now on; reinitializes only if it changed.
+  /// The disturbance from now on, replacing the whole previous one (both parts);
+  /// reinitializes unless both are held and equal (Disturbance::same_held).
+  void set_disturbance(const Disturbance& d);
+  /// set_disturbance(Disturbance(d)): a held body-frame disturbance alone.
   void set_disturbance(const Vector3& d);
-  /// A time-varying disturbance from now on (reinitializes).
+  /// set_disturbance(Disturbance(fn)): a time-varying body-frame disturbance alone.
   void set_disturbance(DisturbanceFunction fn);
-  /// A constant inertial-frame force from now on; reinitializes only if it changed.
+  /// set_disturbance(Disturbance(f)): a constant inertial-frame force alone.
   void set_disturbance(const InertialForce& f);
+  const Disturbance& disturbance() const noexcept { return disturbance_; }
 
+  /// A snapshot holds the held body-frame part of the disturbance (zero when it is a
+  /// function), not the inertial part.
   Snapshot save() const;
-  /// Continue from a snapshot (reinitializes the solver; a function or inertial-force
-  /// disturbance is kept, a held body-frame one is the snapshot's).
+  /// Continue from a snapshot (reinitializes the solver). The disturbance's held
+  /// body-frame part becomes the snapshot's; a body function and the inertial part are
+  /// kept.
   /// Its y is the integrated vector: with a current, (u_r, v_r) relative to the plant's
   /// water, not the over-ground (u, v) of state().
   /// Throws InvalidArgument for a snapshot of the other reference formulation, or whose
@@ -276,8 +313,9 @@ class PlantStepper {
     double t = 0;
     State state = State::Zero();  ///< the relative state (x, y, psi, u_r, v_r, r)
     Forces forces{};
-    Vector3 disturbance = Vector3::Zero();
-    Vector2 current = Vector2::Zero();  ///< the held current (V_cx, V_cy) [m/s]
+    Vector3 disturbance = Vector3::Zero();  ///< the held body-frame part
+    Vector2 current = Vector2::Zero();      ///< the held current (V_cx, V_cy) [m/s]
+    InertialForce inertial{};               ///< the inertial part ((0, 0): none)
   };
 
   /// initial_state over ground (x, y, psi, u, v, r), in still water until a current is set.
@@ -287,10 +325,19 @@ class PlantStepper {
   PlantStepper(const PlantStepper&) = delete;
   PlantStepper& operator=(const PlantStepper&) = delete;
 
-  /// Hold (F_u, F_r) and the disturbance from now on; reinitializes only on a change.
+  /// Hold (F_u, F_r) and the body-frame disturbance alone from now on; reinitializes only
+  /// on a change.
   void set_inputs(const Forces& f, const Vector3& disturbance = Vector3::Zero());
+  /// Hold (F_u, F_r) with the disturbance `d` (any kind, replacing the previous one);
+  /// reinitializes unless the forces are equal and both disturbances held and equal.
+  void set_inputs(const Forces& f, const Disturbance& d);
+  /// The disturbance from now on (replacing the previous one; the force inputs are kept);
+  /// reinitializes unless both are held and equal.
+  void set_disturbance(const Disturbance& d);
+  const Disturbance& disturbance() const noexcept { return disturbance_; }
   /// Inputs as functions of time from now on (reinitializes): the forces, and the
-  /// disturbance unless it is null (then the held one). set_inputs() holds values again.
+  /// disturbance's body part unless it is null (then the disturbance is unchanged; its
+  /// inertial part is kept either way). set_inputs() holds values again.
   void set_input_functions(ForceFunction forces, DisturbanceFunction disturbance = nullptr);
   /// Hold the current V_c = (V_cx, V_cy) [m/s] from now on (the FMU's inputs; V_c' = 0 over
   /// the step). The integrated relative velocities are continuous, so the over-ground ones
@@ -313,7 +360,8 @@ class PlantStepper {
   /// d/dt of the integrated relative state at the current time with the current inputs
   /// (Vehicle::derivatives_in_current; the model-exchange FMU's continuous states).
   State derivatives() const;
-  /// A snapshot holds the held inputs; input functions are kept across restore().
+  /// A snapshot holds the held inputs (forces, the held body-frame disturbance, the
+  /// inertial force, the current); input functions are kept across restore().
   Snapshot save() const;
   void restore(const Snapshot& s);
   SolverStats stats() const;
@@ -321,7 +369,6 @@ class PlantStepper {
 
  private:
   Forces forces_at(double t) const;
-  Vector3 disturbance_at(double t) const;
   Vector2 current_at(double t) const;
   State relative_derivatives(double t, const State& s_r) const;
 
@@ -330,9 +377,8 @@ class PlantStepper {
   double t_ = 0;
   State state_ = State::Zero();
   Forces forces_{};
-  Vector3 disturbance_ = Vector3::Zero();
+  Disturbance disturbance_;
   ForceFunction force_function_;
-  DisturbanceFunction disturbance_function_;
   Vector2 held_current_ = Vector2::Zero();
   CurrentPtr current_;
   bool dirty_ = true;
