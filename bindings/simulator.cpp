@@ -286,8 +286,10 @@ Initial condition, at most one form (none: exactly on the reference):
   initial_error=(x_e, y_e, psi_e, u_e, v_e, r_e);
   initial_state=(x, y, psi, u, v, r).
 disturbance: None, (X_ext [N], Y_ext [N], N_ext [N m]) held constant, a callable of
-t [s] returning those three (called with the GIL held), or an InertialForce(X, Y) (a
-constant force in the inertial frame; its body components turn with psi).
+t [s] returning those three (called with the GIL held), an InertialForce(X, Y) (a
+constant force in the inertial frame; its body components turn with psi), or a
+Disturbance(body, inertial) (a body-frame part plus an InertialForce, their sum;
+docs/theory.md#disturbances).
 rtol, atol: CVODE tolerances; method "adams" or "bdf"; formulation "sideslip" or
 "paper" (reference generator, see ReferenceGenerator); t0 [s] start time; gamma0 [rad]
 or u_R0 [m/s]: start of the reference (default: quasi-steady).
@@ -327,14 +329,15 @@ void bind_simulator(py::module_& m) {
 
   py::class_<InertialForce> inertial(
       m, "InertialForce",
-      R"doc(A constant force fixed in the inertial frame, as a disturbance (docs/theory.md#adaptive-inverse-dynamics).
+      R"doc(A constant force fixed in the inertial frame, as a disturbance (docs/theory.md#disturbances).
 
 InertialForce(X, Y)
 
 X, Y [N]: the force along the inertial x and y axes (finite). In body axes it turns with
 the vehicle: (X_ext, Y_ext) = R(psi)^T (X, Y), N_ext = 0. Accepted as the disturbance
-of simulate(), Stepper (and Stepper.set_disturbance) and Scenario beside the body-frame
-forms. Immutable, picklable, compared by value.)doc");
+of simulate(), Stepper (and Stepper.set_disturbance), Scenario and Vehicle.simulate
+beside the body-frame forms; Disturbance(body, inertial) adds a body-frame part.
+Immutable, picklable, compared by value.)doc");
   const auto inertial_state = [](const InertialForce& f) { return py::make_tuple(f.X, f.Y); };
   const auto make_inertial = [](double X, double Y) {
     detail::require_finite("X", X);
@@ -578,28 +581,19 @@ forms. Immutable, picklable, compared by value.)doc");
       .def(
           "set_disturbance",
           [](PyStepper& s, const py::object& X, const py::object& Y, const py::object& N) {
-            if (py::isinstance<InertialForce>(X)) {
-              if (!Y.is_none() || !N.is_none())
-                throw InvalidArgument("set_disturbance",
-                                      "takes (X, Y, N) numbers, a single callable of t or a "
-                                      "single InertialForce");
-              const InertialForce f = X.cast<InertialForce>();
+            // One object: any disturbance form (a callable of t, an InertialForce, a
+            // Disturbance, (X, Y, N) as one sequence).
+            const bool number = py::isinstance<py::float_>(X) || py::isinstance<py::int_>(X);
+            if (Y.is_none() && N.is_none() && !number) {
+              const Disturbance d = to_disturbance(X, "disturbance");
               s.locked("Stepper.set_disturbance",
-                       [&f](ClosedLoopStepper& st) { st.set_disturbance(f); });
+                       [&d](ClosedLoopStepper& st) { st.set_disturbance(d); });
               return;
             }
-            if (PyCallable_Check(X.ptr())) {
-              if (!Y.is_none() || !N.is_none())
-                throw InvalidArgument("set_disturbance",
-                                      "takes (X, Y, N) numbers or a single callable of t");
-              DisturbanceFunction fn = disturbance_function(X, "disturbance");
-              s.locked("Stepper.set_disturbance",
-                       [&fn](ClosedLoopStepper& st) { st.set_disturbance(std::move(fn)); });
-              return;
-            }
-            if (Y.is_none() || N.is_none())
+            if (PyCallable_Check(X.ptr()) || Y.is_none() || N.is_none())
               throw InvalidArgument("set_disturbance",
-                                    "takes (X, Y, N) numbers or a single callable of t");
+                                    "takes (X, Y, N) numbers or a single callable of t, "
+                                    "InertialForce or Disturbance");
             const Vector3 d =
                 to_fixed<3>(py::make_tuple(X, Y, N), "disturbance", "(X [N], Y [N], N [N m])");
             s.locked("Stepper.set_disturbance",
@@ -608,7 +602,8 @@ forms. Immutable, picklable, compared by value.)doc");
           "X"_a, "Y"_a = py::none(), "N"_a = py::none(),
           "Hold the disturbance (X_ext [N], Y_ext [N], N_ext [N m]) from now on (the solver "
           "is reinitialized only if it changes), or pass one callable of t [s] returning "
-          "those three, or one InertialForce (held in the inertial frame).")
+          "those three, one InertialForce (held in the inertial frame) or one Disturbance "
+          "(body part plus InertialForce). It replaces the whole previous disturbance.")
       .def(
           "save",
           [](PyStepper& s) {
@@ -621,8 +616,9 @@ forms. Immutable, picklable, compared by value.)doc");
             s.locked("Stepper.restore", [&snap](ClosedLoopStepper& st) { st.restore(snap); });
           },
           "snapshot"_a,
-          "Continue from a StepperSnapshot (reinitializes the solver; a callable or "
-          "InertialForce disturbance is kept).")
+          "Continue from a StepperSnapshot (reinitializes the solver). The disturbance's "
+          "held body-frame part becomes the snapshot's; a callable body part and the "
+          "InertialForce are kept (the snapshot does not hold them).")
       .def("__reduce_ex__",
            [](const PyStepper&, const py::object&) -> py::object { refuse_copy(); })
       .def("__copy__", [](const PyStepper&) -> py::object { refuse_copy(); })

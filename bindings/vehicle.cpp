@@ -67,6 +67,51 @@ Any positive masses make a valid plant (m11 == m22 too); the reference generator
 the controllers additionally need m11 < m22. Immutable; use replace() for a variant.
 Invalid values raise ValueError naming the parameter.)doc";
 
+/// auvtrack.Disturbance: a body-frame part (None, held, or a callable of t) plus an optional
+/// InertialForce, as the Python objects it was built from and the core's value.
+struct PyDisturbance {
+  py::object body;  ///< None, a tuple of 3 floats, or the callable
+  py::object inertial;  ///< None or an InertialForce
+  Disturbance value;
+};
+
+py::object body_part(const Disturbance& d, py::object body) {
+  if (body.is_none() || PyCallable_Check(body.ptr())) return body;
+  return py::make_tuple(d.constant()[0], d.constant()[1], d.constant()[2]);
+}
+
+PyDisturbance make_disturbance(const py::object& body, const py::object& inertial) {
+  if (!inertial.is_none() && !py::isinstance<InertialForce>(inertial))
+    throw InvalidArgument("inertial", "must be None or an InertialForce(X, Y), got " +
+                                          py::repr(inertial).cast<std::string>());
+  if (py::isinstance<InertialForce>(body) || py::isinstance<PyDisturbance>(body))
+    throw InvalidArgument("body",
+                          "must be None, (X_ext, Y_ext, N_ext) or a callable of t (an "
+                          "InertialForce goes in inertial=)");
+  Disturbance d;
+  if (PyCallable_Check(body.ptr()))
+    d = Disturbance(disturbance_function(body, "disturbance.body"));
+  else if (!body.is_none())
+    d = Disturbance(to_fixed<3>(body, "body", "(X_ext, Y_ext, N_ext) or a callable of t"));
+  if (!inertial.is_none()) d = d.with_inertial(inertial.cast<InertialForce>());
+  return PyDisturbance{body_part(d, body), inertial, d};
+}
+
+py::tuple disturbance_state(const PyDisturbance& d) { return py::make_tuple(d.body, d.inertial); }
+
+const char* kDisturbanceDoc =
+    R"doc(A disturbance with a body-frame part and an inertial-frame force (docs/theory.md#disturbances).
+
+Disturbance(body=None, inertial=None)
+
+body: None, (X_ext [N], Y_ext [N], N_ext [N m]) held constant, or a callable of t [s]
+returning those three (called with the GIL held). inertial: None or an
+InertialForce(X, Y). The plant feels their sum,
+(X_ext, Y_ext, N_ext)(t, psi) = body(t) + R(psi)^T (X, Y, 0). Accepted wherever a
+disturbance is (simulate, Stepper and Stepper.set_disturbance, Scenario,
+Vehicle.simulate) beside the single forms. Immutable, compared by value (a callable by
+identity), picklable when its callable is.)doc";
+
 }  // namespace
 
 DisturbanceFunction disturbance_function(const py::object& obj, const std::string& name) {
@@ -88,9 +133,10 @@ DisturbanceFunction disturbance_function(const py::object& obj, const std::strin
 Disturbance to_disturbance(const py::object& obj, const std::string& name) {
   if (obj.is_none()) return Disturbance();
   if (py::isinstance<InertialForce>(obj)) return Disturbance(obj.cast<InertialForce>());
+  if (py::isinstance<PyDisturbance>(obj)) return obj.cast<const PyDisturbance&>().value;
   if (PyCallable_Check(obj.ptr())) return Disturbance(disturbance_function(obj, name));
-  return Disturbance(
-      to_fixed<3>(obj, name, "(X_ext, Y_ext, N_ext), a callable of t or an InertialForce"));
+  return Disturbance(to_fixed<3>(
+      obj, name, "(X_ext, Y_ext, N_ext), a callable of t, an InertialForce or a Disturbance"));
 }
 
 void bind_vehicle(py::module_& m) {
@@ -98,6 +144,31 @@ void bind_vehicle(py::module_& m) {
   // The keyword defaults: the paper's vehicle (scenario.hpp).
   const VehicleParams& kTable1 = paper_scenario().params;
   const RigidBodyParams& kRigidBody = paper_scenario().rigid_body;
+
+  py::class_<PyDisturbance> disturbance_class(m, "Disturbance", kDisturbanceDoc);
+  disturbance_class.def(py::init(&make_disturbance), "body"_a = py::none(), "inertial"_a = py::none())
+      .def_readonly("body", &PyDisturbance::body,
+                    "the body-frame part: None, (X_ext, Y_ext, N_ext) [N, N, N m] or the "
+                    "callable of t")
+      .def_readonly("inertial", &PyDisturbance::inertial,
+                    "the InertialForce, or None")
+      .def(
+          "at",
+          [](const PyDisturbance& d, double t, double psi) { return to_numpy(d.value.at(t, psi)); },
+          "t"_a, "psi"_a,
+          "The body-frame (X_ext [N], Y_ext [N], N_ext [N m]) at time t [s] and heading psi "
+          "[rad], shape (3,).")
+      .def("__repr__",
+           [](const PyDisturbance& d) {
+             return "Disturbance(body=" + py::repr(d.body).cast<std::string>() +
+                    ", inertial=" + py::repr(d.inertial).cast<std::string>() + ")";
+           })
+      .def(py::pickle(&disturbance_state, [](const py::tuple& state) {
+        const StateTuple t(state, 2, "Disturbance");
+        return make_disturbance(py::reinterpret_borrow<py::object>(t[0]),
+                                py::reinterpret_borrow<py::object>(t[1]));
+      }));
+  value_semantics<PyDisturbance>(disturbance_class, &disturbance_state);
 
   py::class_<VehicleParams> params(m, "VehicleParams", kParamsDoc);
   params.def(py::init([](double m11, double m22, double m33, double Xu, double Xuu, double Yv,
@@ -214,7 +285,7 @@ N_ext [N m]). Immutable.)doc")
             const std::vector<double> grid(ta.data(), ta.data() + ta.shape(0));
             const auto fu = input_arg(F_u, "F_u", grid.size());
             const auto fr = input_arg(F_r, "F_r", grid.size());
-            const DisturbanceFunction dist = disturbance_function(disturbance, "disturbance");
+            const Disturbance dist = to_disturbance(disturbance, "disturbance");
             const CurrentPtr water = to_current(current, "current");
             Trajectory traj;
             {
@@ -240,7 +311,9 @@ N_ext [N m]). Immutable.)doc")
 
 F_u [N] and F_r [N m] are numbers (held) or one value per grid point (piecewise linear
 in between; CVODE is stopped at every grid point). disturbance: None, (X_ext, Y_ext,
-N_ext) [N, N, N m], or a callable of t returning those three. current: None (still
+N_ext) [N, N, N m] held, a callable of t returning those three, an InertialForce(X, Y)
+(fixed in the inertial frame) or a Disturbance(body, inertial) (their sum;
+docs/theory.md#disturbances). current: None (still
 water), a Current or a callable t -> (V_cx, V_cy) [m/s] felt by the vehicle
 (docs/theory.md#ocean-current); initial_state and the returned states are then over
 ground. Returns an

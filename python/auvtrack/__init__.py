@@ -29,7 +29,8 @@ Control and simulation: :class:`InverseDynamicsController`,
 following, docs/guidance.md#line-of-sight-guidance),
 :class:`AdaptiveInverseDynamicsController` (docs/theory.md#adaptive-inverse-dynamics;
 estimates in ``result.theta_hat``), :class:`InertialForce` (a disturbance fixed in the
-inertial frame), :func:`simulate`
+inertial frame), :class:`Disturbance` (a body-frame part plus an InertialForce,
+docs/theory.md#disturbances), :func:`simulate`
 (:class:`SimulationResult`),
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
 Metrics (docs/guidance.md#metrics): :func:`metrics` / :meth:`SimulationResult.metrics`,
@@ -52,6 +53,7 @@ from ._core import (
     Current,
     CustomCurrent,
     CustomPath,
+    Disturbance,
     FigureEight,
     GaussMarkovCurrent,
     InertialForce,
@@ -114,6 +116,7 @@ __all__ = [
     "LOSController",
     "AdaptiveInverseDynamicsController",
     "InertialForce",
+    "Disturbance",
     "simulate",
     "SimulationResult",
     "Stepper",
@@ -144,6 +147,7 @@ for _obj in (
     Current,
     CustomCurrent,
     CustomPath,
+    Disturbance,
     FigureEight,
     GaussMarkovCurrent,
     InertialForce,

@@ -30,7 +30,7 @@ REFERENCE_DESCRIPTIONS: Dict[str, str]
 
 _Vector = Union[Sequence[float], npt.NDArray[np.float64]]
 _Gains = Union[float, Sequence[float], npt.NDArray[np.float64]]
-_Disturbance = Union[None, _Vector, Callable[[float], _Vector], "InertialForce"]
+_Disturbance = Union[None, _Vector, Callable[[float], _Vector], "InertialForce", "Disturbance"]
 _Array = npt.NDArray[np.float64]
 _CurrentArg = Union[None, "Current", Callable[[float], _Vector]]
 _KnownCurrentArg = Union[None, str, "Current", Callable[[float], _Vector]]
@@ -704,6 +704,23 @@ class InertialForce:
     def __eq__(self, other: object) -> bool: ...
     def __hash__(self) -> int: ...
 
+class Disturbance:
+    """A body-frame part plus an InertialForce; the plant feels their sum."""
+
+    def __init__(
+        self,
+        body: Union[None, _Vector, Callable[[float], _Vector]] = None,
+        inertial: Optional[InertialForce] = None,
+    ) -> None: ...
+    @property
+    def body(self) -> Union[None, Tuple[float, float, float], Callable[[float], _Vector]]: ...
+    @property
+    def inertial(self) -> Optional[InertialForce]: ...
+    def at(self, t: float, psi: float) -> _Array:
+        """(X_ext, Y_ext, N_ext) at time t and heading psi, shape (3,)."""
+    def __eq__(self, other: object) -> bool: ...
+    def __hash__(self) -> int: ...
+
 class StepperSnapshot:
     """A saved Stepper state (picklable)."""
 
@@ -775,7 +792,7 @@ class Stepper:
     def stats(self) -> Dict[str, Union[int, float]]: ...
     def set_disturbance(
         self,
-        X: Union[float, Callable[[float], _Vector], InertialForce],
+        X: Union[float, _Vector, Callable[[float], _Vector], InertialForce, Disturbance],
         Y: Optional[float] = None,
         N: Optional[float] = None,
     ) -> None: ...

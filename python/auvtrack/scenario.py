@@ -54,8 +54,10 @@ class Scenario:
             with a 3-value initial_error.
         initial_state: absolute (x, y, psi, u, v, r), or None. At most one of
             initial_error and initial_state; neither starts on the reference.
-        disturbance: None, (X_ext [N], Y_ext [N], N_ext [N m]), a callable of t, or an
-            :class:`InertialForce` (a constant force in the inertial frame).
+        disturbance: None, (X_ext [N], Y_ext [N], N_ext [N m]), a callable of t, an
+            :class:`InertialForce` (a constant force in the inertial frame), or a
+            :class:`Disturbance` (a body-frame part plus an InertialForce, their sum;
+            docs/theory.md#disturbances).
         rtol, atol: CVODE tolerances; method: "adams" or "bdf";
         formulation: "sideslip" or "paper" (reference generator);
         t0: start time [s]; gamma0 [rad] / u_R0 [m/s]: start of the reference.
@@ -78,7 +80,9 @@ class Scenario:
     initial_error: Optional[Vector] = None
     initial_velocity: Union[str, Vector] = "rest"
     initial_state: Optional[Vector] = None
-    disturbance: Union[None, Vector, _core.InertialForce, Callable[[float], Sequence[float]]] = None
+    disturbance: Union[
+        None, Vector, _core.InertialForce, _core.Disturbance, Callable[[float], Sequence[float]]
+    ] = None
     rtol: float = 1e-8
     atol: float = 1e-10
     method: str = "adams"
@@ -100,7 +104,7 @@ class Scenario:
         if (
             self.disturbance is not None
             and not callable(self.disturbance)
-            and not isinstance(self.disturbance, _core.InertialForce)
+            and not isinstance(self.disturbance, (_core.InertialForce, _core.Disturbance))
         ):
             set_(self, "disturbance", _floats(self.disturbance, "disturbance"))
         for name, expected in (

@@ -333,21 +333,19 @@ def test_an_explicit_box_allows_a_zero_nominal_drag(fmus):
     compare_closed_loop(f, res, outputs(fmus["AUVClosedLoop"]))
 
 
-def test_body_and_inertial_forces_are_not_combined(fmus):
-    """Both kinds non-zero is fmi2Error naming X_I, Y_I: at initialization, or at the step
-    whose inputs combine them."""
-    log = LogRecorder()
-    with pytest.raises(FMICallException):
-        simulate_fmu(fmus["AUVClosedLoop"], output_interval=0.5, stop_time=1.0,
-                     logger=log.log_function(), start_values=dict(X_I=1.0, N_ext=0.5))
-    errors = [m for s, _, m in log.messages if s == FMI2_ERROR]
-    assert len(errors) == 1 and "X_I, Y_I: " in errors[0] and "N_ext = 0.5" in errors[0], errors
-    a = Instance(fmus["AUVClosedLoop"]).initialize(dict(Y_I=1.0), stop_time=10.0)
-    a.run(0.0, 1.0, 0.5, ["x"])
-    a.set(X_ext=2.0)
-    with pytest.raises(FMICallException) as e:
-        a.run(1.0, 2.0, 0.5, ["x"])
-    assert e.value.status == FMI2_ERROR
-    errors = [m for s, _, m in a.log.messages if s == FMI2_ERROR]
-    assert len(errors) == 1 and errors[0].startswith("fmi2DoStep: X_I, Y_I: "), errors
-    a.free()
+def test_body_and_inertial_forces_add(fmus):
+    """X_ext, Y_ext, N_ext together with X_I, Y_I act as their sum, as simulate() with
+    Disturbance(body, InertialForce): every output to REL. Without the inertial part the
+    run differs (the force is felt)."""
+    body = (1.5, -0.5, 0.5)
+    start = dict(X_ext=body[0], Y_ext=body[1], N_ext=body[2], X_I=FORCE[0], Y_I=FORCE[1])
+    f = simulate_fmu(fmus["AUVClosedLoop"], output_interval=DT, stop_time=100.0,
+                     start_values=start)
+    paper = at.InverseDynamicsController(PAPER, kp=25.0, kd=5.0, lookahead=1.0)
+    res = at.simulate(PAPER, at.Circle(), paper, t_end=100.0, dt=DT,
+                      initial_error=(0.5, 1.0, 1.0),
+                      disturbance=at.Disturbance(body, at.InertialForce(*FORCE)))
+    compare_closed_loop(f, res, outputs(fmus["AUVClosedLoop"]))
+    only_body = at.simulate(PAPER, at.Circle(), paper, t_end=100.0, dt=DT,
+                            initial_error=(0.5, 1.0, 1.0), disturbance=body)
+    assert worst_relative(f["F_u"], only_body.F_u) > 1e-3

@@ -49,7 +49,7 @@ EXPECTED = {
                 + CONTROLLER_STATES)),
     "AUVPlant": dict(
         parameter=VEHICLE + SOLVER + ("x0", "y0", "psi0", "u0", "v0", "r0"),
-        input=("F_u", "F_r", "X_ext", "Y_ext", "N_ext", "V_cx", "V_cy"),
+        input=("F_u", "F_r", "X_ext", "Y_ext", "N_ext", "X_I", "Y_I", "V_cx", "V_cy"),
         output=STATE + ("u_r", "v_r")),
     "AUVTracker": dict(
         parameter=VEHICLE + SOLVER + PATH + CONTROLLER,
@@ -159,7 +159,9 @@ def test_units_interfaces_and_experiment(fmus, name):
         assert [d.variable.name for d in md.derivatives] == [f"der({s})" for s in RELATIVE_STATE]
         assert [d.variable.derivative.name for d in md.derivatives] == list(RELATIVE_STATE)
         deps = {d.variable.name: {x.name for x in d.dependencies} for d in md.derivatives}
-        assert deps["der(u_r)"] == {"u_r", "v_r", "r", "F_u", "X_ext"}
+        # psi through the inertial-frame force R(psi)^T (X_I, Y_I)
+        assert deps["der(u_r)"] == {"psi", "u_r", "v_r", "r", "F_u", "X_ext", "X_I", "Y_I"}
+        assert deps["der(v_r)"] == {"psi", "u_r", "v_r", "r", "Y_ext", "X_I", "Y_I"}
         assert deps["der(r)"] == {"u_r", "v_r", "r", "F_r", "N_ext"}
         assert deps["der(psi)"] == {"r"}
         assert deps["der(x)"] == {"psi", "u_r", "v_r", "V_cx"}

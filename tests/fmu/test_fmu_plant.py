@@ -293,3 +293,66 @@ def test_fmu_state_holds_the_current(fmus):
     assert np.all(np.abs(again - first) <= rerun_bounds(STATE + ("u_r", "v_r"), 3.0))
     cs.free()
     other.free()
+
+
+def test_inertial_force_inputs_equal_vehicle_simulate(fmus):
+    """X_I, Y_I (a force fixed in the inertial frame) add to X_ext, Y_ext, N_ext: the same
+    run as Vehicle.simulate with Disturbance(body, InertialForce) in both interfaces, to the
+    solver tolerance (rtol 1e-10); the inertial part alone changes the run."""
+    state = (1.0, -2.0, 0.3, 0.5, -0.1, 0.05)
+    body, force = (-5.0, 7.0, 0.5), (20.0, -12.0)
+    sv = start_values(state, (40.0, -3.0), X_ext=body[0], Y_ext=body[1], N_ext=body[2],
+                      X_I=force[0], Y_I=force[1])
+    for fmi_type in ("ModelExchange", "CoSimulation"):
+        f = simulate_fmu(fmus["AUVPlant"], fmi_type=fmi_type, relative_tolerance=1e-10,
+                         output_interval=0.1, stop_time=100.0, start_values=sv)
+        t = np.asarray(f["time"])
+        traj = at.Vehicle(PAPER).simulate(
+            state, t, 40.0, -3.0, disturbance=at.Disturbance(body, at.InertialForce(*force)),
+            rtol=1e-10, atol=1e-12)
+        for i, n in enumerate(STATE):
+            assert worst_relative(f[n], traj.state[:, i]) <= 1e-6, (fmi_type, n)
+        without = at.Vehicle(PAPER).simulate(state, t, 40.0, -3.0, disturbance=body,
+                                             rtol=1e-10, atol=1e-12)
+        assert worst_relative(f["x"], without.state[:, 0]) > 1e-3
+
+
+def test_model_exchange_derivatives_with_an_inertial_force(fmus):
+    """der(u_r), der(v_r) with X_I, Y_I: the body-frame inputs plus R(psi)^T (X_I, Y_I)."""
+    rng = np.random.default_rng(11)
+    vehicle = at.Vehicle(PAPER)
+    me = Instance(fmus["AUVPlant"], "ModelExchange")
+    me.initialize()
+    me.fmu.newDiscreteStates()
+    me.fmu.enterContinuousTimeMode()
+    for _ in range(10):
+        s = rng.normal(size=6) * [10, 10, 3, 1, 0.3, 0.5]
+        F, d, XY = rng.normal(size=2) * [100, 20], rng.normal(size=3) * 10, rng.normal(size=2) * 10
+        me.set_states(s)
+        me.set(F_u=F[0], F_r=F[1], X_ext=d[0], Y_ext=d[1], N_ext=d[2], X_I=XY[0], Y_I=XY[1])
+        c, sn = np.cos(s[2]), np.sin(s[2])
+        total = d + [c * XY[0] + sn * XY[1], -sn * XY[0] + c * XY[1], 0.0]
+        expected = vehicle.derivatives(s, F[0], F[1], tuple(total))
+        np.testing.assert_allclose(me.derivatives(), expected, rtol=1e-13, atol=1e-13)
+    me.fmu.terminate()
+    me.free()
+
+
+def test_fmu_state_holds_the_inertial_force(fmus):
+    """The co-simulation FMU state holds the held X_I, Y_I: restored into a fresh instance,
+    the re-run equals the first one to the solver tolerance."""
+    state = (0.0, 0.0, 0.4, 0.3, 0.0, 0.0)
+    cs = Instance(fmus["AUVPlant"]).initialize(start_values(state, (30.0, 1.0)))
+    cs.run(0.0, 2.0, 0.1, STATE)
+    cs.set(X_I=15.0, Y_I=-8.0)
+    cs.fmu.doStep(currentCommunicationPoint=2.0, communicationStepSize=0.1)
+    saved = cs.fmu.serializeFMUstate(cs.fmu.getFMUstate())
+    first = cs.run(2.1, 5.1, 0.1, STATE)
+    other = Instance(fmus["AUVPlant"]).initialize()
+    other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(saved))
+    np.testing.assert_array_equal(other.get(("X_I", "Y_I")), [15.0, -8.0])
+    again = other.run(2.1, 5.1, 0.1, STATE)
+    np.testing.assert_array_equal(again[0], first[0])
+    assert np.all(np.abs(again - first) <= rerun_bounds(STATE, 3.0))
+    cs.free()
+    other.free()
