@@ -2,6 +2,8 @@
 // give the same numbers, snapshots re-run to the solver tolerance, restarts only when a
 // value changes; the plant and tracker halves on their own and co-simulated.
 #include "checked_values.hpp"
+
+#include <limits>
 #include "test_helpers.hpp"
 
 using namespace auvtrack;
@@ -416,4 +418,96 @@ TEST(Steppers, ASolverFailureWithAFeasibleReferenceStaysASolverError) {
   pl.set_inputs(Forces{170.0, 10.0});
   EXPECT_THROW(pl.advance_to(300.0), SolverError);
   EXPECT_EQ(pl.time(), 0.0);
+}
+
+// ------------------------------------------------------------------ combined disturbances
+
+namespace {
+const double kNaN = std::numeric_limits<double>::quiet_NaN();
+const double kInf = std::numeric_limits<double>::infinity();
+}  // namespace
+
+TEST(Disturbance, BodyPartPlusTheInertialForceTurnedIntoBodyAxes) {
+  const InertialForce F{3.0, -2.0};
+  const Vector3 body(1.0, 0.5, -0.25);
+  for (double psi : {0.0, 0.7, -2.5}) {
+    const double c = std::cos(psi), s = std::sin(psi);
+    const Vector3 turned(c * 3.0 - s * 2.0, -s * 3.0 - c * 2.0, 0.0);
+    EXPECT_EQ(Disturbance(F).at(1.0, psi), F.body(psi));
+    EXPECT_LT((Disturbance(body, F).at(1.0, psi) - (body + turned)).cwiseAbs().maxCoeff(), 1e-15);
+    const Disturbance fn([](double t) { return Vector3(t, 0.0, 0.0); }, F);
+    EXPECT_EQ(fn.at(2.0, psi), Vector3(2.0, 0.0, 0.0) + F.body(psi));
+  }
+  EXPECT_TRUE(Disturbance(body).with_inertial(F).same_held(Disturbance(body, F)));
+  EXPECT_TRUE(Disturbance(body).same_held(Disturbance(body, InertialForce{})));
+  EXPECT_FALSE(Disturbance(body).same_held(Disturbance(body, F)));
+  EXPECT_FALSE(Disturbance(body, F).body_only().is_inertial());
+  EXPECT_TRUE(throws_invalid([&] { Disturbance(body, InertialForce{kNaN, 0.0}); },
+                             "disturbance.X"));
+  EXPECT_TRUE(throws_invalid([&] { Disturbance(body).with_inertial(InertialForce{0.0, kInf}); },
+                             "disturbance.Y"));
+  EXPECT_TRUE(throws_invalid([&] { Disturbance(Vector3(kNaN, 0, 0), F); }, "disturbance"));
+}
+
+TEST(PlantStepper, InertialForceSetMidRunAndHeldInTheSnapshot) {
+  const State s0 = state(1.0, 2.0, 0.3, 0.5, -0.1, 0.05);
+  const Forces f{40.0, -3.0};
+  const Disturbance d(Vector3(1.0, 2.0, -0.5), InertialForce{20.0, -12.0});
+  PlantStepper p(kPaper, s0, 0.0);
+  p.set_inputs(f);
+  p.advance_to(5.0);
+  const State at5 = p.state();
+  p.set_disturbance(d);
+  // The derivatives are the model's with the body part plus R(psi)^T (X, Y).
+  EXPECT_EQ(p.derivatives(), Vehicle(kPaper).derivatives(at5, f, d.at(5.0, at5[2])));
+  p.advance_to(10.0);
+  // The same as a stepper started at 5 s with that state and disturbance (both restart
+  // CVODE at 5 s from the same state: the same numbers).
+  PlantStepper q(kPaper, at5, 5.0);
+  q.set_inputs(f, d);
+  q.advance_to(10.0);
+  EXPECT_EQ(p.state(), q.state());
+  // ... and as simulate_open_loop over the two segments.
+  const Trajectory tr = simulate_open_loop(kPaper, at5, {5.0, 10.0}, {f.F_u, f.F_u},
+                                           {f.F_r, f.F_r}, d);
+  EXPECT_LT((tr.states.back() - p.state()).cwiseAbs().maxCoeff(), 1e-6);
+  const long restarts = p.stats().restarts;
+  p.set_disturbance(d);  // unchanged: no restart
+  p.set_inputs(f, d);
+  p.advance_to(11.0);
+  EXPECT_EQ(p.stats().restarts, restarts);
+  // The snapshot holds the inertial force: restored into a stepper without one, the run
+  // continues with it.
+  const PlantStepper::Snapshot snap = p.save();
+  EXPECT_EQ(snap.inertial, (InertialForce{20.0, -12.0}));
+  EXPECT_EQ(snap.disturbance, Vector3(1.0, 2.0, -0.5));
+  p.advance_to(12.0);
+  PlantStepper r(kPaper, s0, 0.0);
+  r.restore(snap);
+  EXPECT_TRUE(r.disturbance().same_held(d));
+  r.advance_to(12.0);
+  EXPECT_LT((r.state() - p.state()).cwiseAbs().maxCoeff(), 1e-6);
+  // An InertialForce makes a difference.
+  PlantStepper w(kPaper, at5, 5.0);
+  w.set_inputs(f, Vector3(1.0, 2.0, -0.5));
+  w.advance_to(10.0);
+  EXPECT_GT((w.state() - q.state()).cwiseAbs().maxCoeff(), 1e-2);
+}
+
+TEST(ClosedLoopStepper, BodyAndInertialPartsAndTheSnapshot) {
+  const Disturbance both(Vector3(2.0, -1.0, 0.5), InertialForce{3.0, 4.0});
+  ClosedLoopStepper cl(kPaper, std::make_shared<Circle>(), look_ahead(),
+                       InitialCondition::on_reference(), {}, both);
+  cl.advance_to(5.0);
+  Sample s = cl.sample();
+  EXPECT_EQ(s.disturbance, both.at(5.0, s.state[2]));
+  const ClosedLoopStepper::Snapshot snap = cl.save();
+  EXPECT_EQ(snap.disturbance, Vector3(2.0, -1.0, 0.5));  // the held body part only
+  cl.set_disturbance(InertialForce{-1.0, 1.0});         // replaces both parts
+  EXPECT_FALSE(cl.disturbance().same_held(both));
+  EXPECT_EQ(cl.disturbance().constant(), Vector3::Zero());
+  cl.advance_to(6.0);
+  cl.restore(snap);  // the held body part comes back, the inertial force is kept
+  EXPECT_TRUE(cl.disturbance().same_held(
+      Disturbance(Vector3(2.0, -1.0, 0.5), InertialForce{-1.0, 1.0})));
 }
