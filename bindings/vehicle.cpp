@@ -70,7 +70,7 @@ Invalid values raise ValueError naming the parameter.)doc";
 /// auvtrack.Disturbance: a body-frame part (None, held, or a callable of t) plus an optional
 /// InertialForce, as the Python objects it was built from and the core's value.
 struct PyDisturbance {
-  py::object body;  ///< None, a tuple of 3 floats, or the callable
+  py::object body;      ///< None, a tuple of 3 floats, or the callable
   py::object inertial;  ///< None or an InertialForce
   Disturbance value;
 };
@@ -146,12 +146,12 @@ void bind_vehicle(py::module_& m) {
   const RigidBodyParams& kRigidBody = paper_scenario().rigid_body;
 
   py::class_<PyDisturbance> disturbance_class(m, "Disturbance", kDisturbanceDoc);
-  disturbance_class.def(py::init(&make_disturbance), "body"_a = py::none(), "inertial"_a = py::none())
+  disturbance_class
+      .def(py::init(&make_disturbance), "body"_a = py::none(), "inertial"_a = py::none())
       .def_readonly("body", &PyDisturbance::body,
                     "the body-frame part: None, (X_ext, Y_ext, N_ext) [N, N, N m] or the "
                     "callable of t")
-      .def_readonly("inertial", &PyDisturbance::inertial,
-                    "the InertialForce, or None")
+      .def_readonly("inertial", &PyDisturbance::inertial, "the InertialForce, or None")
       .def(
           "at",
           [](const PyDisturbance& d, double t, double psi) { return to_numpy(d.value.at(t, psi)); },

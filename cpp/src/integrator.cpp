@@ -79,8 +79,8 @@ struct Integrator::Impl {
   // right-hand side succeeded at, and the earliest later time the path failed at.
   double feasible_until = -std::numeric_limits<double>::infinity();
   double infeasible_from = std::numeric_limits<double>::infinity();
-  std::string last_message;                         // last message of CVODE's error handler
-  std::vector<double> last;                         // state at the integrator's current output time
+  std::string last_message;  // last message of CVODE's error handler
+  std::vector<double> last;  // state at the integrator's current output time
 
   ~Impl() {
     if (mem) CVodeFree(&mem);

@@ -207,8 +207,7 @@ Vector3 Disturbance::at(double t, double psi) const {
   if (fn_) {
     d = fn_(t);
     if (!d.allFinite())
-      throw InvalidArgument("disturbance",
-                            "returned non-finite values at t = " + detail::exact(t));
+      throw InvalidArgument("disturbance", "returned non-finite values at t = " + detail::exact(t));
   }
   if (inertial_) d += inertial_->body(psi);
   return d;
@@ -546,8 +545,7 @@ void PlantStepper::set_inputs(const Forces& f, const Vector3& d) {
 void PlantStepper::set_inputs(const Forces& f, const Disturbance& d) {
   detail::require_finite("F_u", f.F_u);
   detail::require_finite("F_r", f.F_r);
-  if (!force_function_ && f.F_u == forces_.F_u && f.F_r == forces_.F_r &&
-      d.same_held(disturbance_))
+  if (!force_function_ && f.F_u == forces_.F_u && f.F_r == forces_.F_r && d.same_held(disturbance_))
     return;
   forces_ = f;
   disturbance_ = d;
@@ -622,8 +620,8 @@ void PlantStepper::set_state(const State& s) {
 State PlantStepper::derivatives() const { return relative_derivatives(t_, state_); }
 
 PlantStepper::Snapshot PlantStepper::save() const {
-  return Snapshot{t_, state_, forces_, disturbance_.constant(), held_current_,
-                  disturbance_.inertial_or_zero()};
+  return Snapshot{
+      t_, state_, forces_, disturbance_.constant(), held_current_, disturbance_.inertial_or_zero()};
 }
 
 void PlantStepper::restore(const Snapshot& s) {
@@ -637,7 +635,8 @@ void PlantStepper::restore(const Snapshot& s) {
   detail::require_finite("snapshot.inertial", s.inertial.Y);
   // The held body part is the snapshot's unless a function is active (kept); an inertial
   // part of (0, 0) is none.
-  Disturbance d = disturbance_.is_function() ? disturbance_.body_only() : Disturbance(s.disturbance);
+  Disturbance d =
+      disturbance_.is_function() ? disturbance_.body_only() : Disturbance(s.disturbance);
   if (s.inertial != InertialForce{}) d = d.with_inertial(s.inertial);
   t_ = s.t;
   state_ = s.state;

@@ -57,14 +57,13 @@ ModelInfo table() {
   // The derivatives of the relative state (docs/theory.md#ocean-current) and their
   // dependencies.
   const std::array<const char*, 6> states = {"x", "y", "psi", "u_r", "v_r", "r"};
-  const std::array<std::vector<std::string>, 6> deps = {{{"psi", "u_r", "v_r", "V_cx"},
-                                                         {"psi", "u_r", "v_r", "V_cy"},
-                                                         {"r"},
-                                                         {"psi", "u_r", "v_r", "r", "F_u", "X_ext",
-                                                          "X_I", "Y_I"},
-                                                         {"psi", "u_r", "v_r", "r", "Y_ext", "X_I",
-                                                          "Y_I"},
-                                                         {"u_r", "v_r", "r", "F_r", "N_ext"}}};
+  const std::array<std::vector<std::string>, 6> deps = {
+      {{"psi", "u_r", "v_r", "V_cx"},
+       {"psi", "u_r", "v_r", "V_cy"},
+       {"r"},
+       {"psi", "u_r", "v_r", "r", "F_u", "X_ext", "X_I", "Y_I"},
+       {"psi", "u_r", "v_r", "r", "Y_ext", "X_I", "Y_I"},
+       {"u_r", "v_r", "r", "F_r", "N_ext"}}};
   const std::array<const char*, 6> der_units = {"m/s", "m/s", "rad/s", "m/s2", "m/s2", "rad/s2"};
   for (std::size_t i = 0; i < 6; ++i) {
     fmi2::Variable d;
@@ -185,9 +184,8 @@ class Plant final : public fmi2::Model {
   static Forces forces(const Values& v) { return Forces{v.real("F_u"), v.real("F_r")}; }
   /// d/dt of the relative state with the inputs in `v` (the held current: V_c' = 0).
   State relative_derivatives(const State& s_r, const Values& v) const {
-    return vehicle_.derivatives_in_current(s_r, forces(v),
-                                           read_disturbance_inputs(v).at(t_, s_r[2]),
-                                           read_current_input(v));
+    return vehicle_.derivatives_in_current(
+        s_r, forces(v), read_disturbance_inputs(v).at(t_, s_r[2]), read_current_input(v));
   }
 
   Vehicle vehicle_;

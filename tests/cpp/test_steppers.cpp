@@ -442,8 +442,8 @@ TEST(Disturbance, BodyPartPlusTheInertialForceTurnedIntoBodyAxes) {
   EXPECT_TRUE(Disturbance(body).same_held(Disturbance(body, InertialForce{})));
   EXPECT_FALSE(Disturbance(body).same_held(Disturbance(body, F)));
   EXPECT_FALSE(Disturbance(body, F).body_only().is_inertial());
-  EXPECT_TRUE(throws_invalid([&] { Disturbance(body, InertialForce{kNaN, 0.0}); },
-                             "disturbance.X"));
+  EXPECT_TRUE(
+      throws_invalid([&] { Disturbance(body, InertialForce{kNaN, 0.0}); }, "disturbance.X"));
   EXPECT_TRUE(throws_invalid([&] { Disturbance(body).with_inertial(InertialForce{0.0, kInf}); },
                              "disturbance.Y"));
   EXPECT_TRUE(throws_invalid([&] { Disturbance(Vector3(kNaN, 0, 0), F); }, "disturbance"));
@@ -468,8 +468,8 @@ TEST(PlantStepper, InertialForceSetMidRunAndHeldInTheSnapshot) {
   q.advance_to(10.0);
   EXPECT_EQ(p.state(), q.state());
   // ... and as simulate_open_loop over the two segments.
-  const Trajectory tr = simulate_open_loop(kPaper, at5, {5.0, 10.0}, {f.F_u, f.F_u},
-                                           {f.F_r, f.F_r}, d);
+  const Trajectory tr =
+      simulate_open_loop(kPaper, at5, {5.0, 10.0}, {f.F_u, f.F_u}, {f.F_r, f.F_r}, d);
   EXPECT_LT((tr.states.back() - p.state()).cwiseAbs().maxCoeff(), 1e-6);
   const long restarts = p.stats().restarts;
   p.set_disturbance(d);  // unchanged: no restart
@@ -503,11 +503,11 @@ TEST(ClosedLoopStepper, BodyAndInertialPartsAndTheSnapshot) {
   EXPECT_EQ(s.disturbance, both.at(5.0, s.state[2]));
   const ClosedLoopStepper::Snapshot snap = cl.save();
   EXPECT_EQ(snap.disturbance, Vector3(2.0, -1.0, 0.5));  // the held body part only
-  cl.set_disturbance(InertialForce{-1.0, 1.0});         // replaces both parts
+  cl.set_disturbance(InertialForce{-1.0, 1.0});          // replaces both parts
   EXPECT_FALSE(cl.disturbance().same_held(both));
   EXPECT_EQ(cl.disturbance().constant(), Vector3::Zero());
   cl.advance_to(6.0);
   cl.restore(snap);  // the held body part comes back, the inertial force is kept
-  EXPECT_TRUE(cl.disturbance().same_held(
-      Disturbance(Vector3(2.0, -1.0, 0.5), InertialForce{-1.0, 1.0})));
+  EXPECT_TRUE(
+      cl.disturbance().same_held(Disturbance(Vector3(2.0, -1.0, 0.5), InertialForce{-1.0, 1.0})));
 }

@@ -181,11 +181,11 @@ class Disturbance {
 
 /// Open loop: the vehicle `params` from initial_state on the grid t [s] (strictly
 /// increasing), with surge force F_u [N] and yaw torque F_r [N m] given at the grid points
-/// and linear in between, and an optional disturbance: a body-frame function of t (X_ext [N], Y_ext [N],
-/// N_ext [N m]) or, in the second form, any Disturbance (e.g. with an InertialForce). A PlantStepper stopped exactly at every grid point (the inputs
-/// have kinks there). Returns the state at every grid point.
-/// An optional current (null: still water) is felt by the vehicle; initial_state and the
-/// returned states are over ground.
+/// and linear in between, and an optional disturbance: a body-frame function of t (X_ext [N], Y_ext
+/// [N], N_ext [N m]) or, in the second form, any Disturbance (e.g. with an InertialForce). A
+/// PlantStepper stopped exactly at every grid point (the inputs have kinks there). Returns the
+/// state at every grid point. An optional current (null: still water) is felt by the vehicle;
+/// initial_state and the returned states are over ground.
 Trajectory simulate_open_loop(const VehicleParams& params, const State& initial_state,
                               const std::vector<double>& t, const std::vector<double>& F_u,
                               const std::vector<double>& F_r,
