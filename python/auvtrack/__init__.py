@@ -31,8 +31,8 @@ following, docs/guidance.md#line-of-sight-guidance),
 estimates in ``result.theta_hat``); controllers written in Python: a subclass of
 :class:`Controller` or :class:`CustomController` (a function of (state, ref_point);
 :mod:`auvtrack.controllers`, docs/python.md#controllers-written-in-python);
-:class:`InertialForce` (a disturbance fixed in the
-inertial frame), :func:`simulate`
+:class:`InertialForce` (a disturbance fixed in the inertial frame), :class:`Disturbance`
+(a body-frame part plus an InertialForce, docs/theory.md#disturbances), :func:`simulate`
 (:class:`SimulationResult`),
 :class:`Stepper` (:class:`StepperSnapshot`), :class:`Scenario`.
 Metrics (docs/guidance.md#metrics): :func:`metrics` / :meth:`SimulationResult.metrics`,
@@ -58,6 +58,7 @@ from ._core import (
     Current,
     CustomCurrent,
     CustomPath,
+    Disturbance,
     FigureEight,
     GaussMarkovCurrent,
     InertialForce,
@@ -123,6 +124,7 @@ __all__ = [
     "AdaptiveInverseDynamicsController",
     "CustomController",
     "InertialForce",
+    "Disturbance",
     "simulate",
     "SimulationResult",
     "Stepper",
@@ -157,6 +159,7 @@ for _obj in (
     Current,
     CustomCurrent,
     CustomPath,
+    Disturbance,
     FigureEight,
     GaussMarkovCurrent,
     InertialForce,
