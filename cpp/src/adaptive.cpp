@@ -262,6 +262,17 @@ void Adaptive::initial_state(double, const State&, const ReferencePoint&, double
   std::copy(th0.data(), th0.data() + kThetaSize, xc);
 }
 
+void Adaptive::check_state(const double* xc, const std::string& name) const {
+  for (int i = 0; i < kThetaSize; ++i) {
+    const double lo = bounds_.lower[i], hi = bounds_.upper[i];
+    if (!(xc[i] >= lo && xc[i] <= hi))
+      throw InvalidArgument(
+          name, "estimate " + theta_names()[i] + " = " + detail::format_number(xc[i]) +
+                    " is outside this controller's bounds [" + detail::format_number(lo) + ", " +
+                    detail::format_number(hi) + "]");
+  }
+}
+
 void Adaptive::state_derivatives(double, const State& s, const ReferencePoint& ref,
                                  const double* xc, double* xc_dot) const {
   const Regression g = regression(s, ref);

@@ -157,6 +157,8 @@ Controller::Controller(const VehicleParams& params, const ActuatorLimits& limits
 
 void Controller::initial_state(double, const State&, const ReferencePoint&, double*) const {}
 
+void Controller::check_state(const double*, const std::string&) const {}
+
 void Controller::state_derivatives(double, const State&, const ReferencePoint&, const double*,
                                    double*) const {}
 

@@ -466,6 +466,7 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
   const int n_c = static_cast<int>(y_.size()) - kSize;
   require_controller_states(s.controller, n_c, "snapshot.controller");
   require_same_controller(s.controller_names, *controller_);
+  if (n_c > 0) controller_->check_state(s.controller.data(), "snapshot.controller");
   const Formulation mine = reference_.formulation();
   if (s.formulation && *s.formulation != mine)
     throw InvalidArgument("snapshot", "was saved by a stepper with the \"" +
@@ -802,6 +803,7 @@ void TrackerStepper::restore(const Snapshot& s) {
   if (n_c > 0) {
     require_controller_states(s.controller, n_c, "snapshot.controller");
     require_same_controller(s.controller_names, *controller_);
+    controller_->check_state(s.controller.data(), "snapshot.controller");
     if (!s.measured || !s.measured->allFinite())
       throw InvalidArgument("snapshot.measured", "must hold the finite held measured state");
   }

@@ -267,6 +267,13 @@ TEST(AdaptiveController, SnapshotRestoreContinuesIdentically) {
   EXPECT_EQ(a.state(), b.state());
   // The estimates moved: the snapshot carried something.
   EXPECT_NE(a.controller_state(), snap.controller);
+  // Estimates outside the controller's bounds are no state it can reach: refused.
+  ClosedLoopStepper::Snapshot outside = snap;
+  outside.controller[0] = c->bounds().upper[0] * (1.0 + 1e-12);
+  EXPECT_TRUE(throws_invalid([&] { b.restore(outside); }, "snapshot.controller"));
+  outside.controller[0] = -1.0;  // a negative mass
+  EXPECT_TRUE(throws_invalid([&] { b.restore(outside); }, "snapshot.controller"));
+  EXPECT_EQ(b.controller_state(), a.controller_state());  // a refused restore changes nothing
 }
 
 TEST(AdaptiveController, ExactModelAndKnownCurrentStayOnTheReference) {

@@ -34,13 +34,6 @@ def test_gains_whose_rate_underflows_are_refused():
         Adaptive(PAPER, kp=1e-308, kd=1e308)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ClosedLoopStepper::restore (simulator.cpp) checks the controller's state names "
-    "but not its state values: a snapshot's estimates outside this controller's boxes "
-    "(or a negative mass) are accepted and stay outside; needs a Controller hook that "
-    "validates a state, called by restore()",
-)
 def test_restore_refuses_estimates_outside_the_controllers_boxes():
     wide = Adaptive(PAPER, kp=1.0, kd=2.0)
     lo, hi = (np.array(b) for b in Adaptive.default_bounds(PAPER))

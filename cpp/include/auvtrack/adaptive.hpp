@@ -136,6 +136,8 @@ class AdaptiveInverseDynamicsController final : public Controller {
                      double* xc) const override;
   void state_derivatives(double t, const State& s, const ReferencePoint& ref, const double* xc,
                          double* xc_dot) const override;
+  /// Every estimate within its bounds [lo_i, hi_i] (where the projection keeps it).
+  void check_state(const double* xc, const std::string& name) const override;
   std::string repr() const override;
 
   const Vector2& kp() const noexcept { return kp_; }

@@ -87,6 +87,10 @@ class Controller {
   /// Writes the internal states at the start time t [s] for the measured (over-ground)
   /// state s and the reference point to xc[0 .. state_size()).
   virtual void initial_state(double t, const State& s, const ReferencePoint& ref, double* xc) const;
+  /// Throws InvalidArgument(name, ...) when xc[0 .. state_size()) (finite, checked by the
+  /// caller) are not states this controller can reach, e.g. estimates outside their
+  /// bounds; steppers call it on restore(). Default: every finite value is one.
+  virtual void check_state(const double* xc, const std::string& name) const;
   /// Writes d/dt of the internal states xc to xc_dot: a pure function of its arguments.
   virtual void state_derivatives(double t, const State& s, const ReferencePoint& ref,
                                  const double* xc, double* xc_dot) const;
