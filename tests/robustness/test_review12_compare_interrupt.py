@@ -49,10 +49,13 @@ def _check_directory(out: Path):
 @pytest.mark.parametrize("trigger", TRIGGERS)
 def test_sigint_while_compare_writes(tmp_path, trigger):
     out = tmp_path / "comparison"
-    out.mkdir()
-    (out / comparison.MARKDOWN_NAME).write_text(STALE)
+    if not isinstance(trigger, float):
+        out.mkdir()
+        (out / comparison.MARKDOWN_NAME).write_text(STALE)
     proc = _start(["compare", "--quick", "--out", out], tmp_path)
     if isinstance(trigger, float):
+        # the command (and its SIGINT handler) runs once it has made the output directory;
+        # a signal during Python's start-up would be the interpreter's, not the command's
         assert _wait_for(proc, out.is_dir)
         time.sleep(trigger)
     else:
@@ -65,11 +68,8 @@ def test_sigint_while_compare_writes(tmp_path, trigger):
         return
     assert status == INTERRUPTED, (status, stderr[-3000:])
     assert stderr.strip().splitlines() == ["auvtrack compare: interrupted"], stderr
-    report = out / comparison.MARKDOWN_NAME
-    if isinstance(trigger, float) and report.exists() and report.read_text() == STALE:
-        # interrupted in the runs, before writing: the directory is as it was
-        assert sorted(p.name for p in out.iterdir()) == [comparison.MARKDOWN_NAME]
-        return
+    # only complete files; the report only with the full set
     names = _check_directory(out)
-    # interrupted while writing a file that comes before the Markdown report
-    assert comparison.MARKDOWN_NAME not in names, names
+    if not isinstance(trigger, float):
+        # interrupted while writing a file that comes before the Markdown report
+        assert comparison.MARKDOWN_NAME not in names, names
