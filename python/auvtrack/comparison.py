@@ -44,14 +44,16 @@ import inspect
 import math
 import numbers
 import os
-from typing import Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import TYPE_CHECKING, Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
-import pandas as pd
 
 from . import _core, missions
 from ._output import output_file
 from .result import METRIC_UNITS, metrics
+
+if TYPE_CHECKING:  # pandas is imported when a study runs: `import auvtrack` stays light
+    import pandas as pd
 
 __all__ = [
     "Mission",
@@ -418,6 +420,8 @@ def study(
                 rows.append(row)
                 if result is not None:
                     results[(name, row["scenario"])] = result
+    import pandas as pd
+
     return Study(pd.DataFrame(rows), results, mission_list, condition_list, quick)
 
 

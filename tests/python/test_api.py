@@ -107,3 +107,16 @@ def test_package_example_runs(params, circle):
         assert isinstance(a, np.ndarray) and a.shape == (6001,) and a.dtype == np.float64
     assert res.stats["steps"] > 0 and res.stats["rhs_evaluations"] >= res.stats["steps"]
     assert isinstance(at.Scenario.paper().run(), at.SimulationResult)
+
+
+def test_import_stays_light():
+    # the heavy libraries load when a study, a plot or a campaign needs them, so
+    # `import auvtrack` (and every CLI command's start-up) does not pay for them
+    import subprocess
+    import sys
+
+    code = ("import sys, auvtrack; print(sorted(m for m in ('pandas', 'matplotlib', "
+            "'pyarrow', 'xarray', 'zarr', 'dask', 'distributed') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "[]", out
