@@ -61,8 +61,9 @@ std::vector<double> controller_state_arg(const Controller& c, py::handle obj) {
 
 /// The state names of a Python controller: a sequence (not a str) of non-empty, unique str.
 std::vector<std::string> state_names_arg(const py::object& obj) {
+  // A sequence: a set (or dict) would give an order that changes between processes.
   if (py::isinstance<py::str>(obj) || py::isinstance<py::bytes>(obj) ||
-      !py::isinstance<py::iterable>(obj))
+      !py::isinstance<py::sequence>(obj))
     throw InvalidArgument("state_names",
                           "must be a sequence of str (one name per internal "
                           "state), got " +
@@ -143,6 +144,15 @@ class PyController final : public Controller, public py::trampoline_self_life_su
         returned(f(to_numpy(s), ref, to_numpy(xc, state_size())), "state_derivatives",
                  names_.size(), "(one per name in state_names)", t, s, ref, xc);
     std::copy(v.begin(), v.end(), xc_dot);
+  }
+
+  /// A Python check_state(self, controller_state) (optional) refuses a restored snapshot's
+  /// states by raising; without it every finite value is accepted.
+  void check_state(const double* xc, const std::string&) const override {
+    if (names_.empty()) return;
+    py::gil_scoped_acquire gil;
+    const py::function f = override_of("check_state", false);
+    if (f) f(to_numpy(xc, state_size()));
   }
 
   /// "ClassName(VehicleParams(...), F_u_max=..., F_r_max=..., state_names=(...))";
@@ -235,6 +245,18 @@ py::tuple python_controller_state(const py::object& self) {
   if (!c)
     throw py::type_error(py::repr(self).cast<std::string>() +
                          " cannot be pickled: its class defines no pickling");
+  // Attributes in __slots__ are not in __dict__: pickling without them would give an
+  // object that lacks them (an AttributeError at its first use, far from the cause).
+  const py::list slots = py::module_::import("copyreg").attr("_slotnames")(py::type::of(self));
+  py::list set_slots;
+  for (const py::handle& name : slots)
+    if (py::hasattr(self, name)) set_slots.append(name);
+  if (!set_slots.empty())
+    throw py::type_error(py::type::of(self).attr("__name__").cast<std::string>() +
+                         " cannot be pickled or copied: its attributes in __slots__ " +
+                         py::repr(py::tuple(set_slots)).cast<std::string>() +
+                         " are not saved; keep them in the instance __dict__ (no __slots__) "
+                         "or define __reduce__");
   const py::object dict = py::getattr(self, "__dict__", py::dict());
   return py::make_tuple(c->params(), c->limits().F_u_max, c->limits().F_r_max, c->names_tuple(),
                         dict);
@@ -312,7 +334,9 @@ Python is a subclass that calls this and defines
 (the time is ref_point.t; a stateless controller is called with (state, ref_point)) and,
 when state_names (non-empty, unique str, fixed at construction) name internal states,
     state_derivatives(self, state, ref_point, controller_state) -> d/dt of the states
-    initial_state(self, state, ref_point) -> the states at the start (default: zeros).
+    initial_state(self, state, ref_point) -> the states at the start (default: zeros)
+    check_state(self, controller_state) -> None, raising ValueError for states a
+        restored snapshot must not hold (optional; called by the steppers' restore).
 state is an array (x, y, psi, u, v, r), controller_state an array of state_size.
 forces() applies the limits F_u_max [N], F_r_max [N m] (> 0 or None). Every simulate,
 Scenario, Stepper and compare accepts it (docs/python.md#controllers-written-in-python);

@@ -52,6 +52,9 @@ py::array_t<double, py::array::c_style | py::array::forcecast> as_float_array(
     throw not_numeric("numeric");
   const py::array as_array = py::array::ensure(obj);
   if (as_array && as_array.dtype().kind() == 'c') throw not_numeric("real (not complex)");
+  // numpy would parse strings ("1.5", ("1", "2")) as numbers
+  if (as_array && (as_array.dtype().kind() == 'U' || as_array.dtype().kind() == 'S'))
+    throw not_numeric("numeric");
   Array a = Array::ensure(obj);  // clears the Python error on failure
   if (!a) throw not_numeric("numeric (convertible to a float array)");
   return a;

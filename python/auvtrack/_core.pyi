@@ -488,8 +488,8 @@ class Controller:
 
     Abstract; a controller written in Python subclasses it, calls
     ``super().__init__(params, F_u_max, F_r_max, state_names)`` and defines
-    ``unlimited_forces`` (and ``state_derivatives``, optionally ``initial_state``, when
-    ``state_names`` is not empty)."""
+    ``unlimited_forces`` (and ``state_derivatives``, optionally ``initial_state`` and
+    ``check_state``, when ``state_names`` is not empty)."""
 
     def __init__(
         self,

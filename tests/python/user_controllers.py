@@ -109,3 +109,37 @@ class _Law:
 
     def __call__(self, state, ref_point):
         return look_ahead_forces(self.params, state, ref_point, self.kp, self.kd, self.L)
+
+
+class BoundedPI(PILookAhead):
+    """PILookAhead whose integrals stay within |z| <= z_max: check_state refuses others."""
+
+    def __init__(self, params, kp, kd, ki, z_max, **kw):
+        super().__init__(params, kp, kd, ki, **kw)
+        self.z_max = float(z_max)
+
+    def check_state(self, controller_state):
+        if not np.all(np.abs(controller_state) <= self.z_max):
+            raise ValueError(f"z = {list(controller_state)} outside |z| <= {self.z_max}")
+
+
+class SlotsLookAhead(at.Controller):
+    """A Python controller keeping its gain in __slots__ (no instance __dict__)."""
+
+    __slots__ = ("kp",)
+
+    def __init__(self, params, kp):
+        super().__init__(params)
+        self.kp = kp
+
+    def unlimited_forces(self, state, ref_point, controller_state=None):
+        return look_ahead_forces(self.params, state, ref_point, self.kp, 5.0, 1.0)
+
+
+class SlotsLookAheadReduce(SlotsLookAhead):
+    """SlotsLookAhead that pickles through its own __reduce__."""
+
+    __slots__ = ()
+
+    def __reduce__(self):
+        return (SlotsLookAheadReduce, (self.params, self.kp))
