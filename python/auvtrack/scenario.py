@@ -21,7 +21,7 @@ def _floats(value: Any, name: str) -> Optional[Vector]:
     if isinstance(value, (str, bytes)):
         raise ValueError(f"{name} must be a sequence of numbers, got {value!r}")
     try:
-        return tuple(float(v) for v in value)
+        return tuple(_float(v, name) for v in value)
     except (TypeError, ValueError, OverflowError) as exc:
         raise ValueError(f"{name} must be a sequence of numbers, got {value!r} ({exc})") from None
 

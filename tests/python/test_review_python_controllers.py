@@ -50,6 +50,12 @@ def test_strings_are_no_numbers_in_arguments(params, circle):
     with pytest.raises(ValueError, match="initial_error: must be numeric"):
         at.simulate(params, circle, at.InverseDynamicsController(params, 25.0, 5.0), 1.0, 0.5,
                     initial_error=("0.5", "1", "0"))
+    # Scenario converts with float(), which parsed strings too
+    ctrl = at.InverseDynamicsController(params, 25.0, 5.0)
+    for field, value in (("initial_error", ("0.5", "1", "0")), ("disturbance", ("1", "2", "3")),
+                         ("initial_velocity", (0.5, "0", 0.0)), ("initial_state", [b"1"] * 6)):
+        with pytest.raises(ValueError, match=f"{field} must be a sequence of numbers"):
+            at.Scenario(params, circle, ctrl, t_end=1.0, dt=0.5, **{field: value})
 
 
 @pytest.mark.parametrize("value, expected", [
