@@ -3,7 +3,6 @@ pickling and copying, snapshot checks, Ctrl-C, reference cycles."""
 
 import copy
 import gc
-import math
 import os
 import pickle
 import signal
@@ -17,8 +16,14 @@ import numpy as np
 import pytest
 
 import auvtrack as at
-from user_controllers import (BoundedPI, PILookAhead, PyLookAhead, SlotsLookAhead,
-                              SlotsLookAheadReduce, look_ahead_forces)
+from user_controllers import (
+    BoundedPI,
+    PILookAhead,
+    PyLookAhead,
+    SlotsLookAhead,
+    SlotsLookAheadReduce,
+    look_ahead_forces,
+)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
