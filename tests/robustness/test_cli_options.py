@@ -56,6 +56,8 @@ def _base(command: Tuple[str, ...], option: str) -> List[str]:
             base += ["--stop-time", "0.5"]
     if command == ("fmu", "export"):
         base.append("AUVPlant")
+    if command == ("campaign",):
+        base += ["study.toml"] + (["--out", "study"] if option != "--out" else [])
     if command[0] in ("simulate", "reference"):
         base += {"--amplitude": ["--path", "figure-eight"], "--start": ["--path", "line"],
                  "--heading": ["--path", "line"], "--speed": ["--path", "line"],
@@ -88,7 +90,8 @@ def test_the_walk_finds_every_numeric_option():
                      "fmu check --stop-time"):
         assert expected in names, expected
     assert all(kind in (FINITE, POSITIVE) for _, _, kind, _ in NUMERIC.values())
-    assert {c[0] for c in COMMANDS} == {"paper", "simulate", "reference", "fmu", "compare"}
+    assert {c[0] for c in COMMANDS} == {"paper", "simulate", "reference", "fmu", "compare",
+                                        "campaign"}
 
 
 @pytest.mark.parametrize("key", sorted(NUMERIC))

@@ -148,4 +148,5 @@ def read_trajectories(out: Path, runs: List[int]) -> Optional[Any]:
         return None
     xr = need("xarray")
     parts = [xr.open_zarr(s, consolidated=False).load() for s in stores]
-    return xr.concat(parts, dim="run").sortby("run").sel(run=runs)
+    # chunks of runs of different lengths: the union of the times, NaN where a run has none
+    return xr.concat(parts, dim="run", join="outer").sortby("run").sel(run=runs)

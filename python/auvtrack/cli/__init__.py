@@ -4,6 +4,7 @@
     auvtrack simulate [options]         any closed-loop scenario -> summary, CSV, plot
     auvtrack reference [options]        the reference signals of a path -> CSV
     auvtrack compare [--out DIR]        every controller on every scenario -> CSV, table, figures
+    auvtrack campaign STUDY.toml --out DIR   a Monte Carlo study / sweep -> rows, summary, figures
     auvtrack fmu list | export NAME [-o DIR] | check FILE
 
 Exit status (docs/cli.md#errors-and-exit-status): 0 success; 1 runtime failure

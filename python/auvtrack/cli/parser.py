@@ -1,11 +1,11 @@
 """The argument parser of the ``auvtrack`` command: the top level and one sub-command
-per module (paper, simulate, reference, compare, fmu)."""
+per module (paper, simulate, reference, compare, campaign, fmu)."""
 
 from __future__ import annotations
 
 import argparse
 
-from . import compare, fmu, paper, reference, simulate
+from . import campaign, compare, fmu, paper, reference, simulate
 from .common import PROG, Parser, UsageError
 
 EPILOG = """\
@@ -14,6 +14,7 @@ examples:
   auvtrack simulate --path figure-eight --initial-error 0.5 1 1 --out run.csv --plot run.png
   auvtrack reference --path circle --radius 20 --t-end 60 --dt 1 --out ref.csv
   auvtrack compare --out results/comparison --quick
+  auvtrack campaign examples/campaigns/paper_uncertainty.toml --out study --n 10
   auvtrack fmu list
 
 exit status: 0 success; 1 runtime failure (InfeasibleReferenceError, SolverError,
@@ -41,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     simulate.add_parser(sub)
     reference.add_parser(sub)
     compare.add_parser(sub)
+    campaign.add_parser(sub)
     p = fmu.add_parser(sub)
     p.set_defaults(func=lambda args: _missing(p, "ACTION (list, export or check)"))
     parser.set_defaults(func=lambda args: _missing(parser, "COMMAND"))
