@@ -112,16 +112,13 @@ def format_summary(s: Summary) -> str:
     return "\n".join(lines + [_status_line(s)])
 
 
-def _varied(campaign: Any) -> str:
-    return ", ".join(campaign.vary)
-
-
 def heading(result: Any) -> str:
     """One line: the campaign's size and what it varies."""
     c = result.campaign
     n = f", n = {c.n}" if c.n is not None else ""
-    return (f"auvtrack campaign: {len(result.table)} runs of {len(c)}, varying "
-            f"{_varied(c)}{n}, seed {c.seed}; headline metrics over the successful runs")
+    fields = f"{len(c.vary)} varied field" + ("s" if len(c.vary) != 1 else "")
+    return (f"auvtrack campaign: {len(result.table)} of {len(c)} runs, {fields}{n}, "
+            f"seed {c.seed}; statistics over the successful runs")
 
 
 def remove_report(directory: str) -> None:

@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 from dataclasses import dataclass
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
@@ -58,7 +59,7 @@ distribution ({{ dist = "Normal", mean = 1.0, std = 0.1 }}; Uniform, Normal,
 TruncatedNormal, LogNormal, Choice, Relative), n (Monte Carlo samples), seed, and
 optionally metrics_window = [T_A, T_B], trajectories_dt [s] and headline = [metric keys]
 (default {", ".join(HEADLINE)}). Stores the runs in DIR (campaign.json, runs/*.parquet,
-trajectories/*.zarr), shows a progress bar, prints a summary table (mean, std, 5/50/95 %
+trajectories/*.zarr), shows a progress bar (on stderr, when it is a terminal), prints a summary table (mean, std, 5/50/95 %
 percentiles of the headline metrics over the successful runs, failures) and writes into
 DIR the figures (envelope_*.png, hist_*.png, scatter_*.png) and report.md (removed first,
 written last). Executors: {", ".join(EXECUTORS)}.
@@ -109,7 +110,7 @@ def add_parser(sub: Any) -> None:
     p.add_argument(
         "--resume", action="store_true", help="complete the campaign stored in DIR"
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary on stdout")
     p.set_defaults(func=run)
 
 
@@ -331,6 +332,13 @@ def _executor(args: argparse.Namespace) -> Tuple[str, Any]:
         raise CommandError(f"--scheduler {args.scheduler}: cannot connect: {exc}") from None
 
 
+def _terminal(stream: Any) -> bool:
+    try:
+        return bool(stream.isatty())
+    except (AttributeError, ValueError):  # no stream, or a closed one
+        return False
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``auvtrack campaign``."""
     from ..campaign import _report
@@ -353,7 +361,7 @@ def run(args: argparse.Namespace) -> int:
             workers=args.workers,
             out=out,
             trajectories_dt=study.trajectories_dt,
-            progress=not args.quiet,
+            progress=not args.quiet and _terminal(sys.stderr),
             client=client,
             resume=args.resume,
         )
