@@ -87,8 +87,9 @@ def _number(value: float) -> str:
 
 def _status_line(s: Summary) -> str:
     detail = ", ".join(f"{k} {v}" for k, v in s.statuses.items() if k != "ok")
-    return (f"runs: {s.runs}, ok: {s.statuses.get('ok', 0)}, failed: {s.failed}"
-            + (f" ({detail})" if detail else ""))
+    return f"runs: {s.runs}, ok: {s.statuses.get('ok', 0)}, failed: {s.failed}" + (
+        f" ({detail})" if detail else ""
+    )
 
 
 def _columns() -> List[str]:
@@ -117,8 +118,10 @@ def heading(result: Any) -> str:
     c = result.campaign
     n = f", n = {c.n}" if c.n is not None else ""
     fields = f"{len(c.vary)} varied field" + ("s" if len(c.vary) != 1 else "")
-    return (f"auvtrack campaign: {len(result.table)} of {len(c)} runs, {fields}{n}, "
-            f"seed {c.seed}; statistics over the successful runs")
+    return (
+        f"auvtrack campaign: {len(result.table)} of {len(c)} runs, {fields}{n}, "
+        f"seed {c.seed}; statistics over the successful runs"
+    )
 
 
 def remove_report(directory: str) -> None:
@@ -181,8 +184,9 @@ def _numeric_inputs(result: Any) -> List[str]:
     return [c for c in result._inputs() if np.issubdtype(table[c].dtype, np.number)]
 
 
-def write(directory: str, result: Any, headline: Sequence[str] = HEADLINE,
-          stats: Optional[Summary] = None) -> List[str]:
+def write(
+    directory: str, result: Any, headline: Sequence[str] = HEADLINE, stats: Optional[Summary] = None
+) -> List[str]:
     """Write the figures of a campaign result into ``directory`` (``envelope_<signal>.png``,
     ``hist_<metric>.png`` and ``scatter_<metric>.png`` of each headline metric), then
     :data:`REPORT_NAME`; returns the paths written (the report last). Every file goes to
@@ -268,11 +272,17 @@ def report(result: Any, stats: Summary, figures: Dict[str, List[str]]) -> str:
             lines.append(f"| ... | | {len(failures) - 20} more in the table |")
         lines.append("")
     sections = (
-        ("envelope", "Envelopes over time",
-         "The 5, 50 and 95 % percentiles over the runs at each time."),
+        (
+            "envelope",
+            "Envelopes over time",
+            "The 5, 50 and 95 % percentiles over the runs at each time.",
+        ),
         ("hist", "Histograms", "Each headline metric over the successful runs."),
-        ("scatter", "Sensitivity",
-         "Each headline metric against each varied input, one point per successful run."),
+        (
+            "scatter",
+            "Sensitivity",
+            "Each headline metric against each varied input, one point per successful run.",
+        ),
     )
     for kind, title, text in sections:
         if not figures[kind]:

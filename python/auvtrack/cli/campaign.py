@@ -58,11 +58,12 @@ the study file), a [vary] table mapping field paths ("plant_params.m22",
 distribution ({{ dist = "Normal", mean = 1.0, std = 0.1 }}; Uniform, Normal,
 TruncatedNormal, LogNormal, Choice, Relative), n (Monte Carlo samples), seed, and
 optionally metrics_window = [T_A, T_B], trajectories_dt [s] and headline = [metric keys]
-(default {", ".join(HEADLINE)}). Stores the runs in DIR (campaign.json, runs/*.parquet,
-trajectories/*.zarr), shows a progress bar (on stderr, when it is a terminal), prints a summary table (mean, std, 5/50/95 %
-percentiles of the headline metrics over the successful runs, failures) and writes into
-DIR the figures (envelope_*.png, hist_*.png, scatter_*.png) and report.md (removed first,
-written last). Executors: {", ".join(EXECUTORS)}.
+(default {", ".join(HEADLINE)}).
+Stores the runs in DIR (campaign.json, runs/*.parquet, trajectories/*.zarr), shows a progress bar (on stderr, when it is a terminal), prints a
+summary table (mean, std, 5/50/95 % percentiles of the headline metrics over the
+successful runs, failures) and writes into DIR the figures (envelope_*.png,
+hist_*.png, scatter_*.png) and report.md (removed first, written last).
+Executors: {", ".join(EXECUTORS)}.
 
 examples:
   auvtrack campaign examples/campaigns/paper_uncertainty.toml --out study
@@ -107,10 +108,10 @@ def add_parser(sub: Any) -> None:
         metavar="N",
         help="Monte Carlo samples instead of the study's n (a quick look at a big study)",
     )
+    p.add_argument("--resume", action="store_true", help="complete the campaign stored in DIR")
     p.add_argument(
-        "--resume", action="store_true", help="complete the campaign stored in DIR"
+        "-q", "--quiet", action="store_true", help="no progress bar, no summary on stdout"
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary on stdout")
     p.set_defaults(func=run)
 
 
@@ -155,22 +156,30 @@ def _token(value: Any, where: str) -> str:
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def _base_argv(base: Dict[str, Any], parser: argparse.ArgumentParser, where: str,
-               folder: str) -> List[str]:
+def _base_argv(
+    base: Dict[str, Any], parser: argparse.ArgumentParser, where: str, folder: str
+) -> List[str]:
     """The ``simulate`` command line the [base] table stands for."""
-    actions = {a.option_strings[-1][2:]: a for a in parser._actions
-               if a.option_strings and a.option_strings[-1].startswith("--")}
+    actions = {
+        a.option_strings[-1][2:]: a
+        for a in parser._actions
+        if a.option_strings and a.option_strings[-1].startswith("--")
+    }
     argv: List[str] = []
     for key, value in base.items():
         name = key.replace("_", "-")
         at = f"{where} [base] {key}"
         if name in OUTPUT_OPTIONS:
-            raise UsageError(f"{at}: an output option of simulate, not part of the scenario "
-                             "(the study's metrics_window sets the metrics window)")
+            raise UsageError(
+                f"{at}: an output option of simulate, not part of the scenario "
+                "(the study's metrics_window sets the metrics window)"
+            )
         action = actions.get(name)
         if action is None or name == "help":
-            raise UsageError(f"{at}: unknown key (the [base] keys are the options of "
-                             f"'{PROG} simulate' without the leading --)")
+            raise UsageError(
+                f"{at}: unknown key (the [base] keys are the options of "
+                f"'{PROG} simulate' without the leading --)"
+            )
         flag = action.option_strings[-1]
         if action.nargs == 0:
             if not isinstance(value, bool):
@@ -180,8 +189,10 @@ def _base_argv(base: Dict[str, Any], parser: argparse.ArgumentParser, where: str
             items = value.items() if isinstance(value, dict) else None
             if items is None:
                 if not isinstance(value, list):
-                    raise UsageError(f"{at}: expected a table {{NAME = VALUE}} or a list "
-                                     f"of \"NAME=VALUE\" (got {shown(value)})")
+                    raise UsageError(
+                        f"{at}: expected a table {{NAME = VALUE}} or a list "
+                        f'of "NAME=VALUE" (got {shown(value)})'
+                    )
                 texts = [_token(v, at) for v in value]
             else:
                 texts = [f"{k}={_token(v, f'{at}.{k}')}" for k, v in items]
@@ -210,10 +221,14 @@ def _distribution(spec: Dict[str, Any], at: str) -> Any:
     allowed = [p for p in inspect.signature(cls).parameters]
     unknown = [k for k in spec if k not in allowed]
     if unknown:
-        raise UsageError(f"{at}: {kind} has no argument {shown(unknown[0])} "
-                         f"(it takes {', '.join(allowed)})")
-    missing = [k for k, p in inspect.signature(cls).parameters.items()
-               if p.default is inspect.Parameter.empty and k not in spec]
+        raise UsageError(
+            f"{at}: {kind} has no argument {shown(unknown[0])} (it takes {', '.join(allowed)})"
+        )
+    missing = [
+        k
+        for k, p in inspect.signature(cls).parameters.items()
+        if p.default is inspect.Parameter.empty and k not in spec
+    ]
     if missing:
         raise UsageError(f"{at}: {kind} needs {', '.join(missing)}")
     try:
@@ -224,8 +239,9 @@ def _distribution(spec: Dict[str, Any], at: str) -> Any:
 
 def _vary(vary: Any, where: str) -> Dict[str, Any]:
     if not isinstance(vary, dict) or not vary:
-        raise UsageError(f"{where}: [vary] must be a table of at least one field path "
-                         f"(got {shown(vary)})")
+        raise UsageError(
+            f"{where}: [vary] must be a table of at least one field path (got {shown(vary)})"
+        )
     out: Dict[str, Any] = {}
     for path, spec in vary.items():
         at = f"{where} [vary] {path}"
@@ -234,8 +250,10 @@ def _vary(vary: Any, where: str) -> Dict[str, Any]:
         elif isinstance(spec, list):
             out[path] = spec
         else:
-            raise UsageError(f"{at}: expected a list (a grid axis) or a table with dist = ... "
-                             f"(got {shown(spec)})")
+            raise UsageError(
+                f"{at}: expected a list (a grid axis) or a table with dist = ... "
+                f"(got {shown(spec)})"
+            )
     return out
 
 
@@ -259,17 +277,18 @@ def read_study(filename: str, n: Optional[int] = None) -> Study:
     """The study file ``filename`` (``n`` overrides its n); every problem a UsageError
     naming the file and the key."""
     from .. import campaign as c
+    from ..campaign._report import HEADLINE
     from ..result import METRIC_UNITS
     from . import simulate
-    from ..campaign._report import HEADLINE
     from .options import read_text_file, read_toml
 
     where = filename
     data = read_toml(read_text_file(filename, "STUDY.toml", "a TOML file", "a study file"), where)
     unknown = [k for k in data if k not in STUDY_KEYS]
     if unknown:
-        raise UsageError(f"{where}: unknown key {shown(unknown[0])} (allowed: "
-                         f"{', '.join(STUDY_KEYS)})")
+        raise UsageError(
+            f"{where}: unknown key {shown(unknown[0])} (allowed: {', '.join(STUDY_KEYS)})"
+        )
     base_table = data.get("base", {})
     if not isinstance(base_table, dict):
         raise UsageError(f"{where}: base must be a table [base] (got {shown(base_table)})")
@@ -304,12 +323,14 @@ def read_study(filename: str, n: Optional[int] = None) -> Study:
         tdt = _number(tdt, f"{where} trajectories_dt", POSITIVE)
     headline = data.get("headline", list(HEADLINE))
     if not isinstance(headline, list) or not headline:
-        raise UsageError(f"{where} headline: expected a list of metric keys "
-                         f"(got {shown(headline)})")
+        raise UsageError(
+            f"{where} headline: expected a list of metric keys (got {shown(headline)})"
+        )
     for key in headline:
         if key not in METRIC_UNITS:
-            raise UsageError(f"{where} headline: {shown(key)} is not a metric key "
-                             "(docs/guidance.md#metrics)")
+            raise UsageError(
+                f"{where} headline: {shown(key)} is not a metric key (docs/guidance.md#metrics)"
+            )
     return Study(campaign, float(tdt), tuple(headline))
 
 
@@ -324,8 +345,9 @@ def _executor(args: argparse.Namespace) -> Tuple[str, Any]:
     try:
         from distributed import Client
     except ImportError as exc:
-        raise CommandError(f"--scheduler needs dask.distributed: pip install "
-                           f"'auvtrack[dask]' ({exc})") from None
+        raise CommandError(
+            f"--scheduler needs dask.distributed: pip install 'auvtrack[dask]' ({exc})"
+        ) from None
     try:
         return "dask", Client(args.scheduler, timeout=30)
     except (OSError, TimeoutError, ValueError) as exc:
@@ -347,8 +369,10 @@ def run(args: argparse.Namespace) -> int:
     study = read_study(args.study, args.n)
     out = args.out
     if os.path.exists(os.path.join(out, DEFINITION)) and not args.resume:
-        raise UsageError(f"--out {out} already holds a campaign: --resume completes it, "
-                         "or choose another directory")
+        raise UsageError(
+            f"--out {out} already holds a campaign: --resume completes it, "
+            "or choose another directory"
+        )
     make_directory(out)
     try:
         _report.remove_report(out)  # before the runs: no report beside a partial set
