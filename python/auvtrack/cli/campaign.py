@@ -59,10 +59,11 @@ distribution ({{ dist = "Normal", mean = 1.0, std = 0.1 }}; Uniform, Normal,
 TruncatedNormal, LogNormal, Choice, Relative), n (Monte Carlo samples), seed, and
 optionally metrics_window = [T_A, T_B], trajectories_dt [s] and headline = [metric keys]
 (default {", ".join(HEADLINE)}).
-Stores the runs in DIR (campaign.json, runs/*.parquet, trajectories/*.zarr), shows a progress bar (on stderr, when it is a terminal), prints a
-summary table (mean, std, 5/50/95 % percentiles of the headline metrics over the
-successful runs, failures) and writes into DIR the figures (envelope_*.png,
-hist_*.png, scatter_*.png) and report.md (removed first, written last).
+Stores the runs in DIR (campaign.json, runs/*.parquet, trajectories/*.zarr), shows a
+progress bar (on stderr, when it is a terminal), prints a summary table (mean, std,
+5/50/95 % percentiles of the headline metrics over the successful runs, failures) and
+writes into DIR the figures (envelope_*.png, hist_*.png, scatter_*.png) and report.md
+(removed first, written last).
 Executors: {", ".join(EXECUTORS)}.
 
 examples:
