@@ -309,3 +309,27 @@ def test_help_lists_the_command():
     assert re.search(r"^\s+campaign\s", proc.stdout, re.M), proc.stdout
     proc = run("campaign", "--help")
     assert proc.returncode == 0 and "--resume" in proc.stdout and "--n N" in proc.stdout
+
+
+def test_envelopes_are_the_percentiles_over_time(tmp_path):
+    base = at.Scenario.paper().replace(t_end=6.0, initial_error=(0.5, 1.0, 1.0))
+    campaign = at.Campaign(base, {"plant_params.m22": dist.Relative(0.2)}, n=4, seed=2)
+    result = campaign.run(executor="serial", out=tmp_path / "o", trajectories_dt=0.5,
+                          progress=False)
+    figures = _report._envelopes(result)
+    assert set(figures) == set(_report.ENVELOPES)
+    ds = result.trajectories
+    t = ds["time"].values
+    assert t[-1] == pytest.approx(6.0)
+    e_p = np.hypot(ds["x_e"].values, ds["y_e"].values)
+    lines = figures["e_p"].axes[0].get_lines()
+    assert len(lines) == 3
+    for q, line in zip(_report.PERCENTILES, lines):
+        assert np.array_equal(line.get_xdata(), t)
+        assert np.array_equal(line.get_ydata(), np.percentile(e_p, q, axis=0))
+    # the cross-track error on a circle: the distance to its centre minus the radius
+    # (centre at the origin, radius 10 m; the paper circle is travelled clockwise, so
+    # outside is to the left, positive)
+    radial = np.hypot(ds["x"].values, ds["y"].values) - 10.0
+    median = figures["path_error"].axes[0].get_lines()[1].get_ydata()
+    assert np.allclose(median, np.percentile(radial, 50, axis=0), atol=1e-9)

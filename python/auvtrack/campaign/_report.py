@@ -160,9 +160,14 @@ def _envelopes(result: Any) -> Dict[str, Any]:
     ok = set(int(r) for r in result.table.loc[result.table["status"] == "ok", "run"])
     if ds is None or not ok:
         return {}
-    derived = ds[[]].assign(
-        e_p=(("run", "time"), np.hypot(ds["x_e"].values, ds["y_e"].values)),
-        path_error=(("run", "time"), _path_error(result.campaign, ds)),
+    import xarray as xr
+
+    derived = xr.Dataset(
+        {
+            "e_p": (("run", "time"), np.hypot(ds["x_e"].values, ds["y_e"].values)),
+            "path_error": (("run", "time"), _path_error(result.campaign, ds)),
+        },
+        coords={"run": ds["run"].values, "time": ds["time"].values},
     )
     view = CampaignResult(result.campaign, result.table, derived)
     figures = {}
@@ -175,6 +180,7 @@ def _envelopes(result: Any) -> Dict[str, Any]:
         ax = fig.axes[0]
         ax.set_ylabel(label.rsplit(" [", 1)[0].split(":")[0] + " [m]")
         ax.set_title(f"{name}: {', '.join(f'{q} %' for q in PERCENTILES)} of {len(ok)} runs")
+        fig.tight_layout()
         figures[name] = fig
     return figures
 

@@ -132,21 +132,17 @@ class Study:
     headline: Tuple[str, ...]
 
 
-class _BaseParser(Parser):
-    """The simulate parser, its errors raised as UsageError naming the study's [base]."""
-
-    where = ""
-
-    def error(self, message: str) -> Any:
-        raise UsageError(f"{self.where} [base]: {message}")
-
-
 def _simulate_parser(where: str) -> argparse.ArgumentParser:
+    """The ``simulate`` command's parser, its errors raised as UsageError naming the
+    study file's [base] table."""
     from . import simulate
 
-    _BaseParser.where = where
-    top = _BaseParser(prog=PROG, add_help=False)
-    sub = top.add_subparsers(dest="command", parser_class=_BaseParser)
+    class BaseParser(Parser):
+        def error(self, message: str) -> Any:
+            raise UsageError(f"{where} [base]: {message}")
+
+    top = BaseParser(prog=PROG, add_help=False)
+    sub = top.add_subparsers(dest="command", parser_class=BaseParser)
     simulate.add_parser(sub)
     return sub.choices["simulate"]
 
@@ -213,7 +209,7 @@ def _distribution(spec: Dict[str, Any], at: str) -> Any:
 
     spec = dict(spec)
     kind = spec.pop("dist", None)
-    names = ("Uniform", "Normal", "TruncatedNormal", "LogNormal", "Choice", "Relative")
+    names = [n for n in dist.__all__ if n not in ("Distribution", "from_dict")]
     if kind not in names:
         raise UsageError(f"{at}: dist must be one of {', '.join(names)} (got {shown(kind)})")
     import inspect
