@@ -150,6 +150,27 @@ constexpr std::size_t kClockInterval = 64;
 constexpr std::chrono::milliseconds kInterruptCheckPeriod{100};
 void check_interrupt();
 
+/// The Ctrl-C cadence above for a loop over output points 0, 1, 2, ... (GIL released):
+/// point(i) at each of them calls check_interrupt() when it is due.
+class InterruptPoll {
+ public:
+  void point(py::ssize_t i) {
+    if (i > 0 && std::size_t(i) % kClockInterval == 0) {
+      const auto now = std::chrono::steady_clock::now();
+      if (std::size_t(i - last_check_) >= kInterruptCheckInterval ||
+          now - last_check_time_ >= kInterruptCheckPeriod) {
+        check_interrupt();
+        last_check_ = i;
+        last_check_time_ = now;
+      }
+    }
+  }
+
+ private:
+  py::ssize_t last_check_ = 0;  ///< the point of the last interrupt check
+  std::chrono::steady_clock::time_point last_check_time_ = std::chrono::steady_clock::now();
+};
+
 /// Output signals of a long C++ run, filled point by point while the GIL is released: the
 /// rows of one (rows x n) numpy block, one allocation per call instead of one per signal
 /// (separate ~50 kB arrays were returned to the OS and page-faulted in again on every
@@ -164,15 +185,7 @@ class SignalBlock {
   py::ssize_t next() {
     if (i_ >= n_)
       throw Error(std::string(producer_) + " produced more points than its time grid has");
-    if (i_ > 0 && std::size_t(i_) % kClockInterval == 0) {
-      const auto now = std::chrono::steady_clock::now();
-      if (std::size_t(i_ - last_check_) >= kInterruptCheckInterval ||
-          now - last_check_time_ >= kInterruptCheckPeriod) {
-        check_interrupt();
-        last_check_ = i_;
-        last_check_time_ = now;
-      }
-    }
+    interrupts_.point(i_);
     return i_++;
   }
   /// Throws unless every column was written.
@@ -205,8 +218,7 @@ class SignalBlock {
   const char* producer_;
   py::array_t<double> block_;
   py::ssize_t i_ = 0;
-  py::ssize_t last_check_ = 0;  ///< the point of the last interrupt check
-  std::chrono::steady_clock::time_point last_check_time_ = std::chrono::steady_clock::now();
+  InterruptPoll interrupts_;
 };
 
 /// Every class of the module refuses use before __init__ (an instance made by
@@ -303,6 +315,14 @@ std::shared_ptr<Current> to_current(const py::object& obj, const char* name);
 /// what to_current() accepts; InvalidArgument naming known_current otherwise.
 std::shared_ptr<Current> to_known_current(const py::object& obj,
                                           const std::shared_ptr<Current>& plant);
+
+/// The metrics options of Python arguments (metrics.cpp): window None or (t_a, t_b) [s],
+/// band one number or {signal: band}, lookahead L [m], the limits, the path; validated
+/// (InvalidArgument naming the bad one).
+MetricsOptions metrics_options(const py::object& window, const py::object& band, double lookahead,
+                               const ActuatorLimits& limits, PathPtr path);
+/// {key: value} of metrics, in key order.
+py::dict metrics_dict(const Metrics& m);
 
 /// VehicleParams (vehicle.cpp) and path (path.cpp) helpers used by other files.
 PathPtr as_path(const std::shared_ptr<Path>& path, const char* name = "path");

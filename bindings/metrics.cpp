@@ -77,13 +77,8 @@ constexpr std::array<ResultColumn, 11> kResultColumns = {{
 py::dict result_metrics(const py::object& result, const py::object& window, const py::object& band,
                         double lookahead, std::optional<double> F_u_max,
                         std::optional<double> F_r_max, std::shared_ptr<Path> path) {
-  MetricsOptions o;
-  o.window = parse_window(window);
-  parse_band(band, o);
-  o.lookahead = lookahead;
-  o.limits = ActuatorLimits{F_u_max, F_r_max};
-  o.path = std::move(path);
-  o.validate();
+  const MetricsOptions o =
+      metrics_options(window, band, lookahead, ActuatorLimits{F_u_max, F_r_max}, std::move(path));
 
   const Array t = column(result, "t", "t", -1);
   const py::ssize_t n = t.shape(0);
@@ -100,13 +95,28 @@ py::dict result_metrics(const py::object& result, const py::object& window, cons
     arrays.push_back(column(c.reference ? ref : result, c.name, label, n));
     a.*c.array = arrays.back().data();
   }
-  const Metrics m = compute_metrics(a, o);
+  return metrics_dict(compute_metrics(a, o));
+}
+
+}  // namespace
+
+MetricsOptions metrics_options(const py::object& window, const py::object& band, double lookahead,
+                               const ActuatorLimits& limits, PathPtr path) {
+  MetricsOptions o;
+  o.window = parse_window(window);
+  parse_band(band, o);
+  o.lookahead = lookahead;
+  o.limits = limits;
+  o.path = std::move(path);
+  o.validate();
+  return o;
+}
+
+py::dict metrics_dict(const Metrics& m) {
   py::dict d;
   for (const auto& [key, value] : m) d[py::str(key)] = value;
   return d;
 }
-
-}  // namespace
 
 void bind_metrics(py::module_& m) {
   using namespace py::literals;

@@ -98,6 +98,45 @@ ControllerPtr as_controller(const std::shared_ptr<Controller>& c) {
   return c;
 }
 
+/// The closed-loop arguments shared by simulate() and simulate_metrics(), parsed once.
+struct ClosedLoopArgs {
+  ClosedLoopArgs(const std::shared_ptr<Path>& path_arg,
+                 const std::shared_ptr<Controller>& controller_arg,
+                 const py::object& initial_error, const py::object& initial_velocity,
+                 const py::object& initial_state, const py::object& disturbance_arg, double rtol,
+                 double atol, const std::string& method, const std::string& formulation, double t0,
+                 std::optional<double> gamma0, std::optional<double> u_R0,
+                 const py::object& current, const py::object& known_current)
+      : initial(parse_initial_condition(initial_error, initial_velocity, initial_state)),
+        setup(make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method,
+                         parse_currents(current, known_current))),
+        disturbance(to_disturbance(disturbance_arg, "disturbance")),
+        path(as_path(path_arg)),
+        controller(as_controller(controller_arg)) {}
+
+  InitialCondition initial;
+  SimulationSetup setup;
+  Disturbance disturbance;
+  PathPtr path;
+  ControllerPtr controller;
+};
+
+/// m.def(name, f) with simulate()'s arguments, then `extra` (more keyword-only arguments)
+/// and the docstring.
+template <typename F, typename... Extra>
+void def_closed_loop(py::module_& m, const char* name, F&& f, const char* doc, Extra&&... extra) {
+  using namespace py::literals;
+  m.def(name, std::forward<F>(f), "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a,
+        "initial_error"_a = py::none(), "initial_velocity"_a = "rest",
+        "initial_state"_a = py::none(), "disturbance"_a = py::none(), "rtol"_a = 1e-8,
+        "atol"_a = 1e-10, "method"_a = "adams", "formulation"_a = "sideslip", py::kw_only(),
+        "t0"_a = 0.0, "gamma0"_a = py::none(), "u_R0"_a = py::none(), "current"_a = py::none(),
+        "known_current"_a = py::none(), std::forward<Extra>(extra)..., doc);
+}
+
+/// L [m] of e_L for a controller without a look-ahead point (auvtrack.DEFAULT_LOOKAHEAD).
+constexpr double kDefaultLookahead = 1.0;
+
 // ------------------------------------------------------------------ output signals
 
 /// `path` if it has a closest point (the built-in paths), else None (Path's default
@@ -306,6 +345,23 @@ The GIL is released while the C++ core runs; Ctrl-C (KeyboardInterrupt) is honou
 every 2000 output points and at least every 0.1 s. Raises ValueError (bad argument),
 auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";
 
+const char* kSimulateMetricsDoc =
+    R"doc(The tracking metrics of a closed-loop run, computed while it integrates (docs/guidance.md#metrics).
+
+simulate_metrics(plant_params, path, controller, t_end, dt, ..., *, window=None,
+                 band=0.01, lookahead=None) -> dict
+
+The arguments of simulate() (the same run, the same grid), then those of
+auvtrack.metrics(): window None (the whole run) or (t_a, t_b) [s] inside the run; band
+the settling band [m or rad], one number or {signal: band}; lookahead L [m] of e_L
+(None: the controller's look-ahead distance, else 1 m). The saturation level is the
+controller's limits, path_error uses the path (NaN for a path without a closest point).
+Each output sample goes straight into the C++ metrics accumulator, so no output arrays
+are built: the dict (keys METRIC_UNITS, in order) equals, bit for bit,
+auvtrack.metrics(simulate(...)) of the same arguments. The GIL is released; Ctrl-C is
+honoured as in simulate(). Raises ValueError (bad argument, a window outside the run),
+auvtrack.InfeasibleReferenceError, auvtrack.SolverError.)doc";
+
 const char* kStepperDoc =
     R"doc(The closed loop of simulate() advanced piecewise (simulate() is a Stepper advanced over its grid).
 
@@ -371,8 +427,8 @@ Immutable, picklable, compared by value.)doc");
   m.attr("SIGNAL_UNITS") = units;
   m.attr("SIGNAL_DESCRIPTIONS") = descriptions;
 
-  m.def(
-      "simulate",
+  def_closed_loop(
+      m, "simulate",
       [](const VehicleParams& plant, std::shared_ptr<Path> path,
          std::shared_ptr<Controller> controller, double t_end, double dt,
          const py::object& initial_error, const py::object& initial_velocity,
@@ -380,28 +436,50 @@ Immutable, picklable, compared by value.)doc");
          const std::string& method, const std::string& formulation, double t0,
          std::optional<double> gamma0, std::optional<double> u_R0, const py::object& current,
          const py::object& known_current) {
-        const InitialCondition ic =
-            parse_initial_condition(initial_error, initial_velocity, initial_state);
-        const SimulationSetup setup = make_setup(t0, formulation, gamma0, u_R0, rtol, atol, method,
-                                                 parse_currents(current, known_current));
-        const Disturbance dist = to_disturbance(disturbance, "disturbance");
-        const PathPtr p = as_path(path);
-        const ControllerPtr c = as_controller(controller);
-        ResultColumns columns(static_cast<py::ssize_t>(time_grid_size(setup.t0, t_end, dt)),
-                              c->state_names());
+        const ClosedLoopArgs a(path, controller, initial_error, initial_velocity, initial_state,
+                               disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0,
+                               current, known_current);
+        ResultColumns columns(static_cast<py::ssize_t>(time_grid_size(a.setup.t0, t_end, dt)),
+                              a.controller->state_names());
         SolverStats stats;
         {
           py::gil_scoped_release release;
-          stats = simulate([&columns](const Sample& s) { columns.write(s); }, plant, p, c, t_end,
-                           dt, ic, setup, dist);
+          stats = simulate([&columns](const Sample& s) { columns.write(s); }, plant, a.path,
+                           a.controller, t_end, dt, a.initial, a.setup, a.disturbance);
         }
-        return columns.result(stats, *c, path);
+        return columns.result(stats, *a.controller, path);
       },
-      "plant_params"_a, "path"_a, "controller"_a, "t_end"_a, "dt"_a, "initial_error"_a = py::none(),
-      "initial_velocity"_a = "rest", "initial_state"_a = py::none(), "disturbance"_a = py::none(),
-      "rtol"_a = 1e-8, "atol"_a = 1e-10, "method"_a = "adams", "formulation"_a = "sideslip",
-      py::kw_only(), "t0"_a = 0.0, "gamma0"_a = py::none(), "u_R0"_a = py::none(),
-      "current"_a = py::none(), "known_current"_a = py::none(), kSimulateDoc);
+      kSimulateDoc);
+
+  def_closed_loop(
+      m, "simulate_metrics",
+      [](const VehicleParams& plant, std::shared_ptr<Path> path,
+         std::shared_ptr<Controller> controller, double t_end, double dt,
+         const py::object& initial_error, const py::object& initial_velocity,
+         const py::object& initial_state, const py::object& disturbance, double rtol, double atol,
+         const std::string& method, const std::string& formulation, double t0,
+         std::optional<double> gamma0, std::optional<double> u_R0, const py::object& current,
+         const py::object& known_current, const py::object& window, const py::object& band,
+         std::optional<double> lookahead) {
+        const ClosedLoopArgs a(path, controller, initial_error, initial_velocity, initial_state,
+                               disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0,
+                               current, known_current);
+        const Controller& c = *a.controller;
+        const MetricsOptions o = metrics_options(
+            window, band, lookahead.value_or(point_lookahead(c).value_or(kDefaultLookahead)),
+            c.limits(), a.path);
+        MetricsRun run;
+        {
+          py::gil_scoped_release release;
+          InterruptPoll interrupts;
+          py::ssize_t i = 0;
+          run = simulate_metrics(plant, a.path, a.controller, t_end, dt, o, a.initial, a.setup,
+                                 a.disturbance,
+                                 [&interrupts, &i](const Sample&) { interrupts.point(i++); });
+        }
+        return metrics_dict(run.metrics);
+      },
+      kSimulateMetricsDoc, "window"_a = py::none(), "band"_a = 0.01, "lookahead"_a = py::none());
 
   py::class_<Snapshot>(m, "StepperSnapshot",
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "

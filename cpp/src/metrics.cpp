@@ -360,4 +360,20 @@ Metrics compute_metrics(const std::vector<Sample>& samples, const MetricsOptions
   return acc.result();
 }
 
+MetricsRun simulate_metrics(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
+                            double t_end, double dt, const MetricsOptions& options,
+                            const InitialCondition& initial, const SimulationSetup& setup,
+                            const Disturbance& disturbance, const SampleSink& observer) {
+  MetricsAccumulator acc(options);  // validates the options before the run
+  MetricsRun run;
+  const auto sink = [&acc, &observer](const Sample& s) {
+    if (observer) observer(s);
+    acc.add(s);
+  };
+  run.stats = simulate(sink, plant, std::move(path), std::move(controller), t_end, dt, initial,
+                       setup, disturbance);
+  run.metrics = acc.result();
+  return run;
+}
+
 }  // namespace auvtrack

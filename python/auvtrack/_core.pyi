@@ -703,6 +703,33 @@ def simulate(
 ) -> SimulationResult:
     """Closed-loop simulation on the grid t0, t0 + dt, ..., t_end (GIL released)."""
 
+def simulate_metrics(
+    plant_params: VehicleParams,
+    path: Path,
+    controller: Controller,
+    t_end: float,
+    dt: float,
+    initial_error: Optional[_Vector] = None,
+    initial_velocity: Union[str, _Vector] = "rest",
+    initial_state: Optional[_Vector] = None,
+    disturbance: _Disturbance = None,
+    rtol: float = 1e-08,
+    atol: float = 1e-10,
+    method: str = "adams",
+    formulation: str = "sideslip",
+    *,
+    t0: float = 0.0,
+    gamma0: Optional[float] = None,
+    u_R0: Optional[float] = None,
+    current: _CurrentArg = None,
+    known_current: _KnownCurrentArg = None,
+    window: Optional[Tuple[float, float]] = None,
+    band: Union[float, Dict[str, float]] = 0.01,
+    lookahead: Optional[float] = None,
+) -> Dict[str, float]:
+    """The metrics of simulate() of the same arguments, computed while it integrates (no
+    output arrays); equal, bit for bit, to auvtrack.metrics of the stored run."""
+
 class InertialForce:
     """A constant force (X, Y) [N] fixed in the inertial frame, as a disturbance."""
 

@@ -179,4 +179,27 @@ Metrics compute_metrics(const MetricsArrays& arrays, const MetricsOptions& optio
 /// The metrics of a stored simulation.
 Metrics compute_metrics(const std::vector<Sample>& samples, const MetricsOptions& options = {});
 
+/// The metrics of a closed-loop run and its solver statistics (simulate_metrics).
+struct MetricsRun {
+  Metrics metrics;
+  SolverStats stats;
+};
+
+/// A metrics-only run: simulate() on the grid time_grid(setup.t0, t_end, dt) with every
+/// output sample fed to a MetricsAccumulator as it is computed, so no output arrays are
+/// built. The same numbers, bit for bit, as compute_metrics() of the stored simulate() of
+/// the same arguments (the same samples reach the same accumulator in the same order).
+/// `options` as for MetricsAccumulator (MetricsOptions::for_controller(*controller, path)
+/// gives the controller's lookahead and limits and the run's path). Throws what simulate()
+/// throws (InvalidArgument, InfeasibleReference, SolverError) and InvalidArgument
+/// ("window", ...) for a window outside the run. `observer`, when given, also sees every
+/// sample, before the accumulator (a progress or interrupt check; an exception it throws
+/// ends the run).
+MetricsRun simulate_metrics(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
+                            double t_end, double dt, const MetricsOptions& options,
+                            const InitialCondition& initial = InitialCondition::on_reference(),
+                            const SimulationSetup& setup = {},
+                            const Disturbance& disturbance = {},
+                            const SampleSink& observer = nullptr);
+
 }  // namespace auvtrack

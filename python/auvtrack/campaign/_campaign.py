@@ -18,7 +18,8 @@ import numpy as np
 from .. import _core
 from ..dist import Distribution, Relative, check_relative_base
 from ..dist import from_dict as dist_from_dict
-from ..result import METRIC_UNITS, SIGNALS, metrics
+from ..result import METRIC_UNITS, SIGNALS
+from ..result import metrics as _stored_metrics
 from ..scenario import Scenario
 from . import _storage
 from ._fields import get_field, set_field
@@ -406,9 +407,15 @@ def _run_one(
     values = campaign.values(i)
     row: Dict[str, Any] = {"run": i, **_columns(values)}
     row.update(dict.fromkeys(METRIC_UNITS, math.nan))
+    result = None
     try:
-        result = campaign._build(i, values).run()
-        row.update(metrics(result, window=campaign.window, band=campaign.band))
+        scenario = campaign._build(i, values)
+        if trajectories_dt is None:
+            # Metrics only: computed while integrating, no output arrays.
+            row.update(metrics(scenario, window=campaign.window, band=campaign.band))
+        else:
+            result = scenario.run()
+            row.update(metrics(result, window=campaign.window, band=campaign.band))
         row.update(status="ok", message="")
     except (_core.InfeasibleReferenceError, _core.SolverError) as exc:
         row.update(status=_status(exc), message=f"{type(exc).__name__}: {exc}")
@@ -417,6 +424,24 @@ def _run_one(
     if trajectories_dt is not None:
         traj = _resample(result, campaign.base, trajectories_dt)
     return row, traj
+
+
+def metrics(run: Any, window: Any, band: Any) -> Dict[str, float]:
+    """The metrics of a run: auvtrack.metrics of a stored SimulationResult, or of a
+    Scenario run metrics-only (computed while it integrates, no output arrays; the same
+    numbers, bit for bit, as auvtrack.metrics(scenario.run()))."""
+    if not isinstance(run, Scenario):
+        return _stored_metrics(run, window=window, band=band)
+    return _core.simulate_metrics(
+        run.plant_params,
+        run.path,
+        run.controller,
+        run.t_end,
+        run.dt,
+        **run._kwargs(),
+        window=window,
+        band=band,
+    )
 
 
 def _resample(result: Any, base: Scenario, tdt: float) -> Tuple[np.ndarray, np.ndarray]:
