@@ -19,6 +19,7 @@ add_library(auvtrack STATIC
   src/signals.cpp
   src/current.cpp
   src/metrics.cpp
+  src/batch.cpp
 )
 add_library(auvtrack::auvtrack ALIAS auvtrack)
 target_include_directories(auvtrack PUBLIC
@@ -26,7 +27,8 @@ target_include_directories(auvtrack PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(auvtrack PUBLIC cxx_std_17)
-target_link_libraries(auvtrack PUBLIC Eigen3::Eigen PRIVATE auvtrack_sundials)
+find_package(Threads REQUIRED)  # run_batch's worker threads
+target_link_libraries(auvtrack PUBLIC Eigen3::Eigen Threads::Threads PRIVATE auvtrack_sundials)
 # Static library: its users must link SUNDIALS too (exported as a link-only dependency).
 target_link_libraries(auvtrack INTERFACE $<LINK_ONLY:auvtrack_sundials>)
 target_compile_options(auvtrack PRIVATE -Wall -Wextra -Wpedantic)

@@ -29,6 +29,7 @@ set(AUVTRACK_CPP_TESTS
   test_metrics
   test_los
   test_adaptive
+  test_batch
 )
 
 # Per-test limit: the unoptimized sanitizer build runs the solver-heavy tests (an

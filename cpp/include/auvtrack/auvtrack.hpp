@@ -2,6 +2,7 @@
 /// @file auvtrack.hpp
 /// Umbrella header of auvtrack: trajectory tracking for an underactuated planar AUV.
 #include <auvtrack/adaptive.hpp>
+#include <auvtrack/batch.hpp>
 #include <auvtrack/controller.hpp>
 #include <auvtrack/errors.hpp>
 #include <auvtrack/integrator.hpp>
