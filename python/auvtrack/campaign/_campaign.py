@@ -527,6 +527,9 @@ def _drain(
     """Hand each finished future to ``done`` until all are; on a stop request cancel the
     ones not started, finish the others, then raise KeyboardInterrupt."""
     pending = list(futures)
+    # concurrent.futures: block until one finishes (waking this thread every 5 ms took the
+    # GIL from the workers' Python part of each run); other futures (Dask's): poll.
+    blocking = all(isinstance(f, cf.Future) for f in pending)
     try:
         while pending:
             if interrupts.requested:
@@ -539,7 +542,10 @@ def _drain(
                 raise KeyboardInterrupt
             finished = [f for f in pending if f.done()]
             if not finished:
-                time.sleep(0.005)
+                if blocking:
+                    cf.wait(pending, timeout=0.1, return_when=cf.FIRST_COMPLETED)
+                else:
+                    time.sleep(0.005)
             for future in finished:
                 # Dropped once handled: a finished chunk's rows do not stay in memory.
                 pending.remove(future)
