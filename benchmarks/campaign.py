@@ -205,7 +205,8 @@ def main():
               f"{r['runs_per_s_per_worker']:9.1f} {r['speedup_vs_threads_1']:8.2f} "
               f"{r['overhead_per_run_ms']:16.3f}")
     if ex["dask_cluster_startup_s"] is not None:
-        print(f"  dask LocalCluster start-up (excluded above): {ex['dask_cluster_startup_s']:.2f} s;"
+        print("  dask LocalCluster start-up (excluded above): "
+              f"{ex['dask_cluster_startup_s']:.2f} s;"
               f" dask / threads wall: {ex['dask_over_threads_wall']:.2f}")
     print(f"load after: {loadavg()}")
     if args.json:

@@ -322,7 +322,7 @@ class Campaign:
         trajectories = None
         if datasets:
             xr = _storage.need("xarray")
-            trajectories = xr.concat(datasets, dim="run").sortby("run")
+            trajectories = xr.concat(datasets, dim="run", join="outer").sortby("run")
         return CampaignResult(self, table, trajectories)
 
     def _prepare(self, out: Path, trajectories_dt: Optional[float], resume: bool) -> Any:
