@@ -101,10 +101,10 @@ ControllerPtr as_controller(const std::shared_ptr<Controller>& c) {
 /// The closed-loop arguments shared by simulate() and simulate_metrics(), parsed once.
 struct ClosedLoopArgs {
   ClosedLoopArgs(const std::shared_ptr<Path>& path_arg,
-                 const std::shared_ptr<Controller>& controller_arg,
-                 const py::object& initial_error, const py::object& initial_velocity,
-                 const py::object& initial_state, const py::object& disturbance_arg, double rtol,
-                 double atol, const std::string& method, const std::string& formulation, double t0,
+                 const std::shared_ptr<Controller>& controller_arg, const py::object& initial_error,
+                 const py::object& initial_velocity, const py::object& initial_state,
+                 const py::object& disturbance_arg, double rtol, double atol,
+                 const std::string& method, const std::string& formulation, double t0,
                  std::optional<double> gamma0, std::optional<double> u_R0,
                  const py::object& current, const py::object& known_current)
       : initial(parse_initial_condition(initial_error, initial_velocity, initial_state)),

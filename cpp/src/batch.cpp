@@ -39,13 +39,12 @@ BatchOutcome failed(std::size_t index, BatchStatus status, const char* kind, con
 
 BatchOutcome run_one(const BatchRun& run, std::size_t index) {
   try {
-    if (!run.controller)
-      throw InvalidArgument("controller", "must be a controller, got null");
+    if (!run.controller) throw InvalidArgument("controller", "must be a controller, got null");
     if (!run.path) throw InvalidArgument("path", "must be a path, got null");
     const MetricsOptions options =
         run.metrics ? *run.metrics : MetricsOptions::for_controller(*run.controller, run.path);
-    MetricsRun r = simulate_metrics(run.plant, run.path, run.controller, run.t_end, run.dt,
-                                    options, run.initial, run.setup, run.disturbance);
+    MetricsRun r = simulate_metrics(run.plant, run.path, run.controller, run.t_end, run.dt, options,
+                                    run.initial, run.setup, run.disturbance);
     BatchOutcome o;
     o.index = index;
     o.metrics = std::move(r.metrics);
@@ -60,7 +59,8 @@ BatchOutcome run_one(const BatchRun& run, std::size_t index) {
   } catch (const std::exception& e) {
     return failed(index, BatchStatus::Error, "Error", e.what());
   } catch (...) {
-    return failed(index, BatchStatus::Error, "Error", "an exception not derived from std::exception");
+    return failed(index, BatchStatus::Error, "Error",
+                  "an exception not derived from std::exception");
   }
 }
 

@@ -29,8 +29,8 @@ int main() {
     run.controller = controller;
     run.t_end = 120.0;
     run.dt = 0.1;
-    run.initial = InitialCondition::from_pose_error(
-        Vector3(offset(rng), offset(rng), 0.5 * offset(rng)));
+    run.initial =
+        InitialCondition::from_pose_error(Vector3(offset(rng), offset(rng), 0.5 * offset(rng)));
   }
 
   // The sink is called one outcome at a time (run_batch serializes it): no locking here.

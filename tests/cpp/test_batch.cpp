@@ -27,8 +27,8 @@ ControllerPtr look_ahead(double kp = 25.0) {
   for (std::size_t k = 0; k < a.size(); ++k) {
     const bool both_nan = std::isnan(a[k].second) && std::isnan(b[k].second);
     if (a[k].first != b[k].first || !(a[k].second == b[k].second || both_nan))
-      return ::testing::AssertionFailure() << a[k].first << " = " << a[k].second << " vs "
-                                           << b[k].first << " = " << b[k].second;
+      return ::testing::AssertionFailure()
+             << a[k].first << " = " << a[k].second << " vs " << b[k].first << " = " << b[k].second;
   }
   return ::testing::AssertionSuccess();
 }
@@ -56,8 +56,8 @@ std::vector<BatchRun> mixed_runs() {
   runs[1].setup.known_current = runs[1].setup.current;
   ActuatorLimits lim;
   lim.F_u_max = 150.0;
-  runs[4].controller = std::make_shared<InverseDynamicsController>(kPaper, Vector2(25, 25),
-                                                                   Vector2(5, 5), 0.8, lim);
+  runs[4].controller =
+      std::make_shared<InverseDynamicsController>(kPaper, Vector2(25, 25), Vector2(5, 5), 0.8, lim);
   MetricsOptions o = MetricsOptions::for_controller(*runs[5].controller, runs[5].path);
   o.window = std::make_pair(2.5, 20.0);
   runs[5].metrics = o;
@@ -102,8 +102,8 @@ TEST(SimulateMetrics, ObserverSeesEverySampleAndRejectsBadOptions) {
   EXPECT_EQ(seen, 21u);
   MetricsOptions late;
   late.window = std::make_pair(5.0, 20.0);  // beyond t_end
-  EXPECT_TRUE(throws_invalid([&] { simulate_metrics(kPaper, circle(), ctrl, 10.0, 0.5, late); },
-                             "window"));
+  EXPECT_TRUE(
+      throws_invalid([&] { simulate_metrics(kPaper, circle(), ctrl, 10.0, 0.5, late); }, "window"));
   MetricsOptions bad;
   bad.lookahead = -1.0;
   EXPECT_TRUE(throws_invalid([&] { simulate_metrics(kPaper, circle(), ctrl, 10.0, 0.5, bad); },

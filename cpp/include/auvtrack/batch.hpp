@@ -28,11 +28,11 @@ namespace auvtrack {
 
 /// One closed-loop run of a batch: the arguments of simulate_metrics().
 struct BatchRun {
-  VehicleParams plant{};       ///< the simulated vehicle
-  PathPtr path;                ///< the path (non-null)
-  ControllerPtr controller;    ///< the controller (non-null)
-  double t_end = 0;            ///< end of the output grid [s] (> setup.t0)
-  double dt = 0;               ///< output step [s], in (0, t_end - t0]
+  VehicleParams plant{};     ///< the simulated vehicle
+  PathPtr path;              ///< the path (non-null)
+  ControllerPtr controller;  ///< the controller (non-null)
+  double t_end = 0;          ///< end of the output grid [s] (> setup.t0)
+  double dt = 0;             ///< output step [s], in (0, t_end - t0]
   InitialCondition initial = InitialCondition::on_reference();
   SimulationSetup setup{};
   Disturbance disturbance{};
@@ -58,8 +58,8 @@ struct BatchOutcome {
   BatchStatus status = BatchStatus::Ok;
   /// Empty when Ok; else "<error class>: <what()>" (e.g. "InfeasibleReference: ...").
   std::string message;
-  Metrics metrics;     ///< the run's metrics when Ok, else empty
-  SolverStats stats;   ///< the run's solver statistics when Ok, else zero
+  Metrics metrics;    ///< the run's metrics when Ok, else empty
+  SolverStats stats;  ///< the run's solver statistics when Ok, else zero
 };
 
 /// Receives each outcome as its run finishes.

@@ -198,8 +198,7 @@ struct MetricsRun {
 MetricsRun simulate_metrics(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
                             double t_end, double dt, const MetricsOptions& options,
                             const InitialCondition& initial = InitialCondition::on_reference(),
-                            const SimulationSetup& setup = {},
-                            const Disturbance& disturbance = {},
+                            const SimulationSetup& setup = {}, const Disturbance& disturbance = {},
                             const SampleSink& observer = nullptr);
 
 }  // namespace auvtrack
