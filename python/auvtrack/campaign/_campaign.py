@@ -485,6 +485,11 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+#: Chunks submitted per worker at a time: enough to keep every worker busy while the
+#: finished ones are stored, few enough that results never pile up unstored.
+_WINDOW_PER_WORKER = 2
+
+
 class _Interrupts:
     """While a campaign runs in the main thread, the first SIGINT (Ctrl-C) only asks it to
     stop: no new chunk starts, the chunks in flight finish and are kept, then
@@ -519,40 +524,56 @@ class _Interrupts:
 
 
 def _drain(
-    futures: Dict[Any, List[int]],
+    chunks: List[List[int]],
+    window: int,
+    submit: Callable[[List[int]], Any],
     interrupts: _Interrupts,
     done: Callable[[List[int], Any], None],
     cancel: Callable[[List[Any]], None],
 ) -> None:
-    """Hand each finished future to ``done`` until all are; on a stop request cancel the
-    ones not started, finish the others, then raise KeyboardInterrupt."""
-    pending = list(futures)
+    """Submit the chunks, at most ``window`` in flight, and hand each finished one to
+    ``done`` (stored before the next is submitted, so finished results never pile up in
+    memory when storing is slower than running). On a stop request submit no more,
+    cancel the ones not started, finish the others, then raise KeyboardInterrupt."""
+    queue = iter(chunks)
+    futures: Dict[Any, List[int]] = {}
+
+    def top_up() -> None:
+        while len(futures) < window:
+            runs = next(queue, None)
+            if runs is None:
+                return
+            futures[submit(runs)] = runs
+
+    top_up()
     # concurrent.futures: block until one finishes (waking this thread every 5 ms took the
     # GIL from the workers' Python part of each run); other futures (Dask's): poll.
-    blocking = all(isinstance(f, cf.Future) for f in pending)
+    blocking = all(isinstance(f, cf.Future) for f in futures)
     try:
-        while pending:
+        while futures:
             if interrupts.requested:
+                pending = list(futures)
                 cancel(pending)
-                pending = [f for f in pending if not f.cancelled()]
                 interrupts.requested = False  # a second Ctrl-C now raises at once
                 for future in pending:
-                    done(futures.pop(future), future.result())
-                pending = []
+                    runs = futures.pop(future)
+                    if not future.cancelled():
+                        done(runs, future.result())
                 raise KeyboardInterrupt
-            finished = [f for f in pending if f.done()]
+            finished = [f for f in futures if f.done()]
             if not finished:
                 if blocking:
-                    cf.wait(pending, timeout=0.1, return_when=cf.FIRST_COMPLETED)
+                    cf.wait(list(futures), timeout=0.1, return_when=cf.FIRST_COMPLETED)
                 else:
                     time.sleep(0.005)
             for future in finished:
                 # Dropped once handled: a finished chunk's rows do not stay in memory.
-                pending.remove(future)
                 done(futures.pop(future), future.result())
             del finished
+            if not interrupts.requested:
+                top_up()
     except BaseException:
-        cancel(pending)
+        cancel(list(futures))
         raise
 
 
@@ -581,11 +602,14 @@ def _execute(
             else:
                 pool = cf.ProcessPoolExecutor(max_workers=workers, initializer=_ignore_sigint)
             with pool:
-                futures = {
-                    pool.submit(_run_chunk, campaign, runs, trajectories_dt): runs
-                    for runs in chunks
-                }
-                _drain(futures, interrupts, done, lambda fs: [f.cancel() for f in fs])
+                _drain(
+                    chunks,
+                    _WINDOW_PER_WORKER * workers,
+                    lambda runs: pool.submit(_run_chunk, campaign, runs, trajectories_dt),
+                    interrupts,
+                    done,
+                    lambda fs: [f.cancel() for f in fs],
+                )
         interrupts.check()  # a stop asked for while the last chunks were being stored
 
 
@@ -613,13 +637,19 @@ def _execute_dask(
         client = own[1]
     try:
         scattered = client.scatter(campaign, broadcast=True)
-        futures = {
-            client.submit(_run_chunk, scattered, runs, trajectories_dt, pure=False): runs
-            for runs in chunks
-        }
         # A Dask future counts as cancelled only once the scheduler says so; the ones not
         # yet running are dropped with it.
-        _drain(futures, interrupts, done, lambda fs: client.cancel([f for f in fs if not f.done()]))
+        # the window follows the cluster's size (a client's cluster may be far larger than
+        # the local worker count)
+        slots = max(workers, sum(client.nthreads().values()))
+        _drain(
+            chunks,
+            _WINDOW_PER_WORKER * slots,
+            lambda runs: client.submit(_run_chunk, scattered, runs, trajectories_dt, pure=False),
+            interrupts,
+            done,
+            lambda fs: client.cancel([f for f in fs if not f.done()]),
+        )
     finally:
         if own is not None:
             own[1].close()
