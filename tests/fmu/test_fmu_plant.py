@@ -274,23 +274,27 @@ def test_current_change_between_steps_keeps_the_relative_velocities(fmus):
     np.testing.assert_array_equal(runs[0], runs[1])
 
 
-def test_fmu_state_holds_the_current(fmus):
-    """fmi2GetFMUstate after a current change, serialized and restored in a fresh
-    instance: the held current comes back (u, v over ground and the re-run agree)."""
+@pytest.mark.parametrize("held, signals", [
+    ({"V_cx": 0.25, "V_cy": -0.15}, STATE + ("u_r", "v_r")),  # the current
+    ({"X_I": 15.0, "Y_I": -8.0}, STATE),  # the inertial force
+], ids=["current", "inertial_force"])
+def test_fmu_state_holds_the_held_inputs(fmus, held, signals):
+    """fmi2GetFMUstate after an input change, serialized and restored in a fresh instance:
+    the held inputs come back and the re-run equals the first one to the solver tolerance."""
     state = (0.0, 0.0, 0.4, 0.3, 0.0, 0.0)
     cs = Instance(fmus["AUVPlant"]).initialize(start_values(state, (30.0, 1.0)))
     cs.run(0.0, 2.0, 0.1, STATE)
-    cs.set(V_cx=0.25, V_cy=-0.15)
+    cs.set(**held)
     cs.fmu.doStep(currentCommunicationPoint=2.0, communicationStepSize=0.1)
     saved = cs.fmu.serializeFMUstate(cs.fmu.getFMUstate())
-    first = cs.run(2.1, 5.1, 0.1, STATE + ("u_r", "v_r"))
+    first = cs.run(2.1, 5.1, 0.1, signals)
     other = Instance(fmus["AUVPlant"]).initialize()
     other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(saved))
-    np.testing.assert_array_equal(other.get(("V_cx", "V_cy")), [0.25, -0.15])
-    again = other.run(2.1, 5.1, 0.1, STATE + ("u_r", "v_r"))
+    np.testing.assert_array_equal(other.get(tuple(held)), list(held.values()))
+    again = other.run(2.1, 5.1, 0.1, signals)
     np.testing.assert_array_equal(again[0], first[0])
     # a restore restarts CVODE: equal to the solver tolerance over the 3 s re-run
-    assert np.all(np.abs(again - first) <= rerun_bounds(STATE + ("u_r", "v_r"), 3.0))
+    assert np.all(np.abs(again - first) <= rerun_bounds(signals, 3.0))
     cs.free()
     other.free()
 
@@ -338,21 +342,3 @@ def test_model_exchange_derivatives_with_an_inertial_force(fmus):
     me.free()
 
 
-def test_fmu_state_holds_the_inertial_force(fmus):
-    """The co-simulation FMU state holds the held X_I, Y_I: restored into a fresh instance,
-    the re-run equals the first one to the solver tolerance."""
-    state = (0.0, 0.0, 0.4, 0.3, 0.0, 0.0)
-    cs = Instance(fmus["AUVPlant"]).initialize(start_values(state, (30.0, 1.0)))
-    cs.run(0.0, 2.0, 0.1, STATE)
-    cs.set(X_I=15.0, Y_I=-8.0)
-    cs.fmu.doStep(currentCommunicationPoint=2.0, communicationStepSize=0.1)
-    saved = cs.fmu.serializeFMUstate(cs.fmu.getFMUstate())
-    first = cs.run(2.1, 5.1, 0.1, STATE)
-    other = Instance(fmus["AUVPlant"]).initialize()
-    other.fmu.setFMUstate(other.fmu.deSerializeFMUstate(saved))
-    np.testing.assert_array_equal(other.get(("X_I", "Y_I")), [15.0, -8.0])
-    again = other.run(2.1, 5.1, 0.1, STATE)
-    np.testing.assert_array_equal(again[0], first[0])
-    assert np.all(np.abs(again - first) <= rerun_bounds(STATE, 3.0))
-    cs.free()
-    other.free()
