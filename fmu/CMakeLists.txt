@@ -1,10 +1,9 @@
 # FMI 2.0 FMUs: AUVClosedLoop, AUVPlant, AUVTracker (docs/theory.md#fmus).
 #
 # Output: <build>/fmus/<Name>.fmu (modelDescription.xml, binaries/<platform>/<Name>.so,
-# documentation/index.html), <build>/fmus/<Name>_ref.csv (the DefaultExperiment run with
-# the default values, every 1 s, computed by the description program through the same
-# Model adapter: a reference for importers' cross-checks) and
-# <build>/fmus/runtime-dependencies.txt (the shared libraries beyond libc/libm the
+# documentation/index.html), the cross-check files <build>/fmus/<Name>_ref.csv,
+# _ref.opt, _in.csv (fmu/crosscheck.cmake), <build>/fmus/AUVPlantTracker.ssp
+# (fmu/ssp.cmake) and <build>/fmus/runtime-dependencies.txt (the shared libraries beyond libc/libm the
 # binaries need; empty unless SUNDIALS is MPI-enabled).
 #
 # The FMI headers come from the installed fmpy package (fmpy/c-code), located with the
@@ -163,11 +162,9 @@ function(auvtrack_add_fmu name)
   set(fmu "${AUVTRACK_FMU_DIR}/${name}.fmu")
   add_custom_command(
     OUTPUT "${fmu}" "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md"
-           "${AUVTRACK_FMU_DIR}/${name}_ref.csv"
     COMMAND "${CMAKE_COMMAND}" -E make_directory "${stage}/binaries/${AUVTRACK_FMU_PLATFORM}"
     COMMAND $<TARGET_FILE:${name}_describe> "${stage}" --description "${src}/description.html"
-            --markdown "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md"
-            --reference "${AUVTRACK_FMU_DIR}/${name}_ref.csv" ${_describe_deps}
+            --markdown "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md" ${_describe_deps}
     COMMAND "${CMAKE_COMMAND}" -E copy $<TARGET_FILE:${name}>
             "${stage}/binaries/${AUVTRACK_FMU_PLATFORM}/${name}.so"
     COMMAND "${CMAKE_COMMAND}" -E rm -f "${fmu}"
@@ -180,12 +177,15 @@ function(auvtrack_add_fmu name)
     COMMENT "Packaging ${name}.fmu"
     VERBATIM)
   add_custom_target(${name}_fmu ALL DEPENDS "${fmu}")
-  set(_fmu_files ${_fmu_files} "${fmu}" "${AUVTRACK_FMU_DIR}/${name}_ref.csv" PARENT_SCOPE)
+  set(_fmu_files ${_fmu_files} "${fmu}" PARENT_SCOPE)
 endfunction()
 
 auvtrack_add_fmu(AUVClosedLoop)
 auvtrack_add_fmu(AUVPlant)
 auvtrack_add_fmu(AUVTracker)
+
+include("${CMAKE_CURRENT_SOURCE_DIR}/crosscheck.cmake")  # <Name>_ref.csv, _ref.opt, _in.csv
+include("${CMAKE_CURRENT_SOURCE_DIR}/ssp.cmake")         # AUVPlantTracker.ssp
 
 # ---------------------------------------------------------------- docs/fmu.md tables
 # `cmake --build <build> --target auvtrack_fmu_docs` splices the generated variable
