@@ -47,6 +47,9 @@ __all__ = [
     "names",
     "path",
     "export",
+    "SSP_NAME",
+    "ssp_path",
+    "export_ssp",
     "runtime_dependencies",
     "Check",
     "CheckReport",
@@ -95,7 +98,10 @@ def export(name: str, destination: Union[str, os.PathLike] = ".") -> pathlib.Pat
     Returns the path of the copy, ``destination/<name>.fmu``. The copy is written to a
     temporary name and renamed into place when complete (never a truncated FMU).
     """
-    source = path(name)
+    return _copy_into(path(name), destination)
+
+
+def _copy_into(source: pathlib.Path, destination: Union[str, os.PathLike]) -> pathlib.Path:
     target_dir = pathlib.Path(destination)
     if target_dir.exists() and not target_dir.is_dir():
         raise ValueError(f"destination: must be a directory, {target_dir} is a file")
@@ -104,6 +110,33 @@ def export(name: str, destination: Union[str, os.PathLike] = ".") -> pathlib.Pat
     with open(source, "rb") as src, output_file(target, "wb") as dst:
         shutil.copyfileobj(src, dst)
     return target
+
+
+#: The SSP shipped beside the FMUs: AUVPlant and AUVTracker in closed loop.
+SSP_NAME = "AUVPlantTracker"
+
+
+def ssp_path() -> pathlib.Path:
+    """Path of the installed ``AUVPlantTracker.ssp`` (docs/fmu.md, "The SSP of AUVPlant
+    and AUVTracker").
+
+    An SSP 1.0 system of the FMI 2.0 ``AUVPlant`` and ``AUVTracker`` FMUs, components
+    ``plant`` and ``tracker``, the paper scenario's parameters in
+    ``resources/AUVPlantTracker.ssv``. Raises FileNotFoundError when the package was built
+    without FMUs.
+    """
+    p = directory() / f"{SSP_NAME}.ssp"
+    if not p.is_file():
+        raise FileNotFoundError(
+            f"{p} is missing: this auvtrack was built without FMUs (they need fmpy at build "
+            "time for the FMI 2.0 headers; reinstall with fmpy available)"
+        )
+    return p
+
+
+def export_ssp(destination: Union[str, os.PathLike] = ".") -> pathlib.Path:
+    """Copy ``AUVPlantTracker.ssp`` into the folder ``destination``, as :func:`export`."""
+    return _copy_into(ssp_path(), destination)
 
 
 def runtime_dependencies() -> List[str]:

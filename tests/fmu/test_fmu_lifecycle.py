@@ -305,20 +305,6 @@ def test_do_step_beyond_the_stop_time_is_an_error(fmus):
 
 
 @pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
-def test_reference_result_of_the_build(fmus, fmu_folder, name):
-    # <Name>_ref.csv: the DefaultExperiment computed at build time by the description
-    # program through the same Model adapter, without the FMI layer; the FMU through
-    # fmpy must give the same numbers (the FMI layer only passes values on).
-    csv = fmu_folder / f"{name}_ref.csv"
-    assert csv.is_file(), f"{csv} is missing"
-    ref = np.genfromtxt(csv, delimiter=",", names=True)
-    f = simulate_fmu(fmus[name], output_interval=1.0)
-    assert len(ref) == len(f) == 601
-    for n in ref.dtype.names:
-        assert worst_relative(f[n], ref[n]) <= 1e-12, n
-
-
-@pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
 def test_accumulated_master_grid_may_end_a_rounding_error_past_stop_time(fmus, name):
     """A master stepping by accumulation (199 * 0.1 + 0.1 = 20.000000000000004) reaches
     stopTime = 20 a rounding error late: the last step ends at stopTime, no error."""

@@ -38,11 +38,15 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
     q = add_command(
         fsub,
         "export",
-        "copy an FMU into a directory",
-        "examples:\n  auvtrack fmu export AUVClosedLoop -o fmus\n  auvtrack fmu export AUVPlant",
+        "copy an FMU (or the SSP AUVPlantTracker) into a directory",
+        "examples:\n  auvtrack fmu export AUVClosedLoop -o fmus\n  auvtrack fmu export AUVPlant\n"
+        "  auvtrack fmu export AUVPlantTracker",
     )
     q.add_argument(
-        "name", type=file_name, metavar="NAME", help="FMU name (see 'auvtrack fmu list')"
+        "name",
+        type=file_name,
+        metavar="NAME",
+        help="FMU name (see 'auvtrack fmu list'), or AUVPlantTracker for the SSP",
     )
     q.add_argument(
         "-o", "--output", type=file_name, default=".", metavar="DIR", help="target directory"
@@ -97,7 +101,10 @@ def run_export(args: argparse.Namespace) -> int:
     """Run ``auvtrack fmu export``."""
     fmu = _fmu_module()
     try:
-        written = fmu.export(args.name, args.output)
+        if args.name in (fmu.SSP_NAME, fmu.SSP_NAME + ".ssp"):
+            written = fmu.export_ssp(args.output)
+        else:
+            written = fmu.export(args.name, args.output)
     except OSError as exc:
         raise CommandError(f"cannot export {args.name} to {args.output}: {os_error(exc)}") from None
     print(f"wrote {os.fspath(written)}")
