@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import argparse
 import pathlib
-import shutil
+import tempfile
 from typing import Dict, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -46,9 +46,12 @@ class Slave:
                  tolerance: Optional[float] = None) -> None:
         md = read_model_description(filename)
         self.variables = {v.name: v for v in md.modelVariables}
-        self.unzipped = extract(filename)  # a temporary folder, removed by close()
         self.fmu: Optional[FMU2Slave] = None
+        # The extracted FMU (binary included) lives in a temporary folder that close()
+        # removes; should close() never run, the folder goes when the object is collected.
+        self._folder = tempfile.TemporaryDirectory(prefix=f"{instance_name}_")
         try:
+            self.unzipped = extract(filename, unzipdir=self._folder.name)
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=self.unzipped,
                             modelIdentifier=md.coSimulation.modelIdentifier,
                             instanceName=instance_name)
@@ -97,9 +100,9 @@ class Slave:
                     if terminate:
                         fmu.terminate()
                 finally:
-                    fmu.freeInstance()
+                    fmu.freeInstance()  # unloads the binary before its folder goes
         finally:
-            shutil.rmtree(self.unzipped, ignore_errors=True)
+            self._folder.cleanup()
 
 
 def cosimulate(plant_fmu: str, tracker_fmu: str, h: float, t_end: float,

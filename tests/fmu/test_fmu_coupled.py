@@ -4,6 +4,7 @@ master (examples/fmu/cosim_plant_tracker.py) converging to AUVClosedLoop as h ->
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 import subprocess
 import sys
@@ -132,8 +133,8 @@ def test_example_master_passes_string_start_values_and_cleans_up(fmus, monkeypat
     extracted = []
     real_extract = example.extract
 
-    def recording_extract(filename):
-        folder = real_extract(filename)
+    def recording_extract(filename, **kwargs):
+        folder = real_extract(filename, **kwargs)
         extracted.append(pathlib.Path(folder))
         return folder
 
@@ -164,7 +165,7 @@ found = importlib.util.spec_from_file_location("example", {str(EXAMPLE)!r})
 example = importlib.util.module_from_spec(found)
 found.loader.exec_module(example)
 extracted, real_extract = [], example.extract
-example.extract = lambda f: extracted.append(real_extract(f)) or extracted[-1]
+example.extract = lambda f, **kw: extracted.append(real_extract(f, **kw)) or extracted[-1]
 try:
     example.cosimulate({fmus["AUVPlant"]!r}, {fmus["AUVTracker"]!r}, 0.5, 5.0,
                        tracker_start=dict(path_type=3, waypoints="0,0"))
@@ -179,3 +180,19 @@ print(json.dumps([status, [pathlib.Path(p).exists() for p in extracted]]))
     assert status == 3  # fmi2Error at the tracker's fmi2ExitInitializationMode
     assert "waypoints: must have at least 2 points" in run.stdout + run.stderr
     assert exists == [False, False]  # the plant's and the tracker's folders
+
+
+def test_example_script_leaves_no_folder_in_the_temporary_directory(fmu_folder, tmp_path):
+    """The whole script (the master's two FMUs and fmpy's run of AUVClosedLoop) run with
+    its own empty temporary directory: nothing is left there when it exits."""
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    env = dict(os.environ, TMPDIR=str(scratch), MPLCONFIGDIR=str(tmp_path / "mpl"),
+               MPLBACKEND="Agg")
+    run = subprocess.run([sys.executable, str(EXAMPLE), "--h", "0.5", "--t-end", "2",
+                          "--fmu-dir", str(fmu_folder), "--output", str(tmp_path / "f.png")],
+                         capture_output=True, text=True, env=env, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "largest difference to AUVClosedLoop" in run.stdout
+    assert (tmp_path / "f.png").is_file()
+    assert sorted(p.name for p in scratch.iterdir()) == []
