@@ -5,8 +5,11 @@ defaults), fmpy.ssp.simulate_ssp against the project's master of the same rules
 from __future__ import annotations
 
 import filecmp
+import subprocess
+import sys
 import xml.etree.ElementTree as ET
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +18,8 @@ from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd, read_ssv
 
 import auvtrack as at
+import auvtrack.fmu
 import ssp_master
-from conftest import fmu_dir
 
 from fmu_helpers import PAPER_SCENARIO
 
@@ -32,8 +35,8 @@ U_CIRCLE = 0.1
 
 
 @pytest.fixture(scope="module")
-def ssp(fmus) -> str:
-    p = fmu_dir() / "AUVPlantTracker.ssp"
+def ssp(fmu_folder) -> str:
+    p = fmu_folder / "AUVPlantTracker.ssp"
     assert p.is_file(), f"{p} is missing"
     return str(p)
 
@@ -149,7 +152,7 @@ def test_ssp_run_converges_to_simulate_to_first_order(fmpy_runs, record_property
     auvtrack.simulate by the circle speed times h (0.1 m/s x h), first order. The rows hold
     the values at the step's end (t + h), so they are compared with simulate at t + h."""
     scenario = at.Scenario.paper()
-    table = []
+    table, peaks = [], []
     for h in STEPS:
         res = fmpy_runs[h]
         mono = at.simulate(scenario.plant_params, scenario.path, scenario.controller,
@@ -160,6 +163,7 @@ def test_ssp_run_converges_to_simulate_to_first_order(fmpy_runs, record_property
         window = (res["time"] >= WINDOW[0]) & (res["time"] <= WINDOW[1])
         seen = np.hypot(res["tracker.x_e"], res["tracker.y_e"])[window].max()
         table.append((h, float(diff[window].max()), float(seen)))
+        peaks.append(float(diff.max()))
     record_property("ssp_error_after_transient", table)
     print("\n   h [s]   max |position - simulate|, max |(x_e, y_e)| over 100-110 s [m]")
     for h, d, seen in table:
@@ -171,6 +175,9 @@ def test_ssp_run_converges_to_simulate_to_first_order(fmpy_runs, record_property
         assert seen < 0.2 * U_CIRCLE * h, (h, seen)
     for (_, d1, _), (_, d2, _) in zip(table, table[1:]):
         assert d1 / d2 >= 1.8
+    # The start transient (every connector 0 on the first step, forces one step late):
+    # its peak falls with h (measured 2.08, 1.36, 0.67 m) and is gone by WINDOW[0].
+    assert peaks[0] < 2.5 and all(p2 < 0.8 * p1 for p1, p2 in zip(peaks, peaks[1:])), peaks
 
 
 def _parameter_set(ssp, **changes):
@@ -222,3 +229,16 @@ def test_fmpy_ignores_the_bound_parameter_set_unless_passed(ssp, tmp_path):
     assert res["plant.x"][0] == 0.5
     res = simulate_ssp(str(moved), stop_time=0.08, step_size=0.04, parameter_set=bound)
     assert res["plant.x"][0] == 1.5
+
+
+def test_package_api_and_cli_export_the_ssp(tmp_path):
+    p = auvtrack.fmu.ssp_path()
+    assert p == auvtrack.fmu.directory() / "AUVPlantTracker.ssp" and p.is_file()
+    copy = auvtrack.fmu.export_ssp(tmp_path / "api")
+    assert copy == tmp_path / "api" / "AUVPlantTracker.ssp"
+    assert filecmp.cmp(copy, p, shallow=False)
+    script = Path(sys.executable).with_name("auvtrack")
+    run = subprocess.run([str(script), "fmu", "export", "AUVPlantTracker", "-o",
+                          str(tmp_path / "cli")], capture_output=True, text=True, check=True)
+    assert run.stdout.strip() == f"wrote {tmp_path / 'cli' / 'AUVPlantTracker.ssp'}"
+    assert filecmp.cmp(tmp_path / "cli" / "AUVPlantTracker.ssp", p, shallow=False)
