@@ -15,6 +15,8 @@ The FMUs' DefaultExperiment is 0-600 s at 0.1 s; the references are sampled ever
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 import sys
@@ -69,9 +71,18 @@ def experiment(filename: str) -> Dict[str, float]:
 
 
 def _run(filename: str, opt: Dict[str, float], output: Sequence[str], signals=None):
-    return simulate_fmu(filename, fmi_type="CoSimulation", start_time=opt["StartTime"],
-                        stop_time=opt["StopTime"], output_interval=opt["StepSize"],
-                        relative_tolerance=opt["RelTol"], input=signals, output=list(output))
+    # fmpy prints "Warning: missing input for variable ..." for every input the signals
+    # leave at its start value (by design here): keep the build log to real messages.
+    chatter = io.StringIO()
+    with contextlib.redirect_stdout(chatter):
+        result = simulate_fmu(filename, fmi_type="CoSimulation", start_time=opt["StartTime"],
+                              stop_time=opt["StopTime"], output_interval=opt["StepSize"],
+                              relative_tolerance=opt["RelTol"], input=signals,
+                              output=list(output))
+    for line in chatter.getvalue().splitlines():
+        if not line.startswith("Warning: missing input for variable"):
+            print(line)
+    return result
 
 
 def inputs(model: str, filename: str, opt: Dict[str, float]):

@@ -94,15 +94,20 @@ def test_connectors_and_connections_come_from_the_model_descriptions(ssp, fmus):
 
 def test_parameter_set_is_the_paper_scenario_and_the_fmu_defaults(ssp, fmus):
     values = {p.name: (p.type, p.value) for p in read_ssv(ssp, resource=SSV).parameters}
-    # every Real and Integer parameter of both FMUs, at the FMU's start value
+    defaults = {}  # "<component>.<parameter>" -> the FMU's start value
     for comp, name in (("plant", "AUVPlant"), ("tracker", "AUVTracker")):
         md = read_model_description(fmus[name])
         for v in md.modelVariables:
-            if v.causality == "parameter" and v.type in ("Real", "Integer"):
+            if v.causality != "parameter":
+                continue
+            defaults[f"{comp}.{v.name}"] = v.start
+            # the .ssv: every Real and Integer parameter of both FMUs, at its start value
+            if v.type in ("Real", "Integer"):
                 assert values.pop(f"{comp}.{v.name}") == (v.type, v.start), v.name
     assert values == {}
-    # and those start values are the paper scenario
-    params = {p.name: float(p.value) for p in read_ssv(ssp, resource=SSV).parameters}
+    # the FMU defaults (and so the .ssv) are the paper scenario
+    params = {n: float(v) for n, v in defaults.items()
+              if n.split(".")[1] not in ("waypoints", "waypoint_closed")}
     scenario = at.Scenario.paper()
     vehicle = scenario.plant_params
     for comp in ("plant", "tracker"):
