@@ -605,6 +605,11 @@ def bench_peers(args, log=print) -> Dict[str, object]:
     return report
 
 
+def _n(k: int) -> str:
+    """An integer with thin spaces between thousands (as docs/performance.md writes them)."""
+    return f"{k:,}".replace(",", " ")
+
+
 def _ms(s: float) -> str:
     return f"{1e3 * s:.2f} ms" if s < 0.1 else f"{1e3 * s:.0f} ms"
 
@@ -616,14 +621,14 @@ def peer_rows(report, me_name: str, timed) -> List[str]:
     for level in ("states", "full"):
         a = t[f"{me_name}|{level}"]
         rows.append(f"| {me_name} | {level} | {_ms(a['best'])} | {_ms(a['median'])} | 1 "
-                    f"| {report['auvtrack_rhs']:,} |".replace(",", " "))
+                    f"| {_n(report['auvtrack_rhs'])} |")
         for peer in timed:
             key = f"{peer.name}|{level}"
             b, r = t[key], report["ratios"][key]
             rhs = report["peers"][peer.name]["rhs"]
             rows.append(f"| {peer.name} | {level} | {_ms(b['best'])} | {_ms(b['median'])} "
                         f"| {r['best']:.2f}x / {r['median']:.2f}x "
-                        f"| {rhs:,} |".replace(",", " "))
+                        f"| {_n(rhs)} |")
     d = t[f"{me_name}|to_dataframe"]
     rows.append(f"| {me_name} + `to_dataframe()` | full | {_ms(d['best'])} "
                 f"| {_ms(d['median'])} | | |")
@@ -654,11 +659,10 @@ def bench_scaling(args, log=print) -> Dict[str, object]:
         y = np.array([c[level]["best"] for c in cells])
         coef, *_ = np.linalg.lstsq(A, y, rcond=None)
         fits[level] = {"constant_s": coef[0], "per_step_s": coef[1], "per_point_s": coef[2]}
-    rows = [f"| {c['t_end']:.0f} | {c['dt']:g} | {c['steps']:,} | {c['points']:,} "
+    rows = [f"| {c['t_end']:.0f} | {c['dt']:g} | {_n(c['steps'])} | {_n(c['points'])} "
             f"| {_ms(c['states']['best'])} | {_ms(c['full']['best'])} "
             f"| {1e6 * c['states']['best'] / c['steps']:.2f} "
-            f"| {1e6 * c['full']['best'] / c['points']:.2f} |".replace(",", " ")
-            for c in cells]
+            f"| {1e6 * c['full']['best'] / c['points']:.2f} |" for c in cells]
     return {"cells": cells, "fit": fits, "rows": rows}
 
 
