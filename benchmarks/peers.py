@@ -46,7 +46,8 @@ message. ``--markdown`` prints the table rows of docs/performance.md; ``--json``
 every figure.
 
 ``--scaling`` times auvtrack alone on t_end 60 / 600 / 6000 s x dt 1 / 0.1 / 0.01 and
-fits ``time = c + a * steps + b * points`` (per-step and per-point cost).
+fits ``time = c + a * steps + b * points`` (per-step and per-point cost; least squares on
+the relative error, each cell's deviation from the fit shown).
 
 Usage::
 
@@ -653,16 +654,20 @@ def bench_scaling(args, log=print) -> Dict[str, object]:
                           "states": t["states"], "full": t["full"]})
             log(f"  t_end {t_end:6.0f} s dt {dt:5.2f} s: {steps:6d} steps {points:7d} points"
                 f"  states {_ms(t['states']['best'])}  full {_ms(t['full']['best'])}")
+    # time = c + a * steps + b * points, least squares on the relative error (every cell
+    # counts alike, whatever its size); the residuals show how linear the cost is.
     fits = {}
     A = np.array([[1.0, c["steps"], c["points"]] for c in cells])
     for level in ("states", "full"):
         y = np.array([c[level]["best"] for c in cells])
-        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
+        coef, *_ = np.linalg.lstsq(A / y[:, None], np.ones_like(y), rcond=None)
         fits[level] = {"constant_s": coef[0], "per_step_s": coef[1], "per_point_s": coef[2]}
+        for c, pred in zip(cells, A @ coef):
+            c[level]["fit_residual"] = c[level]["best"] / pred - 1.0
     rows = [f"| {c['t_end']:.0f} | {c['dt']:g} | {_n(c['steps'])} | {_n(c['points'])} "
-            f"| {_ms(c['states']['best'])} | {_ms(c['full']['best'])} "
-            f"| {1e6 * c['states']['best'] / c['steps']:.2f} "
-            f"| {1e6 * c['full']['best'] / c['points']:.2f} |" for c in cells]
+            f"| {_ms(c['states']['best'])} | {100 * c['states']['fit_residual']:+.0f} % "
+            f"| {_ms(c['full']['best'])} | {100 * c['full']['fit_residual']:+.0f} % |"
+            for c in cells]
     return {"cells": cells, "fit": fits, "rows": rows}
 
 
@@ -710,8 +715,7 @@ def main(argv=None):
         print("\nscaling (auvtrack.simulate, paper scenario):")
         sc = bench_scaling(args)
         report["scaling"] = sc
-        print("\n| t_end [s] | dt [s] | steps | points | states | full "
-              "| states per step [us] | full per point [us] |")
+        print("\n| t_end [s] | dt [s] | steps | points | states | vs fit | full | vs fit |")
         print("|---|---|---|---|---|---|---|---|")
         print("\n".join(sc["rows"]))
         for level, f in sc["fit"].items():
