@@ -33,7 +33,7 @@ import shutil
 import statistics
 import tempfile
 import time
-from typing import Callable, Dict, List
+from typing import Callable, Dict, List, Tuple
 
 import auvtrack.fmu
 
@@ -68,7 +68,8 @@ class Setup:
 
 
 def run_fmpy(s: Setup) -> Callable[[], float]:
-    """A run through fmpy's FMU2Slave; returns the seconds of the stepping loop."""
+    """A run through fmpy's FMU2Slave; returns the (wall-clock, CPU) seconds of the
+    stepping loop."""
     from fmpy.fmi2 import FMU2Slave
 
     def run():
@@ -79,11 +80,11 @@ def run_fmpy(s: Setup) -> Callable[[], float]:
         fmu.enterInitializationMode()
         fmu.exitInitializationMode()
         vrs, h, n = s.vrs, s.h, s.n_steps
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         for k in range(n):
             fmu.doStep(currentCommunicationPoint=k * h, communicationStepSize=h)
             fmu.getReal(vrs)
-        dt = time.perf_counter() - t0
+        dt = (time.perf_counter() - t0, time.process_time() - c0)
         fmu.terminate()
         fmu.freeInstance()
         return dt
@@ -139,7 +140,7 @@ def run_ctypes(s: Setup, empty: bool = False) -> Callable[[], float]:
         lib.fmi2EnterInitializationMode(c)
         lib.fmi2ExitInitializationMode(c)
         h, n = s.h, s.n_steps
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         if empty:
             for _ in range(n):
                 get_real(c, vr_p, 0, values_p)
@@ -147,7 +148,7 @@ def run_ctypes(s: Setup, empty: bool = False) -> Callable[[], float]:
             for k in range(n):
                 if do_step(c, k * h, h, 1) != 0 or get_real(c, vr_p, n_vr, values_p) != 0:
                     raise RuntimeError(f"step {k} failed")
-        dt = time.perf_counter() - t0
+        dt = (time.perf_counter() - t0, time.process_time() - c0)
         lib.fmi2Terminate(c)
         lib.fmi2FreeInstance(c)
         return dt
@@ -156,10 +157,11 @@ def run_ctypes(s: Setup, empty: bool = False) -> Callable[[], float]:
     return run
 
 
-def interleaved(runs: Dict[str, Callable[[], float]], repeat: int) -> Dict[str, List[float]]:
+def interleaved(runs: Dict[str, Callable[[], Tuple[float, float]]],
+                repeat: int) -> Dict[str, List[Tuple[float, float]]]:
     for fn in runs.values():
         fn()
-    times: Dict[str, List[float]] = {n: [] for n in runs}
+    times: Dict[str, List[Tuple[float, float]]] = {n: [] for n in runs}
     for _ in range(repeat):
         for name, fn in runs.items():
             times[name].append(fn())
@@ -186,12 +188,17 @@ def main(argv=None):
           f"({s.outputs[0].name} ... {s.outputs[-1].name}); {args.repeat} interleaved runs; "
           f"load average {load[0]:.2f}")
     per = {}
-    print("\n| way | per step, best | per step, median | whole run, best |")
-    print("|---|---|---|---|")
+    print("\n| way | per step, best | per step, median | per step, CPU best "
+          "| whole run, best |")
+    print("|---|---|---|---|---|")
     for name, ts in times.items():
-        best, med = min(ts) / s.n_steps, statistics.median(ts) / s.n_steps
-        per[name] = {"best_s": best, "median_s": med, "run_best_s": min(ts)}
-        print(f"| {name} | {1e6 * best:.2f} us | {1e6 * med:.2f} us | {1e3 * min(ts):.1f} ms |")
+        wall = [w for w, _ in ts]
+        best, med = min(wall) / s.n_steps, statistics.median(wall) / s.n_steps
+        cpu = min(c for _, c in ts) / s.n_steps
+        per[name] = {"best_s": best, "median_s": med, "cpu_best_s": cpu,
+                     "run_best_s": min(wall)}
+        print(f"| {name} | {1e6 * best:.2f} us | {1e6 * med:.2f} us | {1e6 * cpu:.2f} us "
+              f"| {1e3 * min(wall):.1f} ms |")
     call = per["ctypes fmi2GetReal of no variable"]["best_s"]
     c_work = per["ctypes fmi2DoStep + fmi2GetReal"]["best_s"] - 2 * call
     ratio = (per["fmpy doStep + getReal"]["best_s"]

@@ -38,16 +38,18 @@ implementation's tests. A peer that disagrees is reported and not timed.
 
 Timing: one untimed warm-up call each (numba compilation, CasADi code generation), then
 ``--rounds`` interleaved rounds, each running every variant once (auvtrack, then each
-peer), so that load changes hit all variants alike; best and median per variant, ratios
-peer / auvtrack of the same level from the same run. RHS evaluations: auvtrack's
+peer), so that load changes hit all variants alike; best and median wall-clock time per
+variant and the best process CPU time (on a shared machine the wall clock also counts the
+time spent waiting for a core), ratios peer / auvtrack of the same level from the same
+run. RHS evaluations: auvtrack's
 ``stats``, scipy's ``nfev``, numbalsoda's counted by a counting copy of its cfunc (an
 untimed run), CasADi's ``nfevals``. A peer whose package is missing is skipped with a
 message. ``--markdown`` prints the table rows of docs/performance.md; ``--json`` writes
 every figure.
 
 ``--scaling`` times auvtrack alone on t_end 60 / 600 / 6000 s x dt 1 / 0.1 / 0.01 and
-fits ``time = c + a * steps + b * points`` (per-step and per-point cost; least squares on
-the relative error, each cell's deviation from the fit shown).
+fits ``CPU time = c + a * steps + b * points`` (per-step and per-point cost; least squares
+on the relative error, each cell's deviation from the fit shown).
 
 Usage::
 
@@ -515,25 +517,31 @@ def failures(agreement: Dict[str, Tuple[float, float]]) -> List[str]:
 # ---------------------------------------------------------------------------------------
 # Timing
 # ---------------------------------------------------------------------------------------
-def summary(times: List[float]) -> Dict[str, float]:
-    return {"best": min(times), "median": statistics.median(times), "runs": len(times)}
+def summary(times: List[float], cpu: List[float]) -> Dict[str, float]:
+    return {"best": min(times), "median": statistics.median(times), "runs": len(times),
+            "cpu_best": min(cpu), "cpu_median": statistics.median(cpu)}
 
 
 def interleaved(variants: Dict[str, Callable], rounds: int,
                 limited: Dict[str, int]) -> Dict[str, Dict[str, float]]:
     """Each round calls every variant once in order; ``limited[name]`` caps a slow one's
-    rounds (it runs in the first rounds). One untimed warm-up call each first."""
+    rounds (it runs in the first rounds). One untimed warm-up call each first. Wall clock
+    (``best``, ``median``) and the process's CPU time (``cpu_best``, ``cpu_median``: on a
+    shared machine, without the time the process waited for a core)."""
     for fn in variants.values():
         fn()
     times: Dict[str, List[float]] = {n: [] for n in variants}
+    cpu: Dict[str, List[float]] = {n: [] for n in variants}
     for k in range(rounds):
         for name, fn in variants.items():
             if k >= limited.get(name, rounds):
                 continue
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             fn()
-            times[name].append(time.perf_counter() - t0)
-    return {n: summary(ts) for n, ts in times.items()}
+            t1, c1 = time.perf_counter(), time.process_time()
+            times[name].append(t1 - t0)
+            cpu[name].append(c1 - c0)
+    return {n: summary(times[n], cpu[n]) for n in variants}
 
 
 def machine() -> Dict[str, object]:
@@ -597,7 +605,8 @@ def bench_peers(args, log=print) -> Dict[str, object]:
         for level in ("states", "full"):
             a, b = t[f"{me.name}|{level}"], t[f"{peer.name}|{level}"]
             ratios[f"{peer.name}|{level}"] = {"best": b["best"] / a["best"],
-                                              "median": b["median"] / a["median"]}
+                                              "median": b["median"] / a["median"],
+                                              "cpu_best": b["cpu_best"] / a["cpu_best"]}
     report["ratios"] = ratios
     a_s, a_f = t[f"{me.name}|states"], t[f"{me.name}|full"]
     report["auvtrack_full_over_states"] = {"best": a_f["best"] / a_s["best"],
@@ -616,23 +625,24 @@ def _ms(s: float) -> str:
 
 
 def peer_rows(report, me_name: str, timed) -> List[str]:
-    """Markdown rows: variant | level | best | median | peer / auvtrack (best, median) |
-    RHS evaluations."""
+    """Markdown rows: variant | level | best | median | CPU best | peer / auvtrack (best,
+    median, CPU best) | RHS evaluations."""
     t, rows = report["times"], []
     for level in ("states", "full"):
         a = t[f"{me_name}|{level}"]
-        rows.append(f"| {me_name} | {level} | {_ms(a['best'])} | {_ms(a['median'])} | 1 "
-                    f"| {_n(report['auvtrack_rhs'])} |")
+        rows.append(f"| {me_name} | {level} | {_ms(a['best'])} | {_ms(a['median'])} "
+                    f"| {_ms(a['cpu_best'])} | 1 | {_n(report['auvtrack_rhs'])} |")
         for peer in timed:
             key = f"{peer.name}|{level}"
             b, r = t[key], report["ratios"][key]
             rhs = report["peers"][peer.name]["rhs"]
             rows.append(f"| {peer.name} | {level} | {_ms(b['best'])} | {_ms(b['median'])} "
-                        f"| {r['best']:.2f}x / {r['median']:.2f}x "
+                        f"| {_ms(b['cpu_best'])} "
+                        f"| {r['best']:.2f}x / {r['median']:.2f}x / {r['cpu_best']:.2f}x "
                         f"| {_n(rhs)} |")
     d = t[f"{me_name}|to_dataframe"]
     rows.append(f"| {me_name} + `to_dataframe()` | full | {_ms(d['best'])} "
-                f"| {_ms(d['median'])} | | |")
+                f"| {_ms(d['median'])} | {_ms(d['cpu_best'])} | | |")
     return rows
 
 
@@ -654,19 +664,22 @@ def bench_scaling(args, log=print) -> Dict[str, object]:
                           "states": t["states"], "full": t["full"]})
             log(f"  t_end {t_end:6.0f} s dt {dt:5.2f} s: {steps:6d} steps {points:7d} points"
                 f"  states {_ms(t['states']['best'])}  full {_ms(t['full']['best'])}")
-    # time = c + a * steps + b * points, least squares on the relative error (every cell
-    # counts alike, whatever its size); the residuals show how linear the cost is.
+    # CPU time = c + a * steps + b * points, least squares on the relative error (every
+    # cell counts alike, whatever its size); the residuals show how linear the cost is.
+    # CPU time: on a shared machine the wall clock adds the waits for a core.
     fits = {}
     A = np.array([[1.0, c["steps"], c["points"]] for c in cells])
     for level in ("states", "full"):
-        y = np.array([c[level]["best"] for c in cells])
+        y = np.array([c[level]["cpu_best"] for c in cells])
         coef, *_ = np.linalg.lstsq(A / y[:, None], np.ones_like(y), rcond=None)
         fits[level] = {"constant_s": coef[0], "per_step_s": coef[1], "per_point_s": coef[2]}
         for c, pred in zip(cells, A @ coef):
-            c[level]["fit_residual"] = c[level]["best"] / pred - 1.0
+            c[level]["fit_residual"] = c[level]["cpu_best"] / pred - 1.0
     rows = [f"| {c['t_end']:.0f} | {c['dt']:g} | {_n(c['steps'])} | {_n(c['points'])} "
-            f"| {_ms(c['states']['best'])} | {100 * c['states']['fit_residual']:+.0f} % "
-            f"| {_ms(c['full']['best'])} | {100 * c['full']['fit_residual']:+.0f} % |"
+            f"| {_ms(c['states']['best'])} | {_ms(c['states']['cpu_best'])} "
+            f"| {100 * c['states']['fit_residual']:+.0f} % "
+            f"| {_ms(c['full']['best'])} | {_ms(c['full']['cpu_best'])} "
+            f"| {100 * c['full']['fit_residual']:+.0f} % |"
             for c in cells]
     return {"cells": cells, "fit": fits, "rows": rows}
 
@@ -705,9 +718,9 @@ def main(argv=None):
         report["peers"] = pr
         print(f"\n{args.rounds} interleaved rounds; load average before "
               f"{pr['load_before'][0]:.2f}, after {pr['load_after'][0]:.2f}")
-        print("\n| variant | outputs | best | median | peer / auvtrack (best / median) "
-              "| RHS evaluations |")
-        print("|---|---|---|---|---|---|")
+        print("\n| variant | outputs | best | median | CPU best "
+              "| peer / auvtrack (best / median / CPU best) | RHS evaluations |")
+        print("|---|---|---|---|---|---|---|")
         print("\n".join(pr["rows"]))
         r = pr["auvtrack_full_over_states"]
         print(f"\nauvtrack full / states: best {r['best']:.2f}x, median {r['median']:.2f}x")
@@ -715,11 +728,12 @@ def main(argv=None):
         print("\nscaling (auvtrack.simulate, paper scenario):")
         sc = bench_scaling(args)
         report["scaling"] = sc
-        print("\n| t_end [s] | dt [s] | steps | points | states | vs fit | full | vs fit |")
-        print("|---|---|---|---|---|---|---|---|")
+        print("\n| t_end [s] | dt [s] | steps | points | states | CPU | CPU vs fit "
+              "| full | CPU | CPU vs fit |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
         print("\n".join(sc["rows"]))
         for level, f in sc["fit"].items():
-            print(f"fit {level}: time = {1e3 * f['constant_s']:.3f} ms + "
+            print(f"fit {level}: CPU time = {1e3 * f['constant_s']:.3f} ms + "
                   f"{1e6 * f['per_step_s']:.3f} us x steps + "
                   f"{1e6 * f['per_point_s']:.3f} us x points")
     if args.json:
