@@ -18,10 +18,9 @@ import sys
 import numpy as np
 import pytest
 
+pytest.importorskip("scipy")  # numpy_closed_loop, which the benchmark builds on, needs it
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[2] / "benchmarks"))
 import peers  # noqa: E402
-
-pytest.importorskip("scipy")
 
 SIGNALS = peers.STATES + peers.DERIVED
 
