@@ -1,7 +1,8 @@
-# FMI 2.0 FMUs: AUVClosedLoop, AUVPlant, AUVTracker (docs/theory.md#fmus).
+# FMI 2.0 and FMI 3.0 FMUs: AUVClosedLoop, AUVPlant, AUVTracker (docs/theory.md#fmus).
 #
-# Output: <build>/fmus/<Name>.fmu (modelDescription.xml, binaries/<platform>/<Name>.so,
-# documentation/index.html), <build>/fmus/<Name>_ref.csv (the DefaultExperiment run with
+# Output: <build>/fmus/<Name>.fmu (FMI 2.0: modelDescription.xml,
+# binaries/<platform>/<Name>.so, documentation/index.html), <build>/fmus/fmi3/<Name>.fmu
+# (FMI 3.0, the same model and variable table behind the fmi3 shim), <build>/fmus/<Name>_ref.csv (the DefaultExperiment run with
 # the default values, every 1 s, computed by the description program through the same
 # Model adapter: a reference for importers' cross-checks) and
 # <build>/fmus/runtime-dependencies.txt (the shared libraries beyond libc/libm the
@@ -109,28 +110,44 @@ set(_fmu_compile_options -Wall -Wextra -Wpedantic)
 
 # The variable-table code and the shared auvtrack blocks: used by the binaries and by
 # the description generators.
-add_library(auvtrack_fmu_table OBJECT fmi2/model.cpp common/signals.cpp)
+add_library(auvtrack_fmu_table OBJECT common/model.cpp common/signals.cpp)
 target_link_libraries(auvtrack_fmu_table PUBLIC auvtrack::auvtrack)
 target_compile_options(auvtrack_fmu_table PRIVATE ${_fmu_compile_options})
 set_target_properties(auvtrack_fmu_table PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-# The fmi2* entry points and the instance state machine (needs the FMI headers).
-add_library(auvtrack_fmi2 OBJECT fmi2/instance.cpp fmi2/fmi2_functions.cpp fmi2/unload.cpp)
-target_include_directories(auvtrack_fmi2 PRIVATE "${_auv_fmi2_dir}")
-# Linked only into the binaries, which carry libstdc++ statically (fmi2/unload.cpp).
-target_compile_definitions(auvtrack_fmi2 PRIVATE AUVTRACK_FMU_STATIC_LIBSTDCXX)
-target_link_libraries(auvtrack_fmi2 PUBLIC auvtrack::auvtrack)
-target_compile_options(auvtrack_fmi2 PRIVATE ${_fmu_compile_options})
-set_target_properties(auvtrack_fmi2 PROPERTIES POSITION_INDEPENDENT_CODE ON
+# The version-independent instance state machine (no FMI header), linked only into the
+# binaries, which carry libstdc++ statically (common/unload.cpp).
+add_library(auvtrack_fmu_instance OBJECT common/instance.cpp common/unload.cpp)
+target_compile_definitions(auvtrack_fmu_instance PRIVATE AUVTRACK_FMU_STATIC_LIBSTDCXX)
+target_link_libraries(auvtrack_fmu_instance PUBLIC auvtrack::auvtrack)
+target_compile_options(auvtrack_fmu_instance PRIVATE ${_fmu_compile_options})
+set_target_properties(auvtrack_fmu_instance PROPERTIES POSITION_INDEPENDENT_CODE ON
                       CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-set(_version_script "${CMAKE_CURRENT_SOURCE_DIR}/fmi2/exports.map")
+# One ABI shim per FMI version: fmi2/fmi2_functions.cpp, fmi3/fmi3_functions.cpp (the
+# headers of fmpy/c-code).
+foreach(_v 2 3)
+  add_library(auvtrack_fmi${_v} OBJECT fmi${_v}/fmi${_v}_functions.cpp)
+  target_include_directories(auvtrack_fmi${_v} PRIVATE "${_auv_fmi2_dir}")
+  target_link_libraries(auvtrack_fmi${_v} PUBLIC auvtrack::auvtrack)
+  target_compile_options(auvtrack_fmi${_v} PRIVATE ${_fmu_compile_options})
+  set_target_properties(auvtrack_fmi${_v} PROPERTIES POSITION_INDEPENDENT_CODE ON
+                        CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+endforeach()
+
 set(_fmu_files "")
+set(_fmu3_files "")
+if(CMAKE_SIZEOF_VOID_P EQUAL 8)
+  set(AUVTRACK_FMU3_PLATFORM x86_64-linux)
+else()
+  set(AUVTRACK_FMU3_PLATFORM x86-linux)
+endif()
 
 # ---------------------------------------------------------------- one FMU
+# <build>/fmus/<Name>.fmu (FMI 2.0) and <build>/fmus/fmi3/<Name>.fmu (FMI 3.0): the same
+# model object and variable table, one binary per ABI shim.
 function(auvtrack_add_fmu name)
-  set(stage "${CMAKE_CURRENT_BINARY_DIR}/stage/${name}")
   set(src "${CMAKE_CURRENT_SOURCE_DIR}/${name}")
 
   add_library(${name}_model OBJECT "${src}/${name}.cpp")
@@ -139,48 +156,71 @@ function(auvtrack_add_fmu name)
   set_target_properties(${name}_model PROPERTIES POSITION_INDEPENDENT_CODE ON
                         CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 
-  # The binary: only fmi2* exported, libstdc++/libgcc and SUNDIALS linked statically.
-  add_library(${name} SHARED $<TARGET_OBJECTS:${name}_model>
-                             $<TARGET_OBJECTS:auvtrack_fmu_table>
-                             $<TARGET_OBJECTS:auvtrack_fmi2>)
-  target_link_libraries(${name} PRIVATE auvtrack::auvtrack)
-  # --gc-sections drops what nothing exported reaches, among it the std::random_device code
-  # that the static libstdc++ carries along with std::runtime_error (and with it glibc
-  # 2.36's arc4random).
-  target_link_options(${name} PRIVATE -static-libstdc++ -static-libgcc
-                      "-Wl,--version-script=${_version_script}" -Wl,--no-undefined
-                      -Wl,-z,defs -Wl,--gc-sections)
-  set_target_properties(${name} PROPERTIES PREFIX "" OUTPUT_NAME ${name}
-                        LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/lib"
-                        LINK_DEPENDS "${_version_script}")
-
   # The description generator: the same table, run on the build host.
-  add_executable(${name}_describe fmi2/describe.cpp $<TARGET_OBJECTS:${name}_model>
+  add_executable(${name}_describe common/describe.cpp $<TARGET_OBJECTS:${name}_model>
                                   $<TARGET_OBJECTS:auvtrack_fmu_table>)
   target_link_libraries(${name}_describe PRIVATE auvtrack::auvtrack)
   target_compile_options(${name}_describe PRIVATE ${_fmu_compile_options})
 
-  set(fmu "${AUVTRACK_FMU_DIR}/${name}.fmu")
-  add_custom_command(
-    OUTPUT "${fmu}" "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md"
-           "${AUVTRACK_FMU_DIR}/${name}_ref.csv"
-    COMMAND "${CMAKE_COMMAND}" -E make_directory "${stage}/binaries/${AUVTRACK_FMU_PLATFORM}"
-    COMMAND $<TARGET_FILE:${name}_describe> "${stage}" --description "${src}/description.html"
-            --markdown "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md"
-            --reference "${AUVTRACK_FMU_DIR}/${name}_ref.csv" ${_describe_deps}
-    COMMAND "${CMAKE_COMMAND}" -E copy $<TARGET_FILE:${name}>
-            "${stage}/binaries/${AUVTRACK_FMU_PLATFORM}/${name}.so"
-    COMMAND "${CMAKE_COMMAND}" -E rm -f "${fmu}"
-    # cmake -E tar archives paths relative to the working directory: run it in the stage.
-    COMMAND "${CMAKE_COMMAND}" -E chdir "${stage}" "${CMAKE_COMMAND}" -E tar cf "${fmu}"
-            --format=zip modelDescription.xml "binaries/${AUVTRACK_FMU_PLATFORM}/${name}.so"
-            documentation/index.html
-    DEPENDS ${name} ${name}_describe "${src}/description.html"
-            "${AUVTRACK_FMU_DIR}/runtime-dependencies.txt"
-    COMMENT "Packaging ${name}.fmu"
-    VERBATIM)
-  add_custom_target(${name}_fmu ALL DEPENDS "${fmu}")
-  set(_fmu_files ${_fmu_files} "${fmu}" "${AUVTRACK_FMU_DIR}/${name}_ref.csv" PARENT_SCOPE)
+  foreach(version 2 3)
+    if(version EQUAL 2)
+      set(target ${name})
+      set(stage "${CMAKE_CURRENT_BINARY_DIR}/stage/${name}")
+      set(fmu "${AUVTRACK_FMU_DIR}/${name}.fmu")
+      set(platform ${AUVTRACK_FMU_PLATFORM})
+      set(extra_outputs "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md"
+                        "${AUVTRACK_FMU_DIR}/${name}_ref.csv")
+      set(extra_args --markdown "${AUVTRACK_FMU_DIR}/doc/${name}.variables.md"
+                     --reference "${AUVTRACK_FMU_DIR}/${name}_ref.csv")
+    else()
+      set(target ${name}_fmi3)
+      set(stage "${CMAKE_CURRENT_BINARY_DIR}/stage/fmi3/${name}")
+      set(fmu "${AUVTRACK_FMU_DIR}/fmi3/${name}.fmu")
+      set(platform ${AUVTRACK_FMU3_PLATFORM})
+      set(extra_outputs "")
+      set(extra_args "")
+    endif()
+    set(version_script "${CMAKE_CURRENT_SOURCE_DIR}/fmi${version}/exports.map")
+    # The binary: only fmi2* / fmi3* exported, libstdc++/libgcc and SUNDIALS linked
+    # statically.
+    add_library(${target} SHARED $<TARGET_OBJECTS:${name}_model>
+                                 $<TARGET_OBJECTS:auvtrack_fmu_table>
+                                 $<TARGET_OBJECTS:auvtrack_fmu_instance>
+                                 $<TARGET_OBJECTS:auvtrack_fmi${version}>)
+    target_link_libraries(${target} PRIVATE auvtrack::auvtrack)
+    # --gc-sections drops what nothing exported reaches, among it the std::random_device
+    # code that the static libstdc++ carries along with std::runtime_error (and with it
+    # glibc 2.36's arc4random).
+    target_link_options(${target} PRIVATE -static-libstdc++ -static-libgcc
+                        "-Wl,--version-script=${version_script}" -Wl,--no-undefined
+                        -Wl,-z,defs -Wl,--gc-sections)
+    set_target_properties(${target} PROPERTIES PREFIX "" OUTPUT_NAME ${name}
+                          LIBRARY_OUTPUT_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/lib/fmi${version}"
+                          LINK_DEPENDS "${version_script}")
+
+    add_custom_command(
+      OUTPUT "${fmu}" ${extra_outputs}
+      COMMAND "${CMAKE_COMMAND}" -E rm -rf "${stage}"
+      COMMAND "${CMAKE_COMMAND}" -E make_directory "${stage}/binaries/${platform}"
+      COMMAND $<TARGET_FILE:${name}_describe> "${stage}" --fmi-version ${version}
+              --description "${src}/description.html" ${extra_args} ${_describe_deps}
+      COMMAND "${CMAKE_COMMAND}" -E copy $<TARGET_FILE:${target}>
+              "${stage}/binaries/${platform}/${name}.so"
+      COMMAND "${CMAKE_COMMAND}" -E rm -f "${fmu}"
+      COMMAND "${CMAKE_COMMAND}" -E make_directory "${AUVTRACK_FMU_DIR}/fmi3"
+      # cmake -E tar archives paths relative to the working directory: run it in the stage.
+      COMMAND "${CMAKE_COMMAND}" -E chdir "${stage}" "${CMAKE_COMMAND}" -E tar cf "${fmu}"
+              --format=zip modelDescription.xml "binaries/${platform}/${name}.so"
+              documentation/index.html
+      DEPENDS ${target} ${name}_describe "${src}/description.html"
+              "${AUVTRACK_FMU_DIR}/runtime-dependencies.txt"
+      COMMENT "Packaging FMI ${version}.0 ${name}.fmu"
+      VERBATIM)
+    add_custom_target(${target}_fmu ALL DEPENDS "${fmu}")
+  endforeach()
+  set(_fmu_files ${_fmu_files} "${AUVTRACK_FMU_DIR}/${name}.fmu"
+                 "${AUVTRACK_FMU_DIR}/${name}_ref.csv" PARENT_SCOPE)
+  set(_fmu3_files ${_fmu3_files} "${AUVTRACK_FMU_DIR}/fmi3/${name}.fmu" PARENT_SCOPE)
 endfunction()
 
 auvtrack_add_fmu(AUVClosedLoop)
@@ -202,8 +242,10 @@ if(SKBUILD)
   # scikit-build-core: ship the FMUs inside the Python package (auvtrack.fmu.path()).
   install(FILES ${_fmu_files} "${AUVTRACK_FMU_DIR}/runtime-dependencies.txt"
           DESTINATION auvtrack/fmus)
+  install(FILES ${_fmu3_files} DESTINATION auvtrack/fmus/fmi3)
 elseif(AUVTRACK_INSTALL)
   include(GNUInstallDirs)
   install(FILES ${_fmu_files} "${AUVTRACK_FMU_DIR}/runtime-dependencies.txt"
           DESTINATION ${CMAKE_INSTALL_DATADIR}/auvtrack/fmus)
+  install(FILES ${_fmu3_files} DESTINATION ${CMAKE_INSTALL_DATADIR}/auvtrack/fmus/fmi3)
 endif()

@@ -66,7 +66,7 @@ class Slave:
     def _set_start(self, name: str, value: StartValue) -> None:
         v = self.variables[name]
         refs = [v.valueReference]
-        if v.type == "Integer":
+        if v.type in ("Integer", "Enumeration"):
             self.fmu.setInteger(refs, [int(value)])
         elif v.type == "Boolean":
             self.fmu.setBoolean(refs, [bool(value)])

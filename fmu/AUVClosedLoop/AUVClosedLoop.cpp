@@ -25,7 +25,7 @@ namespace {
 
 using namespace auvtrack;
 using namespace auvtrack::fmu;
-using fmi2::Interface;
+using fmi::Interface;
 
 ModelInfo table() {
   ModelInfo m =
@@ -50,10 +50,11 @@ ModelInfo table() {
   add_error_outputs(m, false);
   add_water_outputs(m, true);
   add_controller_state_outputs(m, {});
+  depend_initially_on_parameters(m);
   return m;
 }
 
-class ClosedLoop final : public fmi2::Model {
+class ClosedLoop final : public fmi::Model {
  public:
   ClosedLoop(const Values& v, const Experiment& ex, Interface)
       : writer_(v.info(), true, true, true, true, true),
@@ -116,7 +117,7 @@ class ClosedLoop final : public fmi2::Model {
 
 }  // namespace
 
-const auvtrack::fmi2::Definition& fmu_definition() {
+const auvtrack::fmi::Definition& fmu_definition() {
   static const auto d = auvtrack::fmu::definition<ClosedLoop>(table());
   return d;
 }

@@ -25,7 +25,7 @@ namespace {
 
 using namespace auvtrack;
 using namespace auvtrack::fmu;
-using fmi2::Interface;
+using fmi::Interface;
 
 ModelInfo table() {
   ModelInfo m = common_table("AUVPlant",
@@ -66,21 +66,30 @@ ModelInfo table() {
        {"u_r", "v_r", "r", "F_r", "N_ext"}}};
   const std::array<const char*, 6> der_units = {"m/s", "m/s", "rad/s", "m/s2", "m/s2", "rad/s2"};
   for (std::size_t i = 0; i < 6; ++i) {
-    fmi2::Variable d;
+    fmi::Variable d;
     d.name = std::string("der(") + states[i] + ")";
-    d.causality = fmi2::Causality::Local;
-    d.variability = fmi2::Variability::Continuous;
-    d.initial = fmi2::Initial::Calculated;
+    d.causality = fmi::Causality::Local;
+    d.variability = fmi::Variability::Continuous;
+    d.initial = fmi::Initial::Calculated;
     d.unit = der_units[i];
     d.description = std::string("Time derivative of ") + states[i];
     d.dependencies = deps[i];
     d.derivative_of = states[i];
+    // At the start time: the states' start values (below) and the vehicle parameters.
+    d.initial_dependencies = {"m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr"};
     m.add(d);
   }
+  // The integrated relative state starts from x0 ... r0 over ground less the current.
+  m.set_initial_dependencies("x", {"x0"});
+  m.set_initial_dependencies("y", {"y0"});
+  m.set_initial_dependencies("psi", {"psi0"});
+  m.set_initial_dependencies("u_r", {"u0", "psi0", "V_cx", "V_cy"});
+  m.set_initial_dependencies("v_r", {"v0", "psi0", "V_cx", "V_cy"});
+  m.set_initial_dependencies("r", {"r0"});
   return m;
 }
 
-class Plant final : public fmi2::Model {
+class Plant final : public fmi::Model {
  public:
   Plant(const Values& v, const Experiment& ex, Interface kind)
       : vehicle_(vehicle_params(v)), t_(ex.start_time) {
@@ -197,7 +206,7 @@ class Plant final : public fmi2::Model {
 
 }  // namespace
 
-const auvtrack::fmi2::Definition& fmu_definition() {
+const auvtrack::fmi::Definition& fmu_definition() {
   static const auto d = auvtrack::fmu::definition<Plant>(table());
   return d;
 }

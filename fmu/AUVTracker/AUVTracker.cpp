@@ -27,7 +27,7 @@ namespace {
 
 using namespace auvtrack;
 using namespace auvtrack::fmu;
-using fmi2::Interface;
+using fmi::Interface;
 
 ModelInfo table() {
   ModelInfo m =
@@ -48,10 +48,11 @@ ModelInfo table() {
   add_error_outputs(m, true);
   // At the start time the internal states follow the inputs (before the first step).
   add_controller_state_outputs(m, {kStateNames.begin(), kStateNames.end()});
+  depend_initially_on_parameters(m);
   return m;
 }
 
-class Tracker final : public fmi2::Model {
+class Tracker final : public fmi::Model {
  public:
   Tracker(const Values& v, const Experiment& ex, Interface)
       : writer_(v.info(), false, true, true, true),
@@ -136,7 +137,7 @@ class Tracker final : public fmi2::Model {
 
 }  // namespace
 
-const auvtrack::fmi2::Definition& fmu_definition() {
+const auvtrack::fmi::Definition& fmu_definition() {
   static const auto d = auvtrack::fmu::definition<Tracker>(table());
   return d;
 }

@@ -21,11 +21,11 @@
 
 namespace auvtrack::fmu {
 
-using fmi2::Causality;
-using fmi2::Initial;
-using fmi2::Type;
-using fmi2::Variability;
-using fmi2::Variable;
+using fmi::Causality;
+using fmi::Initial;
+using fmi::Type;
+using fmi::Variability;
+using fmi::Variable;
 
 const std::array<const char*, 6> kStateNames = {"x", "y", "psi", "u", "v", "r"};
 const std::array<const char*, 6> kStateUnits = [] {
@@ -93,6 +93,21 @@ Variable real_parameter(std::string name, double start, std::string unit, std::s
               std::move(description));
 }
 
+Variable enumeration_parameter(std::string name, std::string type, int start,
+                               std::string description) {
+  Variable v = real_parameter(std::move(name), start, "", std::move(description));
+  v.type = Type::Enumeration;
+  v.declared_type = std::move(type);
+  return v;
+}
+
+Variable at_least(Variable v, double min) {
+  v.min = min;
+  return v;
+}
+
+Variable positive(Variable v) { return at_least(std::move(v), kPositiveMin); }
+
 Variable integer_parameter(std::string name, int start, std::string description) {
   Variable v = real_parameter(std::move(name), start, "", std::move(description));
   v.type = Type::Integer;
@@ -126,8 +141,41 @@ Variable real_output(std::string name, std::string unit, std::string description
   return v;
 }
 
+const std::vector<fmi::EnumerationType>& enumeration_types() {
+  static const std::vector<fmi::EnumerationType> types = {
+      {"PathType",
+       "The reference path",
+       {{"circle", "Circle (path_radius, path_rate, path_phase, centre path_x0, path_y0)"},
+        {"straight_line", "Straight line (path_heading, path_speed, start path_x0, path_y0)"},
+        {"figure_eight", "Figure-eight (path_amplitude, path_rate, path_phase)"},
+        {"waypoints", "Spline through the waypoints (path_speed, waypoint_closed, waypoint_degree)"}}},
+      {"Controller",
+       "The trajectory-tracking controller",
+       {{"look_ahead", "Look-ahead inverse dynamics"},
+        {"paper", "Paper-literal inverse dynamics"},
+        {"los", "Line-of-sight guidance"},
+        {"integral_los", "Integral line-of-sight guidance"},
+        {"adaptive_los", "Adaptive line-of-sight guidance"},
+        {"adaptive", "Adaptive inverse dynamics"}}},
+      {"Formulation",
+       "The reference generator's formulation (docs/theory.md#reference-generator)",
+       {{"sideslip", "Side-slip formulation (the default of simulate)"},
+        {"paper", "The paper's literal formulation"}}},
+      {"Method",
+       "The CVODE linear multistep method",
+       {{"adams", "Adams-Moulton (non-stiff)"}, {"bdf", "Backward differentiation formulas (stiff)"}}},
+      {"CurrentModel",
+       "The ocean current",
+       {{"none", "Still water"},
+        {"constant", "Constant current (current_speed, current_direction)"},
+        {"gauss_markov", "Gauss-Markov current (current_gm_*, current_seed)"}}},
+  };
+  return types;
+}
+
 ModelInfo common_table(std::string name, std::string description, bool model_exchange) {
   ModelInfo m;
+  m.enumerations = enumeration_types();
   m.model_name = std::move(name);
   m.description = std::move(description);
   m.version = auvtrack::version;
@@ -142,23 +190,25 @@ ModelInfo common_table(std::string name, std::string description, bool model_exc
 
 void add_vehicle_parameters(ModelInfo& info) {
   const VehicleParams p = VehicleParams::paper();
-  info.add(real_parameter("m11", p.m11, "kg", "Surge mass m - X_udot"));
-  info.add(real_parameter("m22", p.m22, "kg", "Sway mass m - Y_vdot"));
-  info.add(real_parameter("m33", p.m33, "kg.m2", "Yaw inertia Iz - N_rdot"));
-  info.add(real_parameter("Xu", p.Xu, "kg/s", "Linear surge drag X_u"));
-  info.add(real_parameter("Xuu", p.Xuu, "kg/m", "Quadratic surge drag X_u|u|"));
-  info.add(real_parameter("Yv", p.Yv, "kg/s", "Linear sway drag Y_v"));
-  info.add(real_parameter("Yvv", p.Yvv, "kg/m", "Quadratic sway drag Y_v|v|"));
-  info.add(real_parameter("Nr", p.Nr, "kg.m2/s", "Linear yaw drag N_r"));
-  info.add(real_parameter("Nrr", p.Nrr, "kg.m2", "Quadratic yaw drag N_r|r|"));
+  info.add(positive(real_parameter("m11", p.m11, "kg", "Surge mass m - X_udot")));
+  info.add(positive(real_parameter("m22", p.m22, "kg", "Sway mass m - Y_vdot")));
+  info.add(positive(real_parameter("m33", p.m33, "kg.m2", "Yaw inertia Iz - N_rdot")));
+  info.add(at_least(real_parameter("Xu", p.Xu, "kg/s", "Linear surge drag X_u"), 0.0));
+  info.add(at_least(real_parameter("Xuu", p.Xuu, "kg/m", "Quadratic surge drag X_u|u|"), 0.0));
+  info.add(at_least(real_parameter("Yv", p.Yv, "kg/s", "Linear sway drag Y_v"), 0.0));
+  info.add(at_least(real_parameter("Yvv", p.Yvv, "kg/m", "Quadratic sway drag Y_v|v|"), 0.0));
+  info.add(at_least(real_parameter("Nr", p.Nr, "kg.m2/s", "Linear yaw drag N_r"), 0.0));
+  info.add(at_least(real_parameter("Nrr", p.Nrr, "kg.m2", "Quadratic yaw drag N_r|r|"), 0.0));
 }
 
 void add_solver_parameters(ModelInfo& info) {
   const PaperScenario& o = paper_scenario();
-  info.add(real_parameter("rtol", o.rtol, "",
-                          "CVODE relative tolerance (used unless fmi2SetupExperiment "
-                          "defines a tolerance)"));
-  info.add(real_parameter("atol", o.atol, "", "CVODE absolute tolerance"));
+  info.add(positive(real_parameter("rtol", o.rtol, "",
+                                   "CVODE relative tolerance (used unless fmi2SetupExperiment "
+                                   "or fmi3EnterInitializationMode defines a tolerance)")));
+  info.add(positive(real_parameter("atol", o.atol, "", "CVODE absolute tolerance")));
+  info.add(enumeration_parameter("method", "Method", 0,
+                                 "CVODE method: 0 adams (Adams-Moulton), 1 bdf (co-simulation)"));
 }
 
 namespace {
@@ -170,16 +220,17 @@ void add_path_parameters(ModelInfo& info) {
   const Circle circle;
   const FigureEight eight;
   const StraightLine line;
-  info.add(integer_parameter("path_type", 0,
-                             "Path: 0 circle, 1 straight line, 2 figure-eight, 3 waypoints"));
-  info.add(real_parameter("path_radius", circle.radius(), "m", "Circle radius"));
+  info.add(enumeration_parameter("path_type", "PathType", 0,
+                                 "Path: 0 circle, 1 straight line, 2 figure-eight, 3 waypoints"));
+  info.add(positive(real_parameter("path_radius", circle.radius(), "m", "Circle radius")));
   info.add(real_parameter("path_rate", circle.rate(), "rad/s",
                           "Circle / figure-eight rate, theta = rate t + phase (negative "
                           "reverses the direction; 0 is invalid)"));
-  info.add(real_parameter("path_amplitude", eight.amplitude(), "m", "Figure-eight amplitude"));
+  info.add(positive(
+      real_parameter("path_amplitude", eight.amplitude(), "m", "Figure-eight amplitude")));
   info.add(real_parameter("path_phase", circle.phase(), "rad", "Circle / figure-eight phase"));
-  info.add(real_parameter("path_speed", line.speed(), "m/s",
-                          "Speed along the path (straight line, waypoints)"));
+  info.add(positive(real_parameter("path_speed", line.speed(), "m/s",
+                                   "Speed along the path (straight line, waypoints)")));
   info.add(real_parameter("path_heading", line.heading(), "rad", "Straight-line heading"));
   info.add(real_parameter("path_x0", circle.center().x(), "m",
                           "Centre (circle, figure-eight) or start (line), x"));
@@ -190,8 +241,13 @@ void add_path_parameters(ModelInfo& info) {
                             "3 when closed)"));
   info.add(boolean_parameter("waypoint_closed", false,
                              "Waypoint path closed (periodic through the first point)"));
-  info.add(integer_parameter("waypoint_degree", 5,
-                             "Waypoint spline degree, odd, 5 to 15 (5: C4 in its parameter)"));
+  Variable degree = integer_parameter("waypoint_degree", 5,
+                                      "Waypoint spline degree, odd, 5 to 15 (5: C4 in its parameter)");
+  degree.min = 5;
+  degree.max = 15;
+  info.add(degree);
+  info.add(enumeration_parameter("formulation", "Formulation", 0,
+                                 "Reference generator formulation: 0 sideslip, 1 paper"));
 }
 
 namespace {
@@ -199,22 +255,27 @@ void add_adaptive_parameters(ModelInfo& info);
 }  // namespace
 
 void add_controller_parameters(ModelInfo& info) {
-  info.add(integer_parameter("controller", 0,
-                             "Controller: 0 look-ahead inverse dynamics, 1 paper-literal, "
-                             "2 LOS, 3 integral LOS, 4 adaptive LOS, 5 adaptive inverse dynamics"));
+  info.add(enumeration_parameter(
+      "controller", "Controller", 0,
+      "Controller: 0 look-ahead inverse dynamics, 1 paper-literal, 2 LOS, 3 integral LOS, "
+      "4 adaptive LOS, 5 adaptive inverse dynamics"));
   const PaperScenario& paper = paper_scenario();
-  info.add(real_parameter("kp", paper.kp[0], "1/s2", "Proportional gain K_P (every axis)"));
-  info.add(real_parameter("kd", paper.kd[0], "1/s", "Derivative gain K_D (every axis)"));
-  info.add(real_parameter("lookahead", paper.lookahead, "m",
-                          "Look-ahead distance L (controllers 0, 5)"));
-  info.add(real_parameter("F_u_max", 0.0, "N", "Surge force limit |F_u| (0 = unlimited)"));
-  info.add(real_parameter("F_r_max", 0.0, "N.m", "Yaw torque limit |F_r| (0 = unlimited)"));
+  info.add(
+      positive(real_parameter("kp", paper.kp[0], "1/s2", "Proportional gain K_P (every axis)")));
+  info.add(positive(real_parameter("kd", paper.kd[0], "1/s", "Derivative gain K_D (every axis)")));
+  info.add(positive(real_parameter("lookahead", paper.lookahead, "m",
+                                   "Look-ahead distance L (controllers 0, 5)")));
+  info.add(at_least(
+      real_parameter("F_u_max", 0.0, "N", "Surge force limit |F_u| (0 = unlimited)"), 0.0));
+  info.add(at_least(
+      real_parameter("F_r_max", 0.0, "N.m", "Yaw torque limit |F_r| (0 = unlimited)"), 0.0));
   const LOSGains g;
   const char* los = " (controllers 2-4)";
-  info.add(real_parameter("lookahead_distance", 5.0, "m",
-                          std::string("Line-of-sight look-ahead distance Delta") + los));
-  info.add(real_parameter("U_d", 0.0, "m/s",
-                          std::string("Desired speed U_d (0 = the path speed)") + los));
+  info.add(positive(real_parameter("lookahead_distance", 5.0, "m",
+                                   std::string("Line-of-sight look-ahead distance Delta") + los)));
+  info.add(at_least(real_parameter("U_d", 0.0, "m/s",
+                                   std::string("Desired speed U_d (0 = the path speed)") + los),
+                    0.0));
   const struct {
     const char* name;
     double value;
@@ -234,7 +295,7 @@ void add_controller_parameters(ModelInfo& info) {
   for (const auto& x : gains) {
     std::string d = x.description;
     if (d.find("(controller") == std::string::npos) d += los;
-    info.add(real_parameter(x.name, x.value, x.unit, d));
+    info.add(positive(real_parameter(x.name, x.value, x.unit, d)));
   }
   add_adaptive_parameters(info);
 }
@@ -254,33 +315,41 @@ void add_inertial_force_inputs(ModelInfo& info) {
 
 void add_current_parameters(ModelInfo& info) {
   const GaussMarkovParams gm;  // speed bounds and sample interval: the core's defaults
-  info.add(integer_parameter("current_model", 0,
-                             "Ocean current: 0 none (still water), 1 constant, 2 Gauss-Markov"));
-  info.add(
+  info.add(enumeration_parameter("current_model", "CurrentModel", 0,
+                                 "Ocean current: 0 none (still water), 1 constant, 2 Gauss-Markov"));
+  info.add(at_least(
       real_parameter("current_speed", 0.0, "m/s",
-                     "Current speed (constant current; the mean speed of the Gauss-Markov one)"));
+                     "Current speed (constant current; the mean speed of the Gauss-Markov one)"),
+      0.0));
   info.add(real_parameter("current_direction", 0.0, "rad",
                           "Current direction, where the water flows toward, counter-clockwise "
                           "from the x axis (constant current; the mean of the Gauss-Markov one)"));
-  info.add(real_parameter("current_gm_mu_speed", 0.01, "1/s",
-                          "Gauss-Markov speed: rate mu = 1 / correlation time (> 0)"));
-  info.add(real_parameter("current_gm_sigma_speed", 0.005, "m/s1.5",
-                          "Gauss-Markov speed: noise intensity sigma (>= 0)"));
-  info.add(real_parameter("current_gm_mu_direction", 0.01, "1/s",
-                          "Gauss-Markov direction: rate mu = 1 / correlation time (> 0)"));
-  info.add(real_parameter("current_gm_sigma_direction", 0.01, "rad/s0.5",
-                          "Gauss-Markov direction: noise intensity sigma (>= 0)"));
-  info.add(real_parameter("current_gm_speed_min", gm.speed_min, "m/s",
-                          "Gauss-Markov speed lower bound (>= 0, at most current_speed)"));
-  info.add(
+  info.add(positive(real_parameter("current_gm_mu_speed", 0.01, "1/s",
+                                   "Gauss-Markov speed: rate mu = 1 / correlation time (> 0)")));
+  info.add(at_least(real_parameter("current_gm_sigma_speed", 0.005, "m/s1.5",
+                                   "Gauss-Markov speed: noise intensity sigma (>= 0)"),
+                    0.0));
+  info.add(positive(real_parameter("current_gm_mu_direction", 0.01, "1/s",
+                                   "Gauss-Markov direction: rate mu = 1 / correlation time (> 0)")));
+  info.add(at_least(real_parameter("current_gm_sigma_direction", 0.01, "rad/s0.5",
+                                   "Gauss-Markov direction: noise intensity sigma (>= 0)"),
+                    0.0));
+  info.add(at_least(real_parameter("current_gm_speed_min", gm.speed_min, "m/s",
+                                   "Gauss-Markov speed lower bound (>= 0, at most current_speed)"),
+                    0.0));
+  info.add(at_least(
       real_parameter("current_gm_speed_max", 0.0, "m/s",
-                     "Gauss-Markov speed upper bound (at least current_speed; 0 = unbounded)"));
-  info.add(
+                     "Gauss-Markov speed upper bound (at least current_speed; 0 = unbounded)"),
+      0.0));
+  info.add(positive(
       real_parameter("current_gm_sample_interval", gm.sample_interval, "s",
-                     "Gauss-Markov sample interval h (samples joined by a cubic B-spline, > 0)"));
-  info.add(integer_parameter("current_seed", 0,
-                             "Gauss-Markov seed, 0 to 2147483647: the same current as the Python "
-                             "GaussMarkovCurrent(seed=) of that value"));
+                     "Gauss-Markov sample interval h (samples joined by a cubic B-spline, > 0)")));
+  Variable seed = integer_parameter("current_seed", 0,
+                                    "Gauss-Markov seed, 0 to 2147483647: the same current as the "
+                                    "Python GaussMarkovCurrent(seed=) of that value");
+  seed.min = 0;
+  seed.max = 2147483647;
+  info.add(seed);
   info.add(boolean_parameter("current_known", false,
                              "The reference generator and the controller know the exact current "
                              "(false: they assume still water)"));
@@ -415,9 +484,9 @@ const std::vector<StateOutputs>& state_output_families() {
 }
 
 void add_adaptive_parameters(ModelInfo& info) {
-  info.add(real_parameter("adaptive_gamma_scale", 1.0, "",
-                          "Adaptation gains: Gamma = adaptive_gamma_scale times the default "
-                          "Gamma of the vehicle parameters (> 0; controller 5)"));
+  info.add(positive(real_parameter("adaptive_gamma_scale", 1.0, "",
+                                   "Adaptation gains: Gamma = adaptive_gamma_scale times the "
+                                   "default Gamma of the vehicle parameters (> 0; controller 5)")));
   const StateOutputs& theta = state_output_families().at(1);
   for (std::size_t i = 0; i < theta.names.size(); ++i) {
     const StateSignal& s = *theta.signals[i];
@@ -473,10 +542,27 @@ void add_error_outputs(ModelInfo& info, bool errors_depend_on_state) {
   const auto names = suffixed("_e");
   for (std::size_t i = 0; i < 6; ++i) {
     const SampleSignal& s = sample_signal(names[i]);
-    info.add(table_output(names[i], s.unit, s.description,
-                          errors_depend_on_state ? std::vector<std::string>{kStateNames[i]}
-                                                 : std::vector<std::string>{}));
+    Variable v = table_output(names[i], s.unit, s.description,
+                              errors_depend_on_state ? std::vector<std::string>{kStateNames[i]}
+                                                     : std::vector<std::string>{});
+    if (names[i] == "psi_e") {
+      // Wrapped: it jumps by 2 pi where psi - psi_R crosses +-pi, so it is not a continuous
+      // signal; psi - psi_R (the outputs psi and psi_R) is the continuous heading error.
+      v.variability = fmi::Variability::Discrete;
+      v.description += " (jumps by 2 pi: declared discrete; psi - psi_R is continuous)";
+    }
+    info.add(v);
   }
+}
+
+void depend_initially_on_parameters(ModelInfo& info) {
+  std::vector<std::string> parameters;
+  for (const auto& v : info.variables())
+    if (v.causality == Causality::Parameter && v.name != "rtol" && v.name != "atol" &&
+        v.name != "method")
+      parameters.push_back(v.name);
+  for (const auto& v : info.variables())
+    if (v.causality == Causality::Output) info.set_initial_dependencies(v.name, parameters);
 }
 
 // ---------------------------------------------------------------- values -> core
@@ -542,6 +628,12 @@ SolverOptions solver_options(const Values& v, const Experiment& ex) {
   SolverOptions o;
   o.rtol = ex.tolerance_defined ? ex.tolerance : v.real("rtol");
   o.atol = v.real("atol");
+  if (v.info().has("method")) {
+    const int method = v.integer("method");
+    if (method != 0 && method != 1)
+      throw InvalidArgument("method", "must be 0 (adams) or 1 (bdf), got " + std::to_string(method));
+    o.method = method == 0 ? Method::Adams : Method::BDF;
+  }
   if (!ex.tolerance_defined) detail::require_positive("rtol", o.rtol);
   detail::require_positive("atol", o.atol);
   o.validate();
@@ -552,6 +644,13 @@ SimulationSetup simulation_setup(const Values& v, const Experiment& ex) {
   SimulationSetup s;
   s.t0 = ex.start_time;
   s.solver = solver_options(v, ex);
+  if (v.info().has("formulation")) {
+    const int formulation = v.integer("formulation");
+    if (formulation != 0 && formulation != 1)
+      throw InvalidArgument("formulation",
+                            "must be 0 (sideslip) or 1 (paper), got " + std::to_string(formulation));
+    s.formulation = formulation == 0 ? Formulation::Sideslip : Formulation::Paper;
+  }
   return s;
 }
 
@@ -646,7 +745,7 @@ ControllerPtr make_adaptive_controller(const Values& v, const VehicleParams& par
   const double scale = v.real("adaptive_gamma_scale");
   if (!(std::isfinite(scale) && scale > 0.0))
     throw InvalidArgument("adaptive_gamma_scale",
-                          "must be finite and > 0 (got " + fmi2::format_real(scale) + ")");
+                          "must be finite and > 0 (got " + fmi::format_real(scale) + ")");
   const auto& names = Adaptive::theta_names();
   const Adaptive::Theta theta0 = Adaptive::theta(params);
   // The default box needs every nominal drag > 0; an entry with an explicit box does not.
@@ -678,8 +777,8 @@ ControllerPtr make_adaptive_controller(const Values& v, const VehicleParams& par
     if (!std::isfinite(gamma[i]))
       throw InvalidArgument("adaptive_gamma_scale",
                             "Gamma_" + names[static_cast<std::size_t>(i)] + " = " +
-                                fmi2::format_real(scale) + " x the default " +
-                                fmi2::format_real(Adaptive::default_gamma(params)[i]) +
+                                fmi::format_real(scale) + " x the default " +
+                                fmi::format_real(Adaptive::default_gamma(params)[i]) +
                                 " must be finite");
   try {
     return std::make_shared<Adaptive>(params, Vector2::Constant(kp), Vector2::Constant(kd),
@@ -713,7 +812,7 @@ ControllerPtr make_controller(const Values& v, const VehicleParams& params, cons
     if (f == 0.0) continue;
     if (!(std::isfinite(f) && f > 0.0))
       throw InvalidArgument(name,
-                            "must be > 0, or 0 for unlimited (got " + fmi2::format_real(f) + ")");
+                            "must be > 0, or 0 for unlimited (got " + fmi::format_real(f) + ")");
     (name[2] == 'u' ? limits.F_u_max : limits.F_r_max) = f;
   }
   const double kp = v.real("kp"), kd = v.real("kd");
@@ -732,7 +831,7 @@ ControllerPtr make_controller(const Values& v, const VehicleParams& params, cons
       const double U_d = v.real("U_d");
       if (!(std::isfinite(U_d) && U_d >= 0.0))
         throw InvalidArgument(
-            "U_d", "must be > 0, or 0 for the path speed (got " + fmi2::format_real(U_d) + ")");
+            "U_d", "must be > 0, or 0 for the path speed (got " + fmi::format_real(U_d) + ")");
       LOSGains g;
       g.omega_f = v.real("omega_f");
       g.kp_psi = v.real("kp_psi");

@@ -6,7 +6,7 @@
 /// a core Sample. Defaults come from the core where it has them (VehicleParams::paper(),
 /// the Circle/FigureEight/StraightLine default arguments).
 
-#include "../fmi2/model.hpp"
+#include "model.hpp"
 
 #include <auvtrack/controller.hpp>
 #include <auvtrack/current.hpp>
@@ -22,9 +22,9 @@
 
 namespace auvtrack::fmu {
 
-using fmi2::Experiment;
-using fmi2::ModelInfo;
-using fmi2::Values;
+using fmi::Experiment;
+using fmi::ModelInfo;
+using fmi::Values;
 
 /// The six state signals in order: x, y, psi, u, v, r, and their units in FMI form.
 extern const std::array<const char*, 6> kStateNames;
@@ -46,9 +46,9 @@ ModelInfo common_table(std::string name, std::string description, bool model_exc
 
 /// The Definition of an FMU whose Model class is built as M(values, experiment, kind).
 template <class M>
-fmi2::Definition definition(ModelInfo info) {
-  return {std::move(info), [](const Values& v, const Experiment& ex, fmi2::Interface kind) {
-            return std::unique_ptr<fmi2::Model>(std::make_unique<M>(v, ex, kind));
+fmi::Definition definition(ModelInfo info) {
+  return {std::move(info), [](const Values& v, const Experiment& ex, fmi::Interface kind) {
+            return std::unique_ptr<fmi::Model>(std::make_unique<M>(v, ex, kind));
           }};
 }
 
@@ -56,14 +56,26 @@ fmi2::Definition definition(ModelInfo info) {
 using Dependencies = std::map<std::string, std::vector<std::string>>;
 
 // ---- table rows
-fmi2::Variable real_parameter(std::string name, double start, std::string unit,
+fmi::Variable real_parameter(std::string name, double start, std::string unit,
                               std::string description);
-fmi2::Variable integer_parameter(std::string name, int start, std::string description);
-fmi2::Variable boolean_parameter(std::string name, bool start, std::string description);
-fmi2::Variable string_parameter(std::string name, std::string start, std::string description);
-fmi2::Variable real_input(std::string name, double start, std::string unit,
+fmi::Variable integer_parameter(std::string name, int start, std::string description);
+/// A choice among the items of the enumeration type `type` (enumeration_types()).
+fmi::Variable enumeration_parameter(std::string name, std::string type, int start,
+                                    std::string description);
+/// `v` with min = `min` (the core checks >= min).
+fmi::Variable at_least(fmi::Variable v, double min);
+/// The min of a value the core requires > 0: FMI bounds are inclusive, so the smallest
+/// normal double stands for "> 0".
+constexpr double kPositiveMin = 2.2250738585072014e-308;
+/// `v` with min = kPositiveMin (the core checks > 0).
+fmi::Variable positive(fmi::Variable v);
+/// PathType, Controller, Formulation, Method, CurrentModel: the choices of the FMUs.
+const std::vector<fmi::EnumerationType>& enumeration_types();
+fmi::Variable boolean_parameter(std::string name, bool start, std::string description);
+fmi::Variable string_parameter(std::string name, std::string start, std::string description);
+fmi::Variable real_input(std::string name, double start, std::string unit,
                           std::string description);
-fmi2::Variable real_output(std::string name, std::string unit, std::string description,
+fmi::Variable real_output(std::string name, std::string unit, std::string description,
                            std::vector<std::string> dependencies);
 
 /// m11, m22, m33, Xu, Xuu, Yv, Yvv, Nr, Nrr (Table 1) and rtol, atol.
@@ -107,7 +119,11 @@ void add_force_outputs(ModelInfo& info, const std::vector<std::string>& dependen
 /// no such state.
 void add_controller_state_outputs(ModelInfo& info, const std::vector<std::string>& dependencies);
 void add_reference_outputs(ModelInfo& info);
+/// psi_e is wrapped to (-pi, pi]: declared discrete (docs/fmu.md#modeldescription).
 void add_error_outputs(ModelInfo& info, bool errors_depend_on_state);
+/// Every output depends at the start time (InitialUnknowns) on the parameters other than
+/// the solver's (rtol, atol, method), besides the inputs among its dependencies.
+void depend_initially_on_parameters(ModelInfo& info);
 
 // ---- values -> core objects (throw InvalidArgument naming the FMU parameter)
 VehicleParams vehicle_params(const Values& v);

@@ -1,15 +1,20 @@
 /// @file fmi2_functions.cpp
-/// Every FMI 2.0 function (common, model exchange, co-simulation), exported with default
-/// visibility (FMI2_Export) while everything else in the binary is hidden. Each one is a
-/// call-state mask plus a body on Instance (instance.hpp). Functions of the interface
+/// The FMI 2.0 ABI shim: every FMI 2.0 function (common, model exchange, co-simulation),
+/// exported with default visibility (FMI2_Export) while everything else in the binary is
+/// hidden. Each one is a call-state mask plus a body on the version-independent Instance
+/// (fmu/common/instance.hpp). Functions of the interface
 /// type the FMU does not provide, and optional capabilities it does not have, return
 /// fmi2Error with a logged reason.
-#include "instance.hpp"
+#include "../common/instance.hpp"
+
+extern "C" {
+#include "fmi2Functions.h"
+}
 
 #include <cstring>
 #include <string>
 
-using namespace auvtrack::fmi2;
+using namespace auvtrack::fmi;
 
 namespace {
 
@@ -33,8 +38,13 @@ fmi2Status call(fmi2Component c, const char* function, unsigned allowed, Body&& 
   Instance* i = Instance::from(c);
   if (!i) return fmi2Error;  // no instance: nowhere to log
   i->debug("logCalls", [&] { return std::string(function) + "()"; });
-  return i->run(function, allowed, std::forward<Body>(body), only);
+  return static_cast<fmi2Status>(i->run(
+      function, allowed, [&] { return static_cast<Status>(body()); }, only));
 }
+
+constexpr unsigned kReal = type_bit(Type::Real);
+constexpr unsigned kInteger = type_bit(Type::Integer) | type_bit(Type::Enumeration);
+constexpr unsigned kBoolean = type_bit(Type::Boolean);
 
 constexpr Interface kME = Interface::ModelExchange;
 constexpr Interface kCS = Interface::CoSimulation;
@@ -58,7 +68,7 @@ fmi2Status call_cs(fmi2Component c, const char* function, unsigned allowed, Body
 /// A co-simulation status that is never available: fmi2Discard with a logged warning.
 fmi2Status no_status(fmi2Component c, const char* function, fmi2StatusKind s, const char* why) {
   return call_cs(c, function, kStatus, [&]() -> fmi2Status {
-    Instance::from(c)->log(fmi2Warning, "logStatusWarning",
+    Instance::from(c)->log(kWarning, "logStatusWarning",
                            std::string(function) + "(" + std::to_string(static_cast<int>(s)) +
                                "): no such status (" + why + ")");
     return fmi2Discard;
@@ -114,7 +124,23 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
       return fail(info.model_name + " does not provide " +
                   (fmuType == fmi2CoSimulation ? "co-simulation" : "model exchange"));
     }
-    auto* instance = new Instance(def, kind, name, functions, loggingOn != fmi2False);
+    // The FMI 2.0 logger is printf-like: '%' is escaped so the text is printed as is.
+    const fmi2CallbackFunctions callbacks = *functions;
+    const std::string instance_name = name;
+    Logger logger = [callbacks, instance_name](Status status, const char* category,
+                                               const std::string& message) {
+      if (!callbacks.logger) return;
+      std::string text;
+      text.reserve(message.size());
+      for (char ch : message) {
+        text += ch;
+        if (ch == '%') text += '%';
+      }
+      callbacks.logger(callbacks.componentEnvironment, instance_name.c_str(),
+                       static_cast<fmi2Status>(status), category, text.c_str());
+    };
+    auto* instance = new Instance(def, kind, name, std::move(logger), loggingOn != fmi2False,
+                                  Api::Fmi2);
     instance->debug("logCalls", [&] {
       return std::string("fmi2Instantiate(") + name + ", " +
              (kind == Interface::CoSimulation ? "fmi2CoSimulation" : "fmi2ModelExchange") + ")";
@@ -137,8 +163,9 @@ void fmi2FreeInstance(fmi2Component c) {
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean toleranceDefined, fmi2Real tolerance,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime) {
   return call(c, "fmi2SetupExperiment", kInstantiated, [&] {
-    return Instance::from(c)->setup_experiment(toleranceDefined != fmi2False, tolerance, startTime,
-                                               stopTimeDefined != fmi2False, stopTime);
+    return Instance::from(c)->setup_experiment("fmi2SetupExperiment", toleranceDefined != fmi2False,
+                                               tolerance, startTime, stopTimeDefined != fmi2False,
+                                               stopTime);
   });
 }
 
@@ -162,78 +189,81 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[]) {
-  return call(c, "fmi2GetReal", kGet, [&] { return Instance::from(c)->get_real(vr, nvr, value); });
+  return call(c, "fmi2GetReal", kGet, [&] { return Instance::from(c)->get_values(kReal, "fmi2GetReal", vr, nvr, value); });
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) {
   return call(c, "fmi2GetInteger", kGet,
-              [&] { return Instance::from(c)->get_integer(vr, nvr, value); });
+              [&] { return Instance::from(c)->get_values(kInteger, "fmi2GetInteger", vr, nvr, value); });
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
   return call(c, "fmi2GetBoolean", kGet,
-              [&] { return Instance::from(c)->get_boolean(vr, nvr, value); });
+              [&] { return Instance::from(c)->get_values(kBoolean, "fmi2GetBoolean", vr, nvr, value); });
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
   return call(c, "fmi2GetString", kGet,
-              [&] { return Instance::from(c)->get_string(vr, nvr, value); });
+              [&] { return Instance::from(c)->get_string("fmi2GetString", vr, nvr, value); });
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        const fmi2Real value[]) {
   return call(c, "fmi2SetReal", kSetReal,
-              [&] { return Instance::from(c)->set_real(vr, nvr, value); });
+              [&] { return Instance::from(c)->set_values(kReal, "fmi2SetReal", vr, nvr, value); });
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[]) {
   return call(c, "fmi2SetInteger", kSetDiscrete,
-              [&] { return Instance::from(c)->set_integer(vr, nvr, value); });
+              [&] { return Instance::from(c)->set_values(kInteger, "fmi2SetInteger", vr, nvr, value); });
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
   return call(c, "fmi2SetBoolean", kSetDiscrete,
-              [&] { return Instance::from(c)->set_boolean(vr, nvr, value); });
+              [&] { return Instance::from(c)->set_values(kBoolean, "fmi2SetBoolean", vr, nvr, value); });
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          const fmi2String value[]) {
   return call(c, "fmi2SetString", kSetDiscrete,
-              [&] { return Instance::from(c)->set_string(vr, nvr, value); });
+              [&] { return Instance::from(c)->set_string("fmi2SetString", vr, nvr, value); });
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
-  return call(c, "fmi2GetFMUstate", kAny, [&] { return Instance::from(c)->get_state(FMUstate); });
+  return call(c, "fmi2GetFMUstate", kAny, [&] { return Instance::from(c)->get_state("fmi2GetFMUstate", FMUstate); });
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-  return call(c, "fmi2SetFMUstate", kAny, [&] { return Instance::from(c)->set_state(FMUstate); });
+  return call(c, "fmi2SetFMUstate", kAny, [&] { return Instance::from(c)->set_state("fmi2SetFMUstate", FMUstate); });
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
-  return call(c, "fmi2FreeFMUstate", kAny, [&] { return Instance::from(c)->free_state(FMUstate); });
+  return call(c, "fmi2FreeFMUstate", kAny, [&] { return Instance::from(c)->free_state("fmi2FreeFMUstate", FMUstate); });
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t* size) {
   return call(c, "fmi2SerializedFMUstateSize", kAny,
-              [&] { return Instance::from(c)->serialized_size(FMUstate, size); });
+              [&] { return Instance::from(c)->serialized_size("fmi2SerializedFMUstateSize", FMUstate, size); });
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
                                  size_t size) {
   return call(c, "fmi2SerializeFMUstate", kAny,
-              [&] { return Instance::from(c)->serialize(FMUstate, serializedState, size); });
+              [&] { return Instance::from(c)->serialize("fmi2SerializeFMUstate", FMUstate, serializedState, size); });
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate* FMUstate) {
   return call(c, "fmi2DeSerializeFMUstate", kAny,
-              [&] { return Instance::from(c)->deserialize(serializedState, size, FMUstate); });
+              [&] {
+                return Instance::from(c)->deserialize("fmi2DeSerializeFMUstate", serializedState, size,
+                                                      FMUstate);
+              });
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
@@ -255,7 +285,13 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo* fmi2eventInfo) {
   return call_me(c, "fmi2NewDiscreteStates", kEventMode,
-                 [&] { return Instance::from(c)->new_discrete_states(fmi2eventInfo); });
+                 [&] {
+                   // No discrete states, no time or state events.
+                   if (!fmi2eventInfo) throw CallError("fmi2NewDiscreteStates: eventInfo is NULL");
+                   *fmi2eventInfo = fmi2EventInfo{fmi2False, fmi2False, fmi2False, fmi2False,
+                                                  fmi2False, 0.0};
+                   return fmi2OK;
+                 });
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
@@ -269,7 +305,11 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c,
                                        fmi2Boolean* terminateSimulation) {
   (void)noSetFMUStatePriorToCurrentPoint;
   return call_me(c, "fmi2CompletedIntegratorStep", kContinuousTimeMode, [&] {
-    return Instance::from(c)->completed_integrator_step(enterEventMode, terminateSimulation);
+    if (!enterEventMode || !terminateSimulation)
+      throw CallError("fmi2CompletedIntegratorStep: NULL argument");
+    *enterEventMode = fmi2False;
+    *terminateSimulation = fmi2False;
+    return fmi2OK;
   });
 }
 
@@ -285,7 +325,7 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
   return call_me(c, "fmi2GetDerivatives", kMEStates,
-                 [&] { return Instance::from(c)->get_derivatives(derivatives, nx); });
+                 [&] { return Instance::from(c)->get_derivatives("fmi2GetDerivatives", derivatives, nx); });
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
@@ -340,7 +380,17 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status* va
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real* value) {
   return call_cs(c, "fmi2GetRealStatus", kStatus,
-                 [&] { return Instance::from(c)->get_real_status(s, value); });
+                 [&] {
+                   Instance* i = Instance::from(c);
+                   if (!value) throw CallError("fmi2GetRealStatus: value is NULL");
+                   if (s != fmi2LastSuccessfulTime) {
+                     i->log(kWarning, "logStatusWarning",
+                            "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available");
+                     return fmi2Discard;
+                   }
+                   *value = i->time();
+                   return fmi2OK;
+                 });
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer* value) {
@@ -350,7 +400,16 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean* value) {
   return call_cs(c, "fmi2GetBooleanStatus", kStatus,
-                 [&] { return Instance::from(c)->get_boolean_status(s, value); });
+                 [&] {
+                   if (!value) throw CallError("fmi2GetBooleanStatus: value is NULL");
+                   if (s != fmi2Terminated) {
+                     Instance::from(c)->log(kWarning, "logStatusWarning",
+                                            "fmi2GetBooleanStatus: only fmi2Terminated is available");
+                     return fmi2Discard;
+                   }
+                   *value = fmi2False;  // the FMU never requests termination
+                   return fmi2OK;
+                 });
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String* value) {

@@ -1,6 +1,8 @@
-"""The FMI 2.0 FMUs shipped inside the auvtrack package (docs/theory.md#fmus).
+"""The FMUs shipped inside the auvtrack package (docs/theory.md#fmus), FMI 2.0 and FMI 3.0.
 
-Three FMUs, built from the same C++ core as :func:`auvtrack.simulate`:
+Three FMUs, built from the same C++ core as :func:`auvtrack.simulate`, each as FMI 2.0
+(``fmus/<Name>.fmu``) and FMI 3.0 (``fmus/fmi3/<Name>.fmu``, the same model and
+variables; ``path(name, fmi_version=3)``):
 
 - ``AUVClosedLoop`` (co-simulation): reference generator + controller + vehicle, in an
   optional ocean current (``current_*`` parameters); inputs the body-frame disturbance
@@ -16,7 +18,8 @@ Three FMUs, built from the same C++ core as :func:`auvtrack.simulate`:
 
     import auvtrack.fmu
     auvtrack.fmu.names()                        # ['AUVClosedLoop', 'AUVPlant', 'AUVTracker']
-    auvtrack.fmu.path("AUVPlant")               # the installed AUVPlant.fmu
+    auvtrack.fmu.path("AUVPlant")               # the installed AUVPlant.fmu (FMI 2.0)
+    auvtrack.fmu.path("AUVPlant", fmi_version=3)  # its FMI 3.0 build, fmus/fmi3/AUVPlant.fmu
     auvtrack.fmu.export("AUVPlant", "models/")  # copy it out for another FMI tool
 
     report = auvtrack.fmu.check("AUVPlant")     # fmpy validation + short simulations
@@ -47,6 +50,7 @@ __all__ = [
     "names",
     "path",
     "export",
+    "FMI_VERSIONS",
     "runtime_dependencies",
     "Check",
     "CheckReport",
@@ -56,6 +60,9 @@ __all__ = [
 
 #: The FMUs the build produces (fmu/CMakeLists.txt).
 NAMES = ("AUVClosedLoop", "AUVPlant", "AUVTracker")
+
+#: The FMI versions each FMU is built for.
+FMI_VERSIONS = (2, 3)
 
 
 def directory() -> pathlib.Path:
@@ -69,38 +76,55 @@ def names() -> List[str]:
     return [n for n in NAMES if (d / f"{n}.fmu").is_file()]
 
 
-def path(name: str) -> pathlib.Path:
+def _fmi_version(fmi_version: Any) -> int:
+    if isinstance(fmi_version, bool) or fmi_version not in FMI_VERSIONS:
+        raise ValueError(f"fmi_version: must be 2 or 3 (got {fmi_version!r})")
+    return int(fmi_version)
+
+
+def path(name: str, fmi_version: int = 2) -> pathlib.Path:
     """Path of the installed FMU ``name`` (e.g. ``"AUVPlant"``; a ``.fmu`` suffix is accepted).
 
-    Raises ValueError for an unknown name and FileNotFoundError when the package was built
-    without FMUs (the build needs fmpy, whose ``c-code`` folder holds the FMI headers).
+    ``fmi_version`` 2 (default) gives ``fmus/<name>.fmu``, 3 the FMI 3.0 build
+    ``fmus/fmi3/<name>.fmu`` (same model, variables and value references).
+
+    Raises ValueError for an unknown name or version and FileNotFoundError when the package
+    was built without FMUs (the build needs fmpy, whose ``c-code`` folder holds the FMI
+    headers).
     """
     if not isinstance(name, str):
         raise TypeError(f"name: must be a string, got {type(name).__name__}")
+    version = _fmi_version(fmi_version)
     stem = name[:-4] if name.endswith(".fmu") else name
     if stem not in NAMES:
         raise ValueError(f"name: must be one of {', '.join(NAMES)} (got {name!r})")
-    p = directory() / f"{stem}.fmu"
+    folder = directory() if version == 2 else directory() / "fmi3"
+    p = folder / f"{stem}.fmu"
     if not p.is_file():
         raise FileNotFoundError(
             f"{p} is missing: this auvtrack was built without FMUs (they need fmpy at build "
-            "time for the FMI 2.0 headers; reinstall with fmpy available)"
+            f"time for the FMI {version}.0 headers; reinstall with fmpy available)"
         )
     return p
 
 
-def export(name: str, destination: Union[str, os.PathLike] = ".") -> pathlib.Path:
-    """Copy the FMU ``name`` into the folder ``destination`` (created if needed).
+def export(
+    name: str, destination: Union[str, os.PathLike] = ".", fmi_version: int = 2
+) -> pathlib.Path:
+    """Copy the FMU ``name`` (FMI ``fmi_version``, 2 or 3) into the folder ``destination``
+    (created if needed).
 
-    Returns the path of the copy, ``destination/<name>.fmu``. The copy is written to a
-    temporary name and renamed into place when complete (never a truncated FMU).
+    Returns the path of the copy, ``destination/<name>.fmu`` (FMI 3.0:
+    ``destination/<name>_fmi3.fmu``, so both versions can share a folder). The copy is
+    written to a temporary name and renamed into place when complete (never a truncated
+    FMU).
     """
-    source = path(name)
+    source = path(name, fmi_version)
     target_dir = pathlib.Path(destination)
     if target_dir.exists() and not target_dir.is_dir():
         raise ValueError(f"destination: must be a directory, {target_dir} is a file")
     target_dir.mkdir(parents=True, exist_ok=True)
-    target = target_dir / source.name
+    target = target_dir / (source.name if fmi_version == 2 else f"{source.stem}_fmi3.fmu")
     with open(source, "rb") as src, output_file(target, "wb") as dst:
         shutil.copyfileobj(src, dst)
     return target

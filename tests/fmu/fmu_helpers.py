@@ -20,6 +20,7 @@ from fmpy.fmi2 import (
     fmi2CallbackFunctions,
     fmi2CallbackLoggerTYPE,
 )
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 import auvtrack as at
 
@@ -65,36 +66,66 @@ class LogRecorder:
     def text(self) -> str:
         return "\n".join(m for _, _, m in self.messages)
 
-    def log_function(self):
-        """A logger for fmpy.simulate_fmu(logger=...)."""
+    def log_function(self, fmi_version: int = 2):
+        """A logger for fmpy.simulate_fmu(logger=...) of an FMU of `fmi_version`."""
+        if fmi_version == 3:
+            return self.log_message()
+
         def log(env, instance, status, category, message):
             self.messages.append((status, (category or b"").decode(), (message or b"").decode()))
         return log
 
+    def log_message(self):
+        """An FMI 3.0 logMessage callback (no instance name) recording as the FMI 2.0 one."""
+        def log(env, status, category, message):
+            self.messages.append((status, (category or b"").decode(), (message or b"").decode()))
+        _KEPT_CALLBACKS.append(log)
+        return log
+
 
 class Instance:
-    """One FMU instance (co-simulation or model exchange), variables by name."""
+    """One FMU instance (co-simulation or model exchange), variables by name, of an FMI 2.0
+    or FMI 3.0 FMU (from its modelDescription.xml): the methods below hide the version;
+    `fmu` is fmpy's FMU2Slave / FMU2Model / FMU3Slave / FMU3Model."""
 
     def __init__(self, filename: str, kind: str = "CoSimulation", name: str = "instance",
                  logging_on: bool = False) -> None:
         self.md = read_model_description(filename)
+        self.version = 3 if self.md.fmiVersion.startswith("3") else 2
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.log = LogRecorder()
         self._dir = extract(filename)
-        cls, iface = (FMU2Slave, self.md.coSimulation) if kind == "CoSimulation" else (
-            FMU2Model, self.md.modelExchange)
-        self.fmu = cls(guid=self.md.guid, unzipDirectory=self._dir,
-                       modelIdentifier=iface.modelIdentifier, instanceName=name)
-        self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging_on)
+        cs = kind == "CoSimulation"
+        iface = self.md.coSimulation if cs else self.md.modelExchange
+        if self.version == 2:
+            cls = FMU2Slave if cs else FMU2Model
+            self.fmu = cls(guid=self.md.guid, unzipDirectory=self._dir,
+                           modelIdentifier=iface.modelIdentifier, instanceName=name)
+            self.fmu.instantiate(callbacks=self.log.callbacks, loggingOn=logging_on)
+        else:
+            cls = FMU3Slave if cs else FMU3Model
+            self.fmu = cls(guid=self.md.instantiationToken, unzipDirectory=self._dir,
+                           modelIdentifier=iface.modelIdentifier, instanceName=name)
+            self.fmu.instantiate(loggingOn=logging_on, logMessage=self.log.log_message())
 
     def vr(self, names: Sequence[str]) -> List[int]:
         return [self.vars[n].valueReference for n in names]
 
+    def enter_initialization(self, start_time: float = 0.0, tolerance: Optional[float] = None,
+                             stop_time: Optional[float] = None) -> None:
+        """fmi2SetupExperiment + fmi2EnterInitializationMode, or fmi3EnterInitializationMode."""
+        if self.version == 2:
+            self.fmu.setupExperiment(tolerance=tolerance, startTime=start_time,
+                                     stopTime=stop_time)
+            self.fmu.enterInitializationMode()
+        else:
+            self.fmu.enterInitializationMode(tolerance=tolerance, startTime=start_time,
+                                             stopTime=stop_time)
+
     def initialize(self, start_values: Optional[Mapping[str, float]] = None,
                    start_time: float = 0.0, tolerance: Optional[float] = None,
                    stop_time: Optional[float] = None) -> Instance:
-        self.fmu.setupExperiment(tolerance=tolerance, startTime=start_time, stopTime=stop_time)
-        self.fmu.enterInitializationMode()
+        self.enter_initialization(start_time, tolerance, stop_time)
         self.set(**(start_values or {}))
         self.fmu.exitInitializationMode()
         return self
@@ -102,17 +133,27 @@ class Instance:
     def set(self, **values) -> None:
         for name, value in values.items():
             v = self.vars[name]
-            if v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
+            vr = [v.valueReference]
+            if v.type in ("Integer", "Int32") or (v.type == "Enumeration" and self.version == 2):
+                self.fmu.setInteger(vr, [int(value)]) if self.version == 2 else \
+                    self.fmu.setInt32(vr, [int(value)])
+            elif v.type == "Enumeration":
+                self.fmu.setInt64(vr, [int(value)])
             elif v.type == "Boolean":
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
+                self.fmu.setBoolean(vr, [bool(value)])
             elif v.type == "String":
-                self.fmu.setString([v.valueReference], [value])
+                self.fmu.setString(vr, [value])
+            elif self.version == 2:
+                self.fmu.setReal(vr, [float(value)])
             else:
-                self.fmu.setReal([v.valueReference], [float(value)])
+                self.fmu.setFloat64(vr, [float(value)])
 
     def get(self, names: Sequence[str]) -> np.ndarray:
-        return np.array(self.fmu.getReal(self.vr(names)))
+        vrs = self.vr(names)
+        return np.array(self.fmu.getReal(vrs) if self.version == 2 else self.fmu.getFloat64(vrs))
+
+    def step(self, t: float, h: float):
+        return self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
     def run(self, t0: float, t1: float, h: float, names: Sequence[str]) -> np.ndarray:
         """Step from t0 to t1 (a multiple of h later); rows of `names` at t0, t0 + h, ..."""
@@ -120,9 +161,27 @@ class Instance:
         rows = [self.get(names)]
         for k in range(n):
             t = t0 + k * h
-            self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=t0 + (k + 1) * h - t)
+            self.step(t, t0 + (k + 1) * h - t)
             rows.append(self.get(names))
         return np.array(rows)
+
+    # FMU state (fmpy spells it FMUstate for FMI 2.0, FMUState for FMI 3.0)
+    def get_state(self):
+        return self.fmu.getFMUstate() if self.version == 2 else self.fmu.getFMUState()
+
+    def set_state(self, state) -> None:
+        self.fmu.setFMUstate(state) if self.version == 2 else self.fmu.setFMUState(state)
+
+    def free_state(self, state) -> None:
+        self.fmu.freeFMUstate(state) if self.version == 2 else self.fmu.freeFMUState(state)
+
+    def serialize(self, state) -> bytes:
+        return (self.fmu.serializeFMUstate(state) if self.version == 2
+                else self.fmu.serializeFMUState(state))
+
+    def deserialize(self, data: bytes):
+        return (self.fmu.deSerializeFMUstate(data) if self.version == 2
+                else self.fmu.deserializeFMUState(data))
 
     # model exchange: fmpy takes ctypes pointers
     def _vector(self, function, n: int = 6) -> np.ndarray:
@@ -134,7 +193,8 @@ class Instance:
         return self._vector(self.fmu.getContinuousStates)
 
     def derivatives(self) -> np.ndarray:
-        return self._vector(self.fmu.getDerivatives)
+        return self._vector(self.fmu.getDerivatives if self.version == 2
+                            else self.fmu.getContinuousStateDerivatives)
 
     def nominals(self) -> np.ndarray:
         return self._vector(self.fmu.getNominalsOfContinuousStates)
@@ -142,6 +202,14 @@ class Instance:
     def set_states(self, x: Sequence[float]) -> None:
         x = np.ascontiguousarray(x, dtype=float)
         self.fmu.setContinuousStates(x.ctypes.data_as(POINTER(c_double)), len(x))
+
+    def new_discrete_states(self) -> None:
+        """fmi2NewDiscreteStates / fmi3UpdateDiscreteStates (model exchange, event mode)."""
+        self.fmu.newDiscreteStates() if self.version == 2 else self.fmu.updateDiscreteStates()
+
+    def last_successful_time(self, step_result=None) -> float:
+        """fmi2GetRealStatus(fmi2LastSuccessfulTime), or fmi3DoStep's lastSuccessfulTime."""
+        return self.fmu.getRealStatus(kind=2) if self.version == 2 else step_result[3]
 
     def free(self) -> None:
         self.fmu.freeInstance()

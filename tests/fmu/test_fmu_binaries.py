@@ -1,7 +1,8 @@
 """The FMU binaries are self-contained: readelf shows no NEEDED library beyond glibc's
 (libc, libm and the loader libraries glibc splits out) except exactly those configure
 reported (runtime-dependencies.txt: an MPI-enabled SUNDIALS, Debian 13), libstdc++ and
-libgcc are linked statically, and only the FMI 2.0 functions are exported."""
+libgcc are linked statically, and only the FMI functions of the binary's version are
+exported (all of fmi2Functions.h / fmi3Functions.h: every test runs for both builds)."""
 
 from __future__ import annotations
 
@@ -26,14 +27,21 @@ def tool(name):
     return path
 
 
+class Binaries(dict):
+    """{name: extracted .so} of one FMI version (`version`)."""
+    version = 2
+
+
 @pytest.fixture(scope="module")
-def binaries(fmus, tmp_path_factory):
-    out = {}
+def binaries(fmus_any, tmp_path_factory):
+    out = Binaries()
     d = tmp_path_factory.mktemp("so")
-    for name, fmu in fmus.items():
+    for name, fmu in fmus_any.items():
         with zipfile.ZipFile(fmu) as z:
+            out.version = 3 if 'fmiVersion="3.0"' in z.read("modelDescription.xml").decode() else 2
+            platform = "linux64" if out.version == 2 else "x86_64-linux"
             target = d / f"{name}.so"
-            target.write_bytes(z.read(f"binaries/linux64/{name}.so"))
+            target.write_bytes(z.read(f"binaries/{platform}/{name}.so"))
         out[name] = target
     return out
 
@@ -44,9 +52,10 @@ def reported_dependencies(fmu_folder: pathlib.Path):
     return {line.strip() for line in f.read_text().splitlines() if line.strip()}
 
 
-def fmi2_function_names():
-    header = pathlib.Path(fmpy.__file__).parent / "c-code" / "fmi2Functions.h"
-    return set(re.findall(r"#define (fmi2\w+)\s+fmi2FullName\(", header.read_text()))
+def fmi_function_names(version: int = 2):
+    header = pathlib.Path(fmpy.__file__).parent / "c-code" / f"fmi{version}Functions.h"
+    return set(re.findall(rf"#define (fmi{version}\w+)\s+fmi{version}FullName\(",
+                          header.read_text()))
 
 
 def test_needed_libraries_are_glibc_plus_exactly_the_reported_ones(binaries, fmu_folder):
@@ -74,10 +83,11 @@ def reported_extra_allowed(symbols):
     return all(u.startswith(("MPI_", "ompi_", "PMPI_")) for u in symbols)
 
 
-def test_only_the_fmi2_functions_are_exported(binaries, fmu_folder):
+def test_only_the_fmi_functions_are_exported(binaries, fmu_folder):
     mpi = bool(reported_dependencies(fmu_folder))
-    expected = fmi2_function_names()
-    assert len(expected) == 44  # 25 common + 10 model exchange + 9 co-simulation
+    expected = fmi_function_names(binaries.version)
+    # FMI 2.0: 25 common + 10 model exchange + 9 co-simulation; FMI 3.0: the whole API
+    assert len(expected) == (44 if binaries.version == 2 else 75)
     for name, so in binaries.items():
         out = subprocess.run([tool("nm"), "-D", "--defined-only", str(so)], capture_output=True,
                              text=True, check=True).stdout

@@ -25,7 +25,8 @@ T_END, DT = 600.0, 0.1
 PAPER = at.VehicleParams.paper()
 
 
-def test_default_equals_paper_scenario(fmus):
+def test_default_equals_paper_scenario(fmus_any):
+    fmus = fmus_any
     f = simulate_fmu(fmus["AUVClosedLoop"], output_interval=DT)  # DefaultExperiment 0-600 s
     res = at.Scenario.paper().run(t_end=T_END, dt=DT)
     assert len(f) == len(res.t) == 6001
@@ -80,7 +81,8 @@ CASES = [
 
 
 @pytest.mark.parametrize("start_values,kwargs", [c[1:] for c in CASES], ids=[c[0] for c in CASES])
-def test_non_default_parameters_equal_python(fmus, start_values, kwargs):
+def test_non_default_parameters_equal_python(fmus_any, start_values, kwargs):
+    fmus = fmus_any
     f = simulate_fmu(fmus["AUVClosedLoop"], output_interval=DT, start_values=start_values)
     args = dict(plant_params=PAPER, path=at.Circle(), controller=paper_controller(),
                 initial_error=(0.5, 1.0, 1.0))
@@ -112,10 +114,11 @@ def test_start_time_and_tolerance_from_the_master(fmus):
     assert worst_relative(f["F_u"], tight.F_u) > 1e-9  # the tolerance did change the run
 
 
-def test_rtol_parameter_when_master_defines_no_tolerance(fmus):
+def test_rtol_parameter_when_master_defines_no_tolerance(fmus_any):
     """The rtol the core uses, told apart by the numbers: the same computation as
     simulate() with that rtol (to rounding, 1e-12), while rtol 1e-5 and 1e-8 differ by far
     more. simulate() stops at t_end, so the master defines the same stopTime."""
+    fmus = fmus_any
     names = outputs(fmus["AUVClosedLoop"])
     res = {rtol: at.simulate(PAPER, at.Circle(), paper_controller(), t_end=50.0, dt=0.5,
                              initial_error=(0.5, 1.0, 1.0), rtol=rtol) for rtol in (1e-5, 1e-8)}
@@ -158,7 +161,8 @@ def test_disturbance_step_between_steps_equals_stepper(fmus):
     assert abs(fmu_rows[-1, names.index("x")] - no_step.x[-1]) > 1e-3
 
 
-def test_psi_is_continuous_and_psi_e_wrapped(fmus):
+def test_psi_is_continuous_and_psi_e_wrapped(fmus_any):
+    fmus = fmus_any
     f = simulate_fmu(fmus["AUVClosedLoop"], output_interval=1.0)
     assert f["psi"][-1] < -5.0 and f["psi_R"][-1] < -5.0  # one clockwise turn, not wrapped
     assert np.all(np.abs(np.diff(f["psi"])) < 3.0)  # a wrap would jump by 2 pi

@@ -27,7 +27,8 @@ def load_example():
     return load_cosim_example()
 
 
-def test_tracker_outputs_answer_the_new_inputs_at_the_current_time(fmus):
+def test_tracker_outputs_answer_the_new_inputs_at_the_current_time(fmus_any):
+    fmus = fmus_any
     params = at.VehicleParams.paper()
     ctrl = paper_controller()
     gen = at.ReferenceGenerator(params, at.Circle())
@@ -45,12 +46,12 @@ def test_tracker_outputs_answer_the_new_inputs_at_the_current_time(fmus):
                                        rtol=1e-9, atol=1e-9)
             np.testing.assert_allclose(tr.get(ERR), at.tracking_errors(s, ref),
                                        rtol=1e-9, atol=1e-12)
-        tr.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=2.5)
+        tr.step(t, 2.5)
         t += 2.5
     tr.free()
 
 
-def test_tracker_on_the_reference_outputs_the_open_loop_forces(fmus):
+def test_tracker_on_the_reference_outputs_the_open_loop_forces(fmus_any):
     """Fed the reference state, the tracker outputs the open-loop forces (F_uR, F_rR) of
     the reference (docs/theory.md#controllers: to 1e-9 relative). For that its reference must be the
     one compared against, not another integration of it: ReferenceGenerator.at(t) stops
@@ -59,12 +60,13 @@ def test_tracker_on_the_reference_outputs_the_open_loop_forces(fmus):
     stops CVODE only at 100 s, beyond any step the tracker takes to reach 59.5 s, so it
     takes the tracker's steps: the same reference (to rounding, 1e-12), and the forces to
     1e-9."""
+    fmus = fmus_any
     ref = at.ReferenceGenerator(at.VehicleParams.paper(), at.FigureEight(phase=0.3)).sample(
         100.0, 0.5)
     tr = Instance(fmus["AUVTracker"]).initialize(dict(path_type=2, path_phase=0.3))
     for k, t in enumerate(np.arange(0.0, 60.0, 0.5)):
         if k:
-            tr.fmu.doStep(currentCommunicationPoint=t - 0.5, communicationStepSize=0.5)
+            tr.step(t - 0.5, 0.5)
         assert ref.t[k] == t
         reference_state = [getattr(ref, n)[k] for n in STATE]
         np.testing.assert_allclose(tr.get(REF), reference_state, rtol=1e-12, atol=1e-15)
@@ -75,7 +77,8 @@ def test_tracker_on_the_reference_outputs_the_open_loop_forces(fmus):
     tr.free()
 
 
-def test_model_structure_declares_the_feedthrough(fmus):
+def test_model_structure_declares_the_feedthrough(fmus_any):
+    fmus = fmus_any
     md = read_model_description(fmus["AUVTracker"])
     inputs = {v.name for v in md.modelVariables if v.causality == "input"}
     assert inputs == set(STATE)

@@ -1,6 +1,7 @@
-"""FMI life cycle of the three FMUs: several instances, fmi2Reset, FMU state get/set and
-serialization, bad parameters (fmi2Error at fmi2ExitInitializationMode with a logged
-message, the process survives), illegal call sequences and unsupported functions."""
+"""FMI life cycle of the three FMUs, FMI 2.0 and FMI 3.0 (the tests taking `fmus_any` run
+for both): several instances, Reset, FMU state get/set and serialization, bad parameters
+(Error at ExitInitializationMode with a logged message, the process survives), illegal
+call sequences and unsupported functions."""
 
 from __future__ import annotations
 
@@ -13,10 +14,15 @@ import auvtrack as at
 
 from fmu_helpers import Instance, LogRecorder, outputs, python_signal, rerun_bounds, worst_relative
 
-FMI2_ERROR = 3
+FMI2_ERROR = 3  # also fmi3Error
 
 
-def test_two_instances_in_one_process_are_independent(fmus):
+def _version(filename: str) -> int:
+    return 3 if read_model_description(filename).fmiVersion.startswith("3") else 2
+
+
+def test_two_instances_in_one_process_are_independent(fmus_any):
+    fmus = fmus_any
     names = outputs(fmus["AUVClosedLoop"])
     # Both stop at 100 s as simulate(t_end=100) does (CVODE never steps past its stop
     # time), so each instance must reproduce its Python run to rounding, not merely to the
@@ -26,8 +32,8 @@ def test_two_instances_in_one_process_are_independent(fmus):
                                                              stop_time=100.0)
     rows_a, rows_b = [a.get(names)], [b.get(names)]
     for k in range(200):  # interleaved steps
-        a.fmu.doStep(currentCommunicationPoint=k * 0.5, communicationStepSize=0.5)
-        b.fmu.doStep(currentCommunicationPoint=k * 0.5, communicationStepSize=0.5)
+        a.step(k * 0.5, 0.5)
+        b.step(k * 0.5, 0.5)
         rows_a.append(a.get(names))
         rows_b.append(b.get(names))
     a.free()
@@ -49,7 +55,8 @@ def test_two_instances_in_one_process_are_independent(fmus):
 
 
 @pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
-def test_reset_and_rerun_is_identical(fmus, name):
+def test_reset_and_rerun_is_identical(fmus_any, name):
+    fmus = fmus_any
     names = outputs(fmus[name])
     inst = Instance(fmus[name])
     start = dict(F_u=30.0, F_r=-1.0) if name == "AUVPlant" else {}
@@ -71,23 +78,24 @@ def _state_cycle(inst, names, kind, serialize):
     h = 0.1
     inst.run(0.0, 10.0, h, names)
     at10 = inst.get(names)
-    state = inst.fmu.getFMUstate()
+    state = inst.get_state()
     first = inst.run(10.0, 20.0, h, names)
     if serialize:
-        data = inst.fmu.serializeFMUstate(state)
-        inst.fmu.freeFMUstate(state)
+        data = inst.serialize(state)
+        inst.free_state(state)
         assert isinstance(data, bytes) and len(data) > 100
-        state = inst.fmu.deSerializeFMUstate(data)
-    inst.fmu.setFMUstate(state)
+        state = inst.deserialize(data)
+    inst.set_state(state)
     np.testing.assert_array_equal(inst.get(names), at10)
     second = inst.run(10.0, 20.0, h, names)
-    inst.fmu.freeFMUstate(state)
+    inst.free_state(state)
     return first, second
 
 
 @pytest.mark.parametrize("serialize", [False, True], ids=["state", "serialized"])
 @pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
-def test_get_state_run_set_state_rerun(fmus, name, serialize):
+def test_get_state_run_set_state_rerun(fmus_any, name, serialize):
+    fmus = fmus_any
     names = outputs(fmus[name])
     inst = Instance(fmus[name]).initialize(dict(F_u=30.0, F_r=-1.0) if name == "AUVPlant" else {})
     first, second = _state_cycle(inst, names, "CoSimulation", serialize)
@@ -99,14 +107,15 @@ def test_get_state_run_set_state_rerun(fmus, name, serialize):
     assert not np.array_equal(first[0], first[-1])
 
 
-def test_state_restores_parameters_and_inputs_into_another_instance(fmus):
+def test_state_restores_parameters_and_inputs_into_another_instance(fmus_any):
+    fmus = fmus_any
     names = outputs(fmus["AUVClosedLoop"])
     a = Instance(fmus["AUVClosedLoop"], name="a").initialize(dict(path_type=2, X_ext=3.0))
     a.run(0.0, 10.0, 0.5, names)
-    data = a.fmu.serializeFMUstate(a.fmu.getFMUstate())
+    data = a.serialize(a.get_state())
     expected = a.run(10.0, 30.0, 0.5, names)
     b = Instance(fmus["AUVClosedLoop"], name="b").initialize()  # defaults: circle, no X_ext
-    b.fmu.setFMUstate(b.fmu.deSerializeFMUstate(data))
+    b.set_state(b.deserialize(data))
     got = b.run(10.0, 30.0, 0.5, names)
     # the same run up to the solver restart of the restore (see rerun_bounds)
     bound = rerun_bounds(names, horizon=20.0)
@@ -115,24 +124,24 @@ def test_state_restores_parameters_and_inputs_into_another_instance(fmus):
     # a state of another FMU is refused
     p = Instance(fmus["AUVPlant"]).initialize()
     with pytest.raises(FMICallException):
-        p.fmu.deSerializeFMUstate(data)
+        p.deserialize(data)
     assert "another FMU" in p.log.text()
     for i in (a, b, p):
         i.free()
 
 
-def test_model_exchange_state(fmus):
-    me = Instance(fmus["AUVPlant"], "ModelExchange").initialize()
-    me.fmu.newDiscreteStates()
+def test_model_exchange_state(fmus_any):
+    me = Instance(fmus_any["AUVPlant"], "ModelExchange").initialize()
+    me.new_discrete_states()
     me.fmu.enterContinuousTimeMode()
     me.fmu.setTime(3.0)
     me.set_states([1, 2, 3, 4, 5, 6])
     me.set(F_u=7.0)
-    state = me.fmu.getFMUstate()
+    state = me.get_state()
     me.fmu.setTime(4.0)
     me.set_states([0] * 6)
     me.set(F_u=0.0)
-    me.fmu.setFMUstate(me.fmu.deSerializeFMUstate(me.fmu.serializeFMUstate(state)))
+    me.set_state(me.deserialize(me.serialize(state)))
     np.testing.assert_array_equal(me.states(), [1, 2, 3, 4, 5, 6])
     assert me.get(["F_u"])[0] == 7.0
     np.testing.assert_allclose(
@@ -169,15 +178,18 @@ BAD = [
 
 @pytest.mark.parametrize("name,start_values,words", BAD,
                          ids=[f"{n}-{'-'.join(sv)}" for n, sv, _ in BAD])
-def test_bad_parameters_fail_at_exit_initialization_mode(fmus, name, start_values, words):
+def test_bad_parameters_fail_at_exit_initialization_mode(fmus_any, name, start_values, words):
+    fmus = fmus_any
+    v = _version(fmus[name])
     log = LogRecorder()
     with pytest.raises(FMICallException) as e:
         simulate_fmu(fmus[name], output_interval=0.1, stop_time=1.0, start_values=start_values,
-                     logger=log.log_function())
+                     logger=log.log_function(v))
     assert e.value.status == FMI2_ERROR
-    assert "fmi2ExitInitializationMode" in str(e.value)
+    assert f"fmi{v}ExitInitializationMode" in str(e.value)
     errors = [m for s, c, m in log.messages if s == FMI2_ERROR]
-    assert len(errors) == 1 and errors[0].startswith("fmi2ExitInitializationMode: "), log.messages
+    assert len(errors) == 1 and errors[0].startswith(f"fmi{v}ExitInitializationMode: "), \
+        log.messages
     for w in words:
         assert w in errors[0], errors[0]
     # the process survives and a good run works
@@ -185,16 +197,15 @@ def test_bad_parameters_fail_at_exit_initialization_mode(fmus, name, start_value
     assert len(f) == 3
 
 
-def test_error_state_reset_and_fixed_parameters(fmus):
-    inst = Instance(fmus["AUVClosedLoop"])
-    inst.fmu.setupExperiment(startTime=0.0)
-    inst.fmu.enterInitializationMode()
+def test_error_state_reset_and_fixed_parameters(fmus_any):
+    inst = Instance(fmus_any["AUVClosedLoop"])
+    inst.enter_initialization(start_time=0.0)
     inst.set(m22=200.0)  # accepted while being set; checked when initialization ends
     with pytest.raises(FMICallException):
         inst.fmu.exitInitializationMode()
     assert "m11" in inst.log.text()
     with pytest.raises(FMICallException):  # state Error: no stepping
-        inst.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=0.1)
+        inst.step(0.0, 0.1)
     assert "not allowed in state Error" in inst.log.text()
     inst.fmu.reset()  # back to Instantiated with the start values
     inst.initialize()
@@ -265,14 +276,15 @@ def test_instantiate_checks_guid_and_interface(fmus):
     assert "does not provide model exchange" in log.text()
 
 
-def test_debug_logging_categories(fmus):
+def test_debug_logging_categories(fmus_any):
+    fmus = fmus_any
     md = read_model_description(fmus["AUVPlant"])
     assert {c.name for c in md.logCategories} >= {"logCalls", "logSolver", "logStatusError"}
     inst = Instance(fmus["AUVPlant"])
     inst.fmu.setDebugLogging(True, ["logCalls"])
     inst.initialize().run(0.0, 0.2, 0.1, ["x"])
     calls = [m for s, c, m in inst.log.messages if c == "logCalls"]
-    assert any(m.startswith("fmi2DoStep") for m in calls)
+    assert any(m.startswith(f"fmi{inst.version}DoStep") for m in calls)
     assert not [m for s, c, m in inst.log.messages if c == "logSolver"]
     inst.fmu.setDebugLogging(False, [])
     n = len(inst.log.messages)
@@ -281,10 +293,9 @@ def test_debug_logging_categories(fmus):
     inst.free()
 
 
-def test_outputs_in_initialization_mode_follow_the_parameters(fmus):
-    inst = Instance(fmus["AUVClosedLoop"])
-    inst.fmu.setupExperiment(startTime=0.0)
-    inst.fmu.enterInitializationMode()
+def test_outputs_in_initialization_mode_follow_the_parameters(fmus_any):
+    inst = Instance(fmus_any["AUVClosedLoop"])
+    inst.enter_initialization(start_time=0.0)
     np.testing.assert_allclose(inst.get(["x", "y", "x_e", "y_e"]), [0.5, 11.0, 0.5, 1.0],
                                atol=1e-12)
     inst.set(x_e0=-2.0, path_radius=20.0)  # the initial unknowns follow
@@ -295,11 +306,11 @@ def test_outputs_in_initialization_mode_follow_the_parameters(fmus):
     inst.free()
 
 
-def test_do_step_beyond_the_stop_time_is_an_error(fmus):
-    inst = Instance(fmus["AUVTracker"]).initialize(stop_time=1.0)
+def test_do_step_beyond_the_stop_time_is_an_error(fmus_any):
+    inst = Instance(fmus_any["AUVTracker"]).initialize(stop_time=1.0)
     inst.run(0.0, 1.0, 0.5, ["F_u"])
     with pytest.raises(FMICallException):
-        inst.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=0.5)
+        inst.step(1.0, 0.5)
     assert "beyond stopTime" in inst.log.text()
     inst.free()
 
@@ -319,17 +330,17 @@ def test_reference_result_of_the_build(fmus, fmu_folder, name):
 
 
 @pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
-def test_accumulated_master_grid_may_end_a_rounding_error_past_stop_time(fmus, name):
+def test_accumulated_master_grid_may_end_a_rounding_error_past_stop_time(fmus_any, name):
     """A master stepping by accumulation (199 * 0.1 + 0.1 = 20.000000000000004) reaches
     stopTime = 20 a rounding error late: the last step ends at stopTime, no error."""
-    inst = Instance(fmus[name])
+    inst = Instance(fmus_any[name])
     inst.initialize(dict(F_u=8.0, F_r=-0.5) if name == "AUVPlant" else {}, stop_time=20.0)
     t = 0.0
     for _ in range(200):
-        inst.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=0.1)
+        result = inst.step(t, 0.1)
         t += 0.1
     assert t > 20.0  # the premise: the accumulated grid overshoots
-    assert inst.fmu.getRealStatus(kind=2) == 20.0  # fmi2LastSuccessfulTime
+    assert inst.last_successful_time(result) == 20.0
     with pytest.raises(FMICallException):  # a real step past stopTime is still refused
-        inst.fmu.doStep(currentCommunicationPoint=20.0, communicationStepSize=0.1)
+        inst.step(20.0, 0.1)
     inst.free()

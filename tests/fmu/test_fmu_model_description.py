@@ -1,23 +1,29 @@
 """modelDescription.xml of the three FMUs: valid for fmpy, the documented variables with
-their causality and defaults, units, ModelStructure, DefaultExperiment, GUID."""
+their causality and defaults, units, ModelStructure, DefaultExperiment, GUID; and the
+quality rules both FMI versions follow (the tests taking `fmus_any`): Enumerations for the
+choices, min/max of the core's checks, InitialUnknowns with their dependencies, psi_e
+declared discrete, generation date, copyright and license, the tolerance logged."""
 
 from __future__ import annotations
 
+import math
 import zipfile
 
+import numpy as np
 import pytest
-from fmpy import read_model_description
+from fmpy import read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 import auvtrack as at
 
-from fmu_helpers import PAPER_SCENARIO
+from fmu_helpers import PAPER_SCENARIO, Instance
 
 VEHICLE = ("m11", "m22", "m33", "Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr")
-SOLVER = ("rtol", "atol")
+SOLVER = ("rtol", "atol", "method")
 PATH = ("path_type", "path_radius", "path_rate", "path_amplitude", "path_phase",
         "path_speed", "path_heading", "path_x0", "path_y0", "waypoints", "waypoint_closed",
-        "waypoint_degree")
+        "waypoint_degree", "formulation")
 LOS_GAINS = ("omega_f", "kp_psi", "kd_psi", "ki_psi", "k_u", "ki_u", "sigma", "gamma_a",
              "k_tau")
 #: The adaptive controller's estimates (AdaptiveInverseDynamicsController.theta_names).
@@ -67,7 +73,7 @@ DEFAULTS = dict(
     current_model=0, current_speed=0, current_direction=0, current_gm_mu_speed=0.01,
     current_gm_sigma_speed=0.005, current_gm_mu_direction=0.01, current_gm_sigma_direction=0.01,
     current_gm_speed_min=0, current_gm_speed_max=0, current_gm_sample_interval=1,
-    current_seed=0, waypoint_degree=5, lookahead_distance=5, U_d=0,
+    current_seed=0, waypoint_degree=5, method=0, formulation=0, lookahead_distance=5, U_d=0,
     # the line-of-sight gains: LOSController's defaults (docs/guidance.md)
     omega_f=0.5, kp_psi=1.92, kd_psi=2.4, ki_psi=0.512, k_u=0.4, ki_u=0.04, sigma=0.05,
     gamma_a=0.005, k_tau=0.5,
@@ -101,8 +107,10 @@ def test_variables_causality_and_defaults(fmus, name):
             assert float(v.start) == pytest.approx(DEFAULTS[n], rel=1e-15, abs=0), n
         if v.causality == "parameter":
             assert (v.variability, v.initial) == ("fixed", "exact"), n
-        if n in ("path_type", "controller", "current_model", "current_seed", "waypoint_degree"):
+        if n in ("current_seed", "waypoint_degree"):
             assert v.type == "Integer"
+        if n in ("path_type", "controller", "current_model", "method", "formulation"):
+            assert v.type == "Enumeration", n
     if name != "AUVPlant":  # the waypoints: a String, a Boolean; a lawnmower by default
         assert (vars_["waypoints"].type, vars_["waypoints"].start) == (
             "String", "0,0;40,0;40,20;0,20;0,40;40,40")
@@ -191,3 +199,134 @@ def test_archive_layout_and_documentation(fmus, name):
     for v in md.modelVariables:  # the variables table lists every variable
         assert f"<code>{v.name}</code>" in html, v.name
     assert "Runtime dependencies" in html
+
+
+# ---------------------------------------------------------------- quality rules
+
+#: The choices and their items, valued 0, 1, ... (the core's order).
+ENUMERATIONS = {
+    "path_type": ("PathType", ["circle", "straight_line", "figure_eight", "waypoints"]),
+    "controller": ("Controller", ["look_ahead", "paper", "los", "integral_los",
+                                  "adaptive_los", "adaptive"]),
+    "formulation": ("Formulation", ["sideslip", "paper"]),
+    "method": ("Method", ["adams", "bdf"]),
+    "current_model": ("CurrentModel", ["none", "constant", "gauss_markov"]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_choices_are_enumerations(fmus_any, name):
+    md = read_model_description(fmus_any[name])
+    vars_ = {v.name: v for v in md.modelVariables}
+    found = 0
+    for n, (type_name, items) in ENUMERATIONS.items():
+        if n not in vars_:
+            continue
+        found += 1
+        v = vars_[n]
+        assert v.type == "Enumeration" and v.declaredType.name == type_name, n
+        assert [(i.name, int(i.value)) for i in v.declaredType.items] == [
+            (item, k) for k, item in enumerate(items)], n
+    assert found == {"AUVPlant": 1, "AUVTracker": 4, "AUVClosedLoop": 5}[name]
+
+
+#: (min, max) the core checks: > 0 is min = the smallest normal double (FMI bounds are
+#: inclusive), >= 0 is min = 0.
+POSITIVE = 2.2250738585072014e-308
+RANGES = dict(
+    **{n: (POSITIVE, None) for n in ("m11", "m22", "m33", "rtol", "atol", "path_radius",
+                                     "path_amplitude", "path_speed", "kp", "kd", "lookahead",
+                                     "lookahead_distance", "adaptive_gamma_scale",
+                                     "current_gm_mu_speed", "current_gm_mu_direction",
+                                     "current_gm_sample_interval") + LOS_GAINS},
+    **{n: (0.0, None) for n in ("Xu", "Xuu", "Yv", "Yvv", "Nr", "Nrr", "F_u_max", "F_r_max",
+                                "U_d", "current_speed", "current_gm_sigma_speed",
+                                "current_gm_sigma_direction", "current_gm_speed_min",
+                                "current_gm_speed_max")},
+    waypoint_degree=(5, 15), current_seed=(0, 2147483647))
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_parameters_with_a_physical_range_declare_min_max(fmus_any, name):
+    md = read_model_description(fmus_any[name])
+    for v in md.modelVariables:
+        if v.causality != "parameter" or v.type in ("Enumeration", "Boolean", "String"):
+            continue
+        bounds = (None if v.min is None else float(v.min), None if v.max is None else float(v.max))
+        assert bounds == RANGES.get(v.name, (None, None)), v.name
+
+
+@pytest.mark.parametrize("parameter,outside,inside", [
+    ("m11", 0.0, 1.0), ("Xu", -1e-9, 0.0), ("atol", 0.0, 1e-12), ("F_u_max", -1.0, 0.0),
+    ("kp", 0.0, 1.0), ("path_radius", 0.0, 1.0)])
+def test_the_bounds_are_the_checks_of_the_core(fmus_any, parameter, outside, inside):
+    """A value outside [min, max] is refused when initialization ends, the bound itself
+    (for >= 0) or a value just inside is accepted: the declared range is the FMU's."""
+    filename = fmus_any["AUVClosedLoop"]
+    v = {x.name: x for x in read_model_description(filename).modelVariables}[parameter]
+    assert outside < float(v.min) <= inside
+    with pytest.raises(FMICallException):
+        simulate_fmu(filename, stop_time=0.5, output_interval=0.5,
+                     start_values={parameter: outside}, logger=lambda *a: None)
+    f = simulate_fmu(filename, stop_time=0.5, output_interval=0.5,
+                     start_values={parameter: inside})
+    assert len(f) == 2
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_initial_unknowns_carry_their_dependencies(fmus_any, name):
+    md = read_model_description(fmus_any[name])
+    deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.initialUnknowns}
+    assert all(u.dependencies is not None for u in md.initialUnknowns)  # never "all"
+    inputs = {v.name for v in md.modelVariables if v.causality == "input"}
+    solver = {"rtol", "atol", "method"}
+    for n, d in deps.items():
+        assert not d & solver, n  # nothing is integrated at the start time
+    if name == "AUVClosedLoop":  # the disturbance acts on the derivatives only
+        assert all(not d & inputs for d in deps.values())
+        assert {"m11", "path_radius", "x_e0", "controller"} <= deps["x"]
+    if name == "AUVTracker":  # direct feedthrough of the measured state
+        assert deps["F_u"] & inputs == set(STATE)
+        assert deps["x_R"] & inputs == set()
+        assert all(deps[e] & inputs == {s} for e, s in zip(ERR, STATE))
+    if name == "AUVPlant":
+        assert deps["x"] == {"x0"} and deps["psi"] == {"psi0"} and deps["r"] == {"r0"}
+        assert deps["u_r"] == {"u0", "psi0", "V_cx", "V_cy"}
+        assert deps["u"] == {"u0", "v0", "psi0", "V_cx", "V_cy"}
+        assert deps["der(u_r)"] & inputs == {"F_u", "X_ext", "X_I", "Y_I", "V_cx", "V_cy"}
+        assert set(VEHICLE) <= deps["der(r)"]
+
+
+def test_wrapped_psi_e_is_declared_discrete(fmus_any):
+    for name in ("AUVClosedLoop", "AUVTracker"):
+        vars_ = {v.name: v for v in read_model_description(fmus_any[name]).modelVariables}
+        assert vars_["psi_e"].variability == "discrete"
+        assert vars_["psi"].variability == vars_["psi_R"].variability == "continuous"
+    # the premise: psi_e does jump by 2 pi while psi - psi_R is continuous (a reference
+    # turning once, a vehicle lagging across the +-pi seam)
+    f = simulate_fmu(fmus_any["AUVClosedLoop"], output_interval=0.5, stop_time=100.0,
+                     start_values=dict(psi_e0=3.0))
+    assert np.max(np.abs(np.diff(f["psi_e"]))) > math.pi
+    assert np.max(np.abs(np.diff(f["psi"] - f["psi_R"]))) < 1.0
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_generation_date_copyright_and_license(fmus_any, name):
+    md = read_model_description(fmus_any[name])
+    assert md.copyright == "Copyright (c) 2026, the auvtrack developers"
+    assert md.license == "BSD-3-Clause"
+    assert len(md.generationDateAndTime) == 20 and md.generationDateAndTime.endswith("Z")
+    assert md.generationDateAndTime[4] == "-" and md.generationDateAndTime[10] == "T"
+
+
+@pytest.mark.parametrize("tolerance,expected", [(None, "the rtol parameter, 1e-08"),
+                                                (1e-4, "rtol = 0.0001 (defined by")])
+def test_the_tolerance_used_is_logged_at_enter_initialization_mode(fmus_any, tolerance,
+                                                                  expected):
+    inst = Instance(fmus_any["AUVPlant"], logging_on=True)
+    inst.enter_initialization(tolerance=tolerance)
+    solver = [m for s, c, m in inst.log.messages if c == "logSolver"]
+    inst.free()
+    assert len(solver) == 1 and expected in solver[0], solver
+    entry = "EnterInitializationMode" if inst.version == 3 else "SetupExperiment"
+    assert f"fmi{inst.version}{entry}" in solver[0]

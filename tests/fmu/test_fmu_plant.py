@@ -30,7 +30,8 @@ def start_values(state, forces, **extra):
 
 
 @pytest.mark.parametrize("fmi_type", ["ModelExchange", "CoSimulation"])
-def test_held_reference_forces_equal_vehicle_simulate(fmus, fmi_type):
+def test_held_reference_forces_equal_vehicle_simulate(fmus_any, fmi_type):
+    fmus = fmus_any
     state, forces = on_reference()
     f = simulate_fmu(fmus["AUVPlant"], fmi_type=fmi_type, solver="CVode",
                      relative_tolerance=1e-10, output_interval=0.1, stop_time=600.0,
@@ -60,7 +61,8 @@ def test_disturbance_inputs_and_m11_equal_m22(fmus):
             assert worst_relative(f[n], traj.state[:, i]) <= 1e-6, (fmi_type, n)
 
 
-def test_model_exchange_derivatives_are_the_vehicle_equations(fmus):
+def test_model_exchange_derivatives_are_the_vehicle_equations(fmus_any):
+    fmus = fmus_any
     rng = np.random.default_rng(7)
     params = at.VehicleParams(m11=150.0, m22=300.0, m33=60.0, Xu=10.0, Xuu=20.0, Yv=30.0,
                               Yvv=40.0, Nr=5.0, Nrr=6.0)
@@ -68,7 +70,7 @@ def test_model_exchange_derivatives_are_the_vehicle_equations(fmus):
     me = Instance(fmus["AUVPlant"], "ModelExchange")
     me.initialize(dict(m11=150.0, m22=300.0, m33=60.0, Xu=10.0, Xuu=20.0, Yv=30.0, Yvv=40.0,
                        Nr=5.0, Nrr=6.0))
-    me.fmu.newDiscreteStates()
+    me.new_discrete_states()
     me.fmu.enterContinuousTimeMode()
     ders = [f"der({n})" for n in RELATIVE]
     for _ in range(20):
@@ -89,11 +91,11 @@ def test_model_exchange_derivatives_are_the_vehicle_equations(fmus):
     me.free()
 
 
-def test_model_exchange_initial_unknowns(fmus):
+def test_model_exchange_initial_unknowns(fmus_any):
+    fmus = fmus_any
     # In initialization mode the states are the parameters x0 ... r0.
     me = Instance(fmus["AUVPlant"], "ModelExchange")
-    me.fmu.setupExperiment(startTime=0.0)
-    me.fmu.enterInitializationMode()
+    me.enter_initialization(start_time=0.0)
     me.set(x0=3.0, psi0=-1.0, u0=0.25)
     np.testing.assert_array_equal(me.states(), [3.0, 11.0, -1.0, 0.25, 0.0, 0.0])
     me.fmu.exitInitializationMode()
@@ -102,8 +104,7 @@ def test_model_exchange_initial_unknowns(fmus):
     # In a current the states are relative: u_r(0) = u0 - u_c(0), v_r(0) = v0 - v_c(0),
     # following the current inputs set in initialization mode.
     me = Instance(fmus["AUVPlant"], "ModelExchange")
-    me.fmu.setupExperiment(startTime=0.0)
-    me.fmu.enterInitializationMode()
+    me.enter_initialization(start_time=0.0)
     me.set(x0=3.0, psi0=-1.0, u0=0.25)
     me.states()  # the provisional model before the current is set
     me.set(V_cx=0.2, V_cy=-0.1)

@@ -259,11 +259,12 @@ def test_fmu_description_sources(page):
     assert_self_contained(str(page.relative_to(ROOT)), page.read_text(encoding="utf-8"))
 
 
+@pytest.mark.parametrize("fmi_version", [2, 3])
 @pytest.mark.parametrize("name", _fmu_names())
-def test_built_fmu_documentation(name):
+def test_built_fmu_documentation(name, fmi_version):
     import auvtrack.fmu
 
-    with zipfile.ZipFile(auvtrack.fmu.path(name)) as archive:
+    with zipfile.ZipFile(auvtrack.fmu.path(name, fmi_version=fmi_version)) as archive:
         docs = [n for n in archive.namelist() if n.startswith("documentation/")
                 and not n.endswith("/")]
         assert docs, f"{name}.fmu has no documentation/"

@@ -139,7 +139,7 @@ class Fmu:
 
     def set(self, name: str, value: float) -> int:
         v = self.vars[name]
-        if v.type == "Integer":
+        if v.type in ("Integer", "Enumeration"):
             return self.call(self.fmu.setInteger, [v.valueReference], [int(value)])[0]
         if v.type == "Boolean":
             return self.call(self.fmu.setBoolean, [v.valueReference], [bool(value)])[0]

@@ -3,7 +3,7 @@
 Each fmpy instance loads the binary (dlopen) and fmi2FreeInstance unloads it (dlclose).
 The binaries carry libstdc++ statically; its exception emergency pool (about 72 kB,
 allocated when the binary is loaded) is freed again when it is unloaded
-(fmu/fmi2/unload.cpp). Measured with glibc's mallinfo2 (bytes in use by malloc) in a
+(fmu/common/unload.cpp). Measured with glibc's mallinfo2 (bytes in use by malloc) in a
 child process: after a warm-up, further load/run/unload cycles may only grow the heap by
 much less than one pool each (glibc keeps a few hundred bytes of loader bookkeeping
 once; Python's own allocations vary by a few kB).

@@ -1,5 +1,5 @@
-"""``auvtrack fmu list | export NAME [-o DIR] | check FILE``: the FMUs shipped with the
-package."""
+"""``auvtrack fmu list | export NAME [-o DIR] [--fmi-version 2|3] | check FILE``: the FMUs
+shipped with the package."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ DESCRIPTION = """\
 examples:
   auvtrack fmu list
   auvtrack fmu export AUVClosedLoop -o fmus
+  auvtrack fmu export AUVPlant --fmi-version 3 -o fmus
   auvtrack fmu check fmus/AUVClosedLoop.fmu
 """
 
@@ -29,23 +30,34 @@ examples:
 
 def add_parser(sub: Any) -> argparse.ArgumentParser:
     """Register the ``fmu`` command and its actions; returns its parser."""
-    p = add_command(sub, "fmu", "list, export and check the FMI 2.0 FMUs", DESCRIPTION)
+    p = add_command(sub, "fmu", "list, export and check the FMUs (FMI 2.0 and 3.0)", DESCRIPTION)
     fsub = p.add_subparsers(dest="fmu_command", metavar="ACTION", parser_class=Parser)
     q = add_command(
-        fsub, "list", "list the FMUs shipped with auvtrack", "examples:\n  auvtrack fmu list"
+        fsub,
+        "list",
+        "list the FMUs shipped with auvtrack (name, FMI 2.0 file, FMI 3.0 file)",
+        "examples:\n  auvtrack fmu list",
     )
     q.set_defaults(func=run_list)
     q = add_command(
         fsub,
         "export",
         "copy an FMU into a directory",
-        "examples:\n  auvtrack fmu export AUVClosedLoop -o fmus\n  auvtrack fmu export AUVPlant",
+        "examples:\n  auvtrack fmu export AUVClosedLoop -o fmus\n  auvtrack fmu export AUVPlant\n"
+        "  auvtrack fmu export AUVPlant --fmi-version 3   (writes AUVPlant_fmi3.fmu)",
     )
     q.add_argument(
         "name", type=file_name, metavar="NAME", help="FMU name (see 'auvtrack fmu list')"
     )
     q.add_argument(
         "-o", "--output", type=file_name, default=".", metavar="DIR", help="target directory"
+    )
+    q.add_argument(
+        "--fmi-version",
+        type=int,
+        choices=(2, 3),
+        default=2,
+        help="FMI version of the exported FMU (default 2; 3 writes NAME_fmi3.fmu)",
     )
     q.set_defaults(func=run_export)
     q = add_command(
@@ -85,11 +97,13 @@ def run_list(args: argparse.Namespace) -> int:
     """Run ``auvtrack fmu list``."""
     fmu = _fmu_module()
     for name in fmu.NAMES:
-        try:
-            location = os.fspath(fmu.path(name))
-        except OSError as exc:
-            location = f"(not installed: {exc})"
-        print(f"{name:16s} {location}")
+        locations = []
+        for version in fmu.FMI_VERSIONS:  # the FMI 2.0 file, then the FMI 3.0 one
+            try:
+                locations.append(os.fspath(fmu.path(name, fmi_version=version)))
+            except OSError as exc:
+                locations.append(f"(FMI {version}.0 not installed: {exc})")
+        print(f"{name:16s} " + "  ".join(locations))
     return 0
 
 
@@ -97,7 +111,7 @@ def run_export(args: argparse.Namespace) -> int:
     """Run ``auvtrack fmu export``."""
     fmu = _fmu_module()
     try:
-        written = fmu.export(args.name, args.output)
+        written = fmu.export(args.name, args.output, fmi_version=args.fmi_version)
     except OSError as exc:
         raise CommandError(f"cannot export {args.name} to {args.output}: {os_error(exc)}") from None
     print(f"wrote {os.fspath(written)}")

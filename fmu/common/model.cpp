@@ -11,7 +11,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace auvtrack::fmi2 {
+namespace auvtrack::fmi {
 
 const char* to_string(Type t) {
   switch (t) {
@@ -23,6 +23,8 @@ const char* to_string(Type t) {
       return "Boolean";
     case Type::String:
       return "String";
+    case Type::Enumeration:
+      return "Enumeration";
   }
   return "?";
 }
@@ -75,6 +77,12 @@ std::string format_real(double x) {
   return std::string(buf, r.ptr);
 }
 
+const EnumerationType* ModelInfo::find_enumeration(const std::string& name) const {
+  for (const auto& e : enumerations)
+    if (e.name == name) return &e;
+  return nullptr;
+}
+
 unsigned ModelInfo::add(Variable v) {
   if (index_.count(v.name)) throw std::logic_error("duplicate FMU variable " + v.name);
   const auto vr = static_cast<unsigned>(variables_.size());
@@ -86,6 +94,10 @@ unsigned ModelInfo::add(Variable v) {
 const Variable& ModelInfo::at(unsigned vr) const {
   if (vr >= variables_.size()) throw std::logic_error("value reference out of range");
   return variables_[vr];
+}
+
+void ModelInfo::set_initial_dependencies(const std::string& name, std::vector<std::string> names) {
+  variables_.at(vr(name)).initial_dependencies = std::move(names);
 }
 
 unsigned ModelInfo::vr(const std::string& name) const {
@@ -125,6 +137,26 @@ void ModelInfo::check() const {
     if (v.type == Type::Boolean && v.variability == Variability::Continuous)
       fail(v, "a Boolean cannot be continuous");
     if (v.type == Type::Boolean && !v.unit.empty()) fail(v, "a Boolean has no unit");
+    if (v.type == Type::Enumeration) {
+      const EnumerationType* e = find_enumeration(v.declared_type);
+      if (!e) fail(v, "unknown enumeration type " + v.declared_type);
+      if (v.variability == Variability::Continuous) fail(v, "an Enumeration cannot be continuous");
+      if (v.start && (*v.start < 0 || *v.start >= static_cast<double>(e->items.size())))
+        fail(v, "the start value is not an item of " + e->name);
+    } else if (!v.declared_type.empty()) {
+      fail(v, "only an Enumeration has a declared type");
+    }
+    if ((v.min || v.max) && v.type != Type::Real && v.type != Type::Integer)
+      fail(v, "only Real and Integer variables have min/max");
+    if (v.start && ((v.min && *v.start < *v.min) || (v.max && *v.start > *v.max)))
+      fail(v, "the start value is outside [min, max]");
+    if (v.min && v.max && *v.min > *v.max) fail(v, "min > max");
+    for (const auto& d : v.initial_dependencies) {
+      if (!has(d)) fail(v, "unknown initial dependency " + d);
+      const Causality c = variables_[vr(d)].causality;
+      if (c != Causality::Parameter && c != Causality::Input)
+        fail(v, "an initial dependency is a parameter or an input: " + d);
+    }
     if (v.type == Type::Boolean && v.start && *v.start != 0.0 && *v.start != 1.0)
       fail(v, "a Boolean starts at 0 (false) or 1 (true)");
     if (v.type == Type::String) {
@@ -186,7 +218,16 @@ std::string ModelInfo::canonical_text() const {
                            : std::string("-"))
       << '|' << v.unit << '|' << v.description << '|' << v.dependencies_known << '|';
     for (const auto& d : v.dependencies) o << d << ',';
-    o << '|' << v.derivative_of << '|' << (v.nominal ? format_real(*v.nominal) : "-") << '\n';
+    o << '|' << v.derivative_of << '|' << (v.nominal ? format_real(*v.nominal) : "-") << '|'
+      << (v.min ? format_real(*v.min) : "-") << '|' << (v.max ? format_real(*v.max) : "-") << '|'
+      << v.declared_type << '|';
+    for (const auto& d : v.initial_dependencies) o << d << ',';
+    o << '\n';
+  }
+  for (const auto& e : enumerations) {
+    o << "enum|" << e.name << '|' << e.description;
+    for (const auto& item : e.items) o << '|' << item.name << '=' << item.description;
+    o << '\n';
   }
   return o.str();
 }
@@ -283,4 +324,4 @@ void Model::get_derivatives(const Values&, double*, std::size_t) const {
   unsupported("model exchange");
 }
 
-}  // namespace auvtrack::fmi2
+}  // namespace auvtrack::fmi

@@ -1,5 +1,6 @@
 /// @file instance.cpp
-/// The FMI 2.0 instance: state machine transitions, values, logging, FMU states.
+/// The version-independent instance: state machine transitions, values, logging, FMU
+/// states.
 #include "instance.hpp"
 
 #include <algorithm>
@@ -9,9 +10,9 @@
 #include <cstring>
 #include <sstream>
 
-namespace auvtrack::fmi2 {
+namespace auvtrack::fmi {
 
-const char* mode_name(unsigned mode) {
+const char* mode_name(unsigned mode, Api api) {
   switch (mode) {
     case kInstantiated:
       return "Instantiated";
@@ -22,7 +23,7 @@ const char* mode_name(unsigned mode) {
     case kContinuousTimeMode:
       return "ContinuousTimeMode";
     case kStepComplete:
-      return "StepComplete";
+      return api == Api::Fmi3 ? "StepMode" : "StepComplete";
     case kStepFailed:
       return "StepFailed";
     case kStepCanceled:
@@ -64,7 +65,7 @@ std::array<char, kGuidBytes> guid_field(const std::string& guid) {
 /// The one reader of serialized FMU state bytes: every length is checked against the
 /// buffer before it is used (no size arithmetic that can wrap), nothing is allocated
 /// before the count is known to match the buffer.
-std::vector<double> read_state_bytes(const fmi2Byte bytes[], std::size_t size,
+std::vector<double> read_state_bytes(const char* bytes, std::size_t size,
                                      const std::string& guid, const std::string& function) {
   if (!bytes) throw Refused(function + ": serializedState is NULL");
   if (size < kSerialHead)
@@ -90,7 +91,7 @@ std::vector<double> read_state_bytes(const fmi2Byte bytes[], std::size_t size,
   return numbers;
 }
 
-/// What is wrong with an experiment set-up ("" if nothing): fmi2SetupExperiment's
+/// What is wrong with an experiment set-up ("" if nothing): SetupExperiment's
 /// checks, also applied to the set-up stored in an FMU state.
 std::string experiment_problem(const Experiment& e) {
   if (e.tolerance_defined && !(std::isfinite(e.tolerance) && e.tolerance > 0))
@@ -132,14 +133,15 @@ void require_finite_result(const std::string& name, double value, double t, cons
 
 }  // namespace
 
-Instance::Instance(const Definition& definition, Interface kind, std::string name,
-                   const fmi2CallbackFunctions* callbacks, bool logging_on)
+Instance::Instance(const Definition& definition, Interface kind, std::string name, Logger logger,
+                   bool logging_on, Api api)
     : def_(definition),
       kind_(kind),
       name_(std::move(name)),
+      logger_(std::move(logger)),
+      api_(api),
       guid_(definition.info.guid()),
       values_(definition.info) {
-  if (callbacks) callbacks_ = *callbacks;
   if (logging_on)
     for (const auto& c : ModelInfo::log_categories())
       if (c.debug) enabled_.insert(c.name);
@@ -147,23 +149,19 @@ Instance::Instance(const Definition& definition, Interface kind, std::string nam
 
 Instance::~Instance() { magic_ = 0; }
 
-Instance* Instance::from(fmi2Component c) {
+Instance* Instance::from(void* c) {
   auto* i = static_cast<Instance*>(c);
   return (i && i->magic_ == kMagic) ? i : nullptr;
 }
 
-void Instance::log(fmi2Status status, const char* category, const std::string& message) {
+void Instance::log(Status status, const char* category, const std::string& message) {
   if (status > worst_) worst_ = status;
-  if (status == fmi2OK && !enabled(category)) return;
-  if (!callbacks_.logger) return;
-  // The logger is printf-like: escape '%' so the text is printed as is.
-  std::string text;
-  text.reserve(message.size());
-  for (char ch : message) {
-    text += ch;
-    if (ch == '%') text += '%';
-  }
-  callbacks_.logger(callbacks_.componentEnvironment, name_.c_str(), status, category, text.c_str());
+  if (status == kOK && !enabled(category)) return;
+  if (logger_) logger_(status, category, message);
+}
+
+std::string Instance::fn(const char* suffix) const {
+  return std::string(api_ == Api::Fmi3 ? "fmi3" : "fmi2") + suffix;
 }
 
 void Instance::require(Interface kind, const char* function) const {
@@ -174,18 +172,23 @@ void Instance::require(Interface kind, const char* function) const {
                     (kind_ == Interface::CoSimulation ? "co-simulation" : "model exchange"));
 }
 
-const Variable& Instance::variable(fmi2ValueReference vr, Type type, const char* function) const {
+const Variable& Instance::variable(unsigned vr, unsigned types, const char* function) const {
   if (vr >= info().size())
     throw CallError(std::string(function) + ": unknown value reference " + std::to_string(vr));
   const Variable& v = info().at(vr);
   const auto& all = info().variables();
-  if (v.type != type &&
-      std::none_of(all.begin(), all.end(), [&](const Variable& x) { return x.type == type; }))
-    throw CallError(std::string(function) + ": the FMU has no " + to_string(type) +
+  const auto wanted = [&](const Variable& x) { return (type_bit(x.type) & types) != 0; };
+  std::string names;  // the wanted types, for the messages
+  for (Type t : {Type::Real, Type::Integer, Type::Boolean, Type::String, Type::Enumeration})
+    if (type_bit(t) & types) names += (names.empty() ? "" : " or ") + std::string(to_string(t));
+  if (!wanted(v) && std::none_of(all.begin(), all.end(), wanted))
+    throw CallError(std::string(function) + ": the FMU has no " + names +
                     " variables (value reference " + std::to_string(vr) + ")");
-  if (v.type != type)
+  if (!wanted(v))
     throw CallError(std::string(function) + ": value reference " + std::to_string(vr) + " (" +
-                    v.name + ") is a " + to_string(v.type) + " variable");
+                    v.name + ") is " +
+                    (v.type == Type::Integer || v.type == Type::Enumeration ? "an " : "a ") +
+                    to_string(v.type) + " variable");
   return v;
 }
 
@@ -204,7 +207,7 @@ std::unique_ptr<Model> Instance::create_model() {
   debug("logSolver", [&] {
     std::ostringstream o;
     o << "model built at t = " << number(model->time()) << " (tolerance "
-      << (experiment_.tolerance_defined ? "from fmi2SetupExperiment " : "from the rtol parameter ")
+      << (experiment_.tolerance_defined ? "from " + fn(api_ == Api::Fmi3 ? "EnterInitializationMode" : "SetupExperiment") + " " : std::string("from the rtol parameter "))
       << number(experiment_.tolerance_defined ? experiment_.tolerance
                                               : (info().has("rtol") ? values_.real("rtol") : 0))
       << ")";
@@ -220,7 +223,7 @@ Model& Instance::model_for_read() {
     outputs_stale_ = true;
   }
   if (!model_)
-    throw CallError("the model is not initialized (fmi2ExitInitializationMode did not succeed)");
+    throw CallError("the model is not initialized (" + fn("ExitInitializationMode") + " did not succeed)");
   return *model_;
 }
 
@@ -241,21 +244,21 @@ void Instance::refresh_outputs() {
 
 // ---------------------------------------------------------------- common functions
 
-fmi2Status Instance::set_debug_logging(bool on, std::size_t n, const fmi2String categories[]) {
+Status Instance::set_debug_logging(bool on, std::size_t n, const char* const categories[]) {
   std::vector<std::string> selected;
   if (n == 0) {
     for (const auto& c : ModelInfo::log_categories())
       if (c.debug) selected.push_back(c.name);
   } else {
-    if (!categories) throw CallError("fmi2SetDebugLogging: categories is NULL");
+    if (!categories) throw CallError(fn("SetDebugLogging") + ": categories is NULL");
     for (std::size_t i = 0; i < n; ++i) {
       const std::string name = categories[i] ? categories[i] : "";
       const auto& all = ModelInfo::log_categories();
       const auto it = std::find_if(all.begin(), all.end(),
                                    [&](const LogCategory& c) { return c.name == name; });
       if (it == all.end()) {
-        log(fmi2Warning, "logStatusWarning",
-            "fmi2SetDebugLogging: unknown log category \"" + name + "\" ignored");
+        log(kWarning, "logStatusWarning",
+            fn("SetDebugLogging") + ": unknown log category \"" + name + "\" ignored");
       } else if (it->debug) {
         selected.push_back(name);
       }
@@ -268,26 +271,36 @@ fmi2Status Instance::set_debug_logging(bool on, std::size_t n, const fmi2String 
       enabled_.erase(s);
     }
   }
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::setup_experiment(bool tolerance_defined, double tolerance, double start_time,
-                                      bool stop_time_defined, double stop_time) {
+Status Instance::setup_experiment(const char* function, bool tolerance_defined, double tolerance,
+                                  double start_time, bool stop_time_defined, double stop_time) {
   const Experiment experiment{start_time, tolerance_defined, tolerance, stop_time_defined,
                               stop_time};
   const std::string problem = experiment_problem(experiment);
-  if (!problem.empty()) throw CallError("fmi2SetupExperiment: " + problem);
+  if (!problem.empty()) throw CallError(std::string(function) + ": " + problem);
   experiment_ = experiment;
   parameters_changed_ = true;
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::enter_initialization_mode() {
+Status Instance::enter_initialization_mode() {
   mode_ = kInitializationMode;
-  return fmi2OK;
+  debug("logSolver", [&] {
+    const std::string from =
+        fn(api_ == Api::Fmi3 ? "EnterInitializationMode" : "SetupExperiment");
+    if (experiment_.tolerance_defined)
+      return "solver tolerance rtol = " + number(experiment_.tolerance) + " (defined by " + from +
+             "; the rtol parameter is not used)";
+    return "solver tolerance rtol = the rtol parameter, " +
+           (info().has("rtol") ? number(values_.real("rtol")) : std::string("-")) +
+           " now (" + from + " defined no tolerance)";
+  });
+  return kOK;
 }
 
-fmi2Status Instance::exit_initialization_mode() {
+Status Instance::exit_initialization_mode() {
   // Parameters are validated here, by building the model (the core throws
   // auvtrack::InvalidArgument naming the parameter and the constraint).
   model_.reset();
@@ -309,61 +322,47 @@ fmi2Status Instance::exit_initialization_mode() {
     // overflowed: say which values made it so.
     throw auvtrack::Error(with_values_set(e.what(), values_));
   }
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::terminate() {
+Status Instance::terminate() {
   mode_ = kTerminated;
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::reset() {
+Status Instance::reset() {
   model_.reset();
   values_ = Values(info());
   experiment_ = {};
   parameters_changed_ = true;
   outputs_stale_ = true;
   mode_ = kInstantiated;
-  return fmi2OK;
+  return kOK;
 }
 
 template <class T>
-fmi2Status Instance::get_values(Type type, const char* function, const fmi2ValueReference vr[],
-                                std::size_t n, T value[]) {
-  if (n == 0) return fmi2OK;
+Status Instance::get_values(unsigned types, const char* function, const unsigned vr[],
+                            std::size_t n, T value[]) {
+  if (n == 0) return kOK;
   if (!vr || !value) throw CallError(std::string(function) + ": NULL argument");
   bool calculated = false;
-  for (std::size_t i = 0; i < n; ++i) calculated |= is_calculated(variable(vr[i], type, function));
+  for (std::size_t i = 0; i < n; ++i) calculated |= is_calculated(variable(vr[i], types, function));
   if (calculated) refresh_outputs();
   for (std::size_t i = 0; i < n; ++i) value[i] = static_cast<T>(values_[vr[i]]);
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::get_real(const fmi2ValueReference vr[], std::size_t n, fmi2Real value[]) {
-  return get_values(Type::Real, "fmi2GetReal", vr, n, value);
-}
-
-fmi2Status Instance::get_integer(const fmi2ValueReference vr[], std::size_t n,
-                                 fmi2Integer value[]) {
-  return get_values(Type::Integer, "fmi2GetInteger", vr, n, value);
-}
-
-fmi2Status Instance::get_boolean(const fmi2ValueReference vr[], std::size_t n,
-                                 fmi2Boolean value[]) {
-  return get_values(Type::Boolean, "fmi2GetBoolean", vr, n, value);
-}
-
-namespace {
-/// Checks that `v` may be set in `mode`; throws CallError otherwise.
-void check_settable(const Variable& v, unsigned mode, double value, const char* function) {
+/// Checks that `v` may be set in the current mode; throws CallError otherwise.
+void Instance::check_settable(const Variable& v, double value, const char* function) const {
+  const unsigned mode = mode_;
   const std::string where = std::string(function) + ": " + v.name;
   switch (v.causality) {
     case Causality::Parameter:
       if (v.variability == Variability::Fixed && mode != kInstantiated &&
           mode != kInitializationMode)
         throw CallError(where +
-                        " is a fixed parameter: set it before fmi2ExitInitializationMode"
-                        " (or call fmi2Reset)");
+                        " is a fixed parameter: set it before " + fn("ExitInitializationMode") +
+                        " (or call " + fn("Reset") + ")");
       break;
     case Causality::Input:
       if (!std::isfinite(value))
@@ -374,64 +373,66 @@ void check_settable(const Variable& v, unsigned mode, double value, const char* 
       throw CallError(where + " is an " + to_string(v.causality) + " (calculated), not settable");
   }
 }
-}  // namespace
 
 template <class T>
-fmi2Status Instance::set_values(Type type, const char* function, const fmi2ValueReference vr[],
-                                std::size_t n, const T value[]) {
-  if (n == 0) return fmi2OK;
+Status Instance::set_values(unsigned types, const char* function, const unsigned vr[],
+                            std::size_t n, const T value[]) {
+  if (n == 0) return kOK;
   if (!vr || !value) throw CallError(std::string(function) + ": NULL argument");
   for (std::size_t i = 0; i < n; ++i)  // all or nothing
-    check_settable(variable(vr[i], type, function), mode_, static_cast<double>(value[i]), function);
+    check_settable(variable(vr[i], types, function), static_cast<double>(value[i]), function);
   for (std::size_t i = 0; i < n; ++i) {
     // The provisional model of initialization mode follows the inputs too (AUVPlant's
     // initial relative state depends on its current inputs).
     if (info().at(vr[i]).causality == Causality::Parameter || mode_ == kInitializationMode)
       parameters_changed_ = true;
     // A Boolean is stored as 0 or 1 (any non-zero fmi2Boolean is true).
-    values_[vr[i]] =
-        type == Type::Boolean ? (value[i] != 0 ? 1.0 : 0.0) : static_cast<double>(value[i]);
+    values_[vr[i]] = info().at(vr[i]).type == Type::Boolean ? (value[i] != 0 ? 1.0 : 0.0)
+                                                            : static_cast<double>(value[i]);
   }
   outputs_stale_ = true;
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::get_string(const fmi2ValueReference vr[], std::size_t n, fmi2String value[]) {
-  if (n == 0) return fmi2OK;
-  if (!vr || !value) throw CallError("fmi2GetString: NULL argument");
-  for (std::size_t i = 0; i < n; ++i) variable(vr[i], Type::String, "fmi2GetString");
+// The value types of the shims: fmi2Real/fmi3Float64, fmi2Integer/fmi2Boolean/fmi3Int32,
+// fmi3Int64 (Enumerations), fmi3Boolean.
+template Status Instance::get_values(unsigned, const char*, const unsigned[], std::size_t,
+                                     double[]);
+template Status Instance::get_values(unsigned, const char*, const unsigned[], std::size_t, int[]);
+template Status Instance::get_values(unsigned, const char*, const unsigned[], std::size_t,
+                                     std::int64_t[]);
+template Status Instance::get_values(unsigned, const char*, const unsigned[], std::size_t, bool[]);
+template Status Instance::set_values(unsigned, const char*, const unsigned[], std::size_t,
+                                     const double[]);
+template Status Instance::set_values(unsigned, const char*, const unsigned[], std::size_t,
+                                     const int[]);
+template Status Instance::set_values(unsigned, const char*, const unsigned[], std::size_t,
+                                     const std::int64_t[]);
+template Status Instance::set_values(unsigned, const char*, const unsigned[], std::size_t,
+                                     const bool[]);
+
+Status Instance::get_string(const char* function, const unsigned vr[], std::size_t n,
+                            const char* value[]) {
+  if (n == 0) return kOK;
+  if (!vr || !value) throw CallError(std::string(function) + ": NULL argument");
+  for (std::size_t i = 0; i < n; ++i) variable(vr[i], type_bit(Type::String), function);
   for (std::size_t i = 0; i < n; ++i) value[i] = values_.string_at(vr[i]).c_str();
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::set_string(const fmi2ValueReference vr[], std::size_t n,
-                                const fmi2String value[]) {
-  if (n == 0) return fmi2OK;
-  if (!vr || !value) throw CallError("fmi2SetString: NULL argument");
+Status Instance::set_string(const char* function, const unsigned vr[], std::size_t n,
+                            const char* const value[]) {
+  if (n == 0) return kOK;
+  if (!vr || !value) throw CallError(std::string(function) + ": NULL argument");
   for (std::size_t i = 0; i < n; ++i) {  // all or nothing
-    const Variable& v = variable(vr[i], Type::String, "fmi2SetString");
-    check_settable(v, mode_, 0.0, "fmi2SetString");
-    if (!value[i]) throw CallError("fmi2SetString: the value of " + v.name + " is NULL");
+    const Variable& v = variable(vr[i], type_bit(Type::String), function);
+    check_settable(v, 0.0, function);
+    if (!value[i]) throw CallError(std::string(function) + ": the value of " + v.name + " is NULL");
   }
   for (std::size_t i = 0; i < n; ++i) values_.set_string(vr[i], value[i]);
   parameters_changed_ = true;  // String variables are parameters
   outputs_stale_ = true;
-  return fmi2OK;
-}
-
-fmi2Status Instance::set_real(const fmi2ValueReference vr[], std::size_t n,
-                              const fmi2Real value[]) {
-  return set_values(Type::Real, "fmi2SetReal", vr, n, value);
-}
-
-fmi2Status Instance::set_integer(const fmi2ValueReference vr[], std::size_t n,
-                                 const fmi2Integer value[]) {
-  return set_values(Type::Integer, "fmi2SetInteger", vr, n, value);
-}
-
-fmi2Status Instance::set_boolean(const fmi2ValueReference vr[], std::size_t n,
-                                 const fmi2Boolean value[]) {
-  return set_values(Type::Boolean, "fmi2SetBoolean", vr, n, value);
+  return kOK;
 }
 
 // ---------------------------------------------------------------- FMU state
@@ -549,7 +550,7 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n, const cha
     if (is_calculated(v)) continue;  // recomputed before it is read: d.values keeps 0
     if (v.causality == Causality::Input && !std::isfinite(x))
       throw refuse("input " + v.name + " must be finite (got " + number(x) + ")");
-    if (v.type == Type::Integer &&
+    if ((v.type == Type::Integer || v.type == Type::Enumeration) &&
         !(std::isfinite(x) && x == std::trunc(x) && x >= INT_MIN && x <= INT_MAX))
       throw refuse(v.name + " must be an Integer (got " + number(x) + ")");
     if (v.type == Type::Boolean && x != 0.0 && x != 1.0)
@@ -597,11 +598,12 @@ Instance::Decoded Instance::decode_state(const std::vector<double>& n, const cha
   return d;
 }
 
-fmi2Status Instance::get_state(fmi2FMUstate* state) {
-  if (!state) throw CallError("fmi2GetFMUstate: FMUstate is NULL");
+Status Instance::get_state(const char* function, void** state) {
+  const std::string f = function;
+  if (!state) throw CallError(f + ": FMUstate is NULL");
   auto* s = static_cast<SavedState*>(*state);
   if (s && s->magic != SavedState::kMagic)
-    throw CallError("fmi2GetFMUstate: *FMUstate is not an FMU state of this FMU");
+    throw CallError(f + ": *FMUstate is not an FMU state of this FMU");
   auto numbers = save_numbers();
   if (s) {
     s->numbers = std::move(numbers);  // reuse the caller's state object
@@ -610,11 +612,11 @@ fmi2Status Instance::get_state(fmi2FMUstate* state) {
     fresh->numbers = std::move(numbers);
     *state = fresh.release();
   }
-  return fmi2OK;
+  return kOK;
 }
 
 namespace {
-const SavedState& saved(fmi2FMUstate state, const char* function) {
+const SavedState& saved(const void* state, const char* function) {
   const auto* s = static_cast<const SavedState*>(state);
   if (!s || s->magic != SavedState::kMagic)
     throw CallError(std::string(function) + ": not an FMU state of this FMU");
@@ -622,9 +624,9 @@ const SavedState& saved(fmi2FMUstate state, const char* function) {
 }
 }  // namespace
 
-fmi2Status Instance::set_state(fmi2FMUstate state) {
+Status Instance::set_state(const char* function, void* state) {
   // Decoded and checked completely first; only then committed.
-  Decoded d = decode_state(saved(state, "fmi2SetFMUstate").numbers, "fmi2SetFMUstate");
+  Decoded d = decode_state(saved(state, function).numbers, function);
   values_ = std::move(d.values);
   experiment_ = d.experiment;
   model_ = std::move(d.model);
@@ -634,32 +636,33 @@ fmi2Status Instance::set_state(fmi2FMUstate state) {
   debug("logSolver", [&] {
     return "FMU state restored at t = " + (model_ ? number(model_->time()) : std::string("-"));
   });
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::free_state(fmi2FMUstate* state) {
-  if (!state || !*state) return fmi2OK;
-  auto* s = const_cast<SavedState*>(&saved(*state, "fmi2FreeFMUstate"));
+Status Instance::free_state(const char* function, void** state) {
+  if (!state || !*state) return kOK;
+  auto* s = const_cast<SavedState*>(&saved(*state, function));
   s->magic = 0;
   delete s;
   *state = nullptr;
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::serialized_size(fmi2FMUstate state, std::size_t* size) {
-  if (!size) throw CallError("fmi2SerializedFMUstateSize: size is NULL");
-  const auto& s = saved(state, "fmi2SerializedFMUstateSize");
+Status Instance::serialized_size(const char* function, void* state, std::size_t* size) {
+  if (!size) throw CallError(std::string(function) + ": size is NULL");
+  const auto& s = saved(state, function);
   *size = kSerialHead + s.numbers.size() * sizeof(double);
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::serialize(fmi2FMUstate state, fmi2Byte bytes[], std::size_t size) {
+Status Instance::serialize(const char* function, void* state, void* buffer, std::size_t size) {
   std::size_t need = 0;
-  serialized_size(state, &need);
+  serialized_size(function, state, &need);
+  auto* bytes = static_cast<char*>(buffer);
   if (!bytes || size < need)
-    throw CallError("fmi2SerializeFMUstate: buffer of " + std::to_string(size) + " bytes, need " +
+    throw CallError(std::string(function) + ": buffer of " + std::to_string(size) + " bytes, need " +
                     std::to_string(need));
-  const auto& s = saved(state, "fmi2SerializeFMUstate");
+  const auto& s = saved(state, function);
   char* p = bytes;
   std::memcpy(p, kSerialMagic, sizeof kSerialMagic);
   p += sizeof kSerialMagic;
@@ -669,57 +672,37 @@ fmi2Status Instance::serialize(fmi2FMUstate state, fmi2Byte bytes[], std::size_t
   std::memcpy(p, &count, sizeof count);
   p += sizeof count;
   std::memcpy(p, s.numbers.data(), s.numbers.size() * sizeof(double));
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::deserialize(const fmi2Byte bytes[], std::size_t size, fmi2FMUstate* state) {
-  if (!state) throw Refused("fmi2DeSerializeFMUstate: FMUstate is NULL");
+Status Instance::deserialize(const char* function, const void* bytes, std::size_t size,
+                             void** state) {
+  if (!state) throw Refused(std::string(function) + ": FMUstate is NULL");
   auto s = std::make_unique<SavedState>();
-  s->numbers = read_state_bytes(bytes, size, guid_, "fmi2DeSerializeFMUstate");
-  decode_state(s->numbers, "fmi2DeSerializeFMUstate");  // refused now, not when set
-  if (*state) free_state(state);
+  s->numbers = read_state_bytes(static_cast<const char*>(bytes), size, guid_, function);
+  decode_state(s->numbers, function);  // refused now, not when set
+  if (*state) free_state(function, state);
   *state = s.release();
-  return fmi2OK;
+  return kOK;
 }
 
 // ---------------------------------------------------------------- model exchange
 
-fmi2Status Instance::enter_event_mode() {
+Status Instance::enter_event_mode() {
   mode_ = kEventMode;
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::new_discrete_states(fmi2EventInfo* info) {
-  if (!info) throw CallError("fmi2NewDiscreteStates: eventInfo is NULL");
-  // No discrete states, no time or state events.
-  info->newDiscreteStatesNeeded = fmi2False;
-  info->terminateSimulation = fmi2False;
-  info->nominalsOfContinuousStatesChanged = fmi2False;
-  info->valuesOfContinuousStatesChanged = fmi2False;
-  info->nextEventTimeDefined = fmi2False;
-  info->nextEventTime = 0.0;
-  return fmi2OK;
-}
-
-fmi2Status Instance::enter_continuous_time_mode() {
+Status Instance::enter_continuous_time_mode() {
   mode_ = kContinuousTimeMode;
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::completed_integrator_step(fmi2Boolean* enter_event_mode,
-                                               fmi2Boolean* terminate) {
-  if (!enter_event_mode || !terminate)
-    throw CallError("fmi2CompletedIntegratorStep: NULL argument");
-  *enter_event_mode = fmi2False;
-  *terminate = fmi2False;
-  return fmi2OK;
-}
-
-fmi2Status Instance::set_time(double t) {
-  if (!std::isfinite(t)) throw Refused("fmi2SetTime: time must be finite (got " + number(t) + ")");
+Status Instance::set_time(double t) {
+  if (!std::isfinite(t)) throw Refused(fn("SetTime") + ": time must be finite (got " + number(t) + ")");
   model_for_read().set_time(t);
   outputs_stale_ = true;
-  return fmi2OK;
+  return kOK;
 }
 
 namespace {
@@ -730,97 +713,79 @@ void check_count(std::size_t n, std::size_t expected, const char* function, cons
 }
 }  // namespace
 
-fmi2Status Instance::set_continuous_states(const fmi2Real x[], std::size_t n) {
-  check_count(n, info().number_of_continuous_states(), "fmi2SetContinuousStates", "nx =");
-  if (n && !x) throw CallError("fmi2SetContinuousStates: x is NULL");
+Status Instance::set_continuous_states(const double x[], std::size_t n) {
+  check_count(n, info().number_of_continuous_states(), fn("SetContinuousStates").c_str(), "nx =");
+  if (n && !x) throw CallError(fn("SetContinuousStates") + ": x is NULL");
   const auto states = info().states();
   for (std::size_t i = 0; i < n; ++i)
     if (!std::isfinite(x[i]))
-      throw Refused("fmi2SetContinuousStates: state " + info().at(states[i]).name +
+      throw Refused(fn("SetContinuousStates") + ": state " + info().at(states[i]).name +
                     " must be finite (got " + number(x[i]) + ")");
   model_for_read().set_continuous_states(x, n);
   outputs_stale_ = true;
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::get_derivatives(fmi2Real dx[], std::size_t n) {
-  check_count(n, info().number_of_continuous_states(), "fmi2GetDerivatives", "nx =");
-  if (n && !dx) throw CallError("fmi2GetDerivatives: derivatives is NULL");
+Status Instance::get_derivatives(const char* function, double dx[], std::size_t n) {
+  check_count(n, info().number_of_continuous_states(), function, "nx =");
+  if (n && !dx) throw CallError(std::string(function) + ": derivatives is NULL");
   Model& m = model_for_read();
   m.get_derivatives(values_, dx, n);
   const auto derivatives = info().derivatives();
   for (std::size_t i = 0; i < n; ++i)
     require_finite_result(info().at(derivatives[i]).name, dx[i], m.time(), values_);
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::get_event_indicators(fmi2Real z[], std::size_t n) {
+Status Instance::get_event_indicators(double z[], std::size_t n) {
   (void)z;
-  check_count(n, 0, "fmi2GetEventIndicators", "ni =");
-  return fmi2OK;
+  check_count(n, 0, fn("GetEventIndicators").c_str(), "ni =");
+  return kOK;
 }
 
-fmi2Status Instance::get_continuous_states(fmi2Real x[], std::size_t n) {
-  check_count(n, info().number_of_continuous_states(), "fmi2GetContinuousStates", "nx =");
-  if (n && !x) throw CallError("fmi2GetContinuousStates: x is NULL");
+Status Instance::get_continuous_states(double x[], std::size_t n) {
+  check_count(n, info().number_of_continuous_states(), fn("GetContinuousStates").c_str(), "nx =");
+  if (n && !x) throw CallError(fn("GetContinuousStates") + ": x is NULL");
   model_for_read().get_continuous_states(x, n);
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::get_nominals(fmi2Real x[], std::size_t n) {
-  check_count(n, info().number_of_continuous_states(), "fmi2GetNominalsOfContinuousStates", "nx =");
-  if (n && !x) throw CallError("fmi2GetNominalsOfContinuousStates: x_nominal is NULL");
+Status Instance::get_nominals(double x[], std::size_t n) {
+  const std::string f = fn("GetNominalsOfContinuousStates");
+  check_count(n, info().number_of_continuous_states(), f.c_str(), "nx =");
+  if (n && !x) throw CallError(f + ": x_nominal is NULL");
   const auto states = info().states();
   for (std::size_t i = 0; i < n; ++i) x[i] = info().at(states[i]).nominal.value_or(1.0);
-  return fmi2OK;
+  return kOK;
 }
 
 // ---------------------------------------------------------------- co-simulation
 
-fmi2Status Instance::do_step(double current, double h) {
+Status Instance::do_step(double current, double h) {
   if (!std::isfinite(current) || !std::isfinite(h) || !(h > 0))
     throw CallError(
-        "fmi2DoStep: currentCommunicationPoint must be finite and "
-        "communicationStepSize finite and > 0 (got " +
+        fn("DoStep") + ": currentCommunicationPoint must be finite and "
+                       "communicationStepSize finite and > 0 (got " +
         number(current) + ", " + number(h) + ")");
   Model& m = model_for_read();
   const double t = m.time();
   if (std::abs(current - t) > 1e-9 * std::max(1.0, std::abs(t)))
-    throw CallError("fmi2DoStep: currentCommunicationPoint " + number(current) +
+    throw CallError(fn("DoStep") + ": currentCommunicationPoint " + number(current) +
                     " differs from the FMU time " + number(t));
   double target = current + h;  // the master's grid, no accumulated drift
   if (experiment_.stop_time_defined) {
     if (target > experiment_.stop_time + 1e-9 * std::max(1.0, std::abs(experiment_.stop_time)))
-      throw CallError("fmi2DoStep: t + h = " + number(target) + " is beyond stopTime " +
+      throw CallError(fn("DoStep") + ": t + h = " + number(target) + " is beyond stopTime " +
                       number(experiment_.stop_time));
     // A master's accumulated grid may land a rounding error past stopTime: that is stopTime.
     target = std::min(target, experiment_.stop_time);
   }
-  debug("logCalls", [&] { return "fmi2DoStep: " + number(current) + " -> " + number(target); });
+  debug("logCalls", [&] { return fn("DoStep") + ": " + number(current) + " -> " + number(target); });
   outputs_stale_ = true;
   m.do_step(values_, target);
-  return fmi2OK;
+  return kOK;
 }
 
-fmi2Status Instance::get_real_status(fmi2StatusKind kind, fmi2Real* value) {
-  if (!value) throw CallError("fmi2GetRealStatus: value is NULL");
-  if (kind != fmi2LastSuccessfulTime) {
-    log(fmi2Warning, "logStatusWarning",
-        "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available");
-    return fmi2Discard;
-  }
-  *value = model_for_read().time();
-  return fmi2OK;
-}
+double Instance::time() { return model_for_read().time(); }
 
-fmi2Status Instance::get_boolean_status(fmi2StatusKind kind, fmi2Boolean* value) {
-  if (!value) throw CallError("fmi2GetBooleanStatus: value is NULL");
-  if (kind != fmi2Terminated) {
-    log(fmi2Warning, "logStatusWarning", "fmi2GetBooleanStatus: only fmi2Terminated is available");
-    return fmi2Discard;
-  }
-  *value = fmi2False;  // the FMU never requests termination
-  return fmi2OK;
-}
-
-}  // namespace auvtrack::fmi2
+}  // namespace auvtrack::fmi

@@ -1,16 +1,18 @@
 #pragma once
 /// @file model.hpp
-/// The generic FMI 2.0 layer: the variable table type and the interface one FMU implements.
+/// The version-independent FMU layer: the variable table type and the interface one FMU
+/// implements. The same table gives the FMI 2.0 and the FMI 3.0 modelDescription.xml.
 ///
 /// Every FMU in fmu/<Name>/ defines exactly one function, `fmu_definition()`, returning a
 /// Definition: its variable table (ModelInfo) and a factory for its Model. Everything
-/// else (the fmi2* entry points, the call-sequence state machine, logging, FMU state
+/// else (the fmi2* and fmi3* entry points, the call-sequence state machine, logging, FMU state
 /// serialization, modelDescription.xml and documentation/index.html) is generated from
 /// that table by this layer, so value references, names and the XML cannot drift.
 ///
 /// Value references are the positions in the table (0, 1, ...), one space for all types.
-/// Integer and Boolean variables are stored as doubles in Values (exact for |n| < 2^53;
-/// a Boolean is 0 or 1). String variables (parameters only) are kept in a separate
+/// Integer, Enumeration and Boolean variables are stored as doubles in Values (exact for
+/// |n| < 2^53; a Boolean is 0 or 1). An Enumeration is an Integer in FMI 2.0
+/// (fmi2GetInteger) and an Enumeration in FMI 3.0 (fmi3GetInt64). String variables (parameters only) are kept in a separate
 /// string store of Values; their slot among the doubles stays 0.
 ///
 /// This header does not include the FMI headers: the XML generator (a host program) and
@@ -24,9 +26,9 @@
 #include <string>
 #include <vector>
 
-namespace auvtrack::fmi2 {
+namespace auvtrack::fmi {
 
-enum class Type { Real, Integer, Boolean, String };
+enum class Type { Real, Integer, Boolean, String, Enumeration };
 enum class Causality { Parameter, Input, Output, Local };
 enum class Variability { Fixed, Tunable, Discrete, Continuous };
 /// Initial attribute; None = not written (inputs: FMI 2.0 forbids it there).
@@ -49,6 +51,18 @@ struct Unit {
   bool has_base_unit = true;
 };
 
+/// A named choice (TypeDefinitions: FMI 2.0 SimpleType/Enumeration, FMI 3.0
+/// EnumerationType); items valued 0, 1, ... in order.
+struct EnumerationType {
+  std::string name;  ///< e.g. "PathType"
+  std::string description;
+  struct Item {
+    std::string name;
+    std::string description;
+  };
+  std::vector<Item> items;
+};
+
 /// One row of the variable table.
 struct Variable {
   std::string name;
@@ -61,10 +75,17 @@ struct Variable {
   std::optional<std::string> string_start;
   std::string unit;  ///< "" = dimensionless / none; else a Unit name
   std::string description;
+  /// The physical range (Real, Integer): written as min/max, the same bounds the core checks.
+  std::optional<double> min, max;
+  /// An Enumeration's type name (ModelInfo::enumerations).
+  std::string declared_type;
   /// Direct dependencies, by name (ModelStructure: outputs on inputs/states, derivatives
   /// on states/inputs). Empty with `dependencies_known` = depends on none.
   std::vector<std::string> dependencies;
   bool dependencies_known = true;
+  /// InitialUnknowns (initialization mode): the parameters and inputs an output, state or
+  /// derivative depends on at the start time, by name.
+  std::vector<std::string> initial_dependencies;
   /// For a state derivative der(x): the name of x.
   std::string derivative_of;
   /// Nominal value (continuous states: fmi2GetNominalsOfContinuousStates); none = 1.
@@ -94,12 +115,16 @@ class ModelInfo {
   bool co_simulation = true;
   bool model_exchange = false;
   DefaultExperiment default_experiment{};
+  std::vector<EnumerationType> enumerations;
 
+  const EnumerationType* find_enumeration(const std::string& name) const;
   /// Append a variable; its value reference is its position. Returns it.
   unsigned add(Variable v);
   const std::vector<Variable>& variables() const noexcept { return variables_; }
   std::size_t size() const noexcept { return variables_.size(); }
   const Variable& at(unsigned vr) const;
+  /// Set the InitialUnknowns dependencies of variable `name` (Variable::initial_dependencies).
+  void set_initial_dependencies(const std::string& name, std::vector<std::string> names);
   /// Value reference of a variable by name; throws std::logic_error if unknown.
   unsigned vr(const std::string& name) const;
   bool has(const std::string& name) const { return index_.count(name) != 0; }
@@ -154,7 +179,7 @@ class Values {
   std::vector<std::string> s_;  ///< the String variables' values (by vr; "" elsewhere)
 };
 
-/// What fmi2SetupExperiment said.
+/// What fmi2SetupExperiment / fmi3EnterInitializationMode said.
 struct Experiment {
   double start_time = 0.0;
   bool tolerance_defined = false;
@@ -165,7 +190,7 @@ struct Experiment {
 
 /// The model behind one FMU instance, built from the parameter values when
 /// initialization ends. Implementations throw auvtrack::Error subclasses for bad values
-/// (mapped to fmi2Error) and nothing else for expected failures.
+/// (mapped to fmi2Error / fmi3Error) and nothing else for expected failures.
 class Model {
  public:
   virtual ~Model() = default;
@@ -195,7 +220,7 @@ struct Definition {
   Factory create;
 };
 
-}  // namespace auvtrack::fmi2
+}  // namespace auvtrack::fmi
 
 /// Defined once per FMU (fmu/<Name>/<Name>.cpp).
-const auvtrack::fmi2::Definition& fmu_definition();
+const auvtrack::fmi::Definition& fmu_definition();
