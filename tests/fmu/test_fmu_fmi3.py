@@ -166,7 +166,7 @@ def test_bad_inputs_and_unsupported_functions_are_fmi3_errors_with_a_reason(fmus
 
 def test_enumerations_are_int64_in_fmi3(fmus3):
     inst = Instance(fmus3["AUVClosedLoop"])
-    inst.enter_initialization()
+    inst.enter_initialization(stop_time=20.0)  # simulate() stops CVODE at t_end too
     vr = inst.vr(["path_type", "controller"])
     assert list(inst.fmu.getInt64(vr)) == [0, 0]
     inst.fmu.setInt64(vr, [2, 1])  # figure-eight, paper-literal

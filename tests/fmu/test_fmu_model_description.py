@@ -307,7 +307,9 @@ def test_wrapped_psi_e_is_declared_discrete(fmus_any):
     f = simulate_fmu(fmus_any["AUVClosedLoop"], output_interval=0.5, stop_time=100.0,
                      start_values=dict(psi_e0=3.0))
     assert np.max(np.abs(np.diff(f["psi_e"]))) > math.pi
-    assert np.max(np.abs(np.diff(f["psi"] - f["psi_R"]))) < 1.0
+    # while psi - psi_R changes by less than pi between samples, even in the start
+    # transient (the yaw rate the controller commands from a 3 rad error)
+    assert np.max(np.abs(np.diff(f["psi"] - f["psi_R"]))) < math.pi
 
 
 @pytest.mark.parametrize("name", sorted(EXPECTED))
@@ -320,7 +322,7 @@ def test_generation_date_copyright_and_license(fmus_any, name):
 
 
 @pytest.mark.parametrize("tolerance,expected", [(None, "the rtol parameter, 1e-08"),
-                                                (1e-4, "rtol = 0.0001 (defined by")])
+                                                (1e-4, "rtol = 1e-04 (defined by")])
 def test_the_tolerance_used_is_logged_at_enter_initialization_mode(fmus_any, tolerance,
                                                                   expected):
     inst = Instance(fmus_any["AUVPlant"], logging_on=True)

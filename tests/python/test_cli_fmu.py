@@ -116,7 +116,7 @@ def test_set_values_follow_the_variable_types():
 @pytest.mark.parametrize("item, fragment", [
     ("waypoint_closed=2", "--set waypoint_closed: a Boolean is true, false, 1 or 0 (got 2)"),
     ("waypoint_closed=yes", "--set waypoint_closed: 'yes' is not a number"),
-    ("path_type=2.5", "--set path_type: an Integer must be a whole number (got 2.5)"),
+    ("path_type=2.5", "--set path_type: an Enumeration must be a whole number (got 2.5)"),
     ("m22=0,0;1,1", "--set m22: '0,0;1,1' is not a number"),
 ])
 def test_set_values_of_the_wrong_type_are_usage_errors(item, fragment):
