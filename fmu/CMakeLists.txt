@@ -2,9 +2,10 @@
 #
 # Output: <build>/fmus/<Name>.fmu (FMI 2.0: modelDescription.xml,
 # binaries/<platform>/<Name>.so, documentation/index.html), <build>/fmus/fmi3/<Name>.fmu
-# (FMI 3.0, the same model and variable table behind the fmi3 shim), <build>/fmus/<Name>_ref.csv (the DefaultExperiment run with
-# the default values, every 1 s, computed by the description program through the same
-# Model adapter: a reference for importers' cross-checks) and
+# (FMI 3.0, the same model and variable table behind the fmi3 shim),
+# <build>/fmus/<Name>_ref.csv (the DefaultExperiment run with the default values, every
+# 1 s, computed by the description program through the same Model adapter: a reference
+# for importers' cross-checks) and
 # <build>/fmus/runtime-dependencies.txt (the shared libraries beyond libc/libm the
 # binaries need; empty unless SUNDIALS is MPI-enabled).
 #

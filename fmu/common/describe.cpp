@@ -476,6 +476,16 @@ std::string documentation(const ModelInfo& info, const std::string& description,
   body = replace_all(body, "@MODEL_NAME@", info.model_name);
   body = replace_all(body, "@VERSION@", info.version);
   body = replace_all(body, "@GUID@", info.guid());
+  if (version == 3) {  // description.html names the FMI 2.0 functions: their 3.0 names
+    const std::pair<const char*, const char*> names[] = {
+        {"fmi2SetupExperiment", "fmi3EnterInitializationMode"},
+        {"fmi2GetFMUstate", "fmi3GetFMUState"},
+        {"fmi2SetFMUstate", "fmi3SetFMUState"},
+        {"fmi2GetReal", "fmi3GetFloat64"},
+        {"fmi2SetReal", "fmi3SetFloat64"},
+        {"fmi2DoStep", "fmi3DoStep"}};
+    for (const auto& [from, to] : names) body = replace_all(body, from, to);
+  }
   std::ostringstream o;
   o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
     << info.model_name << " (auvtrack " << info.version << ")</title>\n"

@@ -17,6 +17,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <stdexcept>
 
 namespace auvtrack::fmu {
@@ -556,13 +557,24 @@ void add_error_outputs(ModelInfo& info, bool errors_depend_on_state) {
 }
 
 void depend_initially_on_parameters(ModelInfo& info) {
-  std::vector<std::string> parameters;
-  for (const auto& v : info.variables())
-    if (v.causality == Causality::Parameter && v.name != "rtol" && v.name != "atol" &&
-        v.name != "method")
-      parameters.push_back(v.name);
-  for (const auto& v : info.variables())
-    if (v.causality == Causality::Output) info.set_initial_dependencies(v.name, parameters);
+  // The reference (x_R ... r_R) is the generator's: neither the controller's parameters
+  // nor the vehicle's initial condition reach it.
+  ModelInfo controller;
+  add_controller_parameters(controller);
+  std::set<std::string> not_in_reference = {"x_e0", "y_e0", "psi_e0", "u0", "v0", "r0"};
+  for (const auto& v : controller.variables()) not_in_reference.insert(v.name);
+  const auto is_reference = [](const std::string& name) {
+    return name.size() > 2 && name.compare(name.size() - 2, 2, "_R") == 0;
+  };
+  for (const auto& out : info.variables()) {
+    if (out.causality != Causality::Output) continue;
+    std::vector<std::string> parameters;
+    for (const auto& v : info.variables())
+      if (v.causality == Causality::Parameter && v.name != "rtol" && v.name != "atol" &&
+          v.name != "method" && !(is_reference(out.name) && not_in_reference.count(v.name)))
+        parameters.push_back(v.name);
+    info.set_initial_dependencies(out.name, parameters);
+  }
 }
 
 // ---------------------------------------------------------------- values -> core

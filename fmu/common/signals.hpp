@@ -122,7 +122,9 @@ void add_reference_outputs(ModelInfo& info);
 /// psi_e is wrapped to (-pi, pi]: declared discrete (docs/fmu.md#modeldescription).
 void add_error_outputs(ModelInfo& info, bool errors_depend_on_state);
 /// Every output depends at the start time (InitialUnknowns) on the parameters other than
-/// the solver's (rtol, atol, method), besides the inputs among its dependencies.
+/// the solver's (rtol, atol, method), besides the inputs among its dependencies; the
+/// reference outputs x_R ... r_R not on the controller's parameters nor on the initial
+/// condition (x_e0 ... r0).
 void depend_initially_on_parameters(ModelInfo& info);
 
 // ---- values -> core objects (throw InvalidArgument naming the FMU parameter)

@@ -194,3 +194,13 @@ def test_export_of_version_3(tmp_path):
     assert written == tmp_path / "AUVTracker_fmi3.fmu"
     assert read_model_description(str(written)).fmiVersion == "3.0"
     assert auvtrack.fmu.export("AUVTracker", tmp_path) == tmp_path / "AUVTracker.fmu"
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_documentation_names_the_fmi3_functions(fmus3, name):
+    import zipfile
+    with zipfile.ZipFile(fmus3[name]) as z:
+        html = z.read("documentation/index.html").decode()
+    what, variables = html.split("<h2>Variables</h2>")
+    assert "FMI 3.0" in what and "fmi3DoStep" in what
+    assert "fmi2" not in what  # (the variables table: rtol's description names both)

@@ -285,9 +285,12 @@ def test_initial_unknowns_carry_their_dependencies(fmus_any, name):
     if name == "AUVClosedLoop":  # the disturbance acts on the derivatives only
         assert all(not d & inputs for d in deps.values())
         assert {"m11", "path_radius", "x_e0", "controller"} <= deps["x"]
+        assert not deps["x_R"] & {"x_e0", "controller", "kp"}  # the generator's only
     if name == "AUVTracker":  # direct feedthrough of the measured state
         assert deps["F_u"] & inputs == set(STATE)
         assert deps["x_R"] & inputs == set()
+        assert {"m22", "path_radius", "formulation"} <= deps["x_R"]
+        assert not deps["x_R"] & {"controller", "kp", "lookahead"}
         assert all(deps[e] & inputs == {s} for e, s in zip(ERR, STATE))
     if name == "AUVPlant":
         assert deps["x"] == {"x0"} and deps["psi"] == {"psi0"} and deps["r"] == {"r0"}
