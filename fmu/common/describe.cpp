@@ -29,8 +29,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <ctime>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -171,8 +171,8 @@ std::string header(const ModelInfo& info, int version) {
     << info.version << "\" copyright=\"" << kCopyright << "\" license=\"" << kLicense
     << "\" generationTool=\"auvtrack " << auvtrack::version
     << " (fmu/common/describe)\" generationDateAndTime=\"" << generation_date_and_time()
-    << "\" variableNamingConvention=\"flat\"" << (version == 2 ? " numberOfEventIndicators=\"0\"" : "")
-    << ">\n";
+    << "\" variableNamingConvention=\"flat\""
+    << (version == 2 ? " numberOfEventIndicators=\"0\"" : "") << ">\n";
   return o.str();
 }
 
@@ -211,7 +211,8 @@ std::string type_definitions(const ModelInfo& info, int version) {
   o << "  <TypeDefinitions>\n";
   for (const auto& e : info.enumerations) {
     if (!used.count(e.name)) continue;
-    const std::string head = "name=\"" + e.name + "\" description=\"" + xml_escape(e.description) + "\"";
+    const std::string head =
+        "name=\"" + e.name + "\" description=\"" + xml_escape(e.description) + "\"";
     o << (version == 2 ? "    <SimpleType " + head + ">\n      <Enumeration>\n"
                        : "    <EnumerationType " + head + ">\n");
     for (std::size_t i = 0; i < e.items.size(); ++i)
@@ -272,7 +273,8 @@ std::string model_description_2(const ModelInfo& info) {
          " canInterpolateInputs=\"false\" maxOutputDerivativeOrder=\"0\""
          " canRunAsynchronuously=\"false\""
       << common << "/>\n";
-  o << unit_definitions(info, 2) << type_definitions(info, 2) << log_categories_and_experiment(info);
+  o << unit_definitions(info, 2) << type_definitions(info, 2)
+    << log_categories_and_experiment(info);
 
   o << "  <ModelVariables>\n";
   for (unsigned vr = 0; vr < info.size(); ++vr) {
@@ -351,13 +353,14 @@ std::string model_description_3(const ModelInfo& info) {
          " canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\""
          " providesEvaluateDiscreteStates=\"false\""
       << common << "/>\n";
-  o << unit_definitions(info, 3) << type_definitions(info, 3) << log_categories_and_experiment(info);
+  o << unit_definitions(info, 3) << type_definitions(info, 3)
+    << log_categories_and_experiment(info);
 
   o << "  <ModelVariables>\n";
   for (unsigned vr = 0; vr < info.size(); ++vr) {
     const Variable& v = info.at(vr);
-    o << "    <" << fmi3_type(v) << " name=\"" << xml_escape(v.name) << "\" valueReference=\""
-      << vr << "\" description=\"" << xml_escape(v.description) << "\" causality=\""
+    o << "    <" << fmi3_type(v) << " name=\"" << xml_escape(v.name) << "\" valueReference=\"" << vr
+      << "\" description=\"" << xml_escape(v.description) << "\" causality=\""
       << to_string(v.causality) << "\" variability=\"" << to_string(v.variability) << "\"";
     if (v.initial != Initial::None) o << " initial=\"" << to_string(v.initial) << "\"";
     o << value_attributes(v, 3);
@@ -375,7 +378,8 @@ std::string model_description_3(const ModelInfo& info) {
 
   const auto unknown = [&](const char* element, unsigned vr, const std::set<unsigned>& deps,
                            bool known) {
-    std::string s = std::string("    <") + element + " valueReference=\"" + std::to_string(vr) + "\"";
+    std::string s =
+        std::string("    <") + element + " valueReference=\"" + std::to_string(vr) + "\"";
     if (known) s += " dependencies=\"" + references(deps, 3) + "\"";
     return s + "/>\n";
   };
@@ -459,7 +463,9 @@ std::string documentation(const ModelInfo& info, const std::string& description,
   if (runtime_dependencies.empty()) {
     deps =
         "<p>None beyond the C library: <code>libc</code> and <code>libm</code> (SUNDIALS, "
-        "libstdc++ and libgcc are linked statically). Only the <code>" + api + "*</code> "
+        "libstdc++ and libgcc are linked statically). Only the <code>" +
+        api +
+        "*</code> "
         "functions are exported.</p>\n";
   } else {
     deps =
@@ -505,8 +511,8 @@ std::string documentation(const ModelInfo& info, const std::string& description,
     << api << "ExitInitializationMode</code>): a bad value gives <code>" << api
     << "Error</code> with a message naming the parameter and the constraint.</p>\n"
     << variables_html(info) << "<h2>Runtime dependencies</h2>\n"
-    << deps
-    << "<h2>Logging</h2>\n<p>Log categories (<code>" << api << "SetDebugLogging</code>):</p>\n<ul>\n";
+    << deps << "<h2>Logging</h2>\n<p>Log categories (<code>" << api
+    << "SetDebugLogging</code>):</p>\n<ul>\n";
   for (const auto& c : ModelInfo::log_categories())
     o << "<li><code>" << c.name << "</code>: " << xml_escape(c.description) << "</li>\n";
   o << "</ul>\n</body>\n</html>\n";
@@ -550,9 +556,10 @@ std::string reference_csv(const Definition& def) {
 int main(int argc, char** argv) {
   try {
     if (argc < 2) {
-      std::cerr << "usage: " << argv[0]
-                << " OUTDIR --description FILE [--fmi-version 2|3] [--markdown FILE] [--reference FILE]"
-                   " [--runtime-dependency LIB]...\n";
+      std::cerr
+          << "usage: " << argv[0]
+          << " OUTDIR --description FILE [--fmi-version 2|3] [--markdown FILE] [--reference FILE]"
+             " [--runtime-dependency LIB]...\n";
       return 2;
     }
     const fs::path out = argv[1];

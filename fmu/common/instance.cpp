@@ -65,8 +65,8 @@ std::array<char, kGuidBytes> guid_field(const std::string& guid) {
 /// The one reader of serialized FMU state bytes: every length is checked against the
 /// buffer before it is used (no size arithmetic that can wrap), nothing is allocated
 /// before the count is known to match the buffer.
-std::vector<double> read_state_bytes(const char* bytes, std::size_t size,
-                                     const std::string& guid, const std::string& function) {
+std::vector<double> read_state_bytes(const char* bytes, std::size_t size, const std::string& guid,
+                                     const std::string& function) {
   if (!bytes) throw Refused(function + ": serializedState is NULL");
   if (size < kSerialHead)
     throw Refused(function + ": " + std::to_string(size) +
@@ -207,7 +207,10 @@ std::unique_ptr<Model> Instance::create_model() {
   debug("logSolver", [&] {
     std::ostringstream o;
     o << "model built at t = " << number(model->time()) << " (tolerance "
-      << (experiment_.tolerance_defined ? "from " + fn(api_ == Api::Fmi3 ? "EnterInitializationMode" : "SetupExperiment") + " " : std::string("from the rtol parameter "))
+      << (experiment_.tolerance_defined
+              ? "from " + fn(api_ == Api::Fmi3 ? "EnterInitializationMode" : "SetupExperiment") +
+                    " "
+              : std::string("from the rtol parameter "))
       << number(experiment_.tolerance_defined ? experiment_.tolerance
                                               : (info().has("rtol") ? values_.real("rtol") : 0))
       << ")";
@@ -223,7 +226,8 @@ Model& Instance::model_for_read() {
     outputs_stale_ = true;
   }
   if (!model_)
-    throw CallError("the model is not initialized (" + fn("ExitInitializationMode") + " did not succeed)");
+    throw CallError("the model is not initialized (" + fn("ExitInitializationMode") +
+                    " did not succeed)");
   return *model_;
 }
 
@@ -288,14 +292,13 @@ Status Instance::setup_experiment(const char* function, bool tolerance_defined, 
 Status Instance::enter_initialization_mode() {
   mode_ = kInitializationMode;
   debug("logSolver", [&] {
-    const std::string from =
-        fn(api_ == Api::Fmi3 ? "EnterInitializationMode" : "SetupExperiment");
+    const std::string from = fn(api_ == Api::Fmi3 ? "EnterInitializationMode" : "SetupExperiment");
     if (experiment_.tolerance_defined)
       return "solver tolerance rtol = " + number(experiment_.tolerance) + " (defined by " + from +
              "; the rtol parameter is not used)";
     return "solver tolerance rtol = the rtol parameter, " +
-           (info().has("rtol") ? number(values_.real("rtol")) : std::string("-")) +
-           " now (" + from + " defined no tolerance)";
+           (info().has("rtol") ? number(values_.real("rtol")) : std::string("-")) + " now (" +
+           from + " defined no tolerance)";
   });
   return kOK;
 }
@@ -360,9 +363,8 @@ void Instance::check_settable(const Variable& v, double value, const char* funct
     case Causality::Parameter:
       if (v.variability == Variability::Fixed && mode != kInstantiated &&
           mode != kInitializationMode)
-        throw CallError(where +
-                        " is a fixed parameter: set it before " + fn("ExitInitializationMode") +
-                        " (or call " + fn("Reset") + ")");
+        throw CallError(where + " is a fixed parameter: set it before " +
+                        fn("ExitInitializationMode") + " (or call " + fn("Reset") + ")");
       break;
     case Causality::Input:
       if (!std::isfinite(value))
@@ -660,8 +662,8 @@ Status Instance::serialize(const char* function, void* state, void* buffer, std:
   serialized_size(function, state, &need);
   auto* bytes = static_cast<char*>(buffer);
   if (!bytes || size < need)
-    throw CallError(std::string(function) + ": buffer of " + std::to_string(size) + " bytes, need " +
-                    std::to_string(need));
+    throw CallError(std::string(function) + ": buffer of " + std::to_string(size) +
+                    " bytes, need " + std::to_string(need));
   const auto& s = saved(state, function);
   char* p = bytes;
   std::memcpy(p, kSerialMagic, sizeof kSerialMagic);
@@ -699,7 +701,8 @@ Status Instance::enter_continuous_time_mode() {
 }
 
 Status Instance::set_time(double t) {
-  if (!std::isfinite(t)) throw Refused(fn("SetTime") + ": time must be finite (got " + number(t) + ")");
+  if (!std::isfinite(t))
+    throw Refused(fn("SetTime") + ": time must be finite (got " + number(t) + ")");
   model_for_read().set_time(t);
   outputs_stale_ = true;
   return kOK;
@@ -763,10 +766,10 @@ Status Instance::get_nominals(double x[], std::size_t n) {
 
 Status Instance::do_step(double current, double h) {
   if (!std::isfinite(current) || !std::isfinite(h) || !(h > 0))
-    throw CallError(
-        fn("DoStep") + ": currentCommunicationPoint must be finite and "
-                       "communicationStepSize finite and > 0 (got " +
-        number(current) + ", " + number(h) + ")");
+    throw CallError(fn("DoStep") +
+                    ": currentCommunicationPoint must be finite and "
+                    "communicationStepSize finite and > 0 (got " +
+                    number(current) + ", " + number(h) + ")");
   Model& m = model_for_read();
   const double t = m.time();
   if (std::abs(current - t) > 1e-9 * std::max(1.0, std::abs(t)))
@@ -780,7 +783,8 @@ Status Instance::do_step(double current, double h) {
     // A master's accumulated grid may land a rounding error past stopTime: that is stopTime.
     target = std::min(target, experiment_.stop_time);
   }
-  debug("logCalls", [&] { return fn("DoStep") + ": " + number(current) + " -> " + number(target); });
+  debug("logCalls",
+        [&] { return fn("DoStep") + ": " + number(current) + " -> " + number(target); });
   outputs_stale_ = true;
   m.do_step(values_, target);
   return kOK;

@@ -125,8 +125,7 @@ class Instance {
   Status set_values(unsigned types, const char* function, const unsigned vr[], std::size_t n,
                     const T value[]);
   /// The pointers stay valid until the string is set again or the instance is freed.
-  Status get_string(const char* function, const unsigned vr[], std::size_t n,
-                    const char* value[]);
+  Status get_string(const char* function, const unsigned vr[], std::size_t n, const char* value[]);
   Status set_string(const char* function, const unsigned vr[], std::size_t n,
                     const char* const value[]);
   Status get_state(const char* function, void** state);
@@ -206,7 +205,8 @@ template <class Body>
 Status Instance::run(const char* function, unsigned allowed, Body&& body, const Interface* only) {
   if (mode_ == kFatal) {
     log(kStatusFatal, "logStatusFatal",
-        std::string(function) + ": the instance is in state Fatal (only " + fn("FreeInstance") + ")");
+        std::string(function) + ": the instance is in state Fatal (only " + fn("FreeInstance") +
+            ")");
     return kStatusFatal;
   }
   worst_ = kOK;

@@ -12,8 +12,8 @@
 /// Value references are the positions in the table (0, 1, ...), one space for all types.
 /// Integer, Enumeration and Boolean variables are stored as doubles in Values (exact for
 /// |n| < 2^53; a Boolean is 0 or 1). An Enumeration is an Integer in FMI 2.0
-/// (fmi2GetInteger) and an Enumeration in FMI 3.0 (fmi3GetInt64). String variables (parameters only) are kept in a separate
-/// string store of Values; their slot among the doubles stays 0.
+/// (fmi2GetInteger) and an Enumeration in FMI 3.0 (fmi3GetInt64). String variables (parameters
+/// only) are kept in a separate string store of Values; their slot among the doubles stays 0.
 ///
 /// This header does not include the FMI headers: the XML generator (a host program) and
 /// the model files use it without fmpy's c-code.

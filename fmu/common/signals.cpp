@@ -149,7 +149,8 @@ const std::vector<fmi::EnumerationType>& enumeration_types() {
        {{"circle", "Circle (path_radius, path_rate, path_phase, centre path_x0, path_y0)"},
         {"straight_line", "Straight line (path_heading, path_speed, start path_x0, path_y0)"},
         {"figure_eight", "Figure-eight (path_amplitude, path_rate, path_phase)"},
-        {"waypoints", "Spline through the waypoints (path_speed, waypoint_closed, waypoint_degree)"}}},
+        {"waypoints",
+         "Spline through the waypoints (path_speed, waypoint_closed, waypoint_degree)"}}},
       {"Controller",
        "The trajectory-tracking controller",
        {{"look_ahead", "Look-ahead inverse dynamics"},
@@ -164,7 +165,8 @@ const std::vector<fmi::EnumerationType>& enumeration_types() {
         {"paper", "The paper's literal formulation"}}},
       {"Method",
        "The CVODE linear multistep method",
-       {{"adams", "Adams-Moulton (non-stiff)"}, {"bdf", "Backward differentiation formulas (stiff)"}}},
+       {{"adams", "Adams-Moulton (non-stiff)"},
+        {"bdf", "Backward differentiation formulas (stiff)"}}},
       {"CurrentModel",
        "The ocean current",
        {{"none", "Still water"},
@@ -227,8 +229,8 @@ void add_path_parameters(ModelInfo& info) {
   info.add(real_parameter("path_rate", circle.rate(), "rad/s",
                           "Circle / figure-eight rate, theta = rate t + phase (negative "
                           "reverses the direction; 0 is invalid)"));
-  info.add(positive(
-      real_parameter("path_amplitude", eight.amplitude(), "m", "Figure-eight amplitude")));
+  info.add(
+      positive(real_parameter("path_amplitude", eight.amplitude(), "m", "Figure-eight amplitude")));
   info.add(real_parameter("path_phase", circle.phase(), "rad", "Circle / figure-eight phase"));
   info.add(positive(real_parameter("path_speed", line.speed(), "m/s",
                                    "Speed along the path (straight line, waypoints)")));
@@ -242,8 +244,8 @@ void add_path_parameters(ModelInfo& info) {
                             "3 when closed)"));
   info.add(boolean_parameter("waypoint_closed", false,
                              "Waypoint path closed (periodic through the first point)"));
-  Variable degree = integer_parameter("waypoint_degree", 5,
-                                      "Waypoint spline degree, odd, 5 to 15 (5: C4 in its parameter)");
+  Variable degree = integer_parameter(
+      "waypoint_degree", 5, "Waypoint spline degree, odd, 5 to 15 (5: C4 in its parameter)");
   degree.min = 5;
   degree.max = 15;
   info.add(degree);
@@ -266,10 +268,10 @@ void add_controller_parameters(ModelInfo& info) {
   info.add(positive(real_parameter("kd", paper.kd[0], "1/s", "Derivative gain K_D (every axis)")));
   info.add(positive(real_parameter("lookahead", paper.lookahead, "m",
                                    "Look-ahead distance L (controllers 0, 5)")));
-  info.add(at_least(
-      real_parameter("F_u_max", 0.0, "N", "Surge force limit |F_u| (0 = unlimited)"), 0.0));
-  info.add(at_least(
-      real_parameter("F_r_max", 0.0, "N.m", "Yaw torque limit |F_r| (0 = unlimited)"), 0.0));
+  info.add(at_least(real_parameter("F_u_max", 0.0, "N", "Surge force limit |F_u| (0 = unlimited)"),
+                    0.0));
+  info.add(at_least(real_parameter("F_r_max", 0.0, "N.m", "Yaw torque limit |F_r| (0 = unlimited)"),
+                    0.0));
   const LOSGains g;
   const char* los = " (controllers 2-4)";
   info.add(positive(real_parameter("lookahead_distance", 5.0, "m",
@@ -316,8 +318,9 @@ void add_inertial_force_inputs(ModelInfo& info) {
 
 void add_current_parameters(ModelInfo& info) {
   const GaussMarkovParams gm;  // speed bounds and sample interval: the core's defaults
-  info.add(enumeration_parameter("current_model", "CurrentModel", 0,
-                                 "Ocean current: 0 none (still water), 1 constant, 2 Gauss-Markov"));
+  info.add(
+      enumeration_parameter("current_model", "CurrentModel", 0,
+                            "Ocean current: 0 none (still water), 1 constant, 2 Gauss-Markov"));
   info.add(at_least(
       real_parameter("current_speed", 0.0, "m/s",
                      "Current speed (constant current; the mean speed of the Gauss-Markov one)"),
@@ -330,8 +333,9 @@ void add_current_parameters(ModelInfo& info) {
   info.add(at_least(real_parameter("current_gm_sigma_speed", 0.005, "m/s1.5",
                                    "Gauss-Markov speed: noise intensity sigma (>= 0)"),
                     0.0));
-  info.add(positive(real_parameter("current_gm_mu_direction", 0.01, "1/s",
-                                   "Gauss-Markov direction: rate mu = 1 / correlation time (> 0)")));
+  info.add(
+      positive(real_parameter("current_gm_mu_direction", 0.01, "1/s",
+                              "Gauss-Markov direction: rate mu = 1 / correlation time (> 0)")));
   info.add(at_least(real_parameter("current_gm_sigma_direction", 0.01, "rad/s0.5",
                                    "Gauss-Markov direction: noise intensity sigma (>= 0)"),
                     0.0));
@@ -643,7 +647,8 @@ SolverOptions solver_options(const Values& v, const Experiment& ex) {
   if (v.info().has("method")) {
     const int method = v.integer("method");
     if (method != 0 && method != 1)
-      throw InvalidArgument("method", "must be 0 (adams) or 1 (bdf), got " + std::to_string(method));
+      throw InvalidArgument("method",
+                            "must be 0 (adams) or 1 (bdf), got " + std::to_string(method));
     o.method = method == 0 ? Method::Adams : Method::BDF;
   }
   if (!ex.tolerance_defined) detail::require_positive("rtol", o.rtol);
@@ -659,8 +664,8 @@ SimulationSetup simulation_setup(const Values& v, const Experiment& ex) {
   if (v.info().has("formulation")) {
     const int formulation = v.integer("formulation");
     if (formulation != 0 && formulation != 1)
-      throw InvalidArgument("formulation",
-                            "must be 0 (sideslip) or 1 (paper), got " + std::to_string(formulation));
+      throw InvalidArgument(
+          "formulation", "must be 0 (sideslip) or 1 (paper), got " + std::to_string(formulation));
     s.formulation = formulation == 0 ? Formulation::Sideslip : Formulation::Paper;
   }
   return s;

@@ -57,7 +57,7 @@ using Dependencies = std::map<std::string, std::vector<std::string>>;
 
 // ---- table rows
 fmi::Variable real_parameter(std::string name, double start, std::string unit,
-                              std::string description);
+                             std::string description);
 fmi::Variable integer_parameter(std::string name, int start, std::string description);
 /// A choice among the items of the enumeration type `type` (enumeration_types()).
 fmi::Variable enumeration_parameter(std::string name, std::string type, int start,
@@ -73,10 +73,9 @@ fmi::Variable positive(fmi::Variable v);
 const std::vector<fmi::EnumerationType>& enumeration_types();
 fmi::Variable boolean_parameter(std::string name, bool start, std::string description);
 fmi::Variable string_parameter(std::string name, std::string start, std::string description);
-fmi::Variable real_input(std::string name, double start, std::string unit,
-                          std::string description);
+fmi::Variable real_input(std::string name, double start, std::string unit, std::string description);
 fmi::Variable real_output(std::string name, std::string unit, std::string description,
-                           std::vector<std::string> dependencies);
+                          std::vector<std::string> dependencies);
 
 /// m11, m22, m33, Xu, Xuu, Yv, Yvv, Nr, Nrr (Table 1) and rtol, atol.
 void add_vehicle_parameters(ModelInfo& info);

@@ -38,8 +38,8 @@ fmi2Status call(fmi2Component c, const char* function, unsigned allowed, Body&& 
   Instance* i = Instance::from(c);
   if (!i) return fmi2Error;  // no instance: nowhere to log
   i->debug("logCalls", [&] { return std::string(function) + "()"; });
-  return static_cast<fmi2Status>(i->run(
-      function, allowed, [&] { return static_cast<Status>(body()); }, only));
+  return static_cast<fmi2Status>(
+      i->run(function, allowed, [&] { return static_cast<Status>(body()); }, only));
 }
 
 constexpr unsigned kReal = type_bit(Type::Real);
@@ -139,8 +139,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
       callbacks.logger(callbacks.componentEnvironment, instance_name.c_str(),
                        static_cast<fmi2Status>(status), category, text.c_str());
     };
-    auto* instance = new Instance(def, kind, name, std::move(logger), loggingOn != fmi2False,
-                                  Api::Fmi2);
+    auto* instance =
+        new Instance(def, kind, name, std::move(logger), loggingOn != fmi2False, Api::Fmi2);
     instance->debug("logCalls", [&] {
       return std::string("fmi2Instantiate(") + name + ", " +
              (kind == Interface::CoSimulation ? "fmi2CoSimulation" : "fmi2ModelExchange") + ")";
@@ -189,19 +189,22 @@ fmi2Status fmi2Reset(fmi2Component c) {
 
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                        fmi2Real value[]) {
-  return call(c, "fmi2GetReal", kGet, [&] { return Instance::from(c)->get_values(kReal, "fmi2GetReal", vr, nvr, value); });
+  return call(c, "fmi2GetReal", kGet,
+              [&] { return Instance::from(c)->get_values(kReal, "fmi2GetReal", vr, nvr, value); });
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Integer value[]) {
-  return call(c, "fmi2GetInteger", kGet,
-              [&] { return Instance::from(c)->get_values(kInteger, "fmi2GetInteger", vr, nvr, value); });
+  return call(c, "fmi2GetInteger", kGet, [&] {
+    return Instance::from(c)->get_values(kInteger, "fmi2GetInteger", vr, nvr, value);
+  });
 }
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           fmi2Boolean value[]) {
-  return call(c, "fmi2GetBoolean", kGet,
-              [&] { return Instance::from(c)->get_values(kBoolean, "fmi2GetBoolean", vr, nvr, value); });
+  return call(c, "fmi2GetBoolean", kGet, [&] {
+    return Instance::from(c)->get_values(kBoolean, "fmi2GetBoolean", vr, nvr, value);
+  });
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -218,14 +221,16 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Integer value[]) {
-  return call(c, "fmi2SetInteger", kSetDiscrete,
-              [&] { return Instance::from(c)->set_values(kInteger, "fmi2SetInteger", vr, nvr, value); });
+  return call(c, "fmi2SetInteger", kSetDiscrete, [&] {
+    return Instance::from(c)->set_values(kInteger, "fmi2SetInteger", vr, nvr, value);
+  });
 }
 
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
-  return call(c, "fmi2SetBoolean", kSetDiscrete,
-              [&] { return Instance::from(c)->set_values(kBoolean, "fmi2SetBoolean", vr, nvr, value); });
+  return call(c, "fmi2SetBoolean", kSetDiscrete, [&] {
+    return Instance::from(c)->set_values(kBoolean, "fmi2SetBoolean", vr, nvr, value);
+  });
 }
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
@@ -235,35 +240,39 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 
 fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
-  return call(c, "fmi2GetFMUstate", kAny, [&] { return Instance::from(c)->get_state("fmi2GetFMUstate", FMUstate); });
+  return call(c, "fmi2GetFMUstate", kAny,
+              [&] { return Instance::from(c)->get_state("fmi2GetFMUstate", FMUstate); });
 }
 
 fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate FMUstate) {
-  return call(c, "fmi2SetFMUstate", kAny, [&] { return Instance::from(c)->set_state("fmi2SetFMUstate", FMUstate); });
+  return call(c, "fmi2SetFMUstate", kAny,
+              [&] { return Instance::from(c)->set_state("fmi2SetFMUstate", FMUstate); });
 }
 
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* FMUstate) {
-  return call(c, "fmi2FreeFMUstate", kAny, [&] { return Instance::from(c)->free_state("fmi2FreeFMUstate", FMUstate); });
+  return call(c, "fmi2FreeFMUstate", kAny,
+              [&] { return Instance::from(c)->free_state("fmi2FreeFMUstate", FMUstate); });
 }
 
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate FMUstate, size_t* size) {
-  return call(c, "fmi2SerializedFMUstateSize", kAny,
-              [&] { return Instance::from(c)->serialized_size("fmi2SerializedFMUstateSize", FMUstate, size); });
+  return call(c, "fmi2SerializedFMUstateSize", kAny, [&] {
+    return Instance::from(c)->serialized_size("fmi2SerializedFMUstateSize", FMUstate, size);
+  });
 }
 
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate FMUstate, fmi2Byte serializedState[],
                                  size_t size) {
-  return call(c, "fmi2SerializeFMUstate", kAny,
-              [&] { return Instance::from(c)->serialize("fmi2SerializeFMUstate", FMUstate, serializedState, size); });
+  return call(c, "fmi2SerializeFMUstate", kAny, [&] {
+    return Instance::from(c)->serialize("fmi2SerializeFMUstate", FMUstate, serializedState, size);
+  });
 }
 
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedState[], size_t size,
                                    fmi2FMUstate* FMUstate) {
-  return call(c, "fmi2DeSerializeFMUstate", kAny,
-              [&] {
-                return Instance::from(c)->deserialize("fmi2DeSerializeFMUstate", serializedState, size,
-                                                      FMUstate);
-              });
+  return call(c, "fmi2DeSerializeFMUstate", kAny, [&] {
+    return Instance::from(c)->deserialize("fmi2DeSerializeFMUstate", serializedState, size,
+                                          FMUstate);
+  });
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[],
@@ -284,14 +293,12 @@ fmi2Status fmi2EnterEventMode(fmi2Component c) {
 }
 
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo* fmi2eventInfo) {
-  return call_me(c, "fmi2NewDiscreteStates", kEventMode,
-                 [&] {
-                   // No discrete states, no time or state events.
-                   if (!fmi2eventInfo) throw CallError("fmi2NewDiscreteStates: eventInfo is NULL");
-                   *fmi2eventInfo = fmi2EventInfo{fmi2False, fmi2False, fmi2False, fmi2False,
-                                                  fmi2False, 0.0};
-                   return fmi2OK;
-                 });
+  return call_me(c, "fmi2NewDiscreteStates", kEventMode, [&] {
+    // No discrete states, no time or state events.
+    if (!fmi2eventInfo) throw CallError("fmi2NewDiscreteStates: eventInfo is NULL");
+    *fmi2eventInfo = fmi2EventInfo{fmi2False, fmi2False, fmi2False, fmi2False, fmi2False, 0.0};
+    return fmi2OK;
+  });
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
@@ -324,8 +331,9 @@ fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n
 }
 
 fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
-  return call_me(c, "fmi2GetDerivatives", kMEStates,
-                 [&] { return Instance::from(c)->get_derivatives("fmi2GetDerivatives", derivatives, nx); });
+  return call_me(c, "fmi2GetDerivatives", kMEStates, [&] {
+    return Instance::from(c)->get_derivatives("fmi2GetDerivatives", derivatives, nx);
+  });
 }
 
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
@@ -379,18 +387,17 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status* va
 }
 
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real* value) {
-  return call_cs(c, "fmi2GetRealStatus", kStatus,
-                 [&] {
-                   Instance* i = Instance::from(c);
-                   if (!value) throw CallError("fmi2GetRealStatus: value is NULL");
-                   if (s != fmi2LastSuccessfulTime) {
-                     i->log(kWarning, "logStatusWarning",
-                            "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available");
-                     return fmi2Discard;
-                   }
-                   *value = i->time();
-                   return fmi2OK;
-                 });
+  return call_cs(c, "fmi2GetRealStatus", kStatus, [&] {
+    Instance* i = Instance::from(c);
+    if (!value) throw CallError("fmi2GetRealStatus: value is NULL");
+    if (s != fmi2LastSuccessfulTime) {
+      i->log(kWarning, "logStatusWarning",
+             "fmi2GetRealStatus: only fmi2LastSuccessfulTime is available");
+      return fmi2Discard;
+    }
+    *value = i->time();
+    return fmi2OK;
+  });
 }
 
 fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Integer* value) {
@@ -399,17 +406,16 @@ fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind s, fmi2Int
 }
 
 fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind s, fmi2Boolean* value) {
-  return call_cs(c, "fmi2GetBooleanStatus", kStatus,
-                 [&] {
-                   if (!value) throw CallError("fmi2GetBooleanStatus: value is NULL");
-                   if (s != fmi2Terminated) {
-                     Instance::from(c)->log(kWarning, "logStatusWarning",
-                                            "fmi2GetBooleanStatus: only fmi2Terminated is available");
-                     return fmi2Discard;
-                   }
-                   *value = fmi2False;  // the FMU never requests termination
-                   return fmi2OK;
-                 });
+  return call_cs(c, "fmi2GetBooleanStatus", kStatus, [&] {
+    if (!value) throw CallError("fmi2GetBooleanStatus: value is NULL");
+    if (s != fmi2Terminated) {
+      Instance::from(c)->log(kWarning, "logStatusWarning",
+                             "fmi2GetBooleanStatus: only fmi2Terminated is available");
+      return fmi2Discard;
+    }
+    *value = fmi2False;  // the FMU never requests termination
+    return fmi2OK;
+  });
 }
 
 fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind s, fmi2String* value) {

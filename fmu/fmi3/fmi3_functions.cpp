@@ -29,8 +29,8 @@ namespace {
 // StepMode).
 constexpr unsigned kAny = kInstantiated | kInitializationMode | kEventMode | kContinuousTimeMode |
                           kStepComplete | kTerminated | kError;
-constexpr unsigned kGet = kInitializationMode | kEventMode | kContinuousTimeMode | kStepComplete |
-                          kTerminated | kError;
+constexpr unsigned kGet =
+    kInitializationMode | kEventMode | kContinuousTimeMode | kStepComplete | kTerminated | kError;
 constexpr unsigned kSetFloat =
     kInstantiated | kInitializationMode | kEventMode | kContinuousTimeMode | kStepComplete;
 constexpr unsigned kSetDiscrete = kInstantiated | kInitializationMode | kEventMode | kStepComplete;
@@ -53,8 +53,8 @@ fmi3Status call(fmi3Instance c, const char* function, unsigned allowed, Body&& b
   Instance* i = Instance::from(c);
   if (!i) return fmi3Error;  // no instance: nowhere to log
   i->debug("logCalls", [&] { return std::string(function) + "()"; });
-  return static_cast<fmi3Status>(i->run(
-      function, allowed, [&] { return static_cast<Status>(body()); }, only));
+  return static_cast<fmi3Status>(
+      i->run(function, allowed, [&] { return static_cast<Status>(body()); }, only));
 }
 
 template <class Body>
@@ -494,7 +494,8 @@ fmi3Status fmi3GetAdjointDerivative(fmi3Instance instance, const fmi3ValueRefere
 // ------------------------------------------------------------------ configuration, clocks
 
 fmi3Status fmi3EnterConfigurationMode(fmi3Instance instance) {
-  return unsupported(instance, "fmi3EnterConfigurationMode", "the FMU has no structural parameters");
+  return unsupported(instance, "fmi3EnterConfigurationMode",
+                     "the FMU has no structural parameters");
 }
 
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance instance) {
@@ -507,8 +508,8 @@ fmi3Status fmi3GetIntervalDecimal(fmi3Instance instance, const fmi3ValueReferenc
   return no_such_type(instance, "fmi3GetIntervalDecimal", "Clock");
 }
 
-fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
-                                   size_t nvr, fmi3UInt64 counters[], fmi3UInt64 resolutions[],
+fmi3Status fmi3GetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                   fmi3UInt64 counters[], fmi3UInt64 resolutions[],
                                    fmi3IntervalQualifier qualifiers[]) {
   (void)vr, (void)nvr, (void)counters, (void)resolutions, (void)qualifiers;
   return no_such_type(instance, "fmi3GetIntervalFraction", "Clock");
@@ -532,9 +533,8 @@ fmi3Status fmi3SetIntervalDecimal(fmi3Instance instance, const fmi3ValueReferenc
   return no_such_type(instance, "fmi3SetIntervalDecimal", "Clock");
 }
 
-fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[],
-                                   size_t nvr, const fmi3UInt64 counters[],
-                                   const fmi3UInt64 resolutions[]) {
+fmi3Status fmi3SetIntervalFraction(fmi3Instance instance, const fmi3ValueReference vr[], size_t nvr,
+                                   const fmi3UInt64 counters[], const fmi3UInt64 resolutions[]) {
   (void)vr, (void)nvr, (void)counters, (void)resolutions;
   return no_such_type(instance, "fmi3SetIntervalFraction", "Clock");
 }
@@ -563,9 +563,9 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean* discrete
                                     fmi3Boolean* nextEventTimeDefined, fmi3Float64* nextEventTime) {
   return call_me(instance, "fmi3UpdateDiscreteStates", kEventMode, [&] {
     // No discrete states, no time or state events.
-    for (fmi3Boolean* flag : {discreteStatesNeedUpdate, terminateSimulation,
-                              nominalsOfContinuousStatesChanged, valuesOfContinuousStatesChanged,
-                              nextEventTimeDefined})
+    for (fmi3Boolean* flag :
+         {discreteStatesNeedUpdate, terminateSimulation, nominalsOfContinuousStatesChanged,
+          valuesOfContinuousStatesChanged, nextEventTimeDefined})
       if (flag) *flag = fmi3False;
     if (nextEventTime) *nextEventTime = 0.0;
     return fmi3OK;
@@ -629,8 +629,9 @@ fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuous
 
 fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[],
                                              size_t nContinuousStates) {
-  return call_me(instance, "fmi3GetNominalsOfContinuousStates", kMEStates | kInstantiated,
-                 [&] { return Instance::from(instance)->get_nominals(nominals, nContinuousStates); });
+  return call_me(instance, "fmi3GetNominalsOfContinuousStates", kMEStates | kInstantiated, [&] {
+    return Instance::from(instance)->get_nominals(nominals, nContinuousStates);
+  });
 }
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t* nEventIndicators) {

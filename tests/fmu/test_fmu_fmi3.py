@@ -8,8 +8,11 @@ functions the FMUs do not provide, instantiation and argument checks."""
 from __future__ import annotations
 
 import ctypes
+import pathlib
 import re
+import zipfile
 
+import fmpy
 import numpy as np
 import pytest
 from fmpy import extract, read_model_description, simulate_fmu
@@ -94,8 +97,6 @@ def _exported_api(header: str):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_every_fmi3_function_is_exported(fmus3, name):
-    import fmpy
-    import pathlib
     header = (pathlib.Path(fmpy.__file__).parent / "c-code" / "fmi3Functions.h").read_text()
     functions = _exported_api(header)
     assert len(functions) > 60  # the whole API
@@ -117,18 +118,18 @@ def _slave(filename, name="x", token=None, **kw):
 
 def test_instantiate_checks_token_interface_and_event_mode(fmus3):
     fmu, log, _ = _slave(fmus3["AUVClosedLoop"], token="{00000000-0000-0000-0000-000000000000}")
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate(logMessage=log.log_message())
     assert "does not match this FMU's" in log.text()
     fmu, log, _ = _slave(fmus3["AUVClosedLoop"])
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate(logMessage=log.log_message(), eventModeUsed=True)
     assert "no event mode in co-simulation" in log.text()
     md = read_model_description(fmus3["AUVClosedLoop"])
     me = FMU3Model(guid=md.instantiationToken, unzipDirectory=extract(fmus3["AUVClosedLoop"]),
                    modelIdentifier="AUVClosedLoop", instanceName="y")
     log = LogRecorder()
-    with pytest.raises(Exception):
+    with pytest.raises(Exception, match="Failed to instantiate"):
         me.instantiate(logMessage=log.log_message())
     assert "does not provide model exchange" in log.text()
 
@@ -198,7 +199,6 @@ def test_export_of_version_3(tmp_path):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_documentation_names_the_fmi3_functions(fmus3, name):
-    import zipfile
     with zipfile.ZipFile(fmus3[name]) as z:
         html = z.read("documentation/index.html").decode()
     what, variables = html.split("<h2>Variables</h2>")
