@@ -50,5 +50,9 @@ if(AUVTRACK_BUILD_PYTHON)
 endif()
 
 if(AUVTRACK_BUILD_FMUS)
-  add_subdirectory(fmu)
+  # AUVTRACK_PORTABLE_FMUS: fmu/ is built by zig for glibc 2.28 in a sub-build instead.
+  include(fmu/portable.cmake)
+  if(NOT AUVTRACK_PORTABLE_FMUS)
+    add_subdirectory(fmu)
+  endif()
 endif()
