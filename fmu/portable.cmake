@@ -122,7 +122,25 @@ foreach(_auv_mode IN ITEMS cc c++)
                         WORLD_READ WORLD_EXECUTE)
 endforeach()
 
+# The unload hook of the shared objects (fmu/zig-dso-fini.c) and the host's libgcc.a
+# (fmu/zig-toolchain.cmake says why).
+execute_process(
+  COMMAND "${_auv_portable_tools}/zig-clang" -O2 -fPIC -Wall -Wextra -Werror -c
+          "${CMAKE_CURRENT_LIST_DIR}/zig-dso-fini.c" -o "${_auv_portable_tools}/dso-fini.o"
+  RESULT_VARIABLE _auv_result ERROR_VARIABLE _auv_error)
+if(NOT _auv_result EQUAL 0)
+  message(FATAL_ERROR "auvtrack: zig cannot compile fmu/zig-dso-fini.c: ${_auv_error}")
+endif()
+execute_process(COMMAND "${CMAKE_C_COMPILER}" -print-libgcc-file-name
+                OUTPUT_VARIABLE _auv_libgcc OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT EXISTS "${_auv_libgcc}")
+  message(FATAL_ERROR "auvtrack: the portable FMU build needs the host's libgcc.a "
+                      "(${CMAKE_C_COMPILER} -print-libgcc-file-name)")
+endif()
+
 set(_auv_portable_args
+    -DAUVTRACK_ZIG_DSO_FINI:FILEPATH=${_auv_portable_tools}/dso-fini.o
+    -DAUVTRACK_ZIG_LIBGCC:FILEPATH=${_auv_libgcc}
     -DCMAKE_TOOLCHAIN_FILE:FILEPATH=${CMAKE_CURRENT_LIST_DIR}/zig-toolchain.cmake
     -DAUVTRACK_ZIG_TOOLS:PATH=${_auv_portable_tools}
     -DCMAKE_PROJECT_INCLUDE:FILEPATH=${CMAKE_CURRENT_LIST_DIR}/zig-project.cmake

@@ -20,5 +20,22 @@ set(CMAKE_AR "${AUVTRACK_HOST_AR}" CACHE FILEPATH "Archiver of the portable FMU 
 set(CMAKE_RANLIB "${AUVTRACK_HOST_RANLIB}" CACHE FILEPATH "ranlib of the portable FMU build")
 # zig's libc++, libc++abi and libunwind carry debug information (about 30 MB per
 # binary); the regular Release build has none either.
-set(CMAKE_SHARED_LINKER_FLAGS_INIT "-Wl,--strip-debug")
+set(_auv_shared_link "-Wl,--strip-debug")
+# AUVTRACK_ZIG_DSO_FINI: the object of fmu/zig-dso-fini.c (static destructors of a shared
+# object run when it is unloaded, which zig's link, without crtbegin, does not arrange).
+if(AUVTRACK_ZIG_DSO_FINI)
+  list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES AUVTRACK_ZIG_DSO_FINI)
+  string(APPEND _auv_shared_link " ${AUVTRACK_ZIG_DSO_FINI}")
+endif()
+set(CMAKE_SHARED_LINKER_FLAGS_INIT "${_auv_shared_link}")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-Wl,--strip-debug")
+# AUVTRACK_ZIG_LIBGCC: the host's static libgcc.a, for the integer helpers (__divti3)
+# libc++ needs. zig's own compiler_rt provides them too, but in one object that also
+# defines weak sin, cos, exp, ...: once linked in for __divti3 (std::filesystem does),
+# those replace glibc's libm functions and the results differ from the regular build's
+# (and a description program's reference from its FMU's).
+if(AUVTRACK_ZIG_LIBGCC)
+  list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES AUVTRACK_ZIG_LIBGCC)
+  set(CMAKE_C_STANDARD_LIBRARIES "${AUVTRACK_ZIG_LIBGCC}")
+  set(CMAKE_CXX_STANDARD_LIBRARIES "${AUVTRACK_ZIG_LIBGCC}")
+endif()
