@@ -1,7 +1,8 @@
 """The FMU binaries are self-contained: readelf shows no NEEDED library beyond glibc's
 (libc, libm and the loader libraries glibc splits out) except exactly those configure
-reported (runtime-dependencies.txt: an MPI-enabled SUNDIALS, Debian 13), libstdc++ and
-libgcc are linked statically, and only the FMI 2.0 functions are exported."""
+reported (runtime-dependencies.txt: an MPI-enabled SUNDIALS, Debian 13), the C++ runtime
+and libgcc are linked statically, and only the FMI 2.0 functions are exported. Built on
+Debian 12 they need nothing newer than glibc 2.28 (docs/fmu.md#supported-platforms)."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ import pathlib
 import re
 import shutil
 import subprocess
+import sys
 import zipfile
 
 import fmpy
@@ -91,3 +93,68 @@ def test_only_the_fmi2_functions_are_exported(binaries, fmu_folder):
         assert strong
         not_glibc = [u for u in strong if "@GLIBC_" not in u]
         assert not_glibc == [] or (mpi and reported_extra_allowed(not_glibc)), (name, not_glibc)
+
+
+# The oldest glibc the binaries built on Debian 12 may need (docs/fmu.md#supported-platforms).
+GLIBC_MAX = (2, 28)
+
+
+def os_release():
+    f = pathlib.Path("/etc/os-release")
+    if not f.is_file():
+        return {}
+    pairs = (line.split("=", 1) for line in f.read_text().splitlines() if "=" in line)
+    return {k: v.strip().strip('"') for k, v in pairs}
+
+
+def glibc_versions(so):
+    """The GLIBC_x.y[.z] versions of the dynamic symbols objdump -T lists."""
+    out = subprocess.run([tool("objdump"), "-T", str(so)], capture_output=True, text=True,
+                         check=True).stdout
+    return {tuple(int(p) for p in v.split(".")) for v in re.findall(r"\bGLIBC_([\d.]+)\b", out)}
+
+
+def test_glibc_versions_are_parsed():
+    # the parser the glibc 2.28 check relies on, on this interpreter (needs glibc)
+    versions = glibc_versions(sys.executable)
+    assert versions and all(len(v) >= 2 for v in versions), versions
+    assert (2, 2, 5) in versions  # x86_64's base version, always among them
+
+
+def test_binaries_need_at_most_glibc_2_28_on_debian_12(binaries, fmu_folder):
+    if reported_dependencies(fmu_folder):
+        pytest.skip("SUNDIALS is MPI-enabled: the FMUs need this machine's libmpi, and with "
+                    "it its glibc, anyway (docs/fmu.md states the requirement)")
+    release = os_release()
+    if (release.get("ID"), release.get("VERSION_ID")) != ("debian", "12"):
+        pytest.skip(f"the glibc 2.28 target is checked on Debian 12 ({release.get('PRETTY_NAME')})")
+    for name, so in binaries.items():
+        versions = glibc_versions(so)
+        assert versions, name
+        too_new = sorted(v for v in versions if v[:2] > GLIBC_MAX)
+        assert too_new == [], (
+            f"{name} needs glibc {'.'.join(map(str, too_new[-1]))}: the portable build "
+            f"(zig, AUVTRACK_PORTABLE_FMUS) was not used; see docs/fmu.md#supported-platforms")
+
+
+def test_math_functions_come_from_glibc(binaries):
+    # A private copy of libm (e.g. the weak sin/cos/exp of zig's compiler_rt) would make
+    # the FMUs' numbers differ from the Python module's and from the reference CSVs.
+    for name, so in binaries.items():
+        out = subprocess.run([tool("nm"), "-D", "--undefined-only", str(so)],
+                             capture_output=True, text=True, check=True).stdout
+        imported = {line.split()[-1].split("@")[0] for line in out.splitlines()
+                    if "@GLIBC_" in line}
+        assert {"sin", "cos", "exp", "pow", "atan2"} <= imported, (name, sorted(imported))
+
+
+def test_unloading_a_binary_leaves_no_exit_handler_behind(binaries):
+    # Static destructors registered by the binary must run when it is unloaded (dlclose,
+    # as fmpy does after each simulation), not at process exit into unmapped code.
+    script = ("import ctypes, sys, _ctypes\n"
+              "for path in sys.argv[1:]:\n"
+              "    _ctypes.dlclose(ctypes.CDLL(path)._handle)\n"
+              "print('unloaded')\n")
+    run = subprocess.run([sys.executable, "-c", script, *map(str, binaries.values())],
+                         capture_output=True, text=True, timeout=60)
+    assert (run.returncode, run.stdout.strip()) == (0, "unloaded"), run
