@@ -166,46 +166,157 @@ py::tuple theta_names(const Controller& c) {
 const std::vector<SampleSignal>& kSampleFields = sample_signals();
 const std::size_t kNumSampleFields = kSampleFields.size();
 
-/// The numpy arrays of a SimulationResult, filled sample by sample while simulate() runs
-/// (no Sample vector is kept): the closed-loop signals in rows 0 .. kNumSampleFields - 1 of
-/// one SignalBlock, the reference fields after them, then the controller's internal states
-/// (one row per Controller::state_names()).
-class ResultColumns {
- public:
-  ResultColumns(py::ssize_t n, std::vector<std::string> controller_states)
-      : controller_states_(std::move(controller_states)),
-        block_(kControllerRow + controller_states_.size(), n, "simulate") {}
+/// The closed-loop signals of a SimulationResult that the run stores as it integrates: the
+/// time, the over-ground state and the velocities relative to the water. The others (the
+/// forces, errors, disturbance, current and the reference) are derived from the stored
+/// integrated vectors when first asked for (DerivedSignals).
+bool is_state_signal(const SampleSignal& s) {
+  using P = SampleSignal::Part;
+  return s.part == P::Time || s.part == P::State || s.part == P::Relative;
+}
 
-  void write(const Sample& s) {
+std::vector<std::size_t> signal_rows(bool state) {
+  std::vector<std::size_t> rows;
+  for (std::size_t k = 0; k < kNumSampleFields; ++k)
+    if (is_state_signal(kSampleFields[k]) == state) rows.push_back(k);
+  return rows;
+}
+const std::vector<std::size_t> kStateSignals = signal_rows(true);
+const std::vector<std::size_t> kDerivedSignals = signal_rows(false);
+
+/// The derived signals of one simulate() result, computed once, in one pass over the stored
+/// integrated vectors (ClosedLoopStepper::sample_at, the numbers the run's own samples
+/// had), the first time any of them is asked for. It keeps the run's stepper (its models)
+/// and the Python objects of the run (a Python controller, path, disturbance or current is
+/// called back during the pass, with the GIL). Thread-safe: a GuardedMutex makes the first
+/// access compute and the others wait and share its arrays; an exception of the pass
+/// propagates (as the run would have raised it) and a later access tries again.
+class DerivedSignals {
+ public:
+  DerivedSignals(py::ssize_t n, int size, py::tuple keep)
+      : n_(n), size_(size), keep_(std::move(keep)) {
+    t_.reserve(std::size_t(n));
+    y_.reserve(std::size_t(n) * std::size_t(size));
+  }
+
+  /// Stores the point of the stepper's time (while the run integrates, GIL released).
+  void store(const ClosedLoopStepper& st) {
+    t_.push_back(st.time());
+    y_.insert(y_.end(), st.integrated(), st.integrated() + size_);
+  }
+  void set_stepper(std::unique_ptr<ClosedLoopStepper> stepper) { stepper_ = std::move(stepper); }
+
+  /// {name: array} of the derived closed-loop signals and "reference": the
+  /// ReferenceTrajectory; the same objects on every call. `self` is this object's Python
+  /// handle (the base of the arrays).
+  py::object signals(const py::object& self) {
+    GuardedMutex::Lock lock = mutex_.lock("SimulationResult", "SimulationResult signals");
+    if (cache_) return cache_;
+    if (block_.empty()) {
+      std::vector<double> block(rows() * std::size_t(n_));
+      {
+        py::gil_scoped_release release;
+        compute(block.data());
+      }
+      block_ = std::move(block);
+    }
+    py::dict out, reference;
+    for (std::size_t j = 0; j < kDerivedSignals.size(); ++j)
+      out[kSampleFields[kDerivedSignals[j]].name] = view(j, self);
+    const std::vector<ReferenceField>& fields = reference_fields();
+    for (std::size_t k = 0; k < fields.size(); ++k)
+      reference[fields[k].name] = view(kDerivedSignals.size() + k, self);
+    out["reference"] = result_class("ReferenceTrajectory")(**reference);
+    cache_ = out;
+    // The run's state and models are no longer needed (nor, through them, its callables).
+    release_run();
+    return cache_;
+  }
+
+ private:
+  std::size_t rows() const { return kDerivedSignals.size() + reference_fields().size(); }
+
+  void compute(double* block) const {
+    const std::vector<ReferenceField>& fields = reference_fields();
+    const std::size_t nd = kDerivedSignals.size();
+    InterruptPoll interrupts;
+    for (py::ssize_t i = 0; i < n_; ++i) {
+      interrupts.point(i);
+      const Sample s = stepper_->sample_at(t_[std::size_t(i)], &y_[std::size_t(i) * size_]);
+      for (std::size_t j = 0; j < nd; ++j)
+        block[j * n_ + i] = kSampleFields[kDerivedSignals[j]].of(s);
+      for (std::size_t k = 0; k < fields.size(); ++k)
+        block[(nd + k) * n_ + i] = s.reference.*(fields[k].member);
+    }
+  }
+
+  py::array_t<double> view(std::size_t row, const py::object& self) const {
+    return py::array_t<double>({n_}, {py::ssize_t(sizeof(double))},
+                               block_.data() + row * std::size_t(n_), self);
+  }
+
+  void release_run() {
+    stepper_.reset();
+    std::vector<double>().swap(t_);
+    std::vector<double>().swap(y_);
+    keep_ = py::tuple();
+  }
+
+  py::ssize_t n_;
+  std::size_t size_;
+  py::tuple keep_;  ///< the Python objects of the run (path, controller, ...)
+  std::unique_ptr<ClosedLoopStepper> stepper_;
+  std::vector<double> t_, y_;  ///< the stored grid and integrated vectors (point by point)
+  std::vector<double> block_;  ///< the derived rows, once computed
+  py::object cache_;  ///< the dict of signals(), once built (null before)
+  GuardedMutex mutex_;
+};
+
+/// The stored signals of a SimulationResult, filled point by point while simulate() runs:
+/// the state signals (kStateSignals) then the controller's internal states, one row each of
+/// one SignalBlock.
+class StateColumns {
+ public:
+  StateColumns(py::ssize_t n, std::vector<std::string> controller_states)
+      : controller_states_(std::move(controller_states)),
+        block_(kStateSignals.size() + controller_states_.size(), n, "simulate") {}
+
+  void write(const ClosedLoopStepper& st) {
     const py::ssize_t i = block_.next();
-    for (std::size_t k = 0; k < kNumSampleFields; ++k) block_.row(k)[i] = kSampleFields[k].of(s);
-    block_.write_reference(kNumSampleFields, i, s.reference);
+    const double* y = st.integrated();
+    const double t = st.time();
+    // The over-ground state (relative to the water while integrating).
+    const State s = st.state();
+    for (std::size_t j = 0; j < kStateSignals.size(); ++j) {
+      const SampleSignal& f = kSampleFields[kStateSignals[j]];
+      using P = SampleSignal::Part;
+      block_.row(j)[i] = f.part == P::Time ? t : f.part == P::State ? s[f.index] : y[3 + f.index];
+    }
     for (std::size_t k = 0; k < controller_states_.size(); ++k)
-      block_.row(kControllerRow + k)[i] = s.controller_state[k];
+      block_.row(kStateSignals.size() + k)[i] = y[ClosedLoopStepper::kSize + k];
   }
 
   /// The SimulationResult; it keeps the controller's look-ahead distance and limits and the
   /// path (what its metrics need): only a path with a closest point, since path_error
-  /// needs one; a CustomPath is not kept (nor, through it, its Python callable).
+  /// needs one; a CustomPath is not kept by the result (its derived signals hold it until
+  /// they are computed).
   py::object result(const SolverStats& stats, const Controller& controller,
-                    const std::shared_ptr<Path>& path) const {
+                    const std::shared_ptr<Path>& path, py::object derived) const {
     using namespace py::literals;
     block_.require_complete();
     py::dict signals, internal;
-    for (std::size_t k = 0; k < kNumSampleFields; ++k)
-      signals[kSampleFields[k].name] = block_.view(k);
+    for (std::size_t j = 0; j < kStateSignals.size(); ++j)
+      signals[kSampleFields[kStateSignals[j]].name] = block_.view(j);
     for (std::size_t k = 0; k < controller_states_.size(); ++k)
-      internal[py::str(controller_states_[k])] = block_.view(kControllerRow + k);
-    return result_class("SimulationResult")(
-        signals, result_class("ReferenceTrajectory")(**block_.reference_views(kNumSampleFields)),
-        stats_dict(stats), "lookahead"_a = point_lookahead(controller),
-        "F_u_max"_a = controller.limits().F_u_max, "F_r_max"_a = controller.limits().F_r_max,
-        "controller_state"_a = internal, "path"_a = metrics_path(path),
+      internal[py::str(controller_states_[k])] = block_.view(kStateSignals.size() + k);
+    return result_class("SimulationResult").attr("_from_run")(
+        signals, std::move(derived), stats_dict(stats), internal,
+        "lookahead"_a = point_lookahead(controller), "F_u_max"_a = controller.limits().F_u_max,
+        "F_r_max"_a = controller.limits().F_r_max, "path"_a = metrics_path(path),
         "theta_names"_a = theta_names(controller));
   }
 
  private:
-  static inline const std::size_t kControllerRow = kNumSampleFields + reference_fields().size();
   std::vector<std::string> controller_states_;
   SignalBlock block_;
 };
@@ -427,6 +538,19 @@ Immutable, picklable, compared by value.)doc");
   m.attr("SIGNAL_UNITS") = units;
   m.attr("SIGNAL_DESCRIPTIONS") = descriptions;
 
+  py::class_<DerivedSignals>(m, "_DerivedSignals",
+                             "The derived signals of a SimulationResult, computed on first use "
+                             "(internal: SimulationResult holds it until then).")
+      .def(
+          "signals",
+          [](py::object self) { return self.cast<DerivedSignals&>().signals(self); },
+          "{name: array} of the derived closed-loop signals and 'reference' (the "
+          "ReferenceTrajectory); computed once, the same objects on every call.")
+      .def("__reduce_ex__", [](const DerivedSignals&, const py::object&) -> py::object {
+        throw py::type_error("_DerivedSignals cannot be pickled (SimulationResult pickles its "
+                             "computed arrays)");
+      });
+
   def_closed_loop(
       m, "simulate",
       [](const VehicleParams& plant, std::shared_ptr<Path> path,
@@ -439,15 +563,24 @@ Immutable, picklable, compared by value.)doc");
         const ClosedLoopArgs a(path, controller, initial_error, initial_velocity, initial_state,
                                disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0,
                                current, known_current);
-        ResultColumns columns(static_cast<py::ssize_t>(time_grid_size(a.setup.t0, t_end, dt)),
-                              a.controller->state_names());
-        SolverStats stats;
+        const py::ssize_t n = static_cast<py::ssize_t>(time_grid_size(a.setup.t0, t_end, dt));
+        StateColumns columns(n, a.controller->state_names());
+        auto derived = std::make_unique<DerivedSignals>(
+            n, ClosedLoopStepper::kSize + a.controller->state_size(),
+            py::make_tuple(path, controller, disturbance, current, known_current));
+        std::unique_ptr<ClosedLoopStepper> stepper;
         {
           py::gil_scoped_release release;
-          stats = simulate([&columns](const Sample& s) { columns.write(s); }, plant, a.path,
-                           a.controller, t_end, dt, a.initial, a.setup, a.disturbance);
+          stepper = simulate_grid(
+              [&columns, &derived](const ClosedLoopStepper& st) {
+                columns.write(st);
+                derived->store(st);
+              },
+              plant, a.path, a.controller, t_end, dt, a.initial, a.setup, a.disturbance);
         }
-        return columns.result(stats, *a.controller, path);
+        const SolverStats stats = stepper->stats();
+        derived->set_stepper(std::move(stepper));
+        return columns.result(stats, *a.controller, path, py::cast(std::move(derived)));
       },
       kSimulateDoc);
 
@@ -475,7 +608,7 @@ Immutable, picklable, compared by value.)doc");
           py::ssize_t i = 0;
           run = simulate_metrics(plant, a.path, a.controller, t_end, dt, o, a.initial, a.setup,
                                  a.disturbance,
-                                 [&interrupts, &i](const Sample&) { interrupts.point(i++); });
+                                 [&interrupts, &i](double) { interrupts.point(i++); });
         }
         return metrics_dict(run.metrics);
       },

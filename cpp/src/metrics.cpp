@@ -363,15 +363,33 @@ Metrics compute_metrics(const std::vector<Sample>& samples, const MetricsOptions
 MetricsRun simulate_metrics(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
                             double t_end, double dt, const MetricsOptions& options,
                             const InitialCondition& initial, const SimulationSetup& setup,
-                            const Disturbance& disturbance, const SampleSink& observer) {
+                            const Disturbance& disturbance, const PointObserver& observer) {
   MetricsAccumulator acc(options);  // validates the options before the run
   MetricsRun run;
-  const auto sink = [&acc, &observer](const Sample& s) {
-    if (observer) observer(s);
-    acc.add(s);
+  // Only what the accumulator reads (ClosedLoopStepper::core_at: the same numbers as the
+  // full sample), not the whole Sample of each point.
+  const auto sink = [&acc, &observer](const ClosedLoopStepper& st) {
+    const double t = st.time();
+    if (observer) observer(t);
+    const ClosedLoopStepper::Core c = st.core_at(t, st.integrated());
+    MetricsInput in;
+    in.t = t;
+    in.x = c.state[0];
+    in.y = c.state[1];
+    in.psi = c.state[2];
+    in.psi_e = c.psi_e;
+    in.F_u = c.forces.F_u;
+    in.F_r = c.forces.F_r;
+    in.x_R = c.reference.x;
+    in.y_R = c.reference.y;
+    in.psi_R = c.reference.psi;
+    in.x_dot_R = c.reference.x_dot;
+    in.y_dot_R = c.reference.y_dot;
+    acc.add(in);
   };
-  run.stats = simulate(sink, plant, std::move(path), std::move(controller), t_end, dt, initial,
-                       setup, disturbance);
+  run.stats = simulate_grid(sink, plant, std::move(path), std::move(controller), t_end, dt,
+                            initial, setup, disturbance)
+                  ->stats();
   run.metrics = acc.result();
   return run;
 }

@@ -319,15 +319,26 @@ void ClosedLoopStepper::rhs(double t, const double* y, double* ydot) const {
   D.tail<2>() = z_dot;
 }
 
-Sample ClosedLoopStepper::sample_at(double t, const Eigen::VectorXd& y) const {
+ClosedLoopStepper::Core ClosedLoopStepper::core_at(double t, const double* y) const {
+  const Eigen::Map<const State> s_i(y);  // the integrated (x, y, psi, u_r, v_r, r)
+  Core out;
+  out.state = current_ ? over_ground_state(s_i, current_->velocity(t)) : State(s_i);
+  out.reference = reference_.evaluate(t, Eigen::Map<const ReferenceState>(y + 6));
+  out.forces = controller_->forces(t, out.state, out.reference, y + kSize);
+  out.psi_e = tracking_errors(out.state, out.reference)[2];
+  return out;
+}
+
+Sample ClosedLoopStepper::sample_at(double t, const double* y) const {
+  const Eigen::Map<const State> s_i(y);  // the integrated (x, y, psi, u_r, v_r, r)
   Sample out;
   out.t = t;
-  out.relative_velocity = y.segment<2>(3);
+  out.relative_velocity = s_i.segment<2>(3);
   if (current_) out.current = current_->velocity(t);
-  out.state = current_ ? over_ground_state(y.head<6>(), out.current) : State(y.head<6>());
-  out.reference = reference_.evaluate(t, y.segment<2>(6));
-  out.controller_state = as_vector(y, kSize);
-  out.forces = controller_->forces(t, out.state, out.reference, y.data() + kSize);
+  out.state = current_ ? over_ground_state(s_i, out.current) : State(s_i);
+  out.reference = reference_.evaluate(t, Eigen::Map<const ReferenceState>(y + 6));
+  out.controller_state.assign(y + kSize, y + y_.size());
+  out.forces = controller_->forces(t, out.state, out.reference, y + kSize);
   out.errors = tracking_errors(out.state, out.reference);
   out.disturbance = disturbance_.at(t, out.state[2]);
   return out;
@@ -335,7 +346,7 @@ Sample ClosedLoopStepper::sample_at(double t, const Eigen::VectorXd& y) const {
 
 std::vector<double> ClosedLoopStepper::controller_state() const { return as_vector(y_, kSize); }
 
-Sample ClosedLoopStepper::sample() const { return sample_at(t_, y_); }
+Sample ClosedLoopStepper::sample() const { return sample_at(t_, y_.data()); }
 
 State ClosedLoopStepper::state() const {
   if (!current_) return y_.head<6>();
@@ -490,21 +501,34 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
 
 SolverStats ClosedLoopStepper::stats() const { return integrator_->stats(); }
 
+std::unique_ptr<ClosedLoopStepper> simulate_grid(const StepperSink& sink, const VehicleParams& plant,
+                                                 PathPtr path, ControllerPtr controller,
+                                                 double t_end, double dt,
+                                                 const InitialCondition& initial,
+                                                 const SimulationSetup& setup,
+                                                 const Disturbance& disturbance) {
+  if (!sink) throw InvalidArgument("sink", "must be callable");
+  const std::vector<double> grid = time_grid(setup.t0, t_end, dt);
+  require_within_path("t_end", grid.back(), path);
+  auto stepper = std::make_unique<ClosedLoopStepper>(plant, std::move(path), std::move(controller),
+                                                     initial, setup, disturbance);
+  stepper->set_stop_time(grid.back());  // the path need not be defined beyond t_end
+  for (double t : grid) {
+    stepper->advance_to(t);
+    sink(*stepper);
+  }
+  return stepper;
+}
+
 SolverStats simulate(const SampleSink& sink, const VehicleParams& plant, PathPtr path,
                      ControllerPtr controller, double t_end, double dt,
                      const InitialCondition& initial, const SimulationSetup& setup,
                      const Disturbance& disturbance) {
   if (!sink) throw InvalidArgument("sink", "must be callable");
-  const std::vector<double> grid = time_grid(setup.t0, t_end, dt);
-  require_within_path("t_end", grid.back(), path);
-  ClosedLoopStepper stepper(plant, std::move(path), std::move(controller), initial, setup,
-                            disturbance);
-  stepper.set_stop_time(grid.back());  // the path need not be defined beyond t_end
-  for (double t : grid) {
-    stepper.advance_to(t);
-    sink(stepper.sample());
-  }
-  return stepper.stats();
+  return simulate_grid([&sink](const ClosedLoopStepper& st) { sink(st.sample()); }, plant,
+                       std::move(path), std::move(controller), t_end, dt, initial, setup,
+                       disturbance)
+      ->stats();
 }
 
 SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPtr controller,

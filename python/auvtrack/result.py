@@ -58,6 +58,9 @@ SIGNALS: Tuple[str, ...] = tuple(_core.SIGNALS)
 #: none is known).
 REFERENCE_SIGNALS: Tuple[str, ...] = tuple(_core.REFERENCE_SIGNALS)
 
+#: The attributes a SimulationResult of simulate() computes when first read.
+_LAZY_NAMES = frozenset(SIGNALS) | {"reference"}
+
 #: The vehicle state (x, y, psi, u, v, r) and the tracking errors, as named in SIGNALS.
 STATE_SIGNALS: Tuple[str, ...] = ("x", "y", "psi", "u", "v", "r")
 ERROR_SIGNALS: Tuple[str, ...] = ("x_e", "y_e", "psi_e", "u_e", "v_e", "r_e")
@@ -187,6 +190,58 @@ class SimulationResult:
                     f"SimulationResult: theta_names {missing} are not controller states"
                 )
             self.theta_names = tuple(str(n) for n in theta_names)
+
+    @classmethod
+    def _from_run(
+        cls,
+        signals: Mapping[str, np.ndarray],
+        derived: Any,
+        stats: Mapping[str, Any],
+        controller_state: Mapping[str, np.ndarray],
+        **meta: Any,
+    ) -> "SimulationResult":
+        """The result of :func:`auvtrack.simulate`: the stored signals (the time, the state,
+        the relative velocities: float arrays on the grid), the controller states, and
+        ``derived``, the compiled object that computes every other signal and the reference
+        once, the first time one of them is read (``derived.signals()``). The other
+        arguments as for the constructor."""
+        self = cls.__new__(cls)
+        self.__dict__.update(signals)
+        self._derived = derived
+        self.stats = dict(stats)
+        self.controller_state = dict(controller_state)
+        for name in ("lookahead", "F_u_max", "F_r_max"):
+            if meta.get(name) is not None:
+                setattr(self, name, float(meta[name]))
+        if meta.get("path") is not None:
+            self.path = meta["path"]
+        if meta.get("theta_names"):
+            self.theta_names = tuple(str(n) for n in meta["theta_names"])
+        return self
+
+    def __getattr__(self, name: str) -> Any:
+        # Only called for a missing attribute: a derived signal not computed yet.
+        if name in _LAZY_NAMES:
+            derived = self.__dict__.get("_derived")
+            if derived is not None:
+                self._computed(derived)
+                return self.__dict__[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def _computed(self, derived: Any) -> None:
+        # derived.signals() computes once (thread-safe) and returns the same arrays to every
+        # caller, so concurrent first reads set the same values.
+        self.__dict__.update(derived.signals())
+        self.__dict__.pop("_derived", None)
+
+    def __getstate__(self) -> Dict[str, Any]:
+        derived = self.__dict__.get("_derived")
+        if derived is not None:
+            self._computed(derived)
+        return dict(self.__dict__)
+
+    def __setstate__(self, state: Mapping[str, Any]) -> None:
+        self.__dict__.update(state)
 
     @property
     def theta_hat(self) -> Dict[str, np.ndarray]:

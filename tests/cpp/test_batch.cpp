@@ -98,7 +98,7 @@ TEST(SimulateMetrics, ObserverSeesEverySampleAndRejectsBadOptions) {
   std::size_t seen = 0;
   const auto ctrl = look_ahead();
   simulate_metrics(kPaper, circle(), ctrl, 10.0, 0.5, MetricsOptions::for_controller(*ctrl),
-                   InitialCondition::on_reference(), {}, {}, [&seen](const Sample&) { ++seen; });
+                   InitialCondition::on_reference(), {}, {}, [&seen](double) { ++seen; });
   EXPECT_EQ(seen, 21u);
   MetricsOptions late;
   late.window = std::make_pair(5.0, 20.0);  // beyond t_end

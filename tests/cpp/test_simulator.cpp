@@ -465,3 +465,65 @@ TEST(ClosedLoop, StreamingSimulateHandsOverTheSameSamplesInOrder) {
   EXPECT_TRUE(throws_invalid(
       [] { simulate(SampleSink{}, kPaper, circle(), look_ahead(), 60.0, 0.5); }, "sink"));
 }
+
+namespace {
+/// Two Samples hold the same numbers, bit for bit.
+void expect_same_sample(const Sample& a, const Sample& b) {
+  EXPECT_EQ(a.t, b.t);
+  EXPECT_EQ(a.state, b.state);
+  EXPECT_EQ(a.forces.F_u, b.forces.F_u);
+  EXPECT_EQ(a.forces.F_r, b.forces.F_r);
+  EXPECT_EQ(a.errors, b.errors);
+  EXPECT_EQ(a.disturbance, b.disturbance);
+  EXPECT_EQ(a.relative_velocity, b.relative_velocity);
+  EXPECT_EQ(a.current, b.current);
+  EXPECT_EQ(a.controller_state, b.controller_state);
+  for (const ReferenceSignal& f : reference_signals())
+    EXPECT_EQ(a.reference.*(f.member), b.reference.*(f.member)) << f.name;
+}
+}  // namespace
+
+TEST(SimulateGrid, StoredIntegratedVectorsGiveTheRunsSamplesAfterwards) {
+  // The derived signals of a stored result: sample_at() of the integrated vectors a
+  // simulate_grid() sink stored, evaluated after the run, equals the samples simulate()
+  // streamed during it; core_at() the fields the metrics read. A current, a disturbance
+  // function and an inertial force, and a controller with internal states.
+  SimulationSetup setup;
+  setup.current = std::make_shared<ConstantCurrent>(0.1, 0.5);
+  setup.known_current = setup.current;
+  const Disturbance d([](double t) { return Vector3(0.5 * std::sin(0.3 * t), -0.2, 0.01 * t); },
+                      InertialForce{3.0, -1.0});
+  const ControllerPtr los = std::make_shared<LOSController>(kPaper, circle());
+  for (const ControllerPtr& ctrl : {ControllerPtr(look_ahead()), los}) {
+    std::vector<Sample> streamed;
+    simulate([&streamed](const Sample& s) { streamed.push_back(s); }, kPaper, circle(), ctrl, 30.0,
+             0.5, paper_start(), setup, d);
+    std::vector<double> t, y;
+    int size = 0;
+    const std::unique_ptr<ClosedLoopStepper> run = simulate_grid(
+        [&](const ClosedLoopStepper& st) {
+          t.push_back(st.time());
+          size = st.size();
+          y.insert(y.end(), st.integrated(), st.integrated() + st.size());
+        },
+        kPaper, circle(), ctrl, 30.0, 0.5, paper_start(), setup, d);
+    ASSERT_EQ(t.size(), streamed.size());
+    EXPECT_EQ(size, ClosedLoopStepper::kSize + ctrl->state_size());
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      const double* yi = &y[i * std::size_t(size)];
+      const Sample later = run->sample_at(t[i], yi);
+      expect_same_sample(later, streamed[i]);
+      const ClosedLoopStepper::Core core = run->core_at(t[i], yi);
+      EXPECT_EQ(core.state, later.state);
+      EXPECT_EQ(core.forces.F_u, later.forces.F_u);
+      EXPECT_EQ(core.forces.F_r, later.forces.F_r);
+      EXPECT_EQ(core.psi_e, later.errors[2]);
+      EXPECT_EQ(core.reference.psi, later.reference.psi);
+      EXPECT_EQ(core.reference.x_dot, later.reference.x_dot);
+    }
+    EXPECT_EQ(run->stats().steps, simulate(kPaper, circle(), ctrl, 30.0, 0.5, paper_start(), setup, d)
+                                      .stats.steps);
+  }
+  EXPECT_TRUE(throws_invalid(
+      [] { simulate_grid(StepperSink{}, kPaper, circle(), look_ahead(), 60.0, 0.5); }, "sink"));
+}

@@ -179,6 +179,9 @@ Metrics compute_metrics(const MetricsArrays& arrays, const MetricsOptions& optio
 /// The metrics of a stored simulation.
 Metrics compute_metrics(const std::vector<Sample>& samples, const MetricsOptions& options = {});
 
+/// Called with the time [s] of each output point of a metrics-only run.
+using PointObserver = std::function<void(double t)>;
+
 /// The metrics of a closed-loop run and its solver statistics (simulate_metrics).
 struct MetricsRun {
   Metrics metrics;
@@ -192,13 +195,14 @@ struct MetricsRun {
 /// `options` as for MetricsAccumulator (MetricsOptions::for_controller(*controller, path)
 /// gives the controller's lookahead and limits and the run's path). Throws what simulate()
 /// throws (InvalidArgument, InfeasibleReference, SolverError) and InvalidArgument
-/// ("window", ...) for a window outside the run. `observer`, when given, also sees every
-/// sample, before the accumulator (a progress or interrupt check; an exception it throws
-/// ends the run).
+/// ("window", ...) for a window outside the run. `observer`, when given, is called with the
+/// time of every output point, before the accumulator (a progress or interrupt check; an
+/// exception it throws ends the run). Only the quantities the accumulator reads are
+/// evaluated at each point (ClosedLoopStepper::core_at).
 MetricsRun simulate_metrics(const VehicleParams& plant, PathPtr path, ControllerPtr controller,
                             double t_end, double dt, const MetricsOptions& options,
                             const InitialCondition& initial = InitialCondition::on_reference(),
                             const SimulationSetup& setup = {}, const Disturbance& disturbance = {},
-                            const SampleSink& observer = nullptr);
+                            const PointObserver& observer = nullptr);
 
 }  // namespace auvtrack

@@ -241,6 +241,28 @@ class ClosedLoopStepper {
   /// All signals at the current time.
   Sample sample() const;
   Forces forces() const { return sample().forces; }
+  /// The number of integrated values: kSize plus the controller's internal states.
+  int size() const noexcept { return static_cast<int>(y_.size()); }
+  /// The integrated vector (x, y, psi, u_r, v_r, r, z1, beta, xc) at time() (size() values).
+  const double* integrated() const noexcept { return y_.data(); }
+  /// All signals at time t [s] for the integrated vector y (size() values, the layout of
+  /// integrated()), from the stepper's models alone: sample() is sample_at(time(),
+  /// integrated()), so a point stored during a run gives the same numbers later (the
+  /// derived signals of a stored run). Evaluates the path, the controller, a disturbance
+  /// function and the current at t.
+  Sample sample_at(double t, const double* y) const;
+
+  /// The part of a Sample a metrics accumulator reads (MetricsInput): the over-ground state,
+  /// the reference point, the forces and the wrapped heading error psi_e.
+  struct Core {
+    State state = State::Zero();
+    ReferencePoint reference{};
+    Forces forces{};
+    double psi_e = 0;
+  };
+  /// The same numbers as sample_at(t, y) gives for these fields, without the other errors,
+  /// the disturbance, the controller states and the current of the sample.
+  Core core_at(double t, const double* y) const;
 
   /// The disturbance from now on, replacing the whole previous one (both parts);
   /// reinitializes unless both are held and equal (Disturbance::same_held).
@@ -273,7 +295,6 @@ class ClosedLoopStepper {
 
  private:
   void rhs(double t, const double* y, double* ydot) const;
-  Sample sample_at(double t, const Eigen::VectorXd& y) const;
 
   Vehicle plant_;
   ControllerPtr controller_;
@@ -294,6 +315,19 @@ SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPt
 
 /// Receives the samples of a streaming simulate(), in time order.
 using SampleSink = std::function<void(const Sample&)>;
+
+/// Sees the stepper of a run at each output point (its time() the grid time).
+using StepperSink = std::function<void(const ClosedLoopStepper&)>;
+
+/// The run every simulate() form is made of: a ClosedLoopStepper with its stop time at
+/// t_end advanced over the grid time_grid(setup.t0, t_end, dt), `sink` called at every grid
+/// point. Returns the stepper after the run: it keeps the models, so sample_at() of the
+/// integrated vectors a sink stored gives every signal of the run afterwards (the derived
+/// signals of a stored result computed when first asked for). Throws what simulate() throws.
+std::unique_ptr<ClosedLoopStepper> simulate_grid(
+    const StepperSink& sink, const VehicleParams& plant, PathPtr path, ControllerPtr controller,
+    double t_end, double dt, const InitialCondition& initial = InitialCondition::on_reference(),
+    const SimulationSetup& setup = {}, const Disturbance& disturbance = {});
 
 /// The same simulation without storing it: each grid sample is handed to `sink` as soon
 /// as it is computed (e.g. written straight into the caller's arrays, one per signal).
