@@ -178,8 +178,10 @@ class InterruptPoll {
 /// its Ctrl-C check (check_interrupt) every kInterruptCheckInterval points.
 class SignalBlock {
  public:
-  SignalBlock(std::size_t rows, py::ssize_t n, const char* producer)
-      : n_(n), producer_(producer), block_(allocate(rows, n, producer)) {}
+  /// `result_rows` (>= rows): the rows of the whole result this block is part of, for the
+  /// memory check (simulate() stores the states now and derives the other signals later).
+  SignalBlock(std::size_t rows, py::ssize_t n, const char* producer, std::size_t result_rows = 0)
+      : n_(n), producer_(producer), block_(allocate(rows, n, producer, result_rows)) {}
 
   /// The column of the next output point (0, 1, ..., n - 1).
   py::ssize_t next() {
@@ -213,7 +215,8 @@ class SignalBlock {
   /// The (rows x n) block, refused up front (InvalidArgument naming t_end and dt) when it
   /// would not fit in the machine's physical memory: a result larger than the memory would
   /// fail to allocate, or be paged out and killed half-way.
-  static py::array_t<double> allocate(std::size_t rows, py::ssize_t n, const char* producer);
+  static py::array_t<double> allocate(std::size_t rows, py::ssize_t n, const char* producer,
+                                      std::size_t result_rows);
   py::ssize_t n_;
   const char* producer_;
   py::array_t<double> block_;

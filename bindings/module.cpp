@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <algorithm>
 #include <sstream>
 
 namespace auvtrack::python {
@@ -94,8 +95,10 @@ std::string optional_repr(const std::optional<double>& v) {
   return os.str();
 }
 
-py::array_t<double> SignalBlock::allocate(std::size_t rows, py::ssize_t n, const char* producer) {
-  const double bytes = static_cast<double>(rows) * static_cast<double>(n) * sizeof(double);
+py::array_t<double> SignalBlock::allocate(std::size_t rows, py::ssize_t n, const char* producer,
+                                          std::size_t result_rows) {
+  const std::size_t checked = std::max(rows, result_rows);
+  const double bytes = static_cast<double>(checked) * static_cast<double>(n) * sizeof(double);
   const long pages = sysconf(_SC_PHYS_PAGES);
   const long page_size = sysconf(_SC_PAGE_SIZE);
   if (pages > 0 && page_size > 0) {
@@ -103,7 +106,7 @@ py::array_t<double> SignalBlock::allocate(std::size_t rows, py::ssize_t n, const
     if (bytes > memory) {
       std::ostringstream os;
       os.precision(3);
-      os << "the result of " << producer << " would take " << bytes / (1 << 30) << " GiB (" << rows
+      os << "the result of " << producer << " would take " << bytes / (1 << 30) << " GiB (" << checked
          << " signals x " << n << " points x 8 bytes), more than this machine's "
          << memory / (1 << 30) << " GiB of memory: use a larger dt or a shorter t_end";
       throw InvalidArgument("t_end, dt", os.str());

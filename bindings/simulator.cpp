@@ -212,11 +212,12 @@ class DerivedSignals {
   py::object signals(const py::object& self) {
     GuardedMutex::Lock lock = mutex_.lock("SimulationResult", "SimulationResult signals");
     if (cache_) return cache_;
-    if (block_.empty()) {
-      std::vector<double> block(rows() * std::size_t(n_));
+    if (!block_) {
+      // Not value-initialized: every element is written by compute().
+      std::unique_ptr<double[]> block(new double[rows() * std::size_t(n_)]);
       {
         py::gil_scoped_release release;
-        compute(block.data());
+        compute(block.get());
       }
       block_ = std::move(block);
     }
@@ -252,7 +253,7 @@ class DerivedSignals {
 
   py::array_t<double> view(std::size_t row, const py::object& self) const {
     return py::array_t<double>({n_}, {py::ssize_t(sizeof(double))},
-                               block_.data() + row * std::size_t(n_), self);
+                               block_.get() + row * std::size_t(n_), self);
   }
 
   void release_run() {
@@ -267,7 +268,7 @@ class DerivedSignals {
   py::tuple keep_;  ///< the Python objects of the run (path, controller, ...)
   std::unique_ptr<ClosedLoopStepper> stepper_;
   std::vector<double> t_, y_;  ///< the stored grid and integrated vectors (point by point)
-  std::vector<double> block_;  ///< the derived rows, once computed
+  std::unique_ptr<double[]> block_;  ///< the derived rows, once computed
   py::object cache_;  ///< the dict of signals(), once built (null before)
   GuardedMutex mutex_;
 };
@@ -279,7 +280,8 @@ class StateColumns {
  public:
   StateColumns(py::ssize_t n, std::vector<std::string> controller_states)
       : controller_states_(std::move(controller_states)),
-        block_(kStateSignals.size() + controller_states_.size(), n, "simulate") {}
+        block_(kStateSignals.size() + controller_states_.size(), n, "simulate",
+               kNumSampleFields + reference_fields().size() + controller_states_.size()) {}
 
   void write(const ClosedLoopStepper& st) {
     const py::ssize_t i = block_.next();
