@@ -5,8 +5,8 @@
 
 #include <unistd.h>
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 namespace auvtrack::python {
@@ -106,8 +106,8 @@ py::array_t<double> SignalBlock::allocate(std::size_t rows, py::ssize_t n, const
     if (bytes > memory) {
       std::ostringstream os;
       os.precision(3);
-      os << "the result of " << producer << " would take " << bytes / (1 << 30) << " GiB (" << checked
-         << " signals x " << n << " points x 8 bytes), more than this machine's "
+      os << "the result of " << producer << " would take " << bytes / (1 << 30) << " GiB ("
+         << checked << " signals x " << n << " points x 8 bytes), more than this machine's "
          << memory / (1 << 30) << " GiB of memory: use a larger dt or a shorter t_end";
       throw InvalidArgument("t_end, dt", os.str());
     }

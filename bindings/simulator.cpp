@@ -267,9 +267,9 @@ class DerivedSignals {
   std::size_t size_;
   py::tuple keep_;  ///< the Python objects of the run (path, controller, ...)
   std::unique_ptr<ClosedLoopStepper> stepper_;
-  std::vector<double> t_, y_;  ///< the stored grid and integrated vectors (point by point)
+  std::vector<double> t_, y_;        ///< the stored grid and integrated vectors (point by point)
   std::unique_ptr<double[]> block_;  ///< the derived rows, once computed
-  py::object cache_;  ///< the dict of signals(), once built (null before)
+  py::object cache_;                 ///< the dict of signals(), once built (null before)
   GuardedMutex mutex_;
 };
 
@@ -311,11 +311,12 @@ class StateColumns {
       signals[kSampleFields[kStateSignals[j]].name] = block_.view(j);
     for (std::size_t k = 0; k < controller_states_.size(); ++k)
       internal[py::str(controller_states_[k])] = block_.view(kStateSignals.size() + k);
-    return result_class("SimulationResult").attr("_from_run")(
-        signals, std::move(derived), stats_dict(stats), internal,
-        "lookahead"_a = point_lookahead(controller), "F_u_max"_a = controller.limits().F_u_max,
-        "F_r_max"_a = controller.limits().F_r_max, "path"_a = metrics_path(path),
-        "theta_names"_a = theta_names(controller));
+    return result_class("SimulationResult")
+        .attr("_from_run")(signals, std::move(derived), stats_dict(stats), internal,
+                           "lookahead"_a = point_lookahead(controller),
+                           "F_u_max"_a = controller.limits().F_u_max,
+                           "F_r_max"_a = controller.limits().F_r_max, "path"_a = metrics_path(path),
+                           "theta_names"_a = theta_names(controller));
   }
 
  private:
@@ -544,13 +545,13 @@ Immutable, picklable, compared by value.)doc");
                              "The derived signals of a SimulationResult, computed on first use "
                              "(internal: SimulationResult holds it until then).")
       .def(
-          "signals",
-          [](py::object self) { return self.cast<DerivedSignals&>().signals(self); },
+          "signals", [](py::object self) { return self.cast<DerivedSignals&>().signals(self); },
           "{name: array} of the derived closed-loop signals and 'reference' (the "
           "ReferenceTrajectory); computed once, the same objects on every call.")
       .def("__reduce_ex__", [](const DerivedSignals&, const py::object&) -> py::object {
-        throw py::type_error("_DerivedSignals cannot be pickled (SimulationResult pickles its "
-                             "computed arrays)");
+        throw py::type_error(
+            "_DerivedSignals cannot be pickled (SimulationResult pickles its "
+            "computed arrays)");
       });
 
   def_closed_loop(
@@ -608,9 +609,9 @@ Immutable, picklable, compared by value.)doc");
           py::gil_scoped_release release;
           InterruptPoll interrupts;
           py::ssize_t i = 0;
-          run = simulate_metrics(plant, a.path, a.controller, t_end, dt, o, a.initial, a.setup,
-                                 a.disturbance,
-                                 [&interrupts, &i](double) { interrupts.point(i++); });
+          run =
+              simulate_metrics(plant, a.path, a.controller, t_end, dt, o, a.initial, a.setup,
+                               a.disturbance, [&interrupts, &i](double) { interrupts.point(i++); });
         }
         return metrics_dict(run.metrics);
       },

@@ -114,7 +114,8 @@ int main(int argc, char** argv) {
     single_stats = simulate([&](const Sample& s) { checksum += s.forces.F_u; }, params, path,
                             controller, 600.0, 600.0, start);
   });
-  std::printf("paper scenario, 600 s, dt 0.1 s, rtol 1e-8, best of %d runs (thread CPU time)\n", repeats);
+  std::printf("paper scenario, 600 s, dt 0.1 s, rtol 1e-8, best of %d runs (thread CPU time)\n",
+              repeats);
   std::printf("  simulate, 6001 samples stored     %7.3f ms (%ld steps, %ld RHS evaluations)\n",
               stored * 1e3, grid_stats.steps, grid_stats.rhs_evaluations);
   std::printf("  simulate, 6001 samples streamed   %7.3f ms\n", streamed * 1e3);
@@ -135,15 +136,16 @@ int main(int argc, char** argv) {
   if (!scaling) return checksum == 0.0 ? 1 : 0;
   // Scaling: the states-only run, and the derived pass, over t_end x dt.
   std::printf("\nscaling (states only; derived pass separately), best of runs\n");
-  std::printf("  t_end [s]  dt [s]   points   steps  states [ms]  per step [us]  per point [us]"
-              "  derived [ms]  per point [us]\n");
+  std::printf(
+      "  t_end [s]  dt [s]   points   steps  states [ms]  per step [us]  per point [us]"
+      "  derived [ms]  per point [us]\n");
   for (double t_end : {60.0, 600.0, 6000.0}) {
     // The integration alone at this t_end (one output point) gives the per-step cost.
     long steps = 0;
     const int reps = std::max(1, repeats / static_cast<int>(t_end / 60.0));
     const double integ = best_of(reps, [&] {
-      steps = simulate([&](const Sample& s) { checksum += s.forces.F_u; }, params, path,
-                       controller, t_end, t_end, start)
+      steps = simulate([&](const Sample& s) { checksum += s.forces.F_u; }, params, path, controller,
+                       t_end, t_end, start)
                   .steps;
     });
     for (double dt : {1.0, 0.1, 0.01}) {
@@ -151,8 +153,8 @@ int main(int argc, char** argv) {
       const int r = std::max(1, static_cast<int>(reps * 6000 / std::max<std::size_t>(n, 6000)));
       const double s = best_of(r, [&] { states_only(t_end, dt); });
       const double d = best_of(r, derive);
-      std::printf("  %9.0f  %6.2f  %7zu  %6ld  %11.3f  %13.3f  %14.3f  %12.3f  %14.3f\n", t_end,
-                  dt, n, run->stats().steps, s * 1e3, integ * 1e6 / steps,
+      std::printf("  %9.0f  %6.2f  %7zu  %6ld  %11.3f  %13.3f  %14.3f  %12.3f  %14.3f\n", t_end, dt,
+                  n, run->stats().steps, s * 1e3, integ * 1e6 / steps,
                   (s - integ) * 1e6 / double(n - 1), d * 1e3, d * 1e6 / double(n));
     }
   }

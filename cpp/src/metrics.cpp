@@ -387,8 +387,8 @@ MetricsRun simulate_metrics(const VehicleParams& plant, PathPtr path, Controller
     in.y_dot_R = c.reference.y_dot;
     acc.add(in);
   };
-  run.stats = simulate_grid(sink, plant, std::move(path), std::move(controller), t_end, dt,
-                            initial, setup, disturbance)
+  run.stats = simulate_grid(sink, plant, std::move(path), std::move(controller), t_end, dt, initial,
+                            setup, disturbance)
                   ->stats();
   run.metrics = acc.result();
   return run;

@@ -501,9 +501,9 @@ void ClosedLoopStepper::restore(const Snapshot& s) {
 
 SolverStats ClosedLoopStepper::stats() const { return integrator_->stats(); }
 
-std::unique_ptr<ClosedLoopStepper> simulate_grid(const StepperSink& sink, const VehicleParams& plant,
-                                                 PathPtr path, ControllerPtr controller,
-                                                 double t_end, double dt,
+std::unique_ptr<ClosedLoopStepper> simulate_grid(const StepperSink& sink,
+                                                 const VehicleParams& plant, PathPtr path,
+                                                 ControllerPtr controller, double t_end, double dt,
                                                  const InitialCondition& initial,
                                                  const SimulationSetup& setup,
                                                  const Disturbance& disturbance) {

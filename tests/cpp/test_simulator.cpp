@@ -521,8 +521,8 @@ TEST(SimulateGrid, StoredIntegratedVectorsGiveTheRunsSamplesAfterwards) {
       EXPECT_EQ(core.reference.psi, later.reference.psi);
       EXPECT_EQ(core.reference.x_dot, later.reference.x_dot);
     }
-    EXPECT_EQ(run->stats().steps, simulate(kPaper, circle(), ctrl, 30.0, 0.5, paper_start(), setup, d)
-                                      .stats.steps);
+    EXPECT_EQ(run->stats().steps,
+              simulate(kPaper, circle(), ctrl, 30.0, 0.5, paper_start(), setup, d).stats.steps);
   }
   EXPECT_TRUE(throws_invalid(
       [] { simulate_grid(StepperSink{}, kPaper, circle(), look_ahead(), 60.0, 0.5); }, "sink"));
