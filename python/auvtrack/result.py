@@ -199,7 +199,7 @@ class SimulationResult:
         stats: Mapping[str, Any],
         controller_state: Mapping[str, np.ndarray],
         **meta: Any,
-    ) -> "SimulationResult":
+    ) -> SimulationResult:
         """The result of :func:`auvtrack.simulate`: the stored signals (the time, the state,
         the relative velocities: float arrays on the grid), the controller states, and
         ``derived``, the compiled object that computes every other signal and the reference

@@ -151,9 +151,9 @@ def test_an_error_of_the_lazy_pass_surfaces_and_a_later_read_retries():
     res, _ = run("look_ahead", disturbance=disturbance)
     failing["on"] = True
     with pytest.raises(ZeroDivisionError, match="disturbance failed"):
-        res.F_u
+        _ = res.F_u
     with pytest.raises(ZeroDivisionError):
-        res.reference
+        _ = res.reference
     failing["on"] = False
     np.testing.assert_array_equal(res.X_ext, [gust(t)[0] for t in res.t])
 
@@ -163,13 +163,13 @@ def test_an_error_of_the_lazy_pass_surfaces_and_a_later_read_retries():
     res, _ = run("look_ahead", disturbance=non_finite)
     failing["on"] = True
     with pytest.raises(ValueError, match="disturbance"):
-        res.errors
+        _ = res.errors
 
 
 def test_unknown_attributes_still_raise_attribute_error():
     res, _ = run("look_ahead")
     with pytest.raises(AttributeError, match="no_such_signal"):
-        res.no_such_signal
+        _ = res.no_such_signal
     assert not hasattr(res, "no_such_signal") and "_derived" in res.__dict__
 
 

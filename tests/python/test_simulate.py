@@ -229,7 +229,7 @@ def test_infeasible_reference_mid_run_fails_fast(params):
     controller = at.InverseDynamicsController(params, kp=1.0, kd=2.0)
     # The feasible run's evaluations include its outputs (the derived signals, computed
     # when first read), as the bound was measured.
-    at.simulate(params, at.CustomPath(slowing), controller, 49.9, 0.1).reference
+    _ = at.simulate(params, at.CustomPath(slowing), controller, 49.9, 0.1).reference
     feasible = len(calls)
     calls.clear()
     with pytest.raises(at.InfeasibleReferenceError, match=r"t = 50 s.*v_P") as info:
