@@ -106,7 +106,10 @@ class SimulationResult:
     """A closed-loop simulation on its output grid.
 
     Attributes (numpy arrays of equal length, SI units, see :data:`UNITS`; from
-    :func:`simulate` they are views into one block per run: ``np.array(res.x)`` copies):
+    :func:`simulate` they are views into the run's blocks, ``np.array(res.x)`` copies: the
+    time, state, relative velocities and controller states are stored while it
+    integrates, the other signals and ``reference`` are computed from them, once, when
+    one of them is first read):
 
     * ``t`` [s]; state ``x, y`` [m], ``psi`` [rad, continuous], ``u, v`` [m/s], ``r``
       [rad/s]; controller output ``F_u`` [N], ``F_r`` [N m];
