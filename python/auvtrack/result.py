@@ -109,7 +109,9 @@ class SimulationResult:
     :func:`simulate` they are views into the run's blocks, ``np.array(res.x)`` copies: the
     time, state, relative velocities and controller states are stored while it
     integrates, the other signals and ``reference`` are computed from them, once, when
-    one of them is first read):
+    one of them is first read; until then the result holds the run's path, controller,
+    disturbance and currents, and an error a Python callback raises in that computation
+    is raised by the read):
 
     * ``t`` [s]; state ``x, y`` [m], ``psi`` [rad, continuous], ``u, v`` [m/s], ``r``
       [rad/s]; controller output ``F_u`` [N], ``F_r`` [N m];

@@ -246,6 +246,9 @@ def test_callables_are_released():
     st = at.Stepper(params, path, ctrl, disturbance=lambda t: (0.0, 0.0, 0.0))
     st.advance_to(1.0)
     result = at.simulate(params, path, ctrl, 2.0, 0.1)
+    # A result holds the run's models until its derived signals are computed (on first
+    # read); then it releases them.
+    _ = result.reference
     del fn, path
     gc.collect()
     assert ref() is not None  # the stepper still holds it
