@@ -28,6 +28,7 @@ pybind11_add_module(_core MODULE
   adaptive.cpp
   simulator.cpp
   metrics.cpp
+  batch.cpp
   scenario.cpp
 )
 target_link_libraries(_core PRIVATE auvtrack::auvtrack)

@@ -2,7 +2,8 @@
 /// @file common.hpp
 /// Private helpers shared by the pybind11 binding files (one binding file per public C++
 /// header: errors.cpp, vehicle.cpp, path.cpp, current.cpp, reference.cpp, controller.cpp,
-/// adaptive.cpp, simulator.cpp, metrics.cpp; module.cpp assembles the `auvtrack._core` module).
+/// adaptive.cpp, simulator.cpp, metrics.cpp, batch.cpp; module.cpp assembles the
+/// `auvtrack._core` module).
 ///
 /// Conventions:
 /// - Arguments that are vectors (center, state, disturbance, ...) are taken as Python
@@ -43,6 +44,7 @@ void bind_adaptive(py::module_& m);
 void bind_simulator(py::module_& m);
 void bind_scenario(py::module_& m);
 void bind_metrics(py::module_& m);
+void bind_batch(py::module_& m);
 
 /// A Python callable owned by C++ objects (std::function closures share it through a
 /// shared_ptr). Calls re-take the GIL; the last owner drops the Python reference with

@@ -236,6 +236,7 @@ PYBIND11_MODULE(_core, m) {
   ap::bind_adaptive(m);
   ap::bind_simulator(m);
   ap::bind_metrics(m);
+  ap::bind_batch(m);
   ap::refuse_uninitialised(m);
   ap::bind_scenario(m);
 }

@@ -481,6 +481,33 @@ Immutable, picklable, compared by value.)doc");
       },
       kSimulateMetricsDoc, "window"_a = py::none(), "band"_a = 0.01, "lookahead"_a = py::none());
 
+  // One run of a campaign chunk (bindings/batch.cpp runs a list of them with the GIL
+  // released): simulate_metrics()'s arguments parsed as simulate_metrics() parses them.
+  def_closed_loop(
+      m, "_batch_run",
+      [](const VehicleParams& plant, std::shared_ptr<Path> path,
+         std::shared_ptr<Controller> controller, double t_end, double dt,
+         const py::object& initial_error, const py::object& initial_velocity,
+         const py::object& initial_state, const py::object& disturbance, double rtol, double atol,
+         const std::string& method, const std::string& formulation, double t0,
+         std::optional<double> gamma0, std::optional<double> u_R0, const py::object& current,
+         const py::object& known_current, const py::object& window, const py::object& band,
+         std::optional<double> lookahead) {
+        const ClosedLoopArgs a(path, controller, initial_error, initial_velocity, initial_state,
+                               disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0,
+                               current, known_current);
+        const Controller& c = *a.controller;
+        BatchRun run{plant, a.path, a.controller, t_end, dt, a.initial, a.setup, a.disturbance,
+                     metrics_options(
+                         window, band,
+                         lookahead.value_or(point_lookahead(c).value_or(kDefaultLookahead)),
+                         c.limits(), a.path)};
+        return run;
+      },
+      "_batch_run(...) -> _BatchRun: simulate_metrics()'s arguments as one run of "
+      "_run_batch() (parsed and checked now; t_end, dt and the window when it runs).",
+      "window"_a = py::none(), "band"_a = 0.01, "lookahead"_a = py::none());
+
   py::class_<Snapshot>(m, "StepperSnapshot",
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
                        "v, r, z1, beta) (z1 = gamma [rad] or u_R [m/s]), the held "

@@ -240,14 +240,26 @@ def test_failures_are_rows():
     assert t.loc[0, "path"].startswith("Circle(") and len(result.failures()) == 3
 
 
-def test_a_bug_propagates(monkeypatch):
+# Metrics-only chunks go to the C++ batch runner in one call; with trajectories each run
+# is run and reduced to its metrics alone.
+@pytest.mark.parametrize("runner, trajectories_dt", [("_metrics_batch", None),
+                                                      ("metrics", 20.0)])
+def test_a_bug_propagates(monkeypatch, runner, trajectories_dt):
     c = at.Campaign(BASE, {"controller.kp": [20.0, 30.0]})
 
     def broken(*args, **kwargs):
         raise ZeroDivisionError("a bug")
 
-    monkeypatch.setattr(at.campaign._campaign, "metrics", broken)
+    monkeypatch.setattr(at.campaign._campaign, runner, broken)
     with pytest.raises(ZeroDivisionError, match="a bug"):
+        c.run(executor="threads", workers=2, trajectories_dt=trajectories_dt, progress=False)
+
+
+def test_a_bad_sampled_value_names_the_run_and_path():
+    # A value the vehicle rejects (checked when the run is set up, not when the campaign
+    # is defined) aborts the campaign with the message Campaign.scenario(1) raises.
+    c = at.Campaign(BASE, {"plant_params.m22": [30.0, -1.0]})
+    with pytest.raises(ValueError, match=r"run 1: plant_params.m22 = -1.0"):
         c.run(executor="threads", workers=2, progress=False)
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import concurrent.futures as cf
-import itertools
 import math
 import os
 import signal
@@ -22,7 +21,7 @@ from ..result import METRIC_UNITS, SIGNALS
 from ..result import metrics as _stored_metrics
 from ..scenario import Scenario
 from . import _storage
-from ._fields import get_field, set_field
+from ._fields import get_field, replaced_fields, set_field
 
 __all__ = ["Campaign", "CampaignResult", "STATUSES", "EXECUTORS"]
 
@@ -149,9 +148,10 @@ class Campaign:
         per_point = self.n or 1
         point, sample = divmod(i, per_point)
         grid_values: Dict[str, Any] = {}
-        if self.grid:
-            combo = next(itertools.islice(itertools.product(*self.grid.values()), point, None))
-            grid_values = dict(zip(self.grid, combo))
+        for path in reversed(list(self.grid)):  # the last axis fastest, as in the product
+            axis = self.grid[path]
+            point, k = divmod(point, len(axis))
+            grid_values[path] = axis[k]
         out = {}
         for path in self.vary:
             if path in self.grid:
@@ -173,6 +173,17 @@ class Campaign:
             except ValueError as exc:
                 raise ValueError(f"run {i}: {path} = {value!r}: {exc}") from None
         return scenario
+
+    def _batch_run(self, values: Mapping[str, Any]) -> Any:
+        """The metrics-only run of these values for the C++ batch runner: the scenario's
+        fields with the values set, not built into a Scenario (the run checks them)."""
+        fields = replaced_fields(self.base, values)
+        return _core._batch_run(
+            *(fields[k] for k in _POSITIONAL),
+            **{k: fields[k] for k in self.base._kwargs()},
+            window=self.window,
+            band=self.band,
+        )
 
     def columns(self, i: int = 0) -> Dict[str, Any]:
         """Run ``i``'s varied values as table columns: a vector field one column per
@@ -295,8 +306,7 @@ class Campaign:
         tables: List[Any] = []
         datasets: List[Any] = []
 
-        def collect(runs: List[int], rows: List[Dict[str, Any]], traj: Any) -> None:
-            table = self._table(rows)
+        def collect(runs: List[int], table: Any, traj: Any) -> None:
             ds = None if traj is None else _dataset(runs, *traj)
             if out is not None:
                 _storage.write_chunk(out, runs, table, ds)
@@ -309,7 +319,7 @@ class Campaign:
 
             def done(runs: List[int], result: Tuple[List[Dict[str, Any]], Any]) -> None:
                 collect(runs, *result)
-                bar.update(len(runs), sum(r["status"] != "ok" for r in result[0]))
+                bar.update(len(runs), int((result[0]["status"] != "ok").sum()))
 
             _execute(self, chunks, executor, workers, client, trajectories_dt, done)
 
@@ -360,11 +370,26 @@ class Campaign:
 
         return pd.DataFrame(columns=self._names())
 
-    def _table(self, rows: List[Dict[str, Any]]) -> Any:
+    def _table(
+        self,
+        runs: Sequence[int],
+        inputs: List[Dict[str, Any]],
+        values: np.ndarray,
+        status: List[str],
+        message: List[str],
+    ) -> Any:
+        """The rows of a chunk: run ids, each run's varied-value columns, its metrics
+        (``values``, runs x METRIC_UNITS), status and message."""
         import pandas as pd
 
         names = self._names()
-        table = pd.DataFrame(rows)
+        parts = [
+            pd.DataFrame({"run": np.asarray(runs, dtype=np.int64)}),
+            pd.DataFrame(inputs) if any(inputs) else None,
+            pd.DataFrame(values, columns=list(METRIC_UNITS)),
+            pd.DataFrame({"status": status, "message": message}),
+        ]
+        table = pd.concat([p for p in parts if p is not None], axis=1)
         for name in names:
             if name not in table:
                 table[name] = math.nan
@@ -455,18 +480,64 @@ def _resample(result: Any, base: Scenario, tdt: float) -> Tuple[np.ndarray, np.n
     return grid, data
 
 
+#: The positional arguments of a closed-loop run, the Scenario fields of those names.
+_POSITIONAL = ("plant_params", "path", "controller", "t_end", "dt")
+_METRIC_KEYS = tuple(METRIC_UNITS)
+
+
+def _metrics_batch(runs: List[Any], interruptible: bool) -> Tuple[np.ndarray, List[str], List[str]]:
+    """The metrics-only runs of a chunk in one C++ call (GIL released for all of them)."""
+    return _core._run_batch(runs, 1, interruptible)
+
+
 def _run_chunk(
     campaign: Campaign, runs: Sequence[int], trajectories_dt: Optional[float]
-) -> Tuple[List[Dict[str, Any]], Any]:
-    """A chunk of runs: their rows, and their trajectories (times, arrays) or None."""
-    rows, trajs = [], []
-    for i in runs:
-        row, traj = _run_one(campaign, i, trajectories_dt)
-        rows.append(row)
-        trajs.append(traj)
+) -> Tuple[Any, Any]:
+    """A chunk of runs: their table rows (a DataFrame), and their trajectories (times,
+    arrays) or None.
+
+    Metrics-only, the chunk's runs are sampled and set up first, then run by the C++ batch
+    runner in one call that holds no GIL. A run whose set-up or run fails otherwise than
+    as a row (a bad value, a bug in a user callback) is run again alone the one-run way,
+    so that it raises the error it raises alone (ValueError naming the path and value)."""
+    inputs: List[Dict[str, Any]] = []
+    values = np.full((len(runs), len(_METRIC_KEYS)), math.nan)
+    status = [""] * len(runs)
+    message = [""] * len(runs)
+    trajs: List[Any] = []
+    again: List[int] = []
     if trajectories_dt is None:
-        return rows, None
-    return rows, (trajs,)
+        batch, where = [], []
+        for j, i in enumerate(runs):
+            v = campaign.values(i)
+            inputs.append(_columns(v))
+            try:
+                batch.append(campaign._batch_run(v))
+                where.append(j)
+            except Exception:
+                again.append(j)
+        if batch:
+            interruptible = threading.current_thread() is threading.main_thread()
+            out, st, msg = _metrics_batch(batch, interruptible)
+            for k, j in enumerate(where):
+                if st[k] in STATUSES:
+                    values[j], status[j], message[j] = out[k], st[k], msg[k]
+                else:
+                    again.append(j)
+    else:
+        inputs = [{}] * len(runs)
+        again = list(range(len(runs)))
+    for j in sorted(again):
+        row, traj = _run_one(campaign, runs[j], trajectories_dt)
+        inputs[j] = {k: row[k] for k in row if k not in _ROW_KEYS}
+        values[j] = [row[k] for k in _METRIC_KEYS]
+        status[j], message[j] = row["status"], row["message"]
+        trajs.append(traj)
+    table = campaign._table(runs, inputs, values, status, message)
+    return table, (None if trajectories_dt is None else (trajs,))
+
+
+_ROW_KEYS = frozenset(("run", *_METRIC_KEYS, "status", "message"))
 
 
 def _dataset(runs: Sequence[int], trajs: List[Tuple[np.ndarray, np.ndarray]]) -> Any:

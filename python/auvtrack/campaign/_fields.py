@@ -203,3 +203,17 @@ def _set_below(obj: Any, rest: str, value: Any, done: str, path: str) -> Any:
     if tail:
         value = _set_below(child, tail, value, f"{done}.{key}" if done else key, path)
     return _with(obj, key, value)
+
+
+def replaced_fields(root: Any, changes: Dict[str, Any]) -> Dict[str, Any]:
+    """The fields of the dataclass ``root`` (a Scenario) with the value at each dotted path
+    of ``changes`` replaced, in order (each object below the top rebuilt, its constructor
+    checking the value), as a dict: the top level is not rebuilt, so its own checks are
+    left to whoever uses the fields (a campaign's metrics-only runs are checked by the run
+    itself)."""
+    fields = _children(root)
+    for path, value in changes.items():
+        key, _, tail = path.partition(".")
+        _child(root, key, "", path)  # ValueError naming the path and the valid fields
+        fields[key] = _set_below(fields[key], tail, value, key, path) if tail else value
+    return fields
