@@ -17,17 +17,20 @@ uniform in (0..1 m, 0..1 m, -0.5..0.5 rad), ``--campaign-t-end`` s each, traject
 on each executor: serial, threads with 1 and ``--workers`` workers, processes and Dask (a
 ``LocalCluster`` of ``--workers`` single-threaded worker processes, started before the
 timing and passed as ``client``; its start-up is reported separately). Every executor's
-table is checked to equal the serial one exactly. Reported per executor: wall time, runs
-per second, runs per second per worker, speed-up against one thread, and the per-run
-overhead: wall time x workers / runs minus the mean in-core cost of a run (the
-metrics-only call of the same scenarios, timed in a loop).
+table is checked to equal the serial one exactly. The executors are timed in
+``--rounds`` interleaved rounds (every executor once per round, so a change in the
+machine's load hits them alike) and each one's best round is reported: wall time, runs
+per second, runs per second per core (per worker; one worker per core), speed-up against
+one thread, and the per-run overhead: wall time x workers / runs minus the mean in-core
+cost of a run (the metrics-only call of the same scenarios, timed in a loop). The load
+average is printed before and after and recorded with every round.
 
 The machine these run on may be shared: the figures are only as steady as its load.
 
 Usage::
 
     .venv/bin/python benchmarks/campaign.py [--repeat 7] [--runs 2000] [--workers 2]
-        [--json out.json]
+        [--rounds 3] [--json out.json]
 """
 
 from __future__ import annotations
@@ -120,29 +123,36 @@ def bench_executors(args):
 
     def record(name, workers, fn):
         nonlocal reference
+        load = loadavg()
         t0 = time.perf_counter()
         table = fn().table
         wall = time.perf_counter() - t0
         if reference is None:
             reference = table
         pdt.assert_frame_equal(table, reference, check_exact=True)
+        print(f"  {name:<14} {wall:8.2f} s  {n / wall:8.1f} runs/s  load {load}", flush=True)
+        rounds = rows[name]["rounds"] + 1 if name in rows else 1
+        if name in rows and rows[name]["wall_s"] <= wall:
+            rows[name]["rounds"] = rounds
+            return
         rows[name] = {
             "workers": workers,
             "wall_s": wall,
             "runs_per_s": n / wall,
-            "runs_per_s_per_worker": n / wall / workers,
+            "runs_per_s_per_core": n / wall / workers,
             "overhead_per_run_ms": 1e3 * (wall * workers / n - core),
-            "load_before": loadavg(),
+            "load_before": load,
+            "rounds": rounds,
         }
-        print(f"  {name:<14} {wall:8.2f} s  {n / wall:8.1f} runs/s", flush=True)
 
-    record("serial", 1, lambda: campaign.run(executor="serial", progress=False))
-    record("threads-1", 1, lambda: campaign.run(executor="threads", workers=1, progress=False))
-    record(f"threads-{w}", w, lambda: campaign.run(executor="threads", workers=w,
-                                                   progress=False))
-    record(f"processes-{w}", w, lambda: campaign.run(executor="processes", workers=w,
-                                                     progress=False))
+    executors = [
+        ("serial", 1, {"executor": "serial"}),
+        ("threads-1", 1, {"executor": "threads", "workers": 1}),
+        (f"threads-{w}", w, {"executor": "threads", "workers": w}),
+        (f"processes-{w}", w, {"executor": "processes", "workers": w}),
+    ]
     dask_startup = None
+    client = cluster = None
     try:
         from dask.distributed import Client, LocalCluster
     except ImportError:
@@ -154,10 +164,14 @@ def bench_executors(args):
         client = Client(cluster)
         client.wait_for_workers(w)
         dask_startup = time.perf_counter() - t0
-        try:
-            record(f"dask-{w}", w, lambda: campaign.run(executor="dask", client=client,
-                                                        progress=False))
-        finally:
+        executors.append((f"dask-{w}", w, {"executor": "dask", "client": client}))
+    try:
+        for k in range(args.rounds):
+            print(f" round {k + 1} of {args.rounds}", flush=True)
+            for name, workers, kw in executors:
+                record(name, workers, lambda kw=kw: campaign.run(progress=False, **kw))
+    finally:
+        if client is not None:
             client.close()
             cluster.close()
     one = rows["threads-1"]["wall_s"]
@@ -183,6 +197,7 @@ def main():
     p.add_argument("--runs", type=int, default=2000)
     p.add_argument("--campaign-t-end", type=float, default=60.0)
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--rounds", type=int, default=3, help="interleaved rounds of executors")
     p.add_argument("--json", help="write the figures to this file")
     args = p.parse_args()
 
@@ -198,11 +213,11 @@ def main():
     print(f"executors ({args.runs} runs, {args.workers} workers):", flush=True)
     ex = bench_executors(args)
     print(f"  core cost per run: {ex['core_cost_per_run_ms']:.3f} ms")
-    print(f"  {'executor':<14} {'wall s':>8} {'runs/s':>8} {'runs/s/w':>9} {'speedup':>8} "
+    print(f"  {'executor':<14} {'wall s':>8} {'runs/s':>8} {'runs/s/core':>11} {'speedup':>8} "
           f"{'overhead ms/run':>16}")
     for name, r in ex["executors"].items():
         print(f"  {name:<14} {r['wall_s']:8.2f} {r['runs_per_s']:8.1f} "
-              f"{r['runs_per_s_per_worker']:9.1f} {r['speedup_vs_threads_1']:8.2f} "
+              f"{r['runs_per_s_per_core']:11.1f} {r['speedup_vs_threads_1']:8.2f} "
               f"{r['overhead_per_run_ms']:16.3f}")
     if ex["dask_cluster_startup_s"] is not None:
         print("  dask LocalCluster start-up (excluded above): "

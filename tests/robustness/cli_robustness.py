@@ -10,7 +10,7 @@ import io
 import os
 import zlib
 from pathlib import Path
-from typing import List, Sequence, Tuple
+from typing import Callable, List, Sequence, Tuple
 
 from auvtrack.cli import main
 
@@ -80,3 +80,27 @@ def png_is_complete(path: Path) -> bool:
 def leftovers(directory: Path) -> List[str]:
     """Temporary (hidden) files in ``directory``."""
     return sorted(p.name for p in directory.iterdir() if p.name.startswith("."))
+
+
+def check_interrupted_directory(out: Path, files: Sequence[str], csv_name: str,
+                                check_csv: Callable[[Path], None], report_name: str,
+                                stale: str, report_is_whole: Callable[[str], bool]) -> List[str]:
+    """The output directory of an interrupted command is consistent: no temporary file,
+    only names of its full set ``files``, every PNG complete, the CSV (when there)
+    passing ``check_csv``, and the report, the marker of a complete set (written last),
+    only together with the full set, never the ``stale`` one of an earlier run, and
+    whole (``report_is_whole(text)``). Returns the sorted names."""
+    assert leftovers(out) == [], f"temporary files left: {leftovers(out)}"
+    names = sorted(p.name for p in out.iterdir())
+    assert set(names) <= set(files), names
+    for name in names:
+        if name.endswith(".png"):
+            assert png_is_complete(out / name), f"{name}: truncated PNG"
+    if csv_name in names:
+        check_csv(out / csv_name)
+    if report_name in names:
+        text = (out / report_name).read_text(encoding="utf-8")
+        assert text != stale, f"the stale {report_name} survived a partial run"
+        assert names == sorted(files), names
+        assert report_is_whole(text), text[-500:]
+    return names

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 import pytest
-from cli_robustness import INTERRUPTED, child_env, leftovers, png_is_complete
+from cli_robustness import INTERRUPTED, check_interrupted_directory, child_env, leftovers
 
 import auvtrack as at
 from auvtrack.paper import CSV_NAME, REPORT_NAME
@@ -81,21 +81,9 @@ def _check_csv(path: Path, grid):
 
 
 def _check_paper_directory(out: Path, grid):
-    assert leftovers(out) == [], f"temporary files left: {leftovers(out)}"
-    names = sorted(p.name for p in out.iterdir())
-    assert set(names) <= set(PAPER_FILES), names
-    for name in names:
-        if name.endswith(".png"):
-            assert png_is_complete(out / name), f"{name}: truncated PNG"
-    if CSV_NAME in names:
-        _check_csv(out / CSV_NAME, grid)
-    if REPORT_NAME in names:
-        # the marker of a complete set: written last, never the stale one
-        text = (out / REPORT_NAME).read_text(encoding="utf-8")
-        assert text != STALE_REPORT, "the stale report survived a partial run"
-        assert names == PAPER_FILES, names
-        assert text.endswith("\n") and "## Data" in text
-    return names
+    return check_interrupted_directory(
+        out, PAPER_FILES, CSV_NAME, lambda path: _check_csv(path, grid), REPORT_NAME,
+        STALE_REPORT, lambda text: text.endswith("\n") and "## Data" in text)
 
 
 TRIGGERS = {

@@ -13,7 +13,7 @@ import time
 from pathlib import Path
 
 import pytest
-from cli_robustness import INTERRUPTED, leftovers, png_is_complete
+from cli_robustness import INTERRUPTED, check_interrupted_directory
 from test_cli_interrupt import _interrupt, _start, _wait_for, _writing
 
 from auvtrack import comparison
@@ -28,22 +28,15 @@ FILES = sorted([comparison.CSV_NAME, comparison.MARKDOWN_NAME]
 TRIGGERS = [1.0, "track_circle_nominal.png", "bar_F_r_abs_int.png", comparison.CSV_NAME]
 
 
+def _check_csv(path: Path):
+    with open(path, newline="") as fh:
+        assert len(list(csv.reader(fh))) == 1 + ROWS
+
+
 def _check_directory(out: Path):
-    assert leftovers(out) == [], f"temporary files left: {leftovers(out)}"
-    names = sorted(p.name for p in out.iterdir())
-    assert set(names) <= set(FILES), names
-    for name in names:
-        if name.endswith(".png"):
-            assert png_is_complete(out / name), f"{name}: truncated PNG"
-    if comparison.CSV_NAME in names:
-        with open(out / comparison.CSV_NAME, newline="") as fh:
-            assert len(list(csv.reader(fh))) == 1 + ROWS
-    if comparison.MARKDOWN_NAME in names:
-        text = (out / comparison.MARKDOWN_NAME).read_text(encoding="utf-8")
-        assert text != STALE, "the stale comparison.md survived a partial run"
-        assert names == FILES, names
-        assert comparison.MARKER_END in text
-    return names
+    return check_interrupted_directory(
+        out, FILES, comparison.CSV_NAME, _check_csv, comparison.MARKDOWN_NAME, STALE,
+        lambda text: comparison.MARKER_END in text)
 
 
 @pytest.mark.parametrize("trigger", TRIGGERS)
