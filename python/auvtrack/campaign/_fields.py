@@ -145,9 +145,14 @@ def field_names(obj: Any) -> List[str]:
         return []
 
 
+@functools.lru_cache(maxsize=None)  # noqa: UP033 (as _signatures)
+def _dataclass_fields(cls: type) -> Tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
 def _children(obj: Any) -> Dict[str, Any]:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+        return {name: getattr(obj, name) for name in _dataclass_fields(type(obj))}
     if isinstance(obj, tuple):
         return {str(i): v for i, v in enumerate(obj)}
     if obj is None or isinstance(obj, (bool, int, float, str)):
@@ -214,6 +219,7 @@ def replaced_fields(root: Any, changes: Dict[str, Any]) -> Dict[str, Any]:
     fields = _children(root)
     for path, value in changes.items():
         key, _, tail = path.partition(".")
-        _child(root, key, "", path)  # ValueError naming the path and the valid fields
+        if key not in fields:
+            _child(root, key, "", path)  # ValueError naming the path and the valid fields
         fields[key] = _set_below(fields[key], tail, value, key, path) if tail else value
     return fields
