@@ -167,6 +167,26 @@ def test_campaign_pickles_and_round_trips_through_json():
     again = at.Campaign.from_dict(json.loads(json.dumps(c.to_dict())))
     assert again.base == c.base and len(again) == len(c)
     assert [again.values(i) for i in range(len(c))] == [c.values(i) for i in range(len(c))]
+    # The base scenario is stored field by field: its numbers readable as they are, each
+    # model as its repr beside its pickle.
+    base = c.to_dict()["base"]["scenario"]
+    assert base["t_end"] == 60.0 and base["initial_error"] == [0.5, 1.0, 1.0]
+    assert base["controller"]["repr"] == repr(BASE.controller)
+
+
+def test_resume_a_folder_with_the_base_as_one_pickle(tmp_path):
+    pytest.importorskip("pyarrow")
+    from auvtrack.campaign import _storage
+
+    c = at.Campaign(BASE, {"controller.kp": [20.0, 30.0, 40.0]})
+    out = tmp_path / "study"
+    first = c.run(out=out, chunk_size=2, progress=False)
+    definition = _storage.read_definition(out)
+    definition["base"] = _storage.encode(BASE)  # how an earlier version stored it
+    _storage.write_definition(out, definition)
+    (out / "runs" / "runs-00000002-1.parquet").unlink()
+    resumed = c.run(out=out, resume=True, progress=False)
+    pdt.assert_frame_equal(resumed.table, first.table, check_exact=True)
 
 
 # -- results ---------------------------------------------------------------------------------

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import math
 import os
 import signal
@@ -201,7 +202,7 @@ class Campaign:
                 vary[path] = {"grid": _storage.encode(spec)}
         return {
             "format": FORMAT_VERSION,
-            "base": _storage.encode(self.base),
+            "base": _encode_base(self.base),
             "vary": vary,
             "n": self.n,
             "seed": self.seed,
@@ -221,7 +222,7 @@ class Campaign:
                 vary[path] = _storage.decode(spec["grid"])
         window = _storage.decode(data.get("window"))
         return cls(
-            _storage.decode(data["base"]),
+            _decode_base(data["base"]),
             vary,
             n=data.get("n"),
             seed=data.get("seed", 0),
@@ -344,6 +345,8 @@ class Campaign:
                     "or choose another folder"
                 )
             old = _storage.read_definition(out)
+            # (a folder of an earlier version holds the base scenario as one pickle)
+            old["base"] = _encode_base(_decode_base(old["base"]))
             if old != definition:
                 raise ValueError(
                     f"out: {out} holds another campaign (its {_storage.DEFINITION} differs "
@@ -394,6 +397,24 @@ class Campaign:
             if name not in table:
                 table[name] = math.nan
         return table[names + [c for c in table.columns if c not in names]]
+
+
+def _encode_base(base: Scenario) -> Any:
+    """The base scenario in campaign.json: field by field, so that a reader sees the
+    numbers (t_end, dt, initial_error, tolerances) as they are and each model object as
+    its repr beside its pickle."""
+    if type(base) is not Scenario:
+        return _storage.encode(base)
+    return {"scenario": {name: _storage.encode(getattr(base, name)) for name in _SCENARIO_FIELDS}}
+
+
+def _decode_base(data: Any) -> Scenario:
+    if isinstance(data, dict) and "scenario" in data:
+        return Scenario(**{k: _storage.decode(v) for k, v in data["scenario"].items()})
+    return _storage.decode(data)
+
+
+_SCENARIO_FIELDS = tuple(f.name for f in dataclasses.fields(Scenario))
 
 
 def _cores() -> int:
