@@ -212,16 +212,31 @@ class ResultColumns {
 
 // ------------------------------------------------------------------ Stepper
 
+/// A controller written in Python (a subclass of auvtrack.Controller): its Python object,
+/// else None.
+py::object python_controller(const std::shared_ptr<Controller>& c) {
+  if (!dynamic_cast<const py::trampoline_self_life_support*>(c.get())) return py::none();
+  return py::cast(c);
+}
+
 /// ClosedLoopStepper with the objects it was built from and a mutex (its methods release
 /// the GIL, so two Python threads may call them; the mutex is taken after the GIL is
 /// released, because a Python callback of the thread holding it re-takes the GIL).
+///
+/// A controller written in Python is kept alive by a Python reference the garbage
+/// collector sees (the Stepper type's tp_traverse visits it), the C++ side only borrowing
+/// it: a shared_ptr to it would hold its Python object invisibly, so a controller that
+/// holds its own Stepper (a reference cycle) could never be collected.
 class PyStepper {
  public:
   PyStepper(const VehicleParams& plant, std::shared_ptr<Path> path,
             std::shared_ptr<Controller> controller, const InitialCondition& initial,
             const SimulationSetup& setup, const Disturbance& disturbance, Currents currents)
       : path_(std::move(path)),
-        controller_(std::move(controller)),
+        controller_object_(python_controller(controller)),
+        controller_(controller_object_.is_none()
+                        ? std::move(controller)
+                        : std::shared_ptr<Controller>(std::shared_ptr<void>(), controller.get())),
         currents_(std::move(currents)),
         setup_(setup),
         stepper_(plant, as_path(path_), as_controller(controller_), initial, setup, disturbance) {}
@@ -239,9 +254,12 @@ class PyStepper {
   const Currents& currents() const { return currents_; }
   const VehicleParams& plant_params() const { return stepper_.plant().params(); }
   const ClosedLoopStepper& stepper() const { return stepper_; }
+  /// The Python controller's object (None for a compiled controller), for tp_traverse.
+  const py::object& controller_object() const { return controller_object_; }
 
  private:
   std::shared_ptr<Path> path_;
+  py::object controller_object_;
   std::shared_ptr<Controller> controller_;
   Currents currents_;
   SimulationSetup setup_;
@@ -574,7 +592,22 @@ Immutable, picklable, compared by value.)doc");
                              n < 6 ? py::none() : py::reinterpret_borrow<py::object>(t[5]));
       }));
 
-  py::class_<PyStepper>(m, "Stepper", kStepperDoc)
+  py::class_<PyStepper>(m, "Stepper", kStepperDoc,
+                        py::custom_type_setup([](PyHeapTypeObject* heap_type) {
+                          // The garbage collector sees the Python controller a Stepper holds
+                          // (see PyStepper); no tp_clear: clearing the controller's side of a
+                          // cycle frees the Stepper, which never holds a dangling pointer.
+                          PyTypeObject* type = &heap_type->ht_type;
+                          type->tp_flags |= Py_TPFLAGS_HAVE_GC;
+                          type->tp_traverse = [](PyObject* self, visitproc visit, void* arg) {
+                            Py_VISIT(Py_TYPE(self));
+                            if (py::detail::is_holder_constructed(self)) {
+                              const auto& s = py::cast<const PyStepper&>(py::handle(self));
+                              Py_VISIT(s.controller_object().ptr());
+                            }
+                            return 0;
+                          };
+                        }))
       .def(py::init([](const VehicleParams& plant, std::shared_ptr<Path> path,
                        std::shared_ptr<Controller> controller, const py::object& initial_error,
                        const py::object& initial_velocity, const py::object& initial_state,

@@ -206,9 +206,8 @@ class HoldsItsStepper(at.Controller):
         return look_ahead_forces(self.params, state, ref_point, 25.0, 5.0, 1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="a Python controller holding a Stepper that holds it "
-                   "is a reference cycle through C++ (the Stepper's shared_ptr keeps the "
-                   "Python object alive) that the garbage collector cannot see: it leaks")
+# A Python controller holding a Stepper that holds it is a reference cycle; the Stepper
+# shows its controller to the garbage collector, which collects the pair.
 def test_cycle_through_a_stepper_is_collected(params, circle):
     c = HoldsItsStepper(params)
     c.stepper = at.Stepper(params, circle, c)
