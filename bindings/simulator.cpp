@@ -515,7 +515,7 @@ Immutable, picklable, compared by value.)doc");
                                disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0,
                                current, known_current);
         const Controller& c = *a.controller;
-        BatchRun run{plant, a.path, a.controller, t_end, dt, a.initial, a.setup, a.disturbance};
+        BatchRun run{plant, a.path, a.controller, t_end, dt, a.initial, a.setup, a.disturbance, {}};
         run.metrics = metrics_options(
             window, band, lookahead.value_or(point_lookahead(c).value_or(kDefaultLookahead)),
             c.limits(), a.path);
