@@ -326,16 +326,31 @@ class StateColumns {
 
 // ------------------------------------------------------------------ Stepper
 
+/// A controller written in Python (a subclass of auvtrack.Controller): its Python object,
+/// else None.
+py::object python_controller(const std::shared_ptr<Controller>& c) {
+  if (!dynamic_cast<const py::trampoline_self_life_support*>(c.get())) return py::none();
+  return py::cast(c);
+}
+
 /// ClosedLoopStepper with the objects it was built from and a mutex (its methods release
 /// the GIL, so two Python threads may call them; the mutex is taken after the GIL is
 /// released, because a Python callback of the thread holding it re-takes the GIL).
+///
+/// A controller written in Python is kept alive by a Python reference the garbage
+/// collector sees (the Stepper type's tp_traverse visits it), the C++ side only borrowing
+/// it: a shared_ptr to it would hold its Python object invisibly, so a controller that
+/// holds its own Stepper (a reference cycle) could never be collected.
 class PyStepper {
  public:
   PyStepper(const VehicleParams& plant, std::shared_ptr<Path> path,
             std::shared_ptr<Controller> controller, const InitialCondition& initial,
             const SimulationSetup& setup, const Disturbance& disturbance, Currents currents)
       : path_(std::move(path)),
-        controller_(std::move(controller)),
+        controller_object_(python_controller(controller)),
+        controller_(controller_object_.is_none()
+                        ? std::move(controller)
+                        : std::shared_ptr<Controller>(std::shared_ptr<void>(), controller.get())),
         currents_(std::move(currents)),
         setup_(setup),
         stepper_(plant, as_path(path_), as_controller(controller_), initial, setup, disturbance) {}
@@ -353,9 +368,12 @@ class PyStepper {
   const Currents& currents() const { return currents_; }
   const VehicleParams& plant_params() const { return stepper_.plant().params(); }
   const ClosedLoopStepper& stepper() const { return stepper_; }
+  /// The Python controller's object (None for a compiled controller), for tp_traverse.
+  const py::object& controller_object() const { return controller_object_; }
 
  private:
   std::shared_ptr<Path> path_;
+  py::object controller_object_;
   std::shared_ptr<Controller> controller_;
   Currents currents_;
   SimulationSetup setup_;
@@ -617,6 +635,32 @@ Immutable, picklable, compared by value.)doc");
       },
       kSimulateMetricsDoc, "window"_a = py::none(), "band"_a = 0.01, "lookahead"_a = py::none());
 
+  // One run of a campaign chunk (bindings/batch.cpp runs a list of them with the GIL
+  // released): simulate_metrics()'s arguments parsed as simulate_metrics() parses them.
+  def_closed_loop(
+      m, "_batch_run",
+      [](const VehicleParams& plant, std::shared_ptr<Path> path,
+         std::shared_ptr<Controller> controller, double t_end, double dt,
+         const py::object& initial_error, const py::object& initial_velocity,
+         const py::object& initial_state, const py::object& disturbance, double rtol, double atol,
+         const std::string& method, const std::string& formulation, double t0,
+         std::optional<double> gamma0, std::optional<double> u_R0, const py::object& current,
+         const py::object& known_current, const py::object& window, const py::object& band,
+         std::optional<double> lookahead) {
+        const ClosedLoopArgs a(path, controller, initial_error, initial_velocity, initial_state,
+                               disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0,
+                               current, known_current);
+        const Controller& c = *a.controller;
+        BatchRun run{plant, a.path, a.controller, t_end, dt, a.initial, a.setup, a.disturbance, {}};
+        run.metrics = metrics_options(
+            window, band, lookahead.value_or(point_lookahead(c).value_or(kDefaultLookahead)),
+            c.limits(), a.path);
+        return run;
+      },
+      "_batch_run(...) -> _BatchRun: simulate_metrics()'s arguments as one run of "
+      "_run_batch() (parsed and checked now; t_end, dt and the window when it runs).",
+      "window"_a = py::none(), "band"_a = 0.01, "lookahead"_a = py::none());
+
   py::class_<Snapshot>(m, "StepperSnapshot",
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
                        "v, r, z1, beta) (z1 = gamma [rad] or u_R [m/s]), the held "
@@ -683,7 +727,22 @@ Immutable, picklable, compared by value.)doc");
                              n < 6 ? py::none() : py::reinterpret_borrow<py::object>(t[5]));
       }));
 
-  py::class_<PyStepper>(m, "Stepper", kStepperDoc)
+  py::class_<PyStepper>(m, "Stepper", kStepperDoc,
+                        py::custom_type_setup([](PyHeapTypeObject* heap_type) {
+                          // The garbage collector sees the Python controller a Stepper holds
+                          // (see PyStepper); no tp_clear: clearing the controller's side of a
+                          // cycle frees the Stepper, which never holds a dangling pointer.
+                          PyTypeObject* type = &heap_type->ht_type;
+                          type->tp_flags |= Py_TPFLAGS_HAVE_GC;
+                          type->tp_traverse = [](PyObject* self, visitproc visit, void* arg) {
+                            Py_VISIT(Py_TYPE(self));
+                            if (py::detail::is_holder_constructed(self)) {
+                              const auto& s = py::cast<const PyStepper&>(py::handle(self));
+                              Py_VISIT(s.controller_object().ptr());
+                            }
+                            return 0;
+                          };
+                        }))
       .def(py::init([](const VehicleParams& plant, std::shared_ptr<Path> path,
                        std::shared_ptr<Controller> controller, const py::object& initial_error,
                        const py::object& initial_velocity, const py::object& initial_state,

@@ -145,9 +145,14 @@ def field_names(obj: Any) -> List[str]:
         return []
 
 
+@functools.lru_cache(maxsize=None)  # noqa: UP033 (as _signatures)
+def _dataclass_fields(cls: type) -> Tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
 def _children(obj: Any) -> Dict[str, Any]:
     if dataclasses.is_dataclass(obj) and not isinstance(obj, type):
-        return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)}
+        return {name: getattr(obj, name) for name in _dataclass_fields(type(obj))}
     if isinstance(obj, tuple):
         return {str(i): v for i, v in enumerate(obj)}
     if obj is None or isinstance(obj, (bool, int, float, str)):
@@ -203,3 +208,18 @@ def _set_below(obj: Any, rest: str, value: Any, done: str, path: str) -> Any:
     if tail:
         value = _set_below(child, tail, value, f"{done}.{key}" if done else key, path)
     return _with(obj, key, value)
+
+
+def replaced_fields(root: Any, changes: Dict[str, Any]) -> Dict[str, Any]:
+    """The fields of the dataclass ``root`` (a Scenario) with the value at each dotted path
+    of ``changes`` replaced, in order (each object below the top rebuilt, its constructor
+    checking the value), as a dict: the top level is not rebuilt, so its own checks are
+    left to whoever uses the fields (a campaign's metrics-only runs are checked by the run
+    itself)."""
+    fields = _children(root)
+    for path, value in changes.items():
+        key, _, tail = path.partition(".")
+        if key not in fields:
+            _child(root, key, "", path)  # ValueError naming the path and the valid fields
+        fields[key] = _set_below(fields[key], tail, value, key, path) if tail else value
+    return fields
