@@ -26,7 +26,7 @@ endif()
 
 option(AUVTRACK_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(AUVTRACK_BUILD_PYTHON "Build the pybind11 module (set by scikit-build-core)" OFF)
-option(AUVTRACK_BUILD_FMUS "Build the FMI 2.0 FMUs (needs fmpy for the FMI headers)" ON)
+option(AUVTRACK_BUILD_FMUS "Build the FMI 2.0 and 3.0 FMUs (needs fmpy for the FMI headers)" ON)
 option(AUVTRACK_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(AUVTRACK_INSTALL "Install the C++ library, headers and CMake config" ON)
 
