@@ -235,8 +235,10 @@ class SimulationResult:
 
     def _computed(self, derived: Any) -> None:
         # derived.signals() computes once (thread-safe) and returns the same arrays to every
-        # caller, so concurrent first reads set the same values.
-        self.__dict__.update(derived.signals())
+        # caller, so concurrent first reads set the same values. A signal the caller
+        # assigned before the first read is theirs: it is not replaced.
+        for name, values in derived.signals().items():
+            self.__dict__.setdefault(name, values)
         self.__dict__.pop("_derived", None)
 
     def __getstate__(self) -> Dict[str, Any]:

@@ -195,3 +195,18 @@ def test_metrics_only_run_equals_the_metrics_of_the_stored_arrays(case):
     live = at._core.simulate_metrics(PARAMS, kw.pop("path"), kw.pop("controller"), T_END, DT,
                                      initial_error=(0.5, 1.0, 1.0), **kw)
     assert live == pytest.approx(res.metrics(), abs=0, rel=0, nan_ok=True)
+
+
+def test_a_signal_assigned_before_the_first_read_is_kept():
+    # Assigning a derived signal (or the reference) before any derived signal was read
+    # must behave as for a plain attribute: a later first read of another derived
+    # signal computes the rest and leaves the assigned values alone.
+    res, _ = run("look_ahead")
+    mine = np.full(len(res.t), 7.0)
+    res.F_u = mine
+    res.reference = "replaced"
+    _ = res.psi_e  # the first read of a derived signal not assigned
+    assert res.F_u is mine
+    assert res.reference == "replaced"
+    expected, _ = run("look_ahead")
+    np.testing.assert_array_equal(res.F_r, expected.F_r)
