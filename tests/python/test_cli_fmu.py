@@ -72,6 +72,8 @@ def test_check_with_start_values(tmp_path):
     (["fmu", "check", "no-such.fmu"], ["no such FMU file"]),
     (["fmu", "frobnicate"], ["invalid choice"]),
     (["fmu", "export"], ["NAME"]),
+    # the SSP packs the FMI 2.0 FMUs: asking for FMI 3.0 must not silently write FMI 2.0
+    (["fmu", "export", "AUVPlantTracker", "--fmi-version", "3"], ["--fmi-version", "FMI 2.0"]),
 ])
 def test_fmu_usage_errors_exit_2(args, fragments):
     assert_user_error(run(*args), 2, *fragments)

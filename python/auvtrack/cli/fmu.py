@@ -61,7 +61,8 @@ def add_parser(sub: Any) -> argparse.ArgumentParser:
         type=int,
         choices=(2, 3),
         default=2,
-        help="FMI version of the exported FMU (default 2; 3 writes NAME_fmi3.fmu)",
+        help="FMI version of the exported FMU (default 2; 3 writes NAME_fmi3.fmu; "
+        "the SSP AUVPlantTracker holds FMI 2.0 FMUs only)",
     )
     q.set_defaults(func=run_export)
     q = add_command(
@@ -116,6 +117,11 @@ def run_export(args: argparse.Namespace) -> int:
     fmu = _fmu_module()
     try:
         if args.name in (fmu.SSP_NAME, fmu.SSP_NAME + ".ssp"):
+            if args.fmi_version != 2:
+                raise UsageError(
+                    f"--fmi-version: {fmu.SSP_NAME} holds FMI 2.0 FMUs only "
+                    f"(got {args.fmi_version})"
+                )
             written = fmu.export_ssp(args.output)
         else:
             written = fmu.export(args.name, args.output, fmi_version=args.fmi_version)
