@@ -210,3 +210,20 @@ def test_a_signal_assigned_before_the_first_read_is_kept():
     assert res.reference == "replaced"
     expected, _ = run("look_ahead")
     np.testing.assert_array_equal(res.F_r, expected.F_r)
+
+
+@pytest.mark.xfail(strict=True, reason="known defect: the lazy pass re-evaluates the run's "
+                   "Python callables after simulate() returned, so state they read that "
+                   "changed since then changes the result")
+def test_derived_signals_are_what_the_run_felt_even_if_a_python_callable_changes_later():
+    # A callable disturbance reading mutable state (a common pattern: one function, a
+    # parameter changed between runs). The plant felt X_ext = 1 N during the run; the
+    # result must say so, whenever it is first read.
+    amplitude = {"X": 1.0}
+
+    def disturbance(t):
+        return (amplitude["X"], 0.0, 0.0)
+
+    res, _ = run("look_ahead", disturbance=disturbance)
+    amplitude["X"] = 100.0  # e.g. set up the next run of a sweep
+    np.testing.assert_array_equal(res.X_ext, np.ones(len(res.t)))
