@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <sstream>
+#include <type_traits>
 
 namespace auvtrack::fmi {
 
@@ -381,8 +382,17 @@ Status Instance::set_values(unsigned types, const char* function, const unsigned
                             std::size_t n, const T value[]) {
   if (n == 0) return kOK;
   if (!vr || !value) throw CallError(std::string(function) + ": NULL argument");
-  for (std::size_t i = 0; i < n; ++i)  // all or nothing
-    check_settable(variable(vr[i], types, function), static_cast<double>(value[i]), function);
+  for (std::size_t i = 0; i < n; ++i) {  // all or nothing
+    const Variable& v = variable(vr[i], types, function);
+    // An fmi3Int64 (Enumeration) is stored as the Int32 the model reads: a wider value is
+    // refused here rather than narrowed to another number.
+    if constexpr (std::is_same_v<T, std::int64_t>)
+      if (value[i] < INT_MIN || value[i] > INT_MAX)
+        throw Refused(std::string(function) + ": " + v.name + " must be in [" +
+                        std::to_string(INT_MIN) + ", " + std::to_string(INT_MAX) + "] (got " +
+                        std::to_string(value[i]) + ")");
+    check_settable(v, static_cast<double>(value[i]), function);
+  }
   for (std::size_t i = 0; i < n; ++i) {
     // The provisional model of initialization mode follows the inputs too (AUVPlant's
     // initial relative state depends on its current inputs).

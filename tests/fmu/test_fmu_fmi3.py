@@ -204,3 +204,19 @@ def test_documentation_names_the_fmi3_functions(fmus3, name):
     what, variables = html.split("<h2>Variables</h2>")
     assert "FMI 3.0" in what and "fmi3DoStep" in what
     assert "fmi2" not in what  # (the variables table: rtol's description names both)
+
+
+@pytest.mark.parametrize("value", [2**32 + 2, -(2**32) + 2, 2**53 + 1])
+def test_an_int64_beyond_the_int32_range_of_an_enumeration_is_refused_when_set(fmus3, value):
+    # The Enumerations hold Int32 values internally: a wider fmi3Int64 must be refused at
+    # fmi3SetInt64 naming the variable and the value, not wrapped/saturated to another
+    # number (it used to be accepted and reported as -2147483648 at initialization).
+    inst = Instance(fmus3["AUVClosedLoop"])
+    inst.enter_initialization()
+    vr = inst.vr(["controller"])
+    with pytest.raises(FMICallException) as e:
+        inst.fmu.setInt64(vr, [value])
+    assert e.value.status == FMI3_ERROR
+    message = inst.log.messages[-1][2]
+    assert "controller" in message and str(value) in message, message
+    inst.free()
