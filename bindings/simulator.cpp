@@ -207,26 +207,27 @@ class DerivedSignals {
   void set_stepper(std::unique_ptr<ClosedLoopStepper> stepper) { stepper_ = std::move(stepper); }
 
   /// {name: array} of the derived closed-loop signals and "reference": the
-  /// ReferenceTrajectory; the same objects on every call. `self` is this object's Python
-  /// handle (the base of the arrays).
-  py::object signals(const py::object& self) {
+  /// ReferenceTrajectory; the same objects on every call.
+  py::object signals() {
     GuardedMutex::Lock lock = mutex_.lock("SimulationResult", "SimulationResult signals");
     if (cache_) return cache_;
-    if (!block_) {
-      // Not value-initialized: every element is written by compute().
-      std::unique_ptr<double[]> block(new double[rows() * std::size_t(n_)]);
-      {
-        py::gil_scoped_release release;
-        compute(block.get());
-      }
-      block_ = std::move(block);
+    // Not value-initialized: every element is written by compute().
+    std::unique_ptr<double[]> block(new double[rows() * std::size_t(n_)]);
+    {
+      py::gil_scoped_release release;
+      compute(block.get());
     }
+    // The arrays' base owns the block; it is not this object: cache_ holds the arrays, so
+    // a base of this object would be a reference cycle the garbage collector cannot see (a
+    // result whose derived signals were read would never be freed).
+    py::capsule owner(block.get(), [](void* p) { delete[] static_cast<double*>(p); });
+    const double* data = block.release();
     py::dict out, reference;
     for (std::size_t j = 0; j < kDerivedSignals.size(); ++j)
-      out[kSampleFields[kDerivedSignals[j]].name] = view(j, self);
+      out[kSampleFields[kDerivedSignals[j]].name] = view(data, j, owner);
     const std::vector<ReferenceField>& fields = reference_fields();
     for (std::size_t k = 0; k < fields.size(); ++k)
-      reference[fields[k].name] = view(kDerivedSignals.size() + k, self);
+      reference[fields[k].name] = view(data, kDerivedSignals.size() + k, owner);
     out["reference"] = result_class("ReferenceTrajectory")(**reference);
     cache_ = out;
     // The run's state and models are no longer needed (nor, through them, its callables).
@@ -251,9 +252,9 @@ class DerivedSignals {
     }
   }
 
-  py::array_t<double> view(std::size_t row, const py::object& self) const {
-    return py::array_t<double>({n_}, {py::ssize_t(sizeof(double))},
-                               block_.get() + row * std::size_t(n_), self);
+  py::array_t<double> view(const double* block, std::size_t row, const py::object& base) const {
+    return py::array_t<double>({n_}, {py::ssize_t(sizeof(double))}, block + row * std::size_t(n_),
+                               base);
   }
 
   void release_run() {
@@ -268,7 +269,6 @@ class DerivedSignals {
   py::tuple keep_;  ///< the Python objects of the run (path, controller, ...)
   std::unique_ptr<ClosedLoopStepper> stepper_;
   std::vector<double> t_, y_;        ///< the stored grid and integrated vectors (point by point)
-  std::unique_ptr<double[]> block_;  ///< the derived rows, once computed
   py::object cache_;                 ///< the dict of signals(), once built (null before)
   GuardedMutex mutex_;
 };
@@ -563,7 +563,7 @@ Immutable, picklable, compared by value.)doc");
                              "The derived signals of a SimulationResult, computed on first use "
                              "(internal: SimulationResult holds it until then).")
       .def(
-          "signals", [](py::object self) { return self.cast<DerivedSignals&>().signals(self); },
+          "signals", &DerivedSignals::signals,
           "{name: array} of the derived closed-loop signals and 'reference' (the "
           "ReferenceTrajectory); computed once, the same objects on every call.")
       .def("__reduce_ex__", [](const DerivedSignals&, const py::object&) -> py::object {

@@ -227,3 +227,20 @@ def test_derived_signals_are_what_the_run_felt_even_if_a_python_callable_changes
     res, _ = run("look_ahead", disturbance=disturbance)
     amplitude["X"] = 100.0  # e.g. set up the next run of a sweep
     np.testing.assert_array_equal(res.X_ext, np.ones(len(res.t)))
+
+
+def test_a_read_result_is_freed_and_its_arrays_outlive_it():
+    # Reading a derived signal must not tie the result's memory into a reference cycle
+    # the garbage collector cannot see: the compiled object behind the derived arrays is
+    # freed with the result, the arrays a caller kept stay valid.
+    import gc
+    import weakref
+
+    res, _ = run("look_ahead")
+    derived = weakref.ref(res._derived)
+    kept = res.F_u
+    expected = np.array(kept)
+    del res
+    gc.collect()
+    assert derived() is None
+    np.testing.assert_array_equal(kept, expected)
