@@ -195,3 +195,52 @@ def test_metrics_only_run_equals_the_metrics_of_the_stored_arrays(case):
     live = at._core.simulate_metrics(PARAMS, kw.pop("path"), kw.pop("controller"), T_END, DT,
                                      initial_error=(0.5, 1.0, 1.0), **kw)
     assert live == pytest.approx(res.metrics(), abs=0, rel=0, nan_ok=True)
+
+
+def test_a_signal_assigned_before_the_first_read_is_kept():
+    # Assigning a derived signal (or the reference) before any derived signal was read
+    # must behave as for a plain attribute: a later first read of another derived
+    # signal computes the rest and leaves the assigned values alone.
+    res, _ = run("look_ahead")
+    mine = np.full(len(res.t), 7.0)
+    res.F_u = mine
+    res.reference = "replaced"
+    _ = res.psi_e  # the first read of a derived signal not assigned
+    assert res.F_u is mine
+    assert res.reference == "replaced"
+    expected, _ = run("look_ahead")
+    np.testing.assert_array_equal(res.F_r, expected.F_r)
+
+
+@pytest.mark.xfail(strict=True, reason="known defect: the lazy pass re-evaluates the run's "
+                   "Python callables after simulate() returned, so state they read that "
+                   "changed since then changes the result")
+def test_derived_signals_are_what_the_run_felt_even_if_a_python_callable_changes_later():
+    # A callable disturbance reading mutable state (a common pattern: one function, a
+    # parameter changed between runs). The plant felt X_ext = 1 N during the run; the
+    # result must say so, whenever it is first read.
+    amplitude = {"X": 1.0}
+
+    def disturbance(t):
+        return (amplitude["X"], 0.0, 0.0)
+
+    res, _ = run("look_ahead", disturbance=disturbance)
+    amplitude["X"] = 100.0  # e.g. set up the next run of a sweep
+    np.testing.assert_array_equal(res.X_ext, np.ones(len(res.t)))
+
+
+def test_a_read_result_is_freed_and_its_arrays_outlive_it():
+    # Reading a derived signal must not tie the result's memory into a reference cycle
+    # the garbage collector cannot see: the compiled object behind the derived arrays is
+    # freed with the result, the arrays a caller kept stay valid.
+    import gc
+    import weakref
+
+    res, _ = run("look_ahead")
+    derived = weakref.ref(res._derived)
+    kept = res.F_u
+    expected = np.array(kept)
+    del res
+    gc.collect()
+    assert derived() is None
+    np.testing.assert_array_equal(kept, expected)
