@@ -302,8 +302,12 @@ class StateColumns {
   /// path (what its metrics need): only a path with a closest point, since path_error
   /// needs one; a CustomPath is not kept by the result (its derived signals hold it until
   /// they are computed).
+  /// `models`: the run's Python objects; a run that called Python code (a controller,
+  /// path, disturbance or current written in Python) gets its derived signals at once,
+  /// since that code could behave differently later (SimulationResult._from_run).
   py::object result(const SolverStats& stats, const Controller& controller,
-                    const std::shared_ptr<Path>& path, py::object derived) const {
+                    const std::shared_ptr<Path>& path, py::object derived,
+                    const py::tuple& models) const {
     using namespace py::literals;
     block_.require_complete();
     py::dict signals, internal;
@@ -316,7 +320,7 @@ class StateColumns {
                            "lookahead"_a = point_lookahead(controller),
                            "F_u_max"_a = controller.limits().F_u_max,
                            "F_r_max"_a = controller.limits().F_r_max, "path"_a = metrics_path(path),
-                           "theta_names"_a = theta_names(controller));
+                           "theta_names"_a = theta_names(controller), "models"_a = models);
   }
 
  private:
@@ -586,9 +590,9 @@ Immutable, picklable, compared by value.)doc");
                                current, known_current);
         const py::ssize_t n = static_cast<py::ssize_t>(time_grid_size(a.setup.t0, t_end, dt));
         StateColumns columns(n, a.controller->state_names());
+        const py::tuple models = py::make_tuple(path, controller, disturbance, current, known_current);
         auto derived = std::make_unique<DerivedSignals>(
-            n, ClosedLoopStepper::kSize + a.controller->state_size(),
-            py::make_tuple(path, controller, disturbance, current, known_current));
+            n, ClosedLoopStepper::kSize + a.controller->state_size(), models);
         std::unique_ptr<ClosedLoopStepper> stepper;
         {
           py::gil_scoped_release release;
@@ -601,7 +605,7 @@ Immutable, picklable, compared by value.)doc");
         }
         const SolverStats stats = stepper->stats();
         derived->set_stepper(std::move(stepper));
-        return columns.result(stats, *a.controller, path, py::cast(std::move(derived)));
+        return columns.result(stats, *a.controller, path, py::cast(std::move(derived)), models);
       },
       kSimulateDoc);
 

@@ -21,6 +21,8 @@ wrapped to (-pi, pi].
 
 from __future__ import annotations
 
+import functools
+
 from typing import Any, Dict, Mapping, Optional, Tuple, Union
 
 import numpy as np
@@ -100,6 +102,34 @@ class ReferenceTrajectory:
 
     def __repr__(self) -> str:
         return _grid_repr("ReferenceTrajectory", self.t)
+
+
+def _calls_python(models: Any) -> bool:
+    """Whether a run's models (path, controller, disturbance, currents) include code
+    written in Python: a callable, a CustomPath or CustomCurrent, a Disturbance with a
+    callable part, or an instance of a Python subclass of a compiled model."""
+    for obj in models:
+        if obj is None or isinstance(obj, (int, float, str, bytes, np.ndarray)):
+            continue
+        if isinstance(obj, (tuple, list)):
+            if _calls_python(obj):
+                return True
+            continue
+        if isinstance(obj, (_core.CustomPath, _core.CustomCurrent)):
+            return True
+        if isinstance(obj, _core.Disturbance):
+            if _calls_python((obj.body, obj.inertial)):
+                return True
+            continue
+        if type(obj) not in _compiled_types() or callable(obj):
+            return True
+    return False
+
+
+@functools.lru_cache(maxsize=None)
+def _compiled_types() -> frozenset:
+    """The classes of the compiled module (their instances run no Python code)."""
+    return frozenset(v for v in vars(_core).values() if isinstance(v, type))
 
 
 class SimulationResult:
@@ -222,6 +252,10 @@ class SimulationResult:
             self.path = meta["path"]
         if meta.get("theta_names"):
             self.theta_names = tuple(str(n) for n in meta["theta_names"])
+        if _calls_python(meta.get("models", ())):
+            # Python code may answer differently later (state it reads can change after
+            # the run): the signals are computed now, from the code the run called.
+            self._computed(derived)
         return self
 
     def __getattr__(self, name: str) -> Any:

@@ -88,7 +88,9 @@ def eager(res, args):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_derived_signals_equal_the_per_point_evaluation(case):
     res, args = run(case)
-    assert "_derived" in res.__dict__ and "F_u" not in res.__dict__  # not computed yet
+    # Not computed yet, unless the run called Python code (then computed at once).
+    python = case in ("python", "python_states", "callable_disturbance", "custom_path")
+    assert ("_derived" in res.__dict__ and "F_u" not in res.__dict__) is not python
     signals, ref = eager(res, args)
     for n in DERIVED:
         np.testing.assert_array_equal(getattr(res, n), signals[n], err_msg=n)
@@ -113,16 +115,10 @@ def test_every_attribute_table_and_metrics_unchanged_by_the_order_of_reads():
 
 
 def test_first_read_from_two_threads_computes_once():
-    calls = []
-    lock = threading.Lock()
-
-    def counted(t):
-        with lock:
-            calls.append(t)
-        return gust(t)
-
-    res, _ = run("python", disturbance=counted)
-    before = len(calls)
+    # Compiled models only (a run calling Python code is computed at once, below): the
+    # two racing first reads get the same arrays, from one pass.
+    res, _ = run("look_ahead", disturbance=(1.0, -2.0, 0.5))
+    assert "_derived" in res.__dict__
     barrier = threading.Barrier(2)
     got = [None, None]
 
@@ -135,35 +131,54 @@ def test_first_read_from_two_threads_computes_once():
         th.start()
     for th in threads:
         th.join()
-    assert len(calls) - before == len(res.t)  # one pass over the grid, not two
     assert got[0] is res.X_ext and got[1] is res.reference
+    np.testing.assert_array_equal(res.X_ext, np.full(len(res.t), 1.0))
+
+
+def test_a_run_calling_python_code_has_its_signals_at_once():
+    calls = []
+
+    def counted(t):
+        calls.append(t)
+        return gust(t)
+
+    res, _ = run("python", disturbance=counted)
+    assert "_derived" not in res.__dict__  # computed before simulate() returned
+    after_run = len(calls)
+    assert calls[-len(res.t):] == list(res.t)  # the pass over the grid came last
     np.testing.assert_array_equal(res.X_ext, [gust(t)[0] for t in res.t])
+    assert len(calls) == after_run  # reading calls nothing more
 
 
-def test_an_error_of_the_lazy_pass_surfaces_and_a_later_read_retries():
-    failing = {"on": False}
+def test_an_error_of_the_derived_pass_surfaces_from_simulate():
+    # The pass over the grid follows the integration: a disturbance that fails only there
+    # (on its call after the integration's last) makes simulate() raise its error.
+    calls = []
+
+    def counting(t):
+        calls.append(t)
+        return gust(t)
+
+    res, _ = run("look_ahead", disturbance=counting)
+    in_integration = len(calls) - len(res.t)
+    state = {"n": 0}
 
     def disturbance(t):
-        if failing["on"]:
+        state["n"] += 1
+        if state["n"] > in_integration:
             raise ZeroDivisionError("disturbance failed")
         return gust(t)
 
-    res, _ = run("look_ahead", disturbance=disturbance)
-    failing["on"] = True
     with pytest.raises(ZeroDivisionError, match="disturbance failed"):
-        _ = res.F_u
-    with pytest.raises(ZeroDivisionError):
-        _ = res.reference
-    failing["on"] = False
-    np.testing.assert_array_equal(res.X_ext, [gust(t)[0] for t in res.t])
+        run("look_ahead", disturbance=disturbance)
 
     def non_finite(t):
-        return (float("nan"), 0.0, 0.0) if failing["on"] else (0.0, 0.0, 0.0)
+        state["n"] += 1
+        return (float("nan"), 0.0, 0.0) if state["n"] > in_integration else gust(t)
 
-    res, _ = run("look_ahead", disturbance=non_finite)
-    failing["on"] = True
+    state["n"] = 0
     with pytest.raises(ValueError, match="disturbance"):
-        _ = res.errors
+        run("look_ahead", disturbance=non_finite)
 
 
 def test_unknown_attributes_still_raise_attribute_error():
@@ -212,9 +227,6 @@ def test_a_signal_assigned_before_the_first_read_is_kept():
     np.testing.assert_array_equal(res.F_r, expected.F_r)
 
 
-@pytest.mark.xfail(strict=True, reason="known defect: the lazy pass re-evaluates the run's "
-                   "Python callables after simulate() returned, so state they read that "
-                   "changed since then changes the result")
 def test_derived_signals_are_what_the_run_felt_even_if_a_python_callable_changes_later():
     # A callable disturbance reading mutable state (a common pattern: one function, a
     # parameter changed between runs). The plant felt X_ext = 1 N during the run; the
