@@ -267,6 +267,10 @@ void require_same_controller(const std::vector<std::string>& saved, const Contro
 }
 }  // namespace
 
+namespace {
+double path_end_time(const PathPtr& path);
+}  // namespace
+
 ClosedLoopStepper::ClosedLoopStepper(const VehicleParams& plant, PathPtr path,
                                      ControllerPtr controller, const InitialCondition& initial,
                                      const SimulationSetup& setup, const Disturbance& disturbance)
@@ -291,6 +295,8 @@ ClosedLoopStepper::ClosedLoopStepper(const VehicleParams& plant, PathPtr path,
       kSize + n_c, [this](double t, const double* y, double* ydot) { rhs(t, y, ydot); },
       setup.solver);
   integrator_->reset(t_, y_.data());
+  path_end_ = path_end_time(reference_.path());
+  next_ = y_;
 }
 
 ClosedLoopStepper::~ClosedLoopStepper() = default;
@@ -394,13 +400,19 @@ double path_end_time(const PathPtr& path) {
   return Integrator::kNoStopTime;
 }
 
-/// InvalidArgument(name) when t [s] is past the end of an open WaypointPath.
-void require_within_path(const char* name, double t, const PathPtr& path) {
-  if (t > path_end_time(path))
+/// InvalidArgument(name) when t [s] is past `end`, path_end_time(path) of an open
+/// WaypointPath.
+void require_before_end(const char* name, double t, double end, const PathPtr& path) {
+  if (t > end)
     throw InvalidArgument(
         name, "must be <= " + detail::exact(dynamic_cast<const WaypointPath&>(*path).duration()) +
                   " s, the duration of the open WaypointPath (it ends at its last waypoint; got " +
                   detail::exact(t) + ")");
+}
+
+/// InvalidArgument(name) when t [s] is past the end of an open WaypointPath.
+void require_within_path(const char* name, double t, const PathPtr& path) {
+  require_before_end(name, t, path_end_time(path), path);
 }
 
 /// The reference part of a stepper's state: the ReferenceState at `offset` of y.
@@ -417,13 +429,17 @@ struct ReferencePart {
 /// an infeasible reference (u_R -> 0: r_R, r_R' and the forces grow without bound) the
 /// integration can stall before the reference state reaches the infeasible set. On any
 /// exception time and state stay as they were.
+/// `scratch`, when given, holds the new state before the commit (no vector allocated per
+/// call); it must be sized like y.
 template <class V>
 void advance_and_commit(Integrator& integrator, double t, double stop_time, double& time, V& y,
-                        const ReferencePart& reference) {
+                        const ReferencePart& reference, V* scratch = nullptr) {
   if (t > stop_time)
     throw InvalidArgument("t", "must be <= the stop time " + detail::exact(stop_time) + " (got " +
                                    detail::exact(t) + ")");
-  V next = y;  // sized like y
+  V local;
+  if (!scratch) local = y;  // sized like y
+  V& next = scratch ? *scratch : local;
   try {
     integrator.advance(t, next.data(), stop_time);
   } catch (const SolverError& e) {
@@ -442,9 +458,9 @@ void advance_and_commit(Integrator& integrator, double t, double stop_time, doub
 void ClosedLoopStepper::set_stop_time(double t_stop) { stop_time_ = checked_stop_time(t_stop, t_); }
 
 void ClosedLoopStepper::advance_to(double t) {
-  require_within_path("t", t, reference_.path());
-  advance_and_commit(*integrator_, t, std::min(stop_time_, path_end_time(reference_.path())), t_,
-                     y_, ReferencePart{&reference_, 6});
+  require_before_end("t", t, path_end_, reference_.path());
+  advance_and_commit(*integrator_, t, std::min(stop_time_, path_end_), t_, y_,
+                     ReferencePart{&reference_, 6}, &next_);
 }
 
 void ClosedLoopStepper::set_disturbance(const Disturbance& d) {

@@ -305,6 +305,9 @@ class ClosedLoopStepper {
   double t_ = 0;
   double stop_time_ = Integrator::kNoStopTime;
   Eigen::VectorXd y_;  ///< (x, y, psi, u_r, v_r, r, z1, beta, xc)
+  /// The path's end time [s] (an open WaypointPath's; else no end): fixed with the path.
+  double path_end_ = Integrator::kNoStopTime;
+  Eigen::VectorXd next_;  ///< advance_to's scratch vector (sized like y_)
 };
 
 /// Batch simulation on the grid t0, t0 + dt, ..., t_end (time_grid()).
