@@ -268,8 +268,8 @@ class DerivedSignals {
   std::size_t size_;
   py::tuple keep_;  ///< the Python objects of the run (path, controller, ...)
   std::unique_ptr<ClosedLoopStepper> stepper_;
-  std::vector<double> t_, y_;        ///< the stored grid and integrated vectors (point by point)
-  py::object cache_;                 ///< the dict of signals(), once built (null before)
+  std::vector<double> t_, y_;  ///< the stored grid and integrated vectors (point by point)
+  py::object cache_;           ///< the dict of signals(), once built (null before)
   GuardedMutex mutex_;
 };
 
@@ -566,10 +566,9 @@ Immutable, picklable, compared by value.)doc");
   py::class_<DerivedSignals>(m, "_DerivedSignals",
                              "The derived signals of a SimulationResult, computed on first use "
                              "(internal: SimulationResult holds it until then).")
-      .def(
-          "signals", &DerivedSignals::signals,
-          "{name: array} of the derived closed-loop signals and 'reference' (the "
-          "ReferenceTrajectory); computed once, the same objects on every call.")
+      .def("signals", &DerivedSignals::signals,
+           "{name: array} of the derived closed-loop signals and 'reference' (the "
+           "ReferenceTrajectory); computed once, the same objects on every call.")
       .def("__reduce_ex__", [](const DerivedSignals&, const py::object&) -> py::object {
         throw py::type_error(
             "_DerivedSignals cannot be pickled (SimulationResult pickles its "
@@ -590,7 +589,8 @@ Immutable, picklable, compared by value.)doc");
                                current, known_current);
         const py::ssize_t n = static_cast<py::ssize_t>(time_grid_size(a.setup.t0, t_end, dt));
         StateColumns columns(n, a.controller->state_names());
-        const py::tuple models = py::make_tuple(path, controller, disturbance, current, known_current);
+        const py::tuple models =
+            py::make_tuple(path, controller, disturbance, current, known_current);
         auto derived = std::make_unique<DerivedSignals>(
             n, ClosedLoopStepper::kSize + a.controller->state_size(), models);
         std::unique_ptr<ClosedLoopStepper> stepper;

@@ -389,8 +389,8 @@ Status Instance::set_values(unsigned types, const char* function, const unsigned
     if constexpr (std::is_same_v<T, std::int64_t>)
       if (value[i] < INT_MIN || value[i] > INT_MAX)
         throw Refused(std::string(function) + ": " + v.name + " must be in [" +
-                        std::to_string(INT_MIN) + ", " + std::to_string(INT_MAX) + "] (got " +
-                        std::to_string(value[i]) + ")");
+                      std::to_string(INT_MIN) + ", " + std::to_string(INT_MAX) + "] (got " +
+                      std::to_string(value[i]) + ")");
     check_settable(v, static_cast<double>(value[i]), function);
   }
   for (std::size_t i = 0; i < n; ++i) {

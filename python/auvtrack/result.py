@@ -22,7 +22,6 @@ wrapped to (-pi, pi].
 from __future__ import annotations
 
 import functools
-
 from typing import Any, Dict, Mapping, Optional, Tuple, Union
 
 import numpy as np
@@ -126,7 +125,7 @@ def _calls_python(models: Any) -> bool:
     return False
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _compiled_types() -> frozenset:
     """The classes of the compiled module (their instances run no Python code)."""
     return frozenset(v for v in vars(_core).values() if isinstance(v, type))
