@@ -139,8 +139,10 @@ class SimulationResult:
     time, state, relative velocities and controller states are stored while it
     integrates, the other signals and ``reference`` are computed from them, once, when
     one of them is first read; until then the result holds the run's path, controller,
-    disturbance and currents, and an error a Python callback raises in that computation
-    is raised by the read):
+    disturbance and currents. A run that called Python code (a Python controller, a
+    callable disturbance or current, a CustomPath) has them computed before
+    :func:`simulate` returns, so an error that code raises there is raised by
+    :func:`simulate`):
 
     * ``t`` [s]; state ``x, y`` [m], ``psi`` [rad, continuous], ``u, v`` [m/s], ``r``
       [rad/s]; controller output ``F_u`` [N], ``F_r`` [N m];
