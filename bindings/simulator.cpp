@@ -514,6 +514,28 @@ reference, errors and disturbance describe the current time; set_disturbance() c
 the disturbance from now on; save() / restore() roll back (restore reinitializes the
 solver, so a re-run reproduces the original to the solver tolerance).)doc";
 
+/// simulate_metrics()'s arguments, parsed and checked, as one run (simulate_metrics runs it
+/// at once; _batch_run hands it to _run_batch, bindings/batch.cpp, to run with a chunk).
+BatchRun metrics_run(const VehicleParams& plant, std::shared_ptr<Path> path,
+                     std::shared_ptr<Controller> controller, double t_end, double dt,
+                     const py::object& initial_error, const py::object& initial_velocity,
+                     const py::object& initial_state, const py::object& disturbance, double rtol,
+                     double atol, const std::string& method, const std::string& formulation,
+                     double t0, std::optional<double> gamma0, std::optional<double> u_R0,
+                     const py::object& current, const py::object& known_current,
+                     const py::object& window, const py::object& band,
+                     std::optional<double> lookahead) {
+  const ClosedLoopArgs a(path, controller, initial_error, initial_velocity, initial_state,
+                         disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0, current,
+                         known_current);
+  const Controller& c = *a.controller;
+  BatchRun run{plant, a.path, a.controller, t_end, dt, a.initial, a.setup, a.disturbance, {}};
+  run.metrics = metrics_options(window, band,
+                                lookahead.value_or(point_lookahead(c).value_or(kDefaultLookahead)),
+                                c.limits(), a.path);
+  return run;
+}
+
 }  // namespace
 
 void bind_simulator(py::module_& m) {
@@ -619,21 +641,18 @@ Immutable, picklable, compared by value.)doc");
          std::optional<double> gamma0, std::optional<double> u_R0, const py::object& current,
          const py::object& known_current, const py::object& window, const py::object& band,
          std::optional<double> lookahead) {
-        const ClosedLoopArgs a(path, controller, initial_error, initial_velocity, initial_state,
-                               disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0,
-                               current, known_current);
-        const Controller& c = *a.controller;
-        const MetricsOptions o = metrics_options(
-            window, band, lookahead.value_or(point_lookahead(c).value_or(kDefaultLookahead)),
-            c.limits(), a.path);
+        const BatchRun r =
+            metrics_run(plant, path, controller, t_end, dt, initial_error, initial_velocity,
+                        initial_state, disturbance, rtol, atol, method, formulation, t0, gamma0,
+                        u_R0, current, known_current, window, band, lookahead);
         MetricsRun run;
         {
           py::gil_scoped_release release;
           InterruptPoll interrupts;
           py::ssize_t i = 0;
-          run =
-              simulate_metrics(plant, a.path, a.controller, t_end, dt, o, a.initial, a.setup,
-                               a.disturbance, [&interrupts, &i](double) { interrupts.point(i++); });
+          run = simulate_metrics(r.plant, r.path, r.controller, r.t_end, r.dt, *r.metrics,
+                                 r.initial, r.setup, r.disturbance,
+                                 [&interrupts, &i](double) { interrupts.point(i++); });
         }
         return metrics_dict(run.metrics);
       },
@@ -641,29 +660,10 @@ Immutable, picklable, compared by value.)doc");
 
   // One run of a campaign chunk (bindings/batch.cpp runs a list of them with the GIL
   // released): simulate_metrics()'s arguments parsed as simulate_metrics() parses them.
-  def_closed_loop(
-      m, "_batch_run",
-      [](const VehicleParams& plant, std::shared_ptr<Path> path,
-         std::shared_ptr<Controller> controller, double t_end, double dt,
-         const py::object& initial_error, const py::object& initial_velocity,
-         const py::object& initial_state, const py::object& disturbance, double rtol, double atol,
-         const std::string& method, const std::string& formulation, double t0,
-         std::optional<double> gamma0, std::optional<double> u_R0, const py::object& current,
-         const py::object& known_current, const py::object& window, const py::object& band,
-         std::optional<double> lookahead) {
-        const ClosedLoopArgs a(path, controller, initial_error, initial_velocity, initial_state,
-                               disturbance, rtol, atol, method, formulation, t0, gamma0, u_R0,
-                               current, known_current);
-        const Controller& c = *a.controller;
-        BatchRun run{plant, a.path, a.controller, t_end, dt, a.initial, a.setup, a.disturbance, {}};
-        run.metrics = metrics_options(
-            window, band, lookahead.value_or(point_lookahead(c).value_or(kDefaultLookahead)),
-            c.limits(), a.path);
-        return run;
-      },
-      "_batch_run(...) -> _BatchRun: simulate_metrics()'s arguments as one run of "
-      "_run_batch() (parsed and checked now; t_end, dt and the window when it runs).",
-      "window"_a = py::none(), "band"_a = 0.01, "lookahead"_a = py::none());
+  def_closed_loop(m, "_batch_run", metrics_run,
+                  "_batch_run(...) -> _BatchRun: simulate_metrics()'s arguments as one run of "
+                  "_run_batch() (parsed and checked now; t_end, dt and the window when it runs).",
+                  "window"_a = py::none(), "band"_a = 0.01, "lookahead"_a = py::none());
 
   py::class_<Snapshot>(m, "StepperSnapshot",
                        "A saved Stepper state: time t [s], the stacked state y = (x, y, psi, u, "
