@@ -21,9 +21,11 @@ timed part, which favours the peers: auvtrack's time includes it).
 
 Two output levels are timed:
 
-* ``states``: the 8 integrated states ``x, y, psi, u, v, r, gamma, beta`` on the
-  6001-point grid, as numpy arrays (auvtrack: ``simulate(...)`` then reading ``x ... r``
-  and ``reference.gamma``, ``reference.beta``);
+* ``states``: the vehicle's trajectory ``x, y, psi, u, v, r`` on the 6001-point grid, as
+  numpy arrays (auvtrack: ``simulate(...)`` then reading ``x ... r``; the peers return
+  their 8 integrated states, these six and the reference's ``gamma, beta``, as one array,
+  at no extra cost to them; auvtrack delivers ``gamma`` and ``beta`` with the reference,
+  i.e. at the full level);
 * ``full``: the states plus the derived signals: the 22 reference fields, the forces
   ``F_u, F_r`` and the errors ``x_e ... r_e`` (``psi_e`` wrapped), i.e. 30 signals
   (auvtrack: ``simulate(...)`` then reading every signal of the result and of its
@@ -251,9 +253,9 @@ class Result:
 
 
 def auvtrack_states(res) -> Dict[str, np.ndarray]:
-    ref = res.reference
-    return {"x": res.x, "y": res.y, "psi": res.psi, "u": res.u, "v": res.v, "r": res.r,
-            "gamma": ref.gamma, "beta": ref.beta}
+    # The vehicle's states only: reading the reference (gamma, beta) computes the derived
+    # signals, which is the full level.
+    return {"x": res.x, "y": res.y, "psi": res.psi, "u": res.u, "v": res.v, "r": res.r}
 
 
 def auvtrack_full(res) -> Dict[str, np.ndarray]:

@@ -73,7 +73,10 @@ struct Integrator::Impl {
   bool initialized = false;
   double tstop = kNoStopTime;  // the stop time active in CVODE
   bool failed = false;         // the last advance failed: CVODE's state is past t_
-  std::exception_ptr pending;  // exception thrown by the right-hand side
+  // CVODE's internal time t_n after its last step (the end of the step its interpolant
+  // covers); -inf until the first step after a (re)start.
+  double t_n = -std::numeric_limits<double>::infinity();
+  std::exception_ptr pending;                       // exception thrown by the right-hand side
   std::unique_ptr<InfeasibleReference> infeasible;  // last one seen during this advance
   // The bracket of a path-caused infeasibility during this advance: the latest time the
   // right-hand side succeeded at, and the earliest later time the path failed at.
@@ -206,6 +209,7 @@ void Integrator::reset(double t0, const double* y0) {
   // After a (re)start the stop time is set again by the next advance (NaN equals nothing):
   // one left from before may lie behind the new start time.
   impl_->tstop = std::numeric_limits<double>::quiet_NaN();
+  impl_->t_n = -std::numeric_limits<double>::infinity();
   void* mem = impl_->mem;
   if (!impl_->initialized) {
     check(CVodeInit(mem, &Impl::trampoline, t0, impl_->y), "CVodeInit", t0);
@@ -256,6 +260,16 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
     check(CVodeSetStopTime(impl_->mem, stop_time), "CVodeSetStopTime", t_);
     impl_->tstop = stop_time;
   }
+  if (tout <= impl_->t_n) {
+    // The output lies in the step CVODE last took: its interpolant gives it without
+    // entering the solver. CVode() in CV_NORMAL mode answers such a tout with the same
+    // CVodeGetDky call (its first test), so the values are the same to the bit.
+    check(CVodeGetDky(impl_->mem, tout, 0, impl_->y), "CVodeGetDky", tout);
+    t_ = tout;
+    const double* yp = N_VGetArrayPointer(impl_->y);
+    for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = yp[i];
+    return;
+  }
   sunrealtype tret = t_;
   impl_->pending = nullptr;
   impl_->infeasible.reset();
@@ -281,6 +295,8 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
                                 impl_->infeasible->cause());
     throw SolverError(flag, flag_name_of(flag), double(tcur), impl_->last_message);
   }
+  sunrealtype t_n = tret;
+  if (CVodeGetCurrentTime(impl_->mem, &t_n) == CV_SUCCESS) impl_->t_n = t_n;
   t_ = tout;
   const double* yp = N_VGetArrayPointer(impl_->y);
   for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = yp[i];
