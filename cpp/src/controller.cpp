@@ -1,6 +1,8 @@
 #include <auvtrack/controller.hpp>
 #include <auvtrack/errors.hpp>
 
+#include "angle.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -8,7 +10,7 @@
 namespace auvtrack {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using detail::kPi;
 
 template <int N>
 void require_gains(const char* name, const Eigen::Matrix<double, N, 1>& g) {
@@ -34,11 +36,7 @@ std::string gains(const Eigen::Matrix<double, N, 1>& g) {
 
 namespace {
 /// wrap_angle without the argument check (NaN in, NaN out): the callers check results.
-double wrap(double a) {
-  double w = std::remainder(a, 2.0 * kPi);  // [-pi, pi]
-  if (w <= -kPi) w += 2.0 * kPi;
-  return w;
-}
+double wrap(double a) { return detail::wrap_pi(a); }
 
 /// The reference fields a controller or tracking_errors() reads, named for messages.
 struct RefField {

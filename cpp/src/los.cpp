@@ -1,6 +1,8 @@
 #include <auvtrack/errors.hpp>
 #include <auvtrack/los.hpp>
 
+#include "angle.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -8,14 +10,10 @@
 namespace auvtrack {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using detail::kPi;
 
 /// Angle to (-pi, pi] (the arguments here are finite).
-double wrap(double a) {
-  double w = std::remainder(a, 2.0 * kPi);
-  if (w <= -kPi) w += 2.0 * kPi;
-  return w;
-}
+double wrap(double a) { return detail::wrap_pi(a); }
 
 /// The smallest guarded closest-point denominator, as a fraction of |c'|^2.
 constexpr double kMinDenominator = 0.1;

@@ -2,6 +2,8 @@
 #include <auvtrack/reference.hpp>
 #include <auvtrack/simulator.hpp>  // time_grid
 
+#include "angle.hpp"
+
 #include <cmath>
 #include <sstream>
 #include <type_traits>
@@ -9,7 +11,7 @@
 namespace auvtrack {
 
 namespace {
-constexpr double kPi = 3.14159265358979323846;
+using detail::kPi;
 
 /// sigma of the paper formulation: +1 for omega <= 0 (clockwise, v_R > 0), -1 for omega > 0.
 double sigma_of(double omega) { return omega > 0.0 ? -1.0 : 1.0; }
@@ -30,7 +32,7 @@ std::string num(double x) {
 /// its speed v_P passed through zero since the last evaluation (v_P = |(x', y')| never shows
 /// the zero itself unless it is hit exactly).
 double path_direction(const PathDerivatives& W, double beta, double t, bool over_water) {
-  const double d = std::remainder(std::atan2(W(1, 1), W(0, 1)) - beta, 2.0 * kPi);
+  const double d = detail::remainder_2pi(std::atan2(W(1, 1), W(0, 1)) - beta);
   if (!(std::abs(d) < 0.5 * kPi))
     throw InfeasibleReference(t,
                               over_water ? "the path velocity over the water (x_R', y_R') - V_c "

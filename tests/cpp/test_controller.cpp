@@ -4,6 +4,10 @@
 #include "checked_values.hpp"
 #include "test_helpers.hpp"
 
+#include <cmath>
+#include <cstring>
+#include <vector>
+
 using namespace auvtrack;
 using namespace auvtrack_test;
 
@@ -209,6 +213,28 @@ TEST(Angles, WrapAngleToHalfOpenInterval) {
     EXPECT_GT(w, -M_PI);
     EXPECT_LE(w, M_PI);
     EXPECT_NEAR(std::remainder(w - a, 2 * M_PI), 0.0, 1e-13);
+  }
+}
+
+// wrap_angle skips the library remainder for |a| <= pi, where its result is a itself: the
+// values must be those of the full formula, bit for bit, on both sides of every boundary.
+TEST(Angles, WrapAngleEqualsTheRemainderFormulaBitForBit) {
+  const auto formula = [](double a) {
+    double w = std::remainder(a, 2.0 * M_PI);
+    if (w <= -M_PI) w += 2.0 * M_PI;
+    return w;
+  };
+  std::vector<double> angles = {0.0, -0.0, 1e-300, -1e-300, 1e10, -1e10, 1e300};
+  for (double b : {M_PI, 2 * M_PI, 3 * M_PI, 1001 * M_PI})
+    for (double s : {1.0, -1.0}) {
+      double a = s * b;
+      for (int k = 0; k < 3; ++k) a = std::nextafter(a, 0.0);
+      for (int k = 0; k < 7; ++k, a = std::nextafter(a, s * 1e308)) angles.push_back(a);
+    }
+  for (double a = -20.0; a <= 20.0; a += 0.013) angles.push_back(a);
+  for (double a : angles) {
+    const double w = wrap_angle(a), f = formula(a);
+    EXPECT_EQ(std::memcmp(&w, &f, sizeof w), 0) << std::hexfloat << a << ": " << w << " vs " << f;
   }
 }
 
