@@ -216,8 +216,8 @@ TEST(Angles, WrapAngleToHalfOpenInterval) {
   }
 }
 
-// wrap_angle skips the library remainder for |a| <= pi, where its result is a itself: the
-// values must be those of the full formula, bit for bit, on both sides of every boundary.
+// wrap_angle replaces the library remainder by exact steps for |a| < 3 pi: the values must
+// be those of the full formula, bit for bit, on both sides of every boundary.
 TEST(Angles, WrapAngleEqualsTheRemainderFormulaBitForBit) {
   const auto formula = [](double a) {
     double w = std::remainder(a, 2.0 * M_PI);
@@ -231,6 +231,11 @@ TEST(Angles, WrapAngleEqualsTheRemainderFormulaBitForBit) {
       for (int k = 0; k < 3; ++k) a = std::nextafter(a, 0.0);
       for (int k = 0; k < 7; ++k, a = std::nextafter(a, s * 1e308)) angles.push_back(a);
     }
+  for (double b : {9.42, -9.42}) {  // where the exact +-2 pi step hands over to the library
+    double a = b;
+    for (int k = 0; k < 3; ++k) a = std::nextafter(a, 0.0);
+    for (int k = 0; k < 7; ++k, a = std::nextafter(a, b * 1e300)) angles.push_back(a);
+  }
   for (double a = -20.0; a <= 20.0; a += 0.013) angles.push_back(a);
   for (double a : angles) {
     const double w = wrap_angle(a), f = formula(a);
