@@ -33,8 +33,8 @@ Controllers (one set of actuator limits for all):
   the LOS look-ahead distance of 5 m: turns this vehicle can fly.
 
 It prints the vehicle's limits against the path's demands, a table of metrics per
-controller (auvtrack.metrics keys, plus the final closest-point position s_final and
-the RMS distance to the path, both from path.closest_point), and the cross-track
+controller (auvtrack.metrics keys, path_error_rms the RMS distance to the path, plus the
+final closest-point position s_final from path.closest_point), and the cross-track
 distance to the path at the end of each leg (its mean over the 10 m of leg before the
 last 5 m). It writes one figure: the tracks over the path with the waypoints and the
 current marked.
@@ -60,11 +60,11 @@ F_U_MAX, F_R_MAX = missions.F_U_MAX, missions.F_R_MAX  # [N], [N m]
 DT = 1.0  # [s] output grid
 LEG_END_WINDOW = (15.0, 5.0)  # [m] before a leg's end: the cross-track averaged there
 
-#: The metrics keys in the table, with the example's own two columns first.
-COLUMNS = ("s_final", "distance_rms", "cross_track_rms", "cross_track_max", "e_p_rms",
+#: The metrics keys in the table, with the example's own column first.
+COLUMNS = ("s_final", "path_error_rms", "cross_track_rms", "cross_track_max", "e_p_rms",
            "along_track_final", "F_u_abs_int", "F_r_abs_int", "F_u_peak", "F_r_peak",
            "F_u_saturated_fraction", "F_r_saturated_fraction")
-UNITS = {"s_final": "m", "distance_rms": "m", **at.METRIC_UNITS}
+UNITS = {"s_final": "m", **at.METRIC_UNITS}
 
 
 def lawnmower_waypoints():
@@ -124,7 +124,6 @@ def run(dt=DT):
         s, distance = follow_closest_point(path, res)
         m = res.metrics()
         m["s_final"] = s[-1]
-        m["distance_rms"] = float(np.sqrt(np.mean(distance**2)))
         results[name] = res
         rows[name] = {key: m[key] for key in COLUMNS}
         legs[name] = leg_end_cross_track(path, leg_ends, s, distance)

@@ -89,12 +89,22 @@ def test_python_lawnmower_example(tmp_path, capsys):
         # 10 % faster than the path less what the turns cost: ahead of the reference and
         # past the path's end, so the reference-point metrics mix the geometry of legs
         assert table.loc[name, "along_track_final"] > 10.0, name
-        assert table.loc[name, "cross_track_rms"] > 1.5 * table.loc[name, "distance_rms"], name
+        assert table.loc[name, "cross_track_rms"] > 1.5 * table.loc[name, "path_error_rms"], name
     # The look-ahead controller is on schedule (its along-track error is millimetres), so
     # the reference point is the closest point and its cross-track is the path distance.
     assert abs(table.loc["look-ahead", "along_track_final"]) < 0.01
     assert table.loc["look-ahead", "cross_track_rms"] == pytest.approx(
-        table.loc["look-ahead", "distance_rms"], abs=0.01)
+        table.loc["look-ahead", "path_error_rms"], abs=0.01)
+    # path_error_rms is the RMS (trapezoid rule) of the distance the example follows with
+    # closest_point from point to point; the LOS family's runs end beyond the path's end.
+    # Both are the same closest point of the same samples, to rounding (1e-12 m).
+    for name in names:
+        res = results[name]
+        _, distance = lawnmower.follow_closest_point(path, res)
+        t = np.asarray(res.t)
+        ise = float(np.sum(0.5 * (distance[1:] ** 2 + distance[:-1] ** 2) * np.diff(t)))
+        assert table.loc[name, "path_error_rms"] == pytest.approx(
+            math.sqrt(ise / t[-1]), rel=1e-9, abs=1e-12), name
 
     # The gains ask for forces the thrusters can give: below the limits everywhere.
     assert (table["F_u_peak"] < lawnmower.F_U_MAX).all()

@@ -131,6 +131,30 @@ def test_lawnmower_mission_is_completed(params):
             assert np.min(np.hypot(res.x - x, res.y - y)) < 2.5, (mode, x, y)
 
 
+def test_anti_windup_holds_the_integrals_while_the_forces_are_saturated(params, line):
+    """F_u_max = 20 N gives a top speed of 0.216 m/s (Xu u + Xuu u|u| = 20 N), below
+    U_d = 0.3 m/s: F_u sits at its limit for the whole run with u - U_d < 0, so z_u holds
+    its initial 0 (integrating, it would reach about -0.08 m/s * 200 s = -17 m). Started
+    1.5 rad off the line's heading, F_r sits at -F_r_max while psi - psi_f > 0: z_psi
+    holds (integrating, it would gather tens of rad s), and integrates again once F_r is
+    inside its limit. Held means unchanged to the solver's rounding of a state whose
+    derivative is zero (1e-9 rad s; measured 1e-10)."""
+    c = at.LOSController(params, line, mode="los", F_u_max=20.0, F_r_max=2.0)
+    x0, y0, _ = three_m_left()
+    res = at.simulate(params, line, c, 200.0, 0.5, initial_error=(x0, y0, 1.5))
+    z_u, z_psi = res.controller_state["z_u"], res.controller_state["z_psi"]
+    assert np.all(res.F_u == 20.0) and np.all(res.u < SPEED)
+    assert np.max(np.abs(z_u)) < 1e-9
+    saturated = np.flatnonzero(res.F_r != -2.0)
+    held = slice(2, saturated[saturated > 2][0])  # from t = 1 s to the first unsaturated
+    assert res.t[held][-1] > 30.0  # a long saturated turn
+    e_psi = np.angle(np.exp(1j * (res.psi - res.controller_state["psi_f"])))
+    assert np.all(e_psi[held] > 0.0)  # the error would drive F_r further into its limit
+    assert np.trapezoid(e_psi[held], res.t[held]) > 10.0  # what it would have integrated
+    assert np.max(np.abs(z_psi[held] - z_psi[2])) < 1e-9
+    assert np.max(np.abs(z_psi - z_psi[2])) > 1e-3  # unsaturated, z_psi integrates
+
+
 def test_stepper_snapshot_restore_with_controller_states(params, line):
     c = at.LOSController(params, line, mode="alos")
     a = at.Stepper(params, line, c, initial_error=three_m_left(), current=cross_current())

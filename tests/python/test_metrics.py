@@ -386,3 +386,90 @@ def test_a_custom_path_has_nan_path_error_and_still_pickles(params, circle, look
     given = at.SimulationResult(signals, res.reference, res.stats, path=custom)
     assert all(math.isnan(given.metrics()[k]) for k in PATH_ERROR_KEYS)
     assert_metrics_equal(given.metrics(), independent(res, L=1.0))
+
+
+def tracked_distance_by_brute_force(path, x, y, step=0.02, reach=20.0):
+    """The signed distance of every point (x[k], y[k]) to an open WaypointPath,
+    independently of closest_point: the path sampled every ``step`` [s] of its time; the
+    first point's nearest sample over the whole path, every later one's within ``reach``
+    [s] of the previous point's time; refined by golden section on evaluate() inside the
+    path's duration (an end is the clamped minimum). The sign and value are (q - c) . n,
+    n the left normal at the found time: the distance inside, the offset normal to the end
+    tangent beyond an end. Returns (path times, distances)."""
+    grid = np.linspace(0.0, path.duration, int(path.duration / step) + 1)
+    pos = np.array([path.evaluate(t)[:, 0] for t in grid])
+    g = (math.sqrt(5) - 1) / 2
+    times, dist = [], []
+    k_prev = None
+    for q in np.column_stack([x, y]):
+        lo, hi = (
+            (0, len(grid) - 1)
+            if k_prev is None
+            else (
+                max(k_prev - int(reach / step), 0),
+                min(k_prev + int(reach / step), len(grid) - 1),
+            )
+        )
+        k = lo + int(np.argmin(np.sum((pos[lo : hi + 1] - q) ** 2, axis=1)))
+        a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+
+        def d2(t, q=q):
+            return float(np.sum((path.evaluate(t)[:, 0] - q) ** 2))
+
+        for _ in range(100):
+            t1, t2 = b - g * (b - a), a + g * (b - a)
+            if d2(t1) < d2(t2):
+                b = t2
+            else:
+                a = t1
+        t = 0.5 * (a + b)
+        d = path.evaluate(t)
+        normal = np.array([-d[1, 1], d[0, 1]]) / np.hypot(d[0, 1], d[1, 1])
+        times.append(t)
+        dist.append(float((q - d[:, 0]) @ normal))
+        k_prev = int(np.argmin(np.abs(grid - t)))
+    return np.array(times), np.array(dist)
+
+
+def test_path_error_of_a_waypoint_run_past_the_end_matches_a_brute_force_search(params):
+    """LOS at 0.6 m/s on a 0.5 m/s three-leg lawnmower in a cross current: the vehicle
+    arrives early and ends metres beyond the open path's end, so path_error covers the
+    tracked closest point through the turns and the offset normal to the end tangent.
+    Tolerance: both searches locate the minimum to ~1e-9 s; the signed distance is second
+    order in that error inside the path and first order only through the end tangent's
+    normal, which is straight there; the coordinates (~50 m) round to 1e-14 m. Summed over
+    the run the statistics agree to 1e-9 relative (1e-12 m absolute)."""
+    waypoints, _ = at.missions.lawnmower_waypoints(3, 40.0, 20.0, 5.0)
+    path = at.WaypointPath(waypoints, speed=0.5)
+    ctrl = at.LOSController(params, path, mode="los", U_d=0.6)
+    kwargs = dict(initial_error=(0.0, 2.0, 0.3), current=at.ConstantCurrent(0.05, math.pi / 2))
+    res = at.simulate(params, path, ctrl, path.duration, 1.0, **kwargs)
+    assert res.path is path
+    times, d = tracked_distance_by_brute_force(path, res.x, res.y)
+    # The case this test is about: the last points are past the end, metres along its line.
+    end = path.evaluate(path.duration)
+    beyond = (np.array([res.x[-1], res.y[-1]]) - end[:, 0]) @ end[:, 1] / path.speed
+    assert times[-1] == pytest.approx(path.duration, abs=1e-6) and beyond > 5.0
+    t = np.asarray(res.t)
+    a = np.abs(d)
+    ise = trapezoid(a**2, t)
+    outside = np.flatnonzero(a > 0.01)
+    expected = {
+        "path_error_iae": trapezoid(a, t),
+        "path_error_ise": ise,
+        "path_error_itae": trapezoid(t * a, t),
+        "path_error_rms": math.sqrt(ise / t[-1]),
+        "path_error_max": a.max(),
+        "path_error_final": a[-1],
+        "path_error_settling": math.nan if outside[-1] == len(a) - 1 else t[outside[-1] + 1],
+    }
+    m = res.metrics()
+    for key, value in expected.items():
+        if math.isnan(value):
+            assert math.isnan(m[key]), key
+        else:
+            assert m[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+    assert m["path_error_max"] > 1.0  # the start and the turns, not a vacuous zero
+    # Computed while the run integrates: the same numbers, bit for bit.
+    live = at._core.simulate_metrics(params, path, ctrl, path.duration, 1.0, **kwargs)
+    assert all(live[k] == m[k] or (math.isnan(live[k]) and math.isnan(m[k])) for k in m)
