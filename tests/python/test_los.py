@@ -131,6 +131,72 @@ def test_lawnmower_mission_is_completed(params):
             assert np.min(np.hypot(res.x - x, res.y - y)) < 2.5, (mode, x, y)
 
 
+def wrap(angle):
+    return math.atan2(math.sin(angle), math.cos(angle))
+
+
+def documented_state_derivatives(c, path, state, xc):
+    """The internal states' derivatives as docs/guidance.md#line-of-sight-guidance writes
+    them (no current, no limits, U_d the path speed), computed here at the state's tau."""
+    g, delta, w = c.gains, c.lookahead_distance, c.gains["omega_f"]
+    d = path.evaluate(xc[0])
+    pt, c1, c2 = d[:, 0], d[:, 1], d[:, 2]
+    p = np.asarray(state[:2])
+    psi, u, v, _ = state[2:]
+    p_dot = np.array([math.cos(psi) * u - math.sin(psi) * v, math.sin(psi) * u + math.cos(psi) * v])
+    f = (p - pt) @ c1
+    tau_dot = (p_dot @ c1 + g["k_tau"] * f) / max(c1 @ c1 - (p - pt) @ c2, 0.1 * (c1 @ c1))
+    pi_p = math.atan2(c1[1], c1[0])
+    y_e = (p - pt) @ np.array([-math.sin(pi_p), math.cos(pi_p)])
+    if c.mode == "los":
+        psi_d, last = pi_p - math.atan(y_e / delta), []
+    elif c.mode == "ilos":
+        shifted = y_e + g["sigma"] * xc[6]
+        psi_d = pi_p - math.atan(shifted / delta)
+        last = [delta * y_e / (delta**2 + shifted**2)]
+    else:
+        psi_d = pi_p - xc[6] - math.atan(y_e / delta)
+        last = [g["gamma_a"] * delta * y_e / math.hypot(delta, y_e)]
+    psi_f, r_f, r_f_dot = xc[1:4]
+    filter_jerk = w**3 * wrap(psi_d - psi_f) - 3 * w**2 * r_f - 3 * w * r_f_dot
+    U_d = float(np.linalg.norm(c1))
+    return [tau_dot, r_f, r_f_dot, filter_jerk, wrap(psi - psi_f), u - U_d, *last]
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_state_derivatives_are_the_documented_laws_and_depend_on_their_arguments_only(params, mode):
+    """On a circle (c'' != 0), with tau off the closest point (f != 0): outside the circle,
+    and 1.1 m from its centre, where the guard of tau' acts, with psi_d and psi_f on either
+    side of +-pi. The same arguments give the same numbers whatever was called in between
+    (no hidden history). Agreement to rounding (1e-13 on values of order 1)."""
+    circle = at.Circle(radius=20.0, rate=0.015)
+    c = at.LOSController(params, circle, mode=mode, lookahead_distance=4.0)
+    ref = at.ReferenceGenerator(params, circle).at(3.0)
+    cases = [
+        ((1.0, 21.5, 0.3, 0.25, 0.02, -0.01), (2.0, 0.1, 0.02, -0.004, 0.3, -0.2, 0.4)),
+        ((0.5, 1.0, 3.1, 0.2, -0.03, 0.05), (-1.5, -3.1, -0.01, 0.003, -0.2, 0.1, -0.3)),
+    ]
+    guarded = []
+    for state, offsets in cases:
+        xc = np.array(c.initial_state(state, ref), float)
+        xc[0] += offsets[0]
+        xc[1:] = offsets[1 : len(xc)]
+        d = circle.evaluate(xc[0])
+        reach = (np.asarray(state[:2]) - d[:, 0]) @ d[:, 2]
+        guarded.append(d[:, 1] @ d[:, 1] - reach < 0.1 * (d[:, 1] @ d[:, 1]))
+        got = np.array(c.state_derivatives(state, ref, xc))
+        forces = c.forces(state, ref, xc)
+        np.testing.assert_allclose(
+            got, documented_state_derivatives(c, circle, state, xc), rtol=0, atol=1e-13
+        )
+        for _ in range(3):  # other calls in between change nothing
+            c.state_derivatives(tuple(1.1 * x for x in state), ref, 0.5 * xc)
+            c.forces(tuple(0.9 * x for x in state), ref, 0.7 * xc)
+        assert np.array_equal(c.state_derivatives(state, ref, xc), got)
+        assert c.forces(state, ref, xc) == forces
+    assert guarded == [False, True]
+
+
 def test_anti_windup_holds_the_integrals_while_the_forces_are_saturated(params, line):
     """F_u_max = 20 N gives a top speed of 0.216 m/s (Xu u + Xuu u|u| = 20 N), below
     U_d = 0.3 m/s: F_u sits at its limit for the whole run with u - U_d < 0, so z_u holds
