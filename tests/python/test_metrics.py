@@ -473,3 +473,27 @@ def test_path_error_of_a_waypoint_run_past_the_end_matches_a_brute_force_search(
     # Computed while the run integrates: the same numbers, bit for bit.
     live = at._core.simulate_metrics(params, path, ctrl, path.duration, 1.0, **kwargs)
     assert all(live[k] == m[k] or (math.isnan(live[k]) and math.isnan(m[k])) for k in m)
+
+
+def test_a_window_keeps_the_closest_point_tracked_from_the_start_of_the_run(params, lookahead):
+    """A figure-eight run through its crossing, 1 m off: for a while the other branch is
+    nearer than the travelled one (by 0.1 m). A window starting there still measures the
+    travelled branch (every point before the window tracked), not the global closest point.
+    The expected values follow the documented tracking with closest_point (first point
+    global, then each guessed from the previous one's s); the same closest points, so the
+    statistics agree to the summation order (1e-12 relative)."""
+    eight = at.FigureEight(phase=math.pi - 0.1)
+    res = at.simulate(params, eight, lookahead, 60.0, 0.1, initial_error=(0.0, 1.0, 0.0))
+    s, tracked, nearest = None, [], []
+    for x, y in zip(res.x, res.y):
+        s, d, *_ = eight.closest_point(x, y) if s is None else eight.closest_point(x, y, s_guess=s)
+        tracked.append(abs(d))
+        nearest.append(abs(eight.closest_point(x, y)[1]))
+    tracked, nearest, t = np.array(tracked), np.array(nearest), np.asarray(res.t)
+    k = int(np.argmax(tracked - nearest))
+    assert tracked[k] - nearest[k] > 0.05  # the case this test is about
+    inside = t >= t[k]
+    m = res.metrics(window=(t[k], 60.0))
+    assert m["path_error_max"] == pytest.approx(tracked[inside].max(), rel=1e-12)
+    assert m["path_error_max"] > nearest[inside].max() + 0.01
+    assert m["path_error_iae"] == pytest.approx(trapezoid(tracked[inside], t[inside]), rel=1e-12)
