@@ -176,8 +176,19 @@ double MetricsAccumulator::path_error(double x, double y) {
 MetricsAccumulator::Point MetricsAccumulator::point_of(const MetricsInput& in) {
   const double L = options_.lookahead;
   const double dx = in.x - in.x_R, dy = in.y - in.y_R;
-  const double b = std::atan2(in.y_dot_R, in.x_dot_R);
-  const double cb = std::cos(b), sb = std::sin(b);
+  // (cos b, sin b) of b = atan2(y_R', x_R'): the unit path velocity, without the
+  // arctangent and its sine and cosine (the same to an ulp or two); atan2's value where the
+  // velocity is zero or not finite.
+  double cb, sb;
+  const double speed = std::hypot(in.x_dot_R, in.y_dot_R);
+  if (speed > 0 && std::isfinite(speed)) {
+    cb = in.x_dot_R / speed;
+    sb = in.y_dot_R / speed;
+  } else {
+    const double b = std::atan2(in.y_dot_R, in.x_dot_R);
+    cb = std::cos(b);
+    sb = std::sin(b);
+  }
   const double lx = dx + L * (std::cos(in.psi) - std::cos(in.psi_R));
   const double ly = dy + L * (std::sin(in.psi) - std::sin(in.psi_R));
   Point p;

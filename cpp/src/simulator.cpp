@@ -331,7 +331,11 @@ ClosedLoopStepper::Core ClosedLoopStepper::core_at(double t, const double* y) co
   out.state = current_ ? over_ground_state(s_i, current_->velocity(t)) : State(s_i);
   out.reference = reference_.evaluate(t, Eigen::Map<const ReferenceState>(y + 6));
   out.forces = controller_->forces(t, out.state, out.reference, y + kSize);
-  out.psi_e = tracking_errors(out.state, out.reference)[2];
+  // tracking_errors()[2] without the other five errors: the same wrap of the same
+  // difference (tracking_errors() kept for the error it raises on a non-finite state).
+  out.psi_e = out.state.allFinite() && std::isfinite(out.reference.psi)
+                  ? wrap_angle(out.state[2] - out.reference.psi)
+                  : tracking_errors(out.state, out.reference)[2];
   return out;
 }
 
