@@ -116,6 +116,10 @@ def test_field_paths_rebuild_the_objects():
         ({"t_end": 60.0}, r"vary\['t_end'\] must be a list"),
         ({"t_end": []}, "at least one value"),
         ({"plant_params.m22": [-1.0]}, "run 0: plant_params.m22 = -1.0"),
+        # a value of the wrong type for a compiled constructor: a ValueError as well
+        ({"plant_params.m22": ["a", "b"]}, "run 0: plant_params.m22 = 'a': m22: must be a number"),
+        ({"path.radius": [[1.0, 2.0]]},
+         r"run 0: path.radius = \(1.0, 2.0\): radius: must be a number"),
         ({"current": dist.Relative(0.1)}, "Relative needs a numeric base"),
     ],
 )
@@ -280,6 +284,22 @@ def test_a_bad_sampled_value_names_the_run_and_path():
     # is defined) aborts the campaign with the message Campaign.scenario(1) raises.
     c = at.Campaign(BASE, {"plant_params.m22": [30.0, -1.0]})
     with pytest.raises(ValueError, match=r"run 1: plant_params.m22 = -1.0"):
+        c.run(executor="threads", workers=2, progress=False)
+    # The same for a sampled value of the wrong type (a string among the numbers): with the
+    # first seed whose run 0 draws the number (the definition sets up run 0 as a check).
+    vary = {"plant_params.m22": dist.Choice([30.0, "heavy"])}
+    for seed in range(50):
+        try:
+            c = at.Campaign(BASE, vary, n=8, seed=seed)
+            break
+        except ValueError as error:
+            assert str(error) == (
+                "run 0: plant_params.m22 = 'heavy': m22: must be a number, got 'heavy'"
+            )
+    bad = next(i for i in range(len(c)) if c.values(i)["plant_params.m22"] == "heavy")
+    with pytest.raises(ValueError, match=rf"run {bad}: plant_params.m22 = 'heavy': m22: must be"):
+        c.scenario(bad)
+    with pytest.raises(ValueError, match=r"plant_params.m22 = 'heavy': m22: must be a number"):
         c.run(executor="threads", workers=2, progress=False)
 
 

@@ -192,8 +192,23 @@ def _with(obj: Any, key: str, value: Any) -> Any:
         items[int(key)] = value
         return tuple(items)
     args = _arguments(obj)
+    old = args[key]
     args[key] = value
-    return type(obj)(**args)
+    try:
+        return type(obj)(**args)
+    except TypeError:
+        # A compiled constructor's argument of the wrong type (a string for a number):
+        # the same ValueError as a value of the right type that it rejects.
+        raise ValueError(f"{key}: must be {_kind(old)}, got {value!r}") from None
+
+
+def _kind(value: Any) -> str:
+    """What a value like ``value`` (a field's base value) is, for a message."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        return "a number"
+    if isinstance(value, (tuple, list)):
+        return "a sequence"
+    return f"a {type(value).__name__} (as the base scenario's value)"
 
 
 def set_field(root: Any, path: str, value: Any) -> Any:
