@@ -37,8 +37,8 @@ std::vector<auvtrack::BatchRun> paper_runs(std::size_t n) {
   BatchRun run;
   run.plant = paper.params;
   run.path = std::make_shared<Circle>(paper.radius, paper.rate);
-  run.controller =
-      std::make_shared<InverseDynamicsController>(paper.params, paper.kp, paper.kd, paper.lookahead);
+  run.controller = std::make_shared<InverseDynamicsController>(paper.params, paper.kp, paper.kd,
+                                                               paper.lookahead);
   run.t_end = 600.0;
   run.dt = paper.dt;
   run.initial = InitialCondition::from_pose_error(paper.initial_error);

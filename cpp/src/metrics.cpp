@@ -149,12 +149,23 @@ const std::vector<std::pair<std::string, std::string>>& metric_units() {
 // ------------------------------------------------------------------ accumulator
 
 MetricsAccumulator::MetricsAccumulator(const MetricsOptions& options)
-    : options_(options), has_closest_point_(options.path != nullptr) {
+    : options_(options),
+      has_closest_point_(options.path != nullptr),
+      circle_(dynamic_cast<const Circle*>(options.path.get())) {
   options_.validate();
 }
 
 double MetricsAccumulator::path_error(double x, double y) {
   if (!has_closest_point_) return kNaN;
+  if (circle_) {
+    // A circle's closest point is radial, on every branch: its cross_track is the radial
+    // offset |p - c| - R, outwards to the left of a clockwise (rate > 0) travel. The same
+    // as Circle::closest_point(...).cross_track to rounding, without its arctangent and
+    // the sine and cosine of the point it returns.
+    const Eigen::Vector2d c = circle_->center();
+    const double outward = std::hypot(x - c[0], y - c[1]) - circle_->radius();
+    return circle_->rate() > 0 ? outward : -outward;
+  }
   ClosestPoint c;
   if (path_s_) {
     c = options_.path->closest_point(x, y, *path_s_);

@@ -509,6 +509,33 @@ TEST(Metrics, PathErrorOfACircleRunIsTheRadialOffset) {
     }
 }
 
+TEST(Metrics, PathErrorOfAnyCircleIsItsClosestPointsOffset) {
+  // The accumulator takes a circle's offset in closed form: the same as the closest
+  // point's cross_track to the rounding of the coordinates (1e-14 m here), inside and
+  // outside, for both directions of travel, about an offset center.
+  for (const double rate : {0.02, -0.02}) {
+    const auto path = std::make_shared<Circle>(7.0, rate, Eigen::Vector2d(3.0, -4.0), 0.4);
+    MetricsOptions o;
+    o.path = path;
+    for (const Eigen::Vector2d q : {Eigen::Vector2d(3.5, 4.0), Eigen::Vector2d(-5.0, -4.5),
+                                    Eigen::Vector2d(3.0, -4.0), Eigen::Vector2d(9.0, -1.0)}) {
+      MetricsAccumulator acc(o);
+      for (const double t : {0.0, 1.0}) {
+        MetricsInput in;
+        in.t = t;
+        in.x = q[0];
+        in.y = q[1];
+        in.x_dot_R = 1.0;
+        acc.add(in);
+      }
+      const Values m = as_map(acc.result());
+      const double expected = std::abs(path->closest_point(q[0], q[1]).cross_track);
+      EXPECT_NEAR(m.at("path_error_final"), expected, 1e-13) << rate << " " << q.transpose();
+      EXPECT_NEAR(m.at("path_error_iae"), expected, 1e-13) << rate << " " << q.transpose();
+    }
+  }
+}
+
 TEST(Metrics, PathErrorStaysOnTheTravelledBranchOfAFigureEight) {
   // Points 0.5 m to the left of the figure-eight through its crossing (theta = pi):
   // following the travelled branch, |path_error| = 0.5 at every point (the curvature

@@ -37,7 +37,8 @@
 /// global closest point (Path::closest_point without a guess), every later one the local
 /// closest point nearest to the previous point's arc length s (s_guess), so on a
 /// self-crossing path (FigureEight) it stays on the branch being travelled instead of
-/// jumping to the other one where that is nearer. Every output point up to the window's
+/// jumping to the other one where that is nearer (on a Circle every branch gives the same
+/// value, the radial offset, computed in closed form). Every output point up to the window's
 /// end is tracked, also those before its start. On an open WaypointPath the closest point
 /// may be an end, where cross_track is the offset normal to the end tangent. Without a path
 /// (MetricsOptions::path null) or with a path that has no closest_point (FunctionPath), the
@@ -163,6 +164,7 @@ class MetricsAccumulator {
   std::array<EffortStats, 2> effort_{};
   bool has_closest_point_ = false;  ///< a path with closest_point (known after the first add)
   std::optional<double> path_s_;    ///< arc length [m] of the previous point's closest point
+  const Circle* circle_ = nullptr;  ///< the path when a Circle (its closest point in closed form)
 };
 
 /// Stored arrays of n output points, one pointer per signal (all of length n).
