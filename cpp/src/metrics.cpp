@@ -149,12 +149,23 @@ const std::vector<std::pair<std::string, std::string>>& metric_units() {
 // ------------------------------------------------------------------ accumulator
 
 MetricsAccumulator::MetricsAccumulator(const MetricsOptions& options)
-    : options_(options), has_closest_point_(options.path != nullptr) {
+    : options_(options),
+      has_closest_point_(options.path != nullptr),
+      circle_(dynamic_cast<const Circle*>(options.path.get())) {
   options_.validate();
 }
 
 double MetricsAccumulator::path_error(double x, double y) {
   if (!has_closest_point_) return kNaN;
+  if (circle_) {
+    // A circle's closest point is radial, on every branch: its cross_track is the radial
+    // offset |p - c| - R, outwards to the left of a clockwise (rate > 0) travel. The same
+    // as Circle::closest_point(...).cross_track to rounding, without its arctangent and
+    // the sine and cosine of the point it returns.
+    const Eigen::Vector2d c = circle_->center();
+    const double outward = std::hypot(x - c[0], y - c[1]) - circle_->radius();
+    return circle_->rate() > 0 ? outward : -outward;
+  }
   ClosestPoint c;
   if (path_s_) {
     c = options_.path->closest_point(x, y, *path_s_);
@@ -176,8 +187,19 @@ double MetricsAccumulator::path_error(double x, double y) {
 MetricsAccumulator::Point MetricsAccumulator::point_of(const MetricsInput& in) {
   const double L = options_.lookahead;
   const double dx = in.x - in.x_R, dy = in.y - in.y_R;
-  const double b = std::atan2(in.y_dot_R, in.x_dot_R);
-  const double cb = std::cos(b), sb = std::sin(b);
+  // (cos b, sin b) of b = atan2(y_R', x_R'): the unit path velocity, without the
+  // arctangent and its sine and cosine (the same to an ulp or two); atan2's value where the
+  // velocity is zero or not finite.
+  double cb, sb;
+  const double speed = std::hypot(in.x_dot_R, in.y_dot_R);
+  if (speed > 0 && std::isfinite(speed)) {
+    cb = in.x_dot_R / speed;
+    sb = in.y_dot_R / speed;
+  } else {
+    const double b = std::atan2(in.y_dot_R, in.x_dot_R);
+    cb = std::cos(b);
+    sb = std::sin(b);
+  }
   const double lx = dx + L * (std::cos(in.psi) - std::cos(in.psi_R));
   const double ly = dy + L * (std::sin(in.psi) - std::sin(in.psi_R));
   Point p;
