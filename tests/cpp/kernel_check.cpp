@@ -7,6 +7,7 @@
 
 #include <auvtrack/errors.hpp>
 
+#include <cvode/cvode.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sundials/sundials_version.h>
@@ -18,6 +19,7 @@
 #include <initializer_list>
 #include <limits>
 #include <random>
+#include <string>
 
 namespace auvtrack::test_support {
 
@@ -267,6 +269,85 @@ std::map<std::string, double> integrator_kernel_discrepancies(int n, unsigned se
   if (B) SUNMatDestroy(B);
   if (A) SUNMatDestroy(A);
   out["linear_solve"] = worst;
+  return out;
+}
+
+namespace {
+/// CVODE's memory, vector, matrix and solver of cvode_normal_outputs, freed with the scope.
+struct CvodeRun {
+  void* mem = nullptr;
+  N_Vector y = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  ~CvodeRun() {
+    if (mem) CVodeFree(&mem);
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (y) N_VDestroy(y);
+  }
+};
+
+#if SUNDIALS_VERSION_MAJOR < 7
+void ignore_error(int, const char*, const char*, char*, void*) {}
+#endif
+
+int call_rhs(sunrealtype t, N_Vector y, N_Vector ydot, void* data) {
+  (*static_cast<const Integrator::Rhs*>(data))(double(t), N_VGetArrayPointer(y),
+                                               N_VGetArrayPointer(ydot));
+  return 0;
+}
+
+void require_success(int flag, const char* what) {
+  if (flag < 0) throw Error(std::string(what) + " failed with flag " + std::to_string(flag));
+}
+}  // namespace
+
+std::vector<std::vector<double>> cvode_normal_outputs(
+    int n, const Integrator::Rhs& rhs, const SolverOptions& options, double t0,
+    const std::vector<double>& y0, const std::vector<std::pair<double, double>>& calls) {
+  if (n <= 0 || static_cast<int>(y0.size()) != n)
+    throw InvalidArgument("y0", "must have n > 0 values");
+  ContextGuard guard;
+#if SUNDIALS_VERSION_MAJOR >= 7
+  SUNContext_ClearErrHandlers(guard.ctx);  // a rejected stop time is expected, not printed
+#endif
+  CvodeRun run;
+  run.y = N_VNew_Serial(n, guard.ctx);
+  if (!run.y) throw Error("N_VNew_Serial failed");
+  detail::install_vector_kernels(run.y, n);
+  std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(run.y));
+  run.mem = CVodeCreate(options.method == Method::Adams ? CV_ADAMS : CV_BDF, guard.ctx);
+  if (!run.mem) throw Error("CVodeCreate failed");
+#if SUNDIALS_VERSION_MAJOR < 7
+  CVodeSetErrHandlerFn(run.mem, &ignore_error, nullptr);
+#endif
+  require_success(CVodeInit(run.mem, &call_rhs, t0, run.y), "CVodeInit");
+  require_success(CVodeSStolerances(run.mem, options.rtol, options.atol), "CVodeSStolerances");
+  require_success(CVodeSetUserData(run.mem, const_cast<Integrator::Rhs*>(&rhs)),
+                  "CVodeSetUserData");
+  require_success(CVodeSetMaxNumSteps(run.mem, options.max_steps), "CVodeSetMaxNumSteps");
+  if (options.max_step > 0)
+    require_success(CVodeSetMaxStep(run.mem, options.max_step), "CVodeSetMaxStep");
+  run.A = SUNDenseMatrix(n, n, guard.ctx);
+  if (run.A) detail::install_matrix_kernels(run.A, n);
+  run.LS = detail::new_small_solver(n, guard.ctx);
+  if (!run.A || !run.LS) throw Error("dense linear solver creation failed");
+  require_success(CVodeSetLinearSolver(run.mem, run.LS, run.A), "CVodeSetLinearSolver");
+  std::vector<std::vector<double>> out;
+  double stop = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& [tout, stop_time] : calls) {
+    if (stop_time != stop) {
+      if (CVodeSetStopTime(run.mem, stop_time) < 0) {  // behind CVODE's time: no call
+        out.emplace_back();
+        continue;
+      }
+      stop = stop_time;
+    }
+    sunrealtype tret = 0;
+    require_success(CVode(run.mem, tout, run.y, &tret, CV_NORMAL), "CVode");
+    const double* yp = N_VGetArrayPointer(run.y);
+    out.emplace_back(yp, yp + n);
+  }
   return out;
 }
 

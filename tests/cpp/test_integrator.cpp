@@ -6,10 +6,14 @@
 
 #include <Eigen/Dense>
 
+#include <cstring>
 #include <limits>
 #include <map>
+#include <random>
 #include <stdexcept>
 #include <tuple>
+#include <utility>
+#include <vector>
 
 using namespace auvtrack;
 using namespace auvtrack_test;
@@ -376,6 +380,98 @@ TEST(Integrator, LibraryExceptionInRightHandSideKeepsItsType) {
   double y[1];
   integ.reset(0.0, y0);
   EXPECT_THROW(integ.advance(1.0, y), InfeasibleReference);
+}
+
+namespace {
+// A damped Van der Pol oscillator with a decaying third state: nonlinear, steps of varied
+// size.
+void van_der_pol_rhs(double, const double* y, double* yd) {
+  yd[0] = y[1];
+  yd[1] = 2.0 * (1.0 - y[0] * y[0]) * y[1] - y[0];
+  yd[2] = -0.3 * y[2] + 0.1 * y[0];
+}
+
+// The (tout, stop_time) calls of a master that adds h to its time and ends at `stop` (a
+// step landing within 1e-9 past it is clamped to it, as the FMUs do), then asks for `stop`
+// itself: its last times lie within rounding below the stop time.
+void append_accumulated_grid(std::vector<std::pair<double, double>>& calls, double t0, double h,
+                             double stop) {
+  double t = t0;
+  while (t + h <= stop + 1e-9) {
+    t = std::min(t + h, stop);
+    calls.emplace_back(t, stop);
+  }
+  if (t < stop) calls.emplace_back(stop, stop);
+}
+
+// Integrator::advance over `calls` gives, bit for bit, what CVode() itself returns for the
+// same calls (test_support::cvode_normal_outputs): reading an output from the interpolant
+// without entering the solver must not change a value.
+void expect_cvode_outputs(const Integrator::Rhs& rhs, const std::vector<double>& y0,
+                          const std::vector<std::pair<double, double>>& calls, const char* what) {
+  const SolverOptions options{};
+  const int n = static_cast<int>(y0.size());
+  const auto expected = test_support::cvode_normal_outputs(n, rhs, options, 0.0, y0, calls);
+  Integrator integ(n, rhs, options);
+  integ.reset(0.0, y0.data());
+  std::vector<double> y(y0.size());
+  int differing = 0, rejected = 0;
+  for (std::size_t k = 0; k < calls.size(); ++k) {
+    if (expected[k].empty()) {  // a stop time behind CVODE's time: a SolverError, no change
+      EXPECT_THROW(integ.advance(calls[k].first, y.data(), calls[k].second), SolverError);
+      ++rejected;
+      continue;
+    }
+    integ.advance(calls[k].first, y.data(), calls[k].second);
+    if (std::memcmp(y.data(), expected[k].data(), y.size() * sizeof(double)) != 0 &&
+        differing++ == 0)
+      ADD_FAILURE() << what << ": first difference at call " << k << ", t = " << std::hexfloat
+                    << calls[k].first << ", stop " << calls[k].second << ": " << y[0]
+                    << " vs CVode's " << expected[k][0];
+  }
+  EXPECT_EQ(differing, 0) << what;
+  EXPECT_LT(rejected, static_cast<int>(calls.size()) / 4) << what;  // mostly compared calls
+}
+}  // namespace
+
+TEST(Integrator, OutputsAreCVodesOwnBitForBitNearAndAcrossStopTimes) {
+  const std::vector<double> y0 = {2.0, 0.0, 1.0};
+  const double inf = Integrator::kNoStopTime;
+  // Accumulated communication grids ending at a stop time: CVODE's last step may end on
+  // the stop time before the output reaches it (SUNDIALS 6.6.1 and newer then answer an
+  // output within rounding of the stop time with the state at the stop time).
+  for (double h : {0.1, 0.01, 0.3}) {
+    std::vector<std::pair<double, double>> calls;
+    for (int k = 1; k <= 20; ++k) {
+      const double start = calls.empty() ? 0.0 : calls.back().first;
+      append_accumulated_grid(calls, start, h, start + 0.5 * k);
+    }
+    expect_cvode_outputs(van_der_pol_rhs, y0, calls, "accumulated grids");
+  }
+  // Stop times set and moved on while the outputs lie inside CVODE's last step (a stop
+  // time set since the last CVode() call shortens the next step there).
+  std::vector<std::pair<double, double>> calls = {{1.0, inf}};
+  for (int i = 0; i < 60; ++i) {
+    const double t = calls.back().first;
+    calls.emplace_back(t + 0.001, t + 0.3);
+    calls.emplace_back(t + 0.002, t + 0.3);
+    calls.emplace_back(t + 0.5, t + 5.0);
+    calls.emplace_back(t + 0.6, inf);
+  }
+  expect_cvode_outputs(van_der_pol_rhs, y0, calls, "moving stop times");
+  expect_cvode_outputs(linear_rhs, {1.0, 0.0, 1.0}, calls, "moving stop times, linear");
+  // Outputs one rounding unit apart, the same stop time twice, a stop at the output.
+  calls.assign(1, {1.0, inf});
+  double t = 1.0;
+  std::mt19937 gen(3);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int i = 0; i < 400; ++i) {
+    const double r = unit(gen);
+    const double next = r < 0.2 ? std::nextafter(t, inf) : t + 0.4 * unit(gen);
+    calls.emplace_back(next, r < 0.5 ? inf : next + (r < 0.7 ? 0.0 : 2.0));
+    t = next;
+  }
+  expect_cvode_outputs(van_der_pol_rhs, y0, calls, "random outputs");
 }
 
 TEST(SolverOptions, ParseMethod) {
