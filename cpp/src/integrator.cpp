@@ -73,16 +73,7 @@ struct Integrator::Impl {
   bool initialized = false;
   double tstop = kNoStopTime;  // the stop time active in CVODE
   bool failed = false;         // the last advance failed: CVODE's state is past t_
-  // CVODE's internal time t_n after its last step (the end of the step its interpolant
-  // covers); -inf until the first step after a (re)start.
-  double t_n = -std::numeric_limits<double>::infinity();
-  // CVode() in CV_NORMAL mode would answer a tout <= t_n with CVodeGetDky alone: the stop
-  // time is the one of the last CVode() call and not within rounding of t_n. SUNDIALS
-  // 6.6.1 and newer test the stop time first: near t_n they return CVODE's y(t_n) at the
-  // stop time instead of the interpolant at tout, and a stop time set since the last call
-  // shortens the next step.
-  bool interpolant_only = false;
-  std::exception_ptr pending;                       // exception thrown by the right-hand side
+  std::exception_ptr pending;  // exception thrown by the right-hand side
   std::unique_ptr<InfeasibleReference> infeasible;  // last one seen during this advance
   // The bracket of a path-caused infeasibility during this advance: the latest time the
   // right-hand side succeeded at, and the earliest later time the path failed at.
@@ -215,8 +206,6 @@ void Integrator::reset(double t0, const double* y0) {
   // After a (re)start the stop time is set again by the next advance (NaN equals nothing):
   // one left from before may lie behind the new start time.
   impl_->tstop = std::numeric_limits<double>::quiet_NaN();
-  impl_->t_n = -std::numeric_limits<double>::infinity();
-  impl_->interpolant_only = false;
   void* mem = impl_->mem;
   if (!impl_->initialized) {
     check(CVodeInit(mem, &Impl::trampoline, t0, impl_->y), "CVodeInit", t0);
@@ -266,17 +255,6 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
     // infinite stop time never binds (6.4 has no CVodeClearStopTime).
     check(CVodeSetStopTime(impl_->mem, stop_time), "CVodeSetStopTime", t_);
     impl_->tstop = stop_time;
-    impl_->interpolant_only = false;
-  }
-  if (impl_->interpolant_only && tout <= impl_->t_n) {
-    // The output lies in the step CVODE last took: its interpolant gives it without
-    // entering the solver. CVode() in CV_NORMAL mode answers such a tout with the same
-    // CVodeGetDky call (see interpolant_only), so the values are the same to the bit.
-    check(CVodeGetDky(impl_->mem, tout, 0, impl_->y), "CVodeGetDky", tout);
-    t_ = tout;
-    const double* yp = N_VGetArrayPointer(impl_->y);
-    for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = yp[i];
-    return;
   }
   sunrealtype tret = t_;
   impl_->pending = nullptr;
@@ -302,18 +280,6 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
       throw InfeasibleReference(std::max(double(tcur), t_), impl_->infeasible->reason(),
                                 impl_->infeasible->cause());
     throw SolverError(flag, flag_name_of(flag), double(tcur), impl_->last_message);
-  }
-  sunrealtype t_n = tret, h_last = 0, h_next = 0;
-  if (CVodeGetCurrentTime(impl_->mem, &t_n) == CV_SUCCESS &&
-      CVodeGetLastStep(impl_->mem, &h_last) == CV_SUCCESS &&
-      CVodeGetCurrentStep(impl_->mem, &h_next) == CV_SUCCESS) {
-    impl_->t_n = t_n;
-    // CVODE's rounding width of times is 100 u (|t_n| + |h|); 1e-12 is 45 times that.
-    const double near =
-        1e-12 * (std::abs(double(t_n)) + std::abs(double(h_last)) + std::abs(double(h_next)));
-    impl_->interpolant_only = !(impl_->tstop - double(t_n) <= near);  // true for no stop
-  } else {
-    impl_->interpolant_only = false;
   }
   t_ = tout;
   const double* yp = N_VGetArrayPointer(impl_->y);
