@@ -250,6 +250,14 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
   if (!(stop_time >= tout))
     throw InvalidArgument("stop_time", "must be >= the output time " + detail::exact(tout));
   if (stop_time != impl_->tstop) {
+    // CVODE refuses a stop time behind its internal time, which may lie past the last
+    // output (its last step went beyond it): such a stop time is reached from the last
+    // output, after a restart there.
+    sunrealtype t_n = t_;
+    if (CVodeGetCurrentTime(impl_->mem, &t_n) == CV_SUCCESS && stop_time < double(t_n)) {
+      const std::vector<double> y_last = impl_->last;
+      reset(t_, y_last.data());
+    }
     // A stop time stays active after CVODE returns at it (SUNDIALS 6.4) and across
     // CVodeReInit, so the active value is tracked and replaced when it changes; an
     // infinite stop time never binds (6.4 has no CVodeClearStopTime).

@@ -405,8 +405,10 @@ void append_accumulated_grid(std::vector<std::pair<double, double>>& calls, doub
 }
 
 // Integrator::advance over `calls` gives, bit for bit, what CVode() itself returns for the
-// same calls (test_support::cvode_normal_outputs): reading an output from the interpolant
-// without entering the solver must not change a value.
+// same calls (test_support::cvode_normal_outputs): the wrapper's own bookkeeping (stop
+// times tracked and replaced, outputs copied) must not change a value; a shortcut that
+// read outputs from the interpolant without CVode() would (SUNDIALS 6.6.1 and newer test
+// the stop time first).
 void expect_cvode_outputs(const Integrator::Rhs& rhs, const std::vector<double>& y0,
                           const std::vector<std::pair<double, double>>& calls, const char* what) {
   const SolverOptions options{};
@@ -415,12 +417,14 @@ void expect_cvode_outputs(const Integrator::Rhs& rhs, const std::vector<double>&
   Integrator integ(n, rhs, options);
   integ.reset(0.0, y0.data());
   std::vector<double> y(y0.size());
-  int differing = 0, rejected = 0;
-  for (std::size_t k = 0; k < calls.size(); ++k) {
-    if (expected[k].empty()) {  // a stop time behind CVODE's time: a SolverError, no change
-      EXPECT_THROW(integ.advance(calls[k].first, y.data(), calls[k].second), SolverError);
-      ++rejected;
-      continue;
+  int differing = 0;
+  std::size_t compared = 0;
+  for (std::size_t k = 0; k < calls.size(); ++k, ++compared) {
+    if (expected[k].empty()) {
+      // A stop time behind CVODE's own time, which CVODE refuses: the Integrator restarts
+      // at its last output and goes on (tests/cpp/test_steppers.cpp), so the two part here.
+      EXPECT_NO_THROW(integ.advance(calls[k].first, y.data(), calls[k].second)) << what;
+      break;
     }
     integ.advance(calls[k].first, y.data(), calls[k].second);
     if (std::memcmp(y.data(), expected[k].data(), y.size() * sizeof(double)) != 0 &&
@@ -430,7 +434,7 @@ void expect_cvode_outputs(const Integrator::Rhs& rhs, const std::vector<double>&
                     << " vs CVode's " << expected[k][0];
   }
   EXPECT_EQ(differing, 0) << what;
-  EXPECT_LT(rejected, static_cast<int>(calls.size()) / 4) << what;  // mostly compared calls
+  EXPECT_GT(compared, calls.size() / 4) << what;  // a good part of the calls compared
 }
 }  // namespace
 

@@ -100,6 +100,29 @@ TEST(ClosedLoopStepper, SaveRestoreRerunsToSolverTolerance) {
   EXPECT_EQ(other.state(), st.state());
 }
 
+// CVODE steps past the last output; a stop time set between that output and CVODE's own
+// time (which CVODE itself refuses) is reached from the output, after a restart there.
+TEST(ClosedLoopStepper, StopTimeBehindTheSolversOwnTimeRestartsAtTheLastOutput) {
+  ClosedLoopStepper st(kPaper, circle(), look_ahead(), paper_start());
+  st.advance_to(100.0);  // steps of about 0.3 s here
+  const long restarts = st.stats().restarts;
+  st.set_stop_time(100.01);
+  st.advance_to(100.005);
+  st.advance_to(100.01);
+  EXPECT_EQ(st.time(), 100.01);
+  EXPECT_EQ(st.stats().restarts, restarts + 1);
+  EXPECT_TRUE(throws_invalid([&] { st.advance_to(100.02); }, "t"));
+  // The same motion as without the stop time, to the solver tolerance.
+  ClosedLoopStepper free_run(kPaper, circle(), look_ahead(), paper_start());
+  free_run.advance_to(100.0);
+  free_run.advance_to(100.01);
+  EXPECT_LT((st.state() - free_run.state()).cwiseAbs().maxCoeff(), kRerunTol);
+  // A stop time ahead of CVODE's own time needs no restart.
+  st.set_stop_time(130.0);
+  st.advance_to(101.0);
+  EXPECT_EQ(st.stats().restarts, restarts + 1);
+}
+
 TEST(ClosedLoopStepper, SetDisturbanceRestartsOnlyOnAChange) {
   ClosedLoopStepper st(kPaper, circle(), look_ahead(), paper_start());
   st.advance_to(10.0);
