@@ -1,5 +1,6 @@
 """Constants and helpers shared by the Python tests (import as `helpers`)."""
 
+import math
 import pathlib
 from types import MappingProxyType
 
@@ -51,3 +52,20 @@ def look_ahead_point_error_body(result, L):
     ey = (result.y + L * np.sin(result.psi)) - (ref.y + L * np.sin(ref.psi))
     c, s = np.cos(result.psi), np.sin(result.psi)
     return np.column_stack([c * ex + s * ey, -s * ex + c * ey])
+
+
+def golden_section_closest_time(path, q, a, b, iterations):
+    """The time in [a, b] where path.evaluate(t)'s position is nearest to q, by golden-
+    section search on the squared distance (one minimum assumed in the bracket)."""
+    g = (math.sqrt(5) - 1) / 2
+
+    def d2(t):
+        return float(np.sum((path.evaluate(t)[:, 0] - q) ** 2))
+
+    for _ in range(iterations):
+        t1, t2 = b - g * (b - a), a + g * (b - a)
+        if d2(t1) < d2(t2):
+            b = t2
+        else:
+            a = t1
+    return 0.5 * (a + b)

@@ -22,6 +22,8 @@ import pytest
 
 import auvtrack as at
 
+from helpers import golden_section_closest_time
+
 RTOL = 1e-11
 SIGNALS = ("e_p", "e_L", "along_track", "cross_track", "path_error", "psi_e")
 STATISTICS = ("iae", "ise", "itae", "rms", "max", "final", "settling")
@@ -398,7 +400,6 @@ def tracked_distance_by_brute_force(path, x, y, step=0.02, reach=20.0):
     tangent beyond an end. Returns (path times, distances)."""
     grid = np.linspace(0.0, path.duration, int(path.duration / step) + 1)
     pos = np.array([path.evaluate(t)[:, 0] for t in grid])
-    g = (math.sqrt(5) - 1) / 2
     times, dist = [], []
     k_prev = None
     for q in np.column_stack([x, y]):
@@ -412,17 +413,7 @@ def tracked_distance_by_brute_force(path, x, y, step=0.02, reach=20.0):
         )
         k = lo + int(np.argmin(np.sum((pos[lo : hi + 1] - q) ** 2, axis=1)))
         a, b = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
-
-        def d2(t, q=q):
-            return float(np.sum((path.evaluate(t)[:, 0] - q) ** 2))
-
-        for _ in range(100):
-            t1, t2 = b - g * (b - a), a + g * (b - a)
-            if d2(t1) < d2(t2):
-                b = t2
-            else:
-                a = t1
-        t = 0.5 * (a + b)
+        t = golden_section_closest_time(path, q, a, b, 100)
         d = path.evaluate(t)
         normal = np.array([-d[1, 1], d[0, 1]]) / np.hypot(d[0, 1], d[1, 1])
         times.append(t)

@@ -8,6 +8,8 @@ import pytest
 
 import auvtrack as at
 
+from helpers import golden_section_closest_time
+
 
 def circle_table(t, R=10.0, w=0.01, cx=0.0, cy=0.0, phase=0.0):
     th = w * t + phase
@@ -446,19 +448,7 @@ def brute_force(path, q, t0, t1, n=6000):
     ts = np.linspace(t0, t1, n + 1)
     pos = np.array([path.evaluate(t)[:, 0] for t in ts])
     k = int(np.argmin(np.sum((pos - q) ** 2, axis=1)))
-    a, b = ts[max(k - 1, 0)], ts[min(k + 1, n)]
-    g = (math.sqrt(5) - 1) / 2
-
-    def d2(t):
-        return float(np.sum((path.evaluate(t)[:, 0] - q) ** 2))
-
-    for _ in range(120):
-        x1, x2 = b - g * (b - a), a + g * (b - a)
-        if d2(x1) < d2(x2):
-            b = x2
-        else:
-            a = x1
-    return 0.5 * (a + b)
+    return golden_section_closest_time(path, q, ts[max(k - 1, 0)], ts[min(k + 1, n)], 120)
 
 
 def arc_length(path, t, n=2000):
