@@ -47,6 +47,11 @@ foreach(name IN LISTS AUVTRACK_CPP_TESTS)
   target_link_libraries(${name} PRIVATE auvtrack_test_support auvtrack::auvtrack
                                         GTest::gtest_main)
   target_compile_options(${name} PRIVATE -Wall -Wextra)
+  if(AUVTRACK_SANITIZE)
+    # Lets the brute-force reference searches take fewer samples under the unoptimized
+    # sanitizer build (same code paths, fewer repetitions): kSanitizedBuild in test_helpers.
+    target_compile_definitions(${name} PRIVATE AUVTRACK_TEST_SANITIZED=1)
+  endif()
   # Discover at test time (not at build time), so a sanitizer build whose executables
   # need their runtime environment still registers every test.
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 60

@@ -14,6 +14,15 @@
 
 namespace auvtrack_test {
 
+/// True in the AddressSanitizer + UBSan build (unoptimized, ~10-50x slower), where the
+/// brute-force reference searches check fewer random cases: the same code paths, fewer
+/// repetitions. Every check runs with its full count in the regular build.
+#ifdef AUVTRACK_TEST_SANITIZED
+inline constexpr bool kSanitizedBuild = true;
+#else
+inline constexpr bool kSanitizedBuild = false;
+#endif
+
 inline auvtrack::PathPtr circle() { return std::make_shared<auvtrack::Circle>(); }
 inline auvtrack::PathPtr figure_eight(double phase = 0.0) {
   return std::make_shared<auvtrack::FigureEight>(20.0, 0.01, Eigen::Vector2d::Zero(), phase);

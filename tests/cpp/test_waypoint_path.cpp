@@ -455,7 +455,7 @@ TEST(ClosestPoint, GlobalEqualsABruteForceSearch) {
     std::uniform_real_distribution<double> X(lo[0] - grow[0], hi[0] + grow[0]),
         Y(lo[1] - grow[1], hi[1] + grow[1]);
     const double L = c.period > 0 ? arc_length(*c.path, c.period) : 0.0;
-    for (int i = 0; i < 40; ++i) {
+    for (int i = 0; i < (kSanitizedBuild ? 6 : 40); ++i) {
       const Eigen::Vector2d q(X(rng), Y(rng));
       const ClosestPoint r = c.path->closest_point(q[0], q[1]);
       const double tb = brute_force_closest(*c.path, q, c.t0, c.t1);

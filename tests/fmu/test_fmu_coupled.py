@@ -113,7 +113,7 @@ def test_coupled_plant_tracker_converges_to_closed_loop(fmus, record_property):
         every = int(round(0.04 / h))
         np.testing.assert_allclose(res["time"][::every], mono["time"], atol=1e-9)
         diff = np.hypot(res["x"][::every] - mono["x"], res["y"][::every] - mono["y"])
-        table.append((h, diff.max(), mono["time"][diff.argmax()]))
+        table.append((h, float(diff.max()), float(mono["time"][diff.argmax()])))
     print("\n   h [s]   max |position - AUVClosedLoop| [m]   at t [s]")
     for h, d, t in table:
         print(f"   {h:5.2f}   {d:.4e}                          {t:.2f}")
