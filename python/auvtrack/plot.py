@@ -30,7 +30,9 @@ if (
     matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib import ticker  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.scale import SymmetricalLogTransform  # noqa: E402
 
 from . import _core  # noqa: E402
 from ._output import output_file  # noqa: E402
@@ -440,11 +442,117 @@ def current_arrows(ax: Any, result: Any, t_max: Optional[float] = None) -> Optio
     return arrows
 
 
+class _SymlogForceLocator(ticker.Locator):
+    """Major ticks of a symmetric-log force axis: 0 and ``±linthresh * 10**k`` (every
+    second, third... power when there are too many), refined by ``±linthresh / 2`` (in the
+    linear part, where the steady level is) and then by ``±linthresh * {2, 5} * 10**k`` as
+    long as at most 12 ticks are in view and neighbours stay a tenth of the axis apart.
+    (matplotlib's own symlog locator ticks only ``0, ±linthresh`` when the forces pass the
+    threshold by less than a decade, and the view limits themselves when they stay
+    within it.)"""
+
+    _MAX_TICKS = 12
+    _MIN_GAP = 0.1  # of the axis length, in the symlog transform's units
+
+    def __init__(self, linthresh: float) -> None:
+        self._linthresh = linthresh
+        self._transform = SymmetricalLogTransform(10.0, linthresh, 1.0)
+
+    def __call__(self) -> np.ndarray:
+        return self.tick_values(*self.axis.get_view_interval())
+
+    def _in_view(self, magnitudes: np.ndarray, lo: float, hi: float) -> np.ndarray:
+        v = np.unique(np.concatenate([-magnitudes, [0.0], magnitudes]))
+        return v[(v >= lo) & (v <= hi)]
+
+    def _legible(self, ticks: np.ndarray, span: float) -> bool:
+        if len(ticks) > self._MAX_TICKS:
+            return False
+        gaps = np.diff(self._transform.transform(ticks))
+        return len(gaps) == 0 or float(np.min(gaps)) >= self._MIN_GAP * span
+
+    def tick_values(self, vmin: float, vmax: float) -> np.ndarray:
+        lo, hi = min(vmin, vmax), max(vmin, vmax)
+        t = self._linthresh
+        top = max(abs(lo), abs(hi), t)
+        decades = t * 10.0 ** np.arange(int(math.ceil(math.log10(top / t))) + 1)
+        span = float(np.ptp(self._transform.transform(np.array([lo, hi]))))
+        # powers of ten are at least a decade apart: thinned only to at most 12 ticks
+        for stride in range(1, len(decades) + 1):
+            chosen = self._in_view(decades[::stride], lo, hi)
+            if len(chosen) <= self._MAX_TICKS:
+                break
+        if stride > 1:
+            return chosen
+        for magnitudes in (
+            np.concatenate([[0.5 * t], decades]),
+            np.concatenate([[0.5 * t], decades, 2.0 * decades, 5.0 * decades]),
+        ):
+            ticks = self._in_view(magnitudes, lo, hi)
+            if not self._legible(ticks, span):
+                break
+            chosen = ticks
+        return chosen
+
+
+class _ForceFormatter(ticker.Formatter):
+    """Tick labels of a symmetric-log force axis in plain decimals (``-2000``, ``0.05``)
+    while every tick is within 1e-3 to 1e6 in magnitude, otherwise all as
+    ``m×10^k``; matplotlib's minus sign either way."""
+
+    _plain = True
+
+    def set_locs(self, locs: Any) -> None:
+        ticks = np.abs(np.asarray(locs, dtype=float))
+        ticks = ticks[ticks > 0.0]
+        self._plain = len(ticks) == 0 or (
+            float(np.min(ticks)) >= 1e-3 and float(np.max(ticks)) < 1e6
+        )
+
+    def __call__(self, x: float, pos: Any = None) -> str:
+        if x == 0.0:
+            return "0"
+        if self._plain:
+            plain = np.format_float_positional(x, precision=6, fractional=False, trim="-")
+            return self.fix_minus(plain)
+        k = math.floor(math.log10(abs(x)) + 1e-9)
+        m = f"{x / 10.0**k:.6g}"
+        m = {"1": "", "-1": "-"}.get(m, m + r"\times")
+        return rf"$\mathdefault{{{m}10^{{{k}}}}}$"
+
+
+def _force_scale(ax: Any, runs: Runs) -> str:
+    """Sets the y scale of the overview's forces panel from the forces drawn on it and
+    returns the panel's title, which names the scale.
+
+    The linear threshold is a power of ten above twice the peak of the first run's
+    reference forces, so the steady level sits in the linear part. When the forces of
+    every run stay within it (a run started on the reference, a short or force-limited
+    run) the symmetric-log scale would be linear over the whole view: the panel is then
+    linear with matplotlib's usual ticks. Otherwise it is symmetric log with round ticks
+    (:class:`_SymlogForceLocator`, :class:`_ForceFormatter`)."""
+    ref = runs[0][1].reference
+    f_ref = np.abs(np.concatenate([np.asarray(ref.F_u), np.asarray(ref.F_r)]))
+    linthresh = 10.0 ** math.ceil(math.log10(max(float(np.max(f_ref)) * 2.0, 1e-3)))
+    forces = np.abs(
+        np.concatenate([np.asarray(getattr(res, n)) for _, res in runs for n in ("F_u", "F_r")])
+    )
+    forces = forces[np.isfinite(forces)]
+    if len(forces) == 0 or float(np.max(forces)) <= linthresh:
+        ax.set_yscale("linear")
+        return "forces (linear scale)"
+    ax.set_yscale("symlog", linthresh=linthresh)
+    ax.yaxis.set_major_locator(_SymlogForceLocator(linthresh))
+    ax.yaxis.set_major_formatter(_ForceFormatter())
+    return f"forces (symmetric log scale, linear within ±{linthresh:g})"
+
+
 def overview(results: Any, title: Optional[str] = None, path: Any = None) -> Figure:
     """Four panels: x-y track (with the current of the first run, :func:`current_arrows`,
     and the waypoints of ``path`` if it is a WaypointPath, :func:`waypoint_markers`),
     position/heading errors, forces (symmetric-log scale, so the transient peaks and the
-    steady level are both visible) and body velocities."""
+    steady level are both visible; linear when every force lies within the linear part)
+    and body velocities."""
     runs = _runs(results)
     fig, axes = plt.subplots(2, 2, figsize=(12.0, 9.0))
     ax_xy, ax_e, ax_f, ax_v = axes[0, 0], axes[0, 1], axes[1, 0], axes[1, 1]
@@ -468,9 +576,6 @@ def overview(results: Any, title: Optional[str] = None, path: Any = None) -> Fig
     ax_v.plot(ref.t, ref.reference.u, color="black", linewidth=0.8, label="$u_R$, $v_R$, $r_R$")
     ax_v.plot(ref.t, ref.reference.v, color="black", linewidth=0.8)
     ax_v.plot(ref.t, ref.reference.r, color="black", linewidth=0.8)
-    f_ref = np.abs(np.concatenate([np.asarray(ref.reference.F_u), np.asarray(ref.reference.F_r)]))
-    linthresh = 10.0 ** math.ceil(math.log10(max(float(np.max(f_ref)) * 2.0, 1e-3)))
-    ax_f.set_yscale("symlog", linthresh=linthresh)
     ax_xy.set_aspect("equal", adjustable="datalim")
     ax_xy.set_xlabel("x [m]")
     ax_xy.set_ylabel("y [m]")
@@ -479,7 +584,7 @@ def overview(results: Any, title: Optional[str] = None, path: Any = None) -> Fig
     ax_f.set_ylabel("$F_u$ [N]; $F_r$ [N m]")
     ax_v.set_ylabel("$u$, $v$ [m/s]; $r$ [rad/s]")
     ax_e.set_title("tracking errors")
-    ax_f.set_title(f"forces (symmetric log scale, linear within ±{linthresh:g})")
+    ax_f.set_title(_force_scale(ax_f, runs))
     ax_v.set_title("body velocities and reference")
     for ax in (ax_e, ax_f, ax_v):
         ax.set_xlabel("time t [s]")

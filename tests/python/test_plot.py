@@ -87,6 +87,65 @@ def test_force_plot_keeps_peak_and_steady_level_readable(runs):
     np.testing.assert_array_equal(y, la.F_u[la.t <= 40.0 + 1e-9])
 
 
+def _forces_panel_labels(fig):
+    """The overview's forces panel, drawn, and its labelled major ticks in view as
+    (value, text, window extent)."""
+    fig.canvas.draw()
+    ax = fig.axes[2]
+    lo, hi = sorted(ax.get_ylim())
+    renderer = fig.canvas.get_renderer()
+    labels = [(float(t.get_position()[1]), t.get_text(), t.get_window_extent(renderer))
+              for t in ax.get_yticklabels()
+              if t.get_visible() and t.get_text() and lo <= t.get_position()[1] <= hi]
+    return ax, labels
+
+
+def _forces_case(paper_scenario, runs, case):
+    p = paper_scenario.plant_params
+    if case == "paper":  # the paper's circle, gains and initial error: kN peaks, 8 N steady
+        return runs, "symlog"
+    if case == "on the reference":  # constant forces, 8 N and -0.5 N m
+        return paper_scenario.replace(initial_error=None, t_end=10.0).run(), "linear"
+    limits = {"limited to 20 N": (20.0, 5.0), "limited to 200 N": (200.0, 50.0)}[case]
+    ctrl = at.InverseDynamicsController(p, kp=25.0, kd=5.0, F_u_max=limits[0], F_r_max=limits[1])
+    res = paper_scenario.replace(controller=ctrl, t_end=60.0).run()
+    # 20 N stays within the linear part (+-100), 200 N passes it by less than a decade
+    return res, "linear" if limits[0] < 100.0 else "symlog"
+
+
+@pytest.mark.parametrize("case", ["paper", "on the reference", "limited to 20 N",
+                                  "limited to 200 N"])
+def test_overview_force_ticks_are_round_distinct_and_apart(paper_scenario, runs, case):
+    results, scale = _forces_case(paper_scenario, runs, case)
+    ax, labels = _forces_panel_labels(plot.overview(results))
+    assert ax.get_yscale() == scale
+    title = ax.get_title()
+    if scale == "linear":
+        assert "linear scale" in title and "log" not in title
+    else:
+        linthresh = ax.yaxis.get_transform().linthresh
+        assert "symmetric log" in title and f"linear within ±{linthresh:g}" in title
+    values = [v for v, _, _ in labels]
+    texts = [text for _, text, _ in labels]
+    assert 3 <= len(labels) <= 12, texts
+    assert len(set(texts)) == len(texts), texts
+    for i in range(len(labels)):
+        for j in range(i + 1, len(labels)):
+            assert not labels[i][2].overlaps(labels[j][2]), (texts[i], texts[j])
+    for v, text in zip(values, texts):
+        # plain numbers that read as the tick's value, round ones (two significant digits)
+        assert float(text.replace("\N{MINUS SIGN}", "-")) == pytest.approx(v, rel=1e-12), text
+        assert float(f"{v:.2g}") == v, text
+    # the transient peak and the steady level are in view, the labels span the forces
+    each = results.values() if isinstance(results, dict) else [results]
+    forces = np.concatenate([np.concatenate([r.F_u, r.F_r]) for r in each])
+    lo, hi = sorted(ax.get_ylim())
+    assert lo <= float(np.min(forces)) and float(np.max(forces)) <= hi
+    peak = float(np.max(np.abs(forces)))
+    assert max(abs(v) for v in values) >= peak / 10.0, texts
+    assert 0.0 in values and len([v for v in values if v != 0.0]) >= 2, texts
+
+
 def test_velocity_plot_shows_reference(runs):
     fig = plot.velocity(runs, "v")
     ref_line = [line for line in _lines(fig.axes[1]) if "v_R" in line.get_label()]
