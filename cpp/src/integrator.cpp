@@ -264,6 +264,7 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
     check(CVodeSetStopTime(impl_->mem, stop_time), "CVodeSetStopTime", t_);
     impl_->tstop = stop_time;
   }
+  if (advance_too_short_to_start(tout, yout)) return;
   sunrealtype tret = t_;
   impl_->pending = nullptr;
   impl_->infeasible.reset();
@@ -292,6 +293,36 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
   t_ = tout;
   const double* yp = N_VGetArrayPointer(impl_->y);
   for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = yp[i];
+}
+
+bool Integrator::advance_too_short_to_start(double tout, double* yout) {
+  // CVODE's first step after a (re)start needs an interval of more than a few roundings of
+  // the time (it refuses less with CV_TOO_CLOSE; from t = 0 its first-step estimate
+  // underflows below about 1e-283 s and the corrector fails). Such an interval, up to
+  // kShortAdvance of max(|t|, 1 s), is one explicit Euler step from the last output:
+  // its error h^2/2 |y''| (h <= 3.6e-15 max(|t|, 1 s)) lies far below any tolerance. CVODE
+  // stays where it started and integrates from there at the next advance, as it would
+  // have.
+  long steps = 0;
+  sunrealtype t_start = t_;
+  if (CVodeGetNumSteps(impl_->mem, &steps) != CV_SUCCESS || steps != 0 ||
+      CVodeGetCurrentTime(impl_->mem, &t_start) != CV_SUCCESS)
+    return false;
+  const double scale = std::max({std::abs(double(t_start)), std::abs(tout), 1.0});
+  if (tout - double(t_start) > kShortAdvance * scale) return false;
+  std::vector<double> ydot(std::size_t(n_), 0.0);
+  try {
+    impl_->rhs(t_, impl_->last.data(), ydot.data());
+  } catch (...) {
+    return false;  // CVODE evaluates it again and reports the failure as usual
+  }
+  for (double d : ydot)
+    if (!std::isfinite(d)) return false;
+  const double h = tout - t_;
+  for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = impl_->last[i] + h * ydot[std::size_t(i)];
+  accumulated_.rhs_evaluations += 1;
+  t_ = tout;
+  return true;
 }
 
 SolverStats Integrator::stats() const {

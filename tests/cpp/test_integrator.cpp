@@ -279,6 +279,63 @@ TEST(Integrator, StopExactlyThenFreeAdvanceAndRestart) {
   EXPECT_NEAR(y[0], std::exp(-1.0), 1e-7);
 }
 
+TEST(Integrator, AnAdvanceTooShortForCVodesFirstStepIsOneEulerStep) {
+  // CVODE cannot start over a few roundings of the time: one and two units of 5 s were
+  // CV_TOO_CLOSE, 1e-300 s from t = 0 a corrector failure. They are one explicit Euler
+  // step from the start, and the next advance is CVODE's own integration from the start.
+  const double y0[3] = {1.0, 0.5, -1.0};
+  double f0[3];
+  linear_rhs(0.0, y0, f0);
+  const double start_times[] = {0.0, 5.0, -600.0};
+  for (const double t0 : start_times) {
+    const double shorts[] = {std::nextafter(t0, 1e9), t0 + 2 * std::abs(t0) * 2.2e-16, t0 + 1e-300,
+                             t0 + 5e-324};
+    for (const double t1 : shorts) {
+      if (!(t1 > t0)) continue;  // 1e-300 is lost in the rounding of 5 s
+      Integrator integ(3, linear_rhs, SolverOptions{});
+      integ.reset(t0, y0);
+      double y[3];
+      integ.advance(t1, y);
+      EXPECT_EQ(integ.time(), t1);
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(y[i], y0[i] + (t1 - t0) * f0[i]) << t0 << " " << t1;
+      EXPECT_EQ(integ.stats().steps, 0);
+      EXPECT_EQ(integ.stats().rhs_evaluations, 1);
+      // On from there: the same numbers as CVODE integrating from the start directly.
+      Integrator direct(3, linear_rhs, SolverOptions{});
+      direct.reset(t0, y0);
+      double yd[3];
+      direct.advance(t0 + 1.0, yd);
+      integ.advance(t0 + 1.0, y);
+      for (int i = 0; i < 3; ++i) EXPECT_EQ(y[i], yd[i]) << t0 << " " << t1;
+    }
+  }
+  // Several short advances in a row, after a restart too: each an Euler step from the last.
+  Integrator integ(3, linear_rhs, SolverOptions{});
+  integ.reset(1.0, y0);
+  double y[3];
+  integ.advance(2.0, y);
+  integ.reset(2.0, y);
+  std::vector<double> last(y, y + 3);
+  double t = 2.0;
+  for (int k = 0; k < 3; ++k) {
+    const double next = std::nextafter(t, 3.0);
+    double f[3];
+    linear_rhs(t, last.data(), f);
+    integ.advance(next, y);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(y[i], last[i] + (next - t) * f[i]);
+    last.assign(y, y + 3);
+    t = next;
+  }
+  // Longer than the shortcut's bound, or after CVODE has stepped: CVODE's own answer.
+  const long before = integ.stats().steps;
+  integ.advance(2.0 + 64 * 2.2e-16 * 2.0, y);
+  EXPECT_GT(integ.stats().steps, before);
+  integ.advance(3.0, y);  // CVODE's last step ends past 3 s: what follows is interpolated
+  const long evaluations = integ.stats().rhs_evaluations;
+  integ.advance(std::nextafter(3.0, 4.0), y);
+  EXPECT_EQ(integ.stats().rhs_evaluations, evaluations);
+}
+
 TEST(Integrator, BackwardsAndNonFiniteTimesAreRejected) {
   Integrator integ(3, linear_rhs, SolverOptions{});
   const double y0[3] = {1.0, 0.0, 1.0};

@@ -517,8 +517,8 @@ TEST(Metrics, PathErrorOfAnyCircleIsItsClosestPointsOffset) {
     const auto path = std::make_shared<Circle>(7.0, rate, Eigen::Vector2d(3.0, -4.0), 0.4);
     MetricsOptions o;
     o.path = path;
-    for (const Eigen::Vector2d q : {Eigen::Vector2d(3.5, 4.0), Eigen::Vector2d(-5.0, -4.5),
-                                    Eigen::Vector2d(3.0, -4.0), Eigen::Vector2d(9.0, -1.0)}) {
+    for (const Eigen::Vector2d& q : {Eigen::Vector2d(3.5, 4.0), Eigen::Vector2d(-5.0, -4.5),
+                                     Eigen::Vector2d(3.0, -4.0), Eigen::Vector2d(9.0, -1.0)}) {
       MetricsAccumulator acc(o);
       for (const double t : {0.0, 1.0}) {
         MetricsInput in;

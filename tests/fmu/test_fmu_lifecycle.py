@@ -330,3 +330,22 @@ def test_accumulated_master_grid_may_end_a_rounding_error_past_stop_time(fmus_an
     with pytest.raises(FMICallException):  # a real step past stopTime is still refused
         inst.step(20.0, 0.1)
     inst.free()
+
+
+@pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
+def test_a_first_step_of_a_few_roundings_is_fine(fmus_any, name):
+    """A master's first step of a rounding unit or two after the start time (which CVODE
+    refuses to start over: CV_TOO_CLOSE) succeeds, and the following step lands where one
+    step over the whole interval does, bit for bit."""
+    names = outputs(fmus_any[name])
+    start = dict(F_u=8.0, F_r=-0.5) if name == "AUVPlant" else {}
+    one = Instance(fmus_any[name]).initialize(start, start_time=5.0)
+    one.step(5.0, 1.0)
+    expected = one.get(names)
+    one.free()
+    two = Instance(fmus_any[name]).initialize(start, start_time=5.0)
+    tiny = np.nextafter(5.0, 6.0) - 5.0
+    two.step(5.0, tiny)
+    two.step(5.0 + tiny, 6.0 - (5.0 + tiny))
+    np.testing.assert_array_equal(two.get(names), expected)
+    two.free()

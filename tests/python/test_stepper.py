@@ -181,6 +181,32 @@ def test_advance_backwards_is_an_error(paper_scenario):
     assert st.time == 10.0
 
 
+@pytest.mark.parametrize("t0, t1", [(5.0, np.nextafter(5.0, 6.0)), (5.0, 5.0 + 2e-15),
+                                     (0.0, 1e-300), (0.0, 5e-324), (600.0, 600.0 + 1e-13)])
+def test_an_advance_of_a_few_roundings_after_the_start_works(paper_scenario, t0, t1):
+    """CVODE cannot start over an interval of a few roundings of t (it refused one or two
+    units of 5 s, and failed to converge over 1e-300 s from 0): such an advance is one Euler
+    step from the start, and the run goes on exactly as one that never made it."""
+    s = paper_scenario
+
+    def stepper():
+        return at.Stepper(s.plant_params, s.path, s.controller, initial_error=s.initial_error,
+                          t0=t0)
+
+    st = stepper()
+    start = np.array(st.state)
+    st.advance_to(t1)
+    assert st.time == t1
+    assert st.stats["steps"] == 0
+    # the Euler step moves the state by (t1 - t0) |f|, at most a few rounding units
+    np.testing.assert_allclose(st.state, start, rtol=0.0, atol=1e-10)
+    st.advance_to(t0 + 2.0)
+    direct = stepper()
+    direct.advance_to(t0 + 2.0)
+    np.testing.assert_array_equal(st.state, direct.state)
+    assert st.stats["steps"] == direct.stats["steps"]
+
+
 @pytest.mark.parametrize(
     "kwargs, name",
     [(dict(initial_error=(0.5, 1.0, 1.0), initial_state=[0.0] * 6), "initial_state"),
