@@ -249,6 +249,7 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
   }
   if (!(stop_time >= tout))
     throw InvalidArgument("stop_time", "must be >= the output time " + detail::exact(tout));
+  if (advance_too_short_to_start(tout, yout)) return;
   if (stop_time != impl_->tstop) {
     // CVODE refuses a stop time behind its internal time, which may lie past the last
     // output (its last step went beyond it): such a stop time is reached from the last
@@ -264,7 +265,6 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
     check(CVodeSetStopTime(impl_->mem, stop_time), "CVodeSetStopTime", t_);
     impl_->tstop = stop_time;
   }
-  if (advance_too_short_to_start(tout, yout)) return;
   sunrealtype tret = t_;
   impl_->pending = nullptr;
   impl_->infeasible.reset();
@@ -296,13 +296,15 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
 }
 
 bool Integrator::advance_too_short_to_start(double tout, double* yout) {
-  // CVODE's first step after a (re)start needs an interval of more than a few roundings of
-  // the time (it refuses less with CV_TOO_CLOSE; from t = 0 its first-step estimate
-  // underflows below about 1e-283 s and the corrector fails). Such an interval, up to
-  // kShortAdvance of max(|t|, 1 s), is one explicit Euler step from the last output:
-  // its error h^2/2 |y''| (h <= 3.6e-15 max(|t|, 1 s)) lies far below any tolerance. CVODE
-  // stays where it started and integrates from there at the next advance, as it would
-  // have.
+  // CVODE's first step after a (re)start needs an interval of many roundings of the time:
+  // below two it refuses (CV_TOO_CLOSE); from t = 0 its first-step estimate underflows
+  // below about 1e-283 s and the corrector fails; and below about a hundred, with a stop
+  // time, it returns at the stop time before its first step has covered the interval.
+  // An interval of up to kShortAdvance of max(|t|, 1 s) is one classical Runge-Kutta step
+  // (order 4) from the last output instead. Its error, of order h^5 |y^(5)| / 120 with
+  // h <= 2.2e-13 max(|t|, 1 s), is negligible against the solver tolerance for any time
+  // constant much longer than h. CVODE stays where it started and integrates from there
+  // at the next advance, as it would have.
   long steps = 0;
   sunrealtype t_start = t_;
   if (CVodeGetNumSteps(impl_->mem, &steps) != CV_SUCCESS || steps != 0 ||
@@ -310,17 +312,38 @@ bool Integrator::advance_too_short_to_start(double tout, double* yout) {
     return false;
   const double scale = std::max({std::abs(double(t_start)), std::abs(tout), 1.0});
   if (tout - double(t_start) > kShortAdvance * scale) return false;
-  std::vector<double> ydot(std::size_t(n_), 0.0);
-  try {
-    impl_->rhs(t_, impl_->last.data(), ydot.data());
-  } catch (...) {
-    return false;  // CVODE evaluates it again and reports the failure as usual
-  }
-  for (double d : ydot)
-    if (!std::isfinite(d)) return false;
+  const auto n = std::size_t(n_);
   const double h = tout - t_;
-  for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = impl_->last[i] + h * ydot[std::size_t(i)];
-  accumulated_.rhs_evaluations += 1;
+  const std::vector<double>& y = impl_->last;
+  std::vector<double> k1(n), k2(n), k3(n), k4(n), stage(n);
+  // A failure of the right-hand side within the interval is the error, as it is: CVODE
+  // would meet it there too (a non-finite derivative, which CVODE would retry with a
+  // smaller step, leaves none smaller here). Nothing has changed: the integrator stays at
+  // the last output.
+  const auto evaluate = [&](double t, const std::vector<double>& at, std::vector<double>& k) {
+    const auto not_finite = [&](const std::string& detail) {
+      return SolverError(CV_RHSFUNC_FAIL, flag_name_of(CV_RHSFUNC_FAIL), t, detail);
+    };
+    try {
+      impl_->rhs(t, at.data(), k.data());
+    } catch (const NonFiniteValue& e) {
+      throw not_finite(e.what());
+    }
+    for (double d : k)
+      if (!std::isfinite(d)) throw not_finite("the right-hand side is not finite");
+  };
+  const auto stage_at = [&](const std::vector<double>& k, double c) {
+    for (std::size_t i = 0; i < n; ++i) stage[i] = y[i] + c * h * k[i];
+    return stage;
+  };
+  evaluate(t_, y, k1);
+  evaluate(t_ + 0.5 * h, stage_at(k1, 0.5), k2);
+  evaluate(t_ + 0.5 * h, stage_at(k2, 0.5), k3);
+  evaluate(tout, stage_at(k3, 1.0), k4);
+  for (std::size_t i = 0; i < n; ++i) {
+    yout[i] = impl_->last[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  }
+  accumulated_.rhs_evaluations += 4;
   t_ = tout;
   return true;
 }

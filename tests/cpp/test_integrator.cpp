@@ -279,61 +279,111 @@ TEST(Integrator, StopExactlyThenFreeAdvanceAndRestart) {
   EXPECT_NEAR(y[0], std::exp(-1.0), 1e-7);
 }
 
-TEST(Integrator, AnAdvanceTooShortForCVodesFirstStepIsOneEulerStep) {
+namespace {
+// linear_rhs's exact solution from (t0, y0) at t.
+std::vector<double> linear_exact(double t0, const double* y0, double t) {
+  const double h = t - t0, c = std::cos(h), s = std::sin(h);
+  return {y0[0] * std::exp(-h), c * y0[1] + s * y0[2], -s * y0[1] + c * y0[2]};
+}
+}  // namespace
+
+TEST(Integrator, AnAdvanceTooShortForCVodesFirstStepIsOneRungeKuttaStep) {
   // CVODE cannot start over a few roundings of the time: one and two units of 5 s were
-  // CV_TOO_CLOSE, 1e-300 s from t = 0 a corrector failure. They are one explicit Euler
-  // step from the start, and the next advance is CVODE's own integration from the start.
+  // CV_TOO_CLOSE, 1e-300 s from t = 0 a corrector failure, and 100 units of 5 s with a
+  // stop time there returned before its first step had covered the interval (65 % of the
+  // change missing). Each is one Runge-Kutta step from the start, exact to rounding, and
+  // the next advance is CVODE's own integration from the start.
   const double y0[3] = {1.0, 0.5, -1.0};
-  double f0[3];
-  linear_rhs(0.0, y0, f0);
   const double start_times[] = {0.0, 5.0, -600.0};
   for (const double t0 : start_times) {
-    const double shorts[] = {std::nextafter(t0, 1e9), t0 + 2 * std::abs(t0) * 2.2e-16, t0 + 1e-300,
-                             t0 + 5e-324};
+    const double unit = std::max(std::abs(t0), 1.0) * 2.2e-16;
+    const double shorts[] = {std::nextafter(t0, 1e9), t0 + 2 * unit, t0 + 100 * unit,
+                             t0 + 990 * unit,         t0 + 1e-300,   t0 + 5e-324};
     for (const double t1 : shorts) {
       if (!(t1 > t0)) continue;  // 1e-300 is lost in the rounding of 5 s
-      Integrator integ(3, linear_rhs, SolverOptions{});
-      integ.reset(t0, y0);
-      double y[3];
-      integ.advance(t1, y);
-      EXPECT_EQ(integ.time(), t1);
-      for (int i = 0; i < 3; ++i) EXPECT_EQ(y[i], y0[i] + (t1 - t0) * f0[i]) << t0 << " " << t1;
-      EXPECT_EQ(integ.stats().steps, 0);
-      EXPECT_EQ(integ.stats().rhs_evaluations, 1);
-      // On from there: the same numbers as CVODE integrating from the start directly.
-      Integrator direct(3, linear_rhs, SolverOptions{});
-      direct.reset(t0, y0);
-      double yd[3];
-      direct.advance(t0 + 1.0, yd);
-      integ.advance(t0 + 1.0, y);
-      for (int i = 0; i < 3; ++i) EXPECT_EQ(y[i], yd[i]) << t0 << " " << t1;
+      for (const bool stop_exactly : {false, true}) {
+        Integrator integ(3, linear_rhs, SolverOptions{});
+        integ.reset(t0, y0);
+        double y[3];
+        integ.advance(t1, y, stop_exactly);
+        EXPECT_EQ(integ.time(), t1);
+        const std::vector<double> exact = linear_exact(t0, y0, t1);
+        for (int i = 0; i < 3; ++i) {
+          // the change itself, y - y0 = (t1 - t0) f, is right to rounding
+          const double change = exact[std::size_t(i)] - y0[i];
+          EXPECT_NEAR(y[i] - y0[i], change, 1e-12 * std::abs(change) + 4.5e-16)
+              << t0 << " " << t1 << " " << stop_exactly;
+        }
+        EXPECT_EQ(integ.stats().steps, 0);
+        EXPECT_EQ(integ.stats().rhs_evaluations, 4);
+        // On from there: the same numbers as CVODE integrating from the start directly.
+        Integrator direct(3, linear_rhs, SolverOptions{});
+        direct.reset(t0, y0);
+        double yd[3];
+        direct.advance(t0 + 1.0, yd);
+        integ.advance(t0 + 1.0, y);
+        for (int i = 0; i < 3; ++i) EXPECT_EQ(y[i], yd[i]) << t0 << " " << t1;
+      }
     }
   }
-  // Several short advances in a row, after a restart too: each an Euler step from the last.
+  // Several short advances in a row, after a restart too: each a step from the last.
   Integrator integ(3, linear_rhs, SolverOptions{});
   integ.reset(1.0, y0);
   double y[3];
   integ.advance(2.0, y);
   integ.reset(2.0, y);
-  std::vector<double> last(y, y + 3);
+  const std::vector<double> at_two(y, y + 3);
   double t = 2.0;
   for (int k = 0; k < 3; ++k) {
-    const double next = std::nextafter(t, 3.0);
-    double f[3];
-    linear_rhs(t, last.data(), f);
-    integ.advance(next, y);
-    for (int i = 0; i < 3; ++i) EXPECT_EQ(y[i], last[i] + (next - t) * f[i]);
-    last.assign(y, y + 3);
-    t = next;
+    t = std::nextafter(t, 3.0);
+    integ.advance(t, y);
+    const std::vector<double> exact = linear_exact(2.0, at_two.data(), t);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(y[i], exact[std::size_t(i)], 4.5e-16);
   }
   // Longer than the shortcut's bound, or after CVODE has stepped: CVODE's own answer.
   const long before = integ.stats().steps;
-  integ.advance(2.0 + 64 * 2.2e-16 * 2.0, y);
+  integ.advance(2.0 + 4000 * 2.2e-16 * 2.0, y);
   EXPECT_GT(integ.stats().steps, before);
   integ.advance(3.0, y);  // CVODE's last step ends past 3 s: what follows is interpolated
   const long evaluations = integ.stats().rhs_evaluations;
   integ.advance(std::nextafter(3.0, 4.0), y);
   EXPECT_EQ(integ.stats().rhs_evaluations, evaluations);
+}
+
+TEST(Integrator, ARightHandSideFailingAfterAShortAdvanceIsReportedAsItself) {
+  // A short advance moves the output past CVODE's start; when the right-hand side then
+  // fails there, that failure is the error (not CVODE's refusal of the short interval).
+  const double t0 = 5.0, u = std::nextafter(t0, 6.0) - t0;
+  const auto rhs = [t1 = t0 + u](double t, const double* y, double* yd) {
+    if (t > t1) throw MyRhsError("undefined");
+    linear_rhs(t, y, yd);
+  };
+  Integrator integ(3, rhs, SolverOptions{});
+  const double y0[3] = {1.0, 0.5, -1.0};
+  integ.reset(t0, y0);
+  double y[3];
+  integ.advance(t0 + u, y);  // its stages lie within [t0, t0 + u]
+  EXPECT_THROW(integ.advance(t0 + 2 * u, y), MyRhsError);
+  EXPECT_EQ(integ.time(), t0 + u);
+  // A non-finite derivative in the interval: a solver error at its time, not a NaN state.
+  Integrator nan_after(
+      3,
+      [t1 = t0 + u](double t, const double* y, double* yd) {
+        linear_rhs(t, y, yd);
+        if (t > t1) yd[1] = std::nan("");
+      },
+      SolverOptions{});
+  nan_after.reset(t0, y0);
+  nan_after.advance(t0 + u, y);
+  try {
+    nan_after.advance(t0 + 3 * u, y);
+    ADD_FAILURE() << "no error";
+  } catch (const SolverError& e) {
+    EXPECT_NE(std::string(e.what()).find("not finite"), std::string::npos) << e.what();
+    EXPECT_GT(e.time(), t0 + u);
+  }
+  EXPECT_EQ(nan_after.time(), t0 + u);
+  for (double v : y) EXPECT_TRUE(std::isfinite(v));
 }
 
 TEST(Integrator, BackwardsAndNonFiniteTimesAreRejected) {

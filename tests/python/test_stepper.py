@@ -185,7 +185,7 @@ def test_advance_backwards_is_an_error(paper_scenario):
                                      (0.0, 1e-300), (0.0, 5e-324), (600.0, 600.0 + 1e-13)])
 def test_an_advance_of_a_few_roundings_after_the_start_works(paper_scenario, t0, t1):
     """CVODE cannot start over an interval of a few roundings of t (it refused one or two
-    units of 5 s, and failed to converge over 1e-300 s from 0): such an advance is one Euler
+    units of 5 s, and failed to converge over 1e-300 s from 0): such an advance is one Runge-Kutta
     step from the start, and the run goes on exactly as one that never made it."""
     s = paper_scenario
 
@@ -198,7 +198,7 @@ def test_an_advance_of_a_few_roundings_after_the_start_works(paper_scenario, t0,
     st.advance_to(t1)
     assert st.time == t1
     assert st.stats["steps"] == 0
-    # the Euler step moves the state by (t1 - t0) |f|, at most a few rounding units
+    # the step moves the state by (t1 - t0) |f|, at most a few rounding units
     np.testing.assert_allclose(st.state, start, rtol=0.0, atol=1e-10)
     st.advance_to(t0 + 2.0)
     direct = stepper()

@@ -69,11 +69,11 @@ class Integrator {
     advance(tout, yout, stop_exactly ? tout : kNoStopTime);
   }
   static constexpr double kNoStopTime = std::numeric_limits<double>::infinity();
-  /// Right after a (re)start, an advance over at most kShortAdvance * max(|t|, 1 s) (16
-  /// roundings of that time; CVODE cannot start over so short an interval) is one explicit
-  /// Euler step from the last output, y + (tout - t) f(t, y); CVODE then starts from where
-  /// it stood at the next advance.
-  static constexpr double kShortAdvance = 16 * std::numeric_limits<double>::epsilon();
+  /// Right after a (re)start, an advance over at most kShortAdvance * max(|t|, 1 s) (1000
+  /// roundings of that time; CVODE's first step is unreliable over so short an interval)
+  /// is one classical Runge-Kutta step (order 4) from the last output; CVODE then starts
+  /// from where it stood at the next advance.
+  static constexpr double kShortAdvance = 1000 * std::numeric_limits<double>::epsilon();
 
   double time() const noexcept { return t_; }
   int size() const noexcept { return n_; }
