@@ -249,7 +249,7 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
   }
   if (!(stop_time >= tout))
     throw InvalidArgument("stop_time", "must be >= the output time " + detail::exact(tout));
-  if (advance_too_short_to_start(tout, yout)) return;
+  if (advance_too_short_to_start(tout, yout, stop_time)) return;
   if (stop_time != impl_->tstop) {
     // CVODE refuses a stop time behind its internal time, which may lie past the last
     // output (its last step went beyond it): such a stop time is reached from the last
@@ -295,55 +295,93 @@ void Integrator::advance(double tout, double* yout, double stop_time) {
   for (int i = 0; i < n_; ++i) yout[i] = impl_->last[i] = yp[i];
 }
 
-bool Integrator::advance_too_short_to_start(double tout, double* yout) {
+bool Integrator::advance_too_short_to_start(double tout, double* yout, double stop_time) {
   // CVODE's first step after a (re)start needs an interval of many roundings of the time:
   // below two it refuses (CV_TOO_CLOSE); from t = 0 its first-step estimate underflows
-  // below about 1e-283 s and the corrector fails; and below about a hundred, with a stop
-  // time, it returns at the stop time before its first step has covered the interval.
-  // An interval of up to kShortAdvance of max(|t|, 1 s) is one classical Runge-Kutta step
-  // (order 4) from the last output instead. Its error, of order h^5 |y^(5)| / 120 with
-  // h <= 2.2e-13 max(|t|, 1 s), is negligible against the solver tolerance for any time
-  // constant much longer than h. CVODE stays where it started and integrates from there
-  // at the next advance, as it would have.
-  long steps = 0;
+  // below about 1e-283 s and the corrector fails; and below about a hundred, with the stop
+  // time that close, it returns there before its first step has covered the interval.
+  // Such an interval is integrated here instead, by classical Runge-Kutta steps (order 4)
+  // from the last output, each accepted when it agrees with two half steps to the solver
+  // tolerance (so a fast mode, h |lambda| large, is resolved by shorter steps, not
+  // amplified). CVODE stays where it started and integrates from there at the next
+  // advance, as it would have.
+  long cvode_steps = 0;
   sunrealtype t_start = t_;
-  if (CVodeGetNumSteps(impl_->mem, &steps) != CV_SUCCESS || steps != 0 ||
+  if (CVodeGetNumSteps(impl_->mem, &cvode_steps) != CV_SUCCESS || cvode_steps != 0 ||
       CVodeGetCurrentTime(impl_->mem, &t_start) != CV_SUCCESS)
     return false;
   const double scale = std::max({std::abs(double(t_start)), std::abs(tout), 1.0});
-  if (tout - double(t_start) > kShortAdvance * scale) return false;
+  const bool stop_near = stop_time - double(t_start) <= kShortAdvanceToStop * scale;
+  if (tout - double(t_start) > (stop_near ? kShortAdvanceToStop : kShortAdvance) * scale)
+    return false;
+
   const auto n = std::size_t(n_);
-  const double h = tout - t_;
-  const std::vector<double>& y = impl_->last;
-  std::vector<double> k1(n), k2(n), k3(n), k4(n), stage(n);
   // A failure of the right-hand side within the interval is the error, as it is: CVODE
   // would meet it there too (a non-finite derivative, which CVODE would retry with a
-  // smaller step, leaves none smaller here). Nothing has changed: the integrator stays at
-  // the last output.
+  // smaller step, is a solver error at its time). Nothing changes before the interval is
+  // done: the integrator stays at the last output.
+  const auto fail = [](int flag, double t, const std::string& what) {
+    return SolverError(flag, flag_name_of(flag), t,
+                       what +
+                           " (in the Runge-Kutta steps over an interval too short for "
+                           "CVODE to start over)");
+  };
+  std::vector<double> k1(n), k2(n), k3(n), k4(n), stage(n);
   const auto evaluate = [&](double t, const std::vector<double>& at, std::vector<double>& k) {
-    const auto not_finite = [&](const std::string& detail) {
-      return SolverError(CV_RHSFUNC_FAIL, flag_name_of(CV_RHSFUNC_FAIL), t, detail);
-    };
+    accumulated_.rhs_evaluations += 1;
     try {
       impl_->rhs(t, at.data(), k.data());
     } catch (const NonFiniteValue& e) {
-      throw not_finite(e.what());
+      throw fail(CV_RHSFUNC_FAIL, t, e.what());
     }
     for (double d : k)
-      if (!std::isfinite(d)) throw not_finite("the right-hand side is not finite");
+      if (!std::isfinite(d)) throw fail(CV_RHSFUNC_FAIL, t, "the right-hand side is not finite");
   };
-  const auto stage_at = [&](const std::vector<double>& k, double c) {
-    for (std::size_t i = 0; i < n; ++i) stage[i] = y[i] + c * h * k[i];
-    return stage;
+  const auto rk4 = [&](double t0, const std::vector<double>& y0, double t1) {
+    const double h = t1 - t0, t_half = t0 + 0.5 * h;
+    const auto stage_at = [&](const std::vector<double>& k,
+                              double c) -> const std::vector<double>& {
+      for (std::size_t i = 0; i < n; ++i) stage[i] = y0[i] + c * h * k[i];
+      return stage;
+    };
+    evaluate(t0, y0, k1);
+    evaluate(t_half, stage_at(k1, 0.5), k2);
+    evaluate(t_half, stage_at(k2, 0.5), k3);
+    evaluate(t1, stage_at(k3, 1.0), k4);
+    std::vector<double> y1(n);
+    for (std::size_t i = 0; i < n; ++i)
+      y1[i] = y0[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    return y1;
   };
-  evaluate(t_, y, k1);
-  evaluate(t_ + 0.5 * h, stage_at(k1, 0.5), k2);
-  evaluate(t_ + 0.5 * h, stage_at(k2, 0.5), k3);
-  evaluate(tout, stage_at(k3, 1.0), k4);
-  for (std::size_t i = 0; i < n; ++i) {
-    yout[i] = impl_->last[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+  double t = t_, h = tout - t_;
+  std::vector<double> y = impl_->last;
+  long steps = 0;
+  while (t < tout) {
+    if (++steps > options_.max_steps)
+      throw fail(CV_TOO_MUCH_WORK, t,
+                 "more than max_steps = " + std::to_string(options_.max_steps) + " steps");
+    const double t_next = tout - t <= h ? tout : t + h;
+    const double t_mid = t + 0.5 * (t_next - t);
+    std::vector<double> full = rk4(t, y, t_next);
+    if (!(t_mid > t && t_mid < t_next)) {  // the times leave no shorter step
+      y = std::move(full);
+      t = t_next;
+      continue;
+    }
+    std::vector<double> two = rk4(t_mid, rk4(t, y, t_mid), t_next);
+    double error = 0.0;  // CVODE's weights, in the max norm
+    for (std::size_t i = 0; i < n; ++i)
+      error = std::max(
+          error, std::abs(two[i] - full[i]) / (options_.rtol * std::abs(two[i]) + options_.atol));
+    if (error <= 1.0) {
+      y = std::move(two);
+      h = 2.0 * (t_next - t);
+      t = t_next;
+    } else {
+      h = 0.5 * (t_next - t);
+    }
   }
-  accumulated_.rhs_evaluations += 4;
+  for (std::size_t i = 0; i < n; ++i) yout[i] = impl_->last[i] = y[i];
   t_ = tout;
   return true;
 }

@@ -567,7 +567,7 @@ SimulationResult simulate(const VehicleParams& plant, PathPtr path, ControllerPt
 PlantStepper::PlantStepper(const VehicleParams& params, const State& initial_state, double t0,
                            const SolverOptions& options)
     : vehicle_(params), t_(t0), state_(initial_state) {
-  detail::require_finite("t0", t0);
+  detail::require_time("t0", t0);
   if (!initial_state.allFinite()) throw InvalidArgument("initial_state", "must be finite");
   integrator_ = std::make_unique<Integrator>(
       6,
@@ -648,6 +648,7 @@ Vector2 PlantStepper::current() const { return current_at(t_); }
 State PlantStepper::state() const { return over_ground_state(state_, current_at(t_)); }
 
 void PlantStepper::advance_to(double t, bool stop_exactly) {
+  detail::require_time("t", t);  // the closed loop's times are checked by its path
   if (dirty_) {
     integrator_->reset(t_, state_.data());
     dirty_ = false;
@@ -670,7 +671,7 @@ PlantStepper::Snapshot PlantStepper::save() const {
 }
 
 void PlantStepper::restore(const Snapshot& s) {
-  detail::require_finite("snapshot.t", s.t);
+  detail::require_time("snapshot.t", s.t);
   if (!s.state.allFinite()) throw InvalidArgument("snapshot", "state must be finite");
   detail::require_finite("snapshot.current", s.current.data(), 2);
   detail::require_finite("snapshot.forces", s.forces.F_u);

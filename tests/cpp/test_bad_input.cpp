@@ -410,6 +410,17 @@ TEST(BadInput, SteppersRejectNonFiniteValues) {
   ps.state = bad;
   EXPECT_TRUE(throws_invalid([&] { p.restore(ps); }, "snapshot"));
   EXPECT_TRUE(throws_invalid([&] { p.advance_to(kNaN); }, "t"));
+  // Times whose doubles are too coarse to integrate on (more than 1.9 us apart), as for
+  // the closed loop: a start, an output, a restored snapshot.
+  EXPECT_TRUE(throws_invalid([&] { PlantStepper q(kPaper, State::Zero(), 1e15); }, "t0"));
+  EXPECT_TRUE(throws_invalid([&] { PlantStepper q(kPaper, State::Zero(), -1e10); }, "t0"));
+  EXPECT_TRUE(throws_invalid([&] { p.advance_to(1e10); }, "t"));
+  ps = p.save();
+  ps.t = 1e15;
+  EXPECT_TRUE(throws_invalid([&] { p.restore(ps); }, "snapshot.t"));
+  PlantStepper near_limit(kPaper, State::Zero(), 8e9);  // within it: fine
+  near_limit.advance_to(8e9 + 1.0);
+  EXPECT_EQ(near_limit.time(), 8e9 + 1.0);
 
   TrackerStepper tr(circle(), look_ahead());
   EXPECT_TRUE(throws_invalid([&] { tr.respond(bad); }, "measured"));

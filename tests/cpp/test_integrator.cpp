@@ -287,12 +287,13 @@ std::vector<double> linear_exact(double t0, const double* y0, double t) {
 }
 }  // namespace
 
-TEST(Integrator, AnAdvanceTooShortForCVodesFirstStepIsOneRungeKuttaStep) {
+TEST(Integrator, AnAdvanceTooShortForCVodesFirstStepIsIntegratedByRungeKutta) {
   // CVODE cannot start over a few roundings of the time: one and two units of 5 s were
   // CV_TOO_CLOSE, 1e-300 s from t = 0 a corrector failure, and 100 units of 5 s with a
   // stop time there returned before its first step had covered the interval (65 % of the
-  // change missing). Each is one Runge-Kutta step from the start, exact to rounding, and
-  // the next advance is CVODE's own integration from the start.
+  // change missing). These are Runge-Kutta steps from the start, exact to rounding, and
+  // the next advance is CVODE's own integration from the start. Without a stop time
+  // close by, CVODE itself takes intervals of more than 4 units.
   const double y0[3] = {1.0, 0.5, -1.0};
   const double start_times[] = {0.0, 5.0, -600.0};
   for (const double t0 : start_times) {
@@ -307,15 +308,20 @@ TEST(Integrator, AnAdvanceTooShortForCVodesFirstStepIsOneRungeKuttaStep) {
         double y[3];
         integ.advance(t1, y, stop_exactly);
         EXPECT_EQ(integ.time(), t1);
+        const bool runge_kutta = stop_exactly || t1 - t0 <= 4 * unit;
+        EXPECT_EQ(integ.stats().steps == 0, runge_kutta) << t0 << " " << t1;
         const std::vector<double> exact = linear_exact(t0, y0, t1);
         for (int i = 0; i < 3; ++i) {
-          // the change itself, y - y0 = (t1 - t0) f, is right to rounding
+          // Runge-Kutta: the change y - y0 = (t1 - t0) f itself right to rounding;
+          // CVODE: to its tolerance
           const double change = exact[std::size_t(i)] - y0[i];
-          EXPECT_NEAR(y[i] - y0[i], change, 1e-12 * std::abs(change) + 4.5e-16)
-              << t0 << " " << t1 << " " << stop_exactly;
+          const double allowed = runge_kutta ? 1e-12 * std::abs(change) + 4.5e-16 : 1e-9;
+          EXPECT_NEAR(y[i] - y0[i], change, allowed) << t0 << " " << t1 << " " << stop_exactly;
         }
-        EXPECT_EQ(integ.stats().steps, 0);
-        EXPECT_EQ(integ.stats().rhs_evaluations, 4);
+        if (!runge_kutta) continue;
+        // one step checked by two halves, or alone where no time lies between its ends
+        const double mid = t0 + 0.5 * (t1 - t0);
+        EXPECT_EQ(integ.stats().rhs_evaluations, mid > t0 && mid < t1 ? 12 : 4);
         // On from there: the same numbers as CVODE integrating from the start directly.
         Integrator direct(3, linear_rhs, SolverOptions{});
         direct.reset(t0, y0);
@@ -348,6 +354,26 @@ TEST(Integrator, AnAdvanceTooShortForCVodesFirstStepIsOneRungeKuttaStep) {
   const long evaluations = integ.stats().rhs_evaluations;
   integ.advance(std::nextafter(3.0, 4.0), y);
   EXPECT_EQ(integ.stats().rhs_evaluations, evaluations);
+}
+
+TEST(Integrator, AShortAdvanceResolvesAFastModeInsteadOfAmplifyingIt) {
+  // y' = -lambda y at t = 1.7e9 s, where 1000 roundings are 3.8e-4 s: lambda h = 38, far
+  // outside one Runge-Kutta step's stability (found by the hostile review: 7.6e4 instead
+  // of 4e-17). Step doubling to the solver tolerance resolves it; so does CVODE just past
+  // the bound.
+  const double lambda = 1e5;
+  const auto rhs = [lambda](double, const double* y, double* yd) { yd[0] = -lambda * y[0]; };
+  const double t0 = 1.7e9;
+  for (const double k : {999.0, 500.0, 4.0, 1001.0}) {
+    const double t1 = t0 + k * 2.2e-16 * t0;
+    Integrator integ(1, rhs, SolverOptions{});
+    const double y0[1] = {1.0};
+    integ.reset(t0, y0);
+    double y[1];
+    integ.advance(t1, y, /*stop_exactly=*/true);
+    const double exact = std::exp(-lambda * (t1 - t0));
+    EXPECT_NEAR(y[0], exact, 1e-9) << k;  // a few atol of 1e-10
+  }
 }
 
 TEST(Integrator, ARightHandSideFailingAfterAShortAdvanceIsReportedAsItself) {

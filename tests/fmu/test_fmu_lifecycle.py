@@ -349,3 +349,16 @@ def test_a_first_step_of_a_few_roundings_is_fine(fmus_any, name):
     two.step(5.0 + tiny, 6.0 - (5.0 + tiny))
     np.testing.assert_array_equal(two.get(names), expected)
     two.free()
+
+
+@pytest.mark.parametrize("name", ["AUVClosedLoop", "AUVPlant", "AUVTracker"])
+def test_a_start_time_too_coarse_to_integrate_on_is_an_error(fmus_any, name):
+    """At 1e15 s neighbouring doubles are 0.125 s apart: every FMU refuses the start time
+    at ExitInitializationMode, naming it and the limit (AUVPlant used to integrate there,
+    60-150 % wrong over a step of a second)."""
+    inst = Instance(fmus_any[name])
+    inst.enter_initialization(1e15, None, None)
+    with pytest.raises(FMICallException):
+        inst.fmu.exitInitializationMode()
+    assert "t0: lost double precision" in inst.log.text()
+    inst.free()

@@ -69,11 +69,13 @@ class Integrator {
     advance(tout, yout, stop_exactly ? tout : kNoStopTime);
   }
   static constexpr double kNoStopTime = std::numeric_limits<double>::infinity();
-  /// Right after a (re)start, an advance over at most kShortAdvance * max(|t|, 1 s) (1000
-  /// roundings of that time; CVODE's first step is unreliable over so short an interval)
-  /// is one classical Runge-Kutta step (order 4) from the last output; CVODE then starts
-  /// from where it stood at the next advance.
-  static constexpr double kShortAdvance = 1000 * std::numeric_limits<double>::epsilon();
+  /// Right after a (re)start, an advance over at most kShortAdvance * max(|t|, 1 s), or
+  /// kShortAdvanceToStop * max(|t|, 1 s) when the stop time lies that close too (CVODE's
+  /// first step is unreliable over so short an interval), is integrated by classical
+  /// Runge-Kutta steps (order 4, step doubling to the solver tolerance) from the last
+  /// output; CVODE then starts from where it stood at the next advance.
+  static constexpr double kShortAdvance = 4 * std::numeric_limits<double>::epsilon();
+  static constexpr double kShortAdvanceToStop = 1000 * std::numeric_limits<double>::epsilon();
 
   double time() const noexcept { return t_; }
   int size() const noexcept { return n_; }
@@ -81,7 +83,7 @@ class Integrator {
   SolverStats stats() const;
 
  private:
-  bool advance_too_short_to_start(double tout, double* yout);
+  bool advance_too_short_to_start(double tout, double* yout, double stop_time);
   struct Impl;
   std::unique_ptr<Impl> impl_;
   int n_;

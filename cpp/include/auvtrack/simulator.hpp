@@ -356,6 +356,8 @@ class PlantStepper {
   };
 
   /// initial_state over ground (x, y, psi, u, v, r), in still water until a current is set.
+  /// t0, like every time given to advance_to() and a restored snapshot's, must be finite
+  /// with |t| < detail::kMaxTime (2^33 s), else InvalidArgument.
   PlantStepper(const VehicleParams& params, const State& initial_state, double t0 = 0.0,
                const SolverOptions& options = {});
   ~PlantStepper();
